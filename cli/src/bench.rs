@@ -1,0 +1,108 @@
+//! `arena bench`: simulated seconds per wall second on one core, per scenario
+//! with a Python brain, and the cost of one robot-API round trip.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use serde::Serialize;
+use sim_core::{Program, World};
+
+/// Arguments of `arena bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Simulated seconds per measurement.
+    #[arg(long, default_value_t = 300.0)]
+    secs: f32,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One measured case.
+#[derive(Serialize)]
+struct Case {
+    name: String,
+    scenario: String,
+    program: String,
+    sim_secs: f64,
+    wall_secs: f64,
+    realtime_factor: f64,
+    api_calls: u64,
+}
+
+fn python(file_name: &str, source: &str) -> Program {
+    Program::Python {
+        file_name: file_name.to_owned(),
+        source: source.to_owned(),
+    }
+}
+
+/// Runs `scenario` for `secs` with `program` in slot `robot`; returns (wall seconds, sim seconds).
+fn measure(scenario: &str, program: Option<Program>, secs: f32) -> anyhow::Result<(f64, f64)> {
+    let Some(scenario) = sim_core::builtin::scenario(scenario) else {
+        anyhow::bail!("no built-in scenario {scenario}");
+    };
+    let mut scenario = scenario?;
+    scenario.duration_secs = secs;
+    let programs: BTreeMap<String, Program> = program.into_iter().map(|p| ("robot".to_owned(), p)).collect();
+    let mut world = World::new(scenario, programs)?;
+    let start = Instant::now();
+    world.run_to_end();
+    Ok((start.elapsed().as_secs_f64(), world.sim_secs()))
+}
+
+/// `arena bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let secs = args.secs.clamp(1.0, 3600.0);
+    let line_follower = include_str!("../../examples/line_follower.py");
+    let wanderer = include_str!("../../examples/wanderer.py");
+    // Robot API calls cost 1 ms of robot time each, so a loop of one call makes 1000 calls per simulated second.
+    let tight_loop = "while True:\n    light(0)\n";
+    let cases: Vec<(&str, &str, Option<Program>, &str, u64)> = vec![
+        ("physics only (no program)", "line-oval", None, "none", 0),
+        ("line follower (Python)", "line-oval", Some(python("line_follower.py", line_follower)), "examples/line_follower.py", 0),
+        ("line follower (built-in Rust bot)", "line-oval", Some(Program::Builtin { name: "line-follower".to_owned() }), "bot:line-follower", 0),
+        ("wanderer (Python)", "sandbox", Some(python("wanderer.py", wanderer)), "examples/wanderer.py", 0),
+        ("tight loop: light() with no wait (Python)", "line-oval", Some(python("tight.py", tight_loop)), "while True: light(0)", 1000),
+    ];
+    let mut results = Vec::new();
+    for (name, scenario, program, label, calls_per_sim_sec) in cases {
+        let (wall, sim) = measure(scenario, program, secs)?;
+        results.push(Case {
+            name: name.to_owned(),
+            scenario: scenario.to_owned(),
+            program: label.to_owned(),
+            sim_secs: sim,
+            wall_secs: wall,
+            realtime_factor: sim / wall.max(1e-9),
+            api_calls: (sim * calls_per_sim_sec as f64) as u64,
+        });
+    }
+    let physics_wall_per_sim = results[0].wall_secs / results[0].sim_secs.max(1e-9);
+    let tight = &results[results.len() - 1];
+    let per_call_us = if tight.api_calls > 0 {
+        (tight.wall_secs - physics_wall_per_sim * tight.sim_secs).max(0.0) / tight.api_calls as f64 * 1e6
+    } else {
+        0.0
+    };
+    if args.json {
+        let json = serde_json::json!({
+            "engine_version": sim_core::ENGINE_VERSION,
+            "tick_hz": 1e6 / sim_core::SimParams::STANDARD.tick_us as f64,
+            "cases": results,
+            "api_call_us": per_call_us,
+        });
+        println!("{}", serde_json::to_string_pretty(&json)?);
+        return Ok(());
+    }
+    println!("Junior Arena {} benchmark, one core, {secs} simulated s per case", sim_core::ENGINE_VERSION);
+    println!("{:<44} {:>10} {:>10} {:>14}", "case", "sim s", "wall s", "× real time");
+    for case in &results {
+        println!(
+            "{:<44} {:>10.1} {:>10.3} {:>13.0}×",
+            case.name, case.sim_secs, case.wall_secs, case.realtime_factor
+        );
+    }
+    println!("one robot-API round trip (Python → simulator → Python): {per_call_us:.2} µs");
+    Ok(())
+}

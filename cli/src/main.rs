@@ -1,0 +1,164 @@
+//! `arena`: run, replay and benchmark Junior Arena simulations headlessly.
+//!
+//! Exit codes: 0 when the simulation ran (program errors are part of the
+//! result), 1 when a replay does not verify, 2 on invalid input.
+
+#![forbid(unsafe_code)]
+
+mod bench;
+mod inputs;
+mod report;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Lets the Python interpreter enforce its memory ceiling (see `sim_core::brain::PythonLimits`).
+#[cfg(not(target_family = "wasm"))]
+#[global_allocator]
+static ALLOCATOR: monty_alloc::LimitedAllocator = monty_alloc::LimitedAllocator;
+
+/// Junior Arena: a RoboCupJunior simulator for classrooms.
+#[derive(Parser)]
+#[command(name = "arena", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenarios.
+    Scenarios,
+    /// List the built-in robot kits.
+    Kits,
+    /// List the built-in bots (usable as `--program SLOT=bot:NAME`).
+    Bots,
+    /// Run a scenario headlessly and print what happened.
+    Run(RunArgs),
+    /// Check or show a replay file.
+    Replay {
+        #[command(subcommand)]
+        command: ReplayCommand,
+    },
+    /// Measure simulation speed (simulated seconds per wall second, one core).
+    Bench(bench::BenchArgs),
+    /// Print the JSON Schema of a data format.
+    Schema {
+        /// `scenario` or `kit`.
+        #[arg(value_parser = ["scenario", "kit"])]
+        format: String,
+    },
+}
+
+/// Arguments of `arena run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// A built-in scenario name (see `arena scenarios`) or a scenario JSON file.
+    pub scenario: String,
+    /// A program for a robot slot: `SLOT=FILE.py` or `SLOT=bot:NAME`. Repeat for several robots.
+    #[arg(long = "program", value_name = "SLOT=FILE")]
+    pub programs: Vec<String>,
+    /// Seed for every random choice (defaults to the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Simulated seconds to run (defaults to the scenario's).
+    #[arg(long)]
+    pub duration: Option<f32>,
+    /// Write a replay file here.
+    #[arg(long, value_name = "OUT")]
+    pub replay: Option<PathBuf>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Subcommand)]
+enum ReplayCommand {
+    /// Re-simulate a replay and check that it gives the same state hash.
+    Verify {
+        /// The replay file.
+        file: PathBuf,
+    },
+    /// Print the events of a replay.
+    Show {
+        /// The replay file.
+        file: PathBuf,
+    },
+}
+
+/// An error the user can fix, reported as `error: …` with exit code 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+fn main() -> ExitCode {
+    #[cfg(not(target_family = "wasm"))]
+    arm_memory_limit();
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            if err.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+/// Sets the process's hard memory ceiling well above the interpreter's soft
+/// limit, so a runaway program gets a `MemoryError` rather than exhausting the machine.
+#[cfg(not(target_family = "wasm"))]
+fn arm_memory_limit() {
+    let soft = sim_core::brain::PythonLimits::default().max_memory_bytes;
+    // Failing to arm only means the soft limit is not enforced.
+    let _ = monty_alloc::set_hard_limit(Some(soft.saturating_mul(4)));
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Scenarios => {
+            for (name, file, text) in sim_core::builtin::SCENARIOS {
+                let scenario = sim_core::data::parse_scenario(file, text)?;
+                println!("{name:<12} {}", scenario.description);
+            }
+        }
+        Command::Kits => {
+            for (name, file, text) in sim_core::builtin::KITS {
+                let kit = sim_core::data::parse_kit(file, text)?;
+                println!("{name:<14} {}", kit.description);
+            }
+        }
+        Command::Bots => {
+            for (name, description) in sim_core::brain::BUILTIN_BOTS {
+                println!("bot:{name:<14} {description}");
+            }
+        }
+        Command::Run(args) => return report::run(&args),
+        Command::Replay { command } => match command {
+            ReplayCommand::Verify { file } => return report::replay_verify(&file),
+            ReplayCommand::Show { file } => return report::replay_show(&file),
+        },
+        Command::Bench(args) => bench::run(&args)?,
+        Command::Schema { format } => {
+            let text = if format == "kit" {
+                sim_core::schema::kit_schema()
+            } else {
+                sim_core::schema::scenario_schema()
+            };
+            print!("{text}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

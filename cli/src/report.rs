@@ -1,0 +1,179 @@
+//! `arena run` and `arena replay`: run a scenario and print a readable summary or JSON.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+use sim_core::outcome::Outcome;
+use sim_core::replay::Replay;
+use sim_core::{World, events::EventKind};
+
+use crate::inputs::{load_programs, load_scenario, read_text};
+use crate::{InputError, RunArgs};
+
+/// Longest run the command line accepts, in simulated seconds.
+const MAX_DURATION_SECS: f32 = 3600.0;
+
+/// `arena run`.
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let mut scenario = load_scenario(&args.scenario)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    if let Some(duration) = args.duration {
+        if !(duration > 0.0 && duration <= MAX_DURATION_SECS) {
+            return Err(InputError(format!(
+                "--duration {duration}: give a number of seconds above 0 and at most {MAX_DURATION_SECS}"
+            ))
+            .into());
+        }
+        scenario.duration_secs = duration;
+    }
+    let programs = load_programs(&args.programs)?;
+    let mut world = World::new(scenario, programs).map_err(|err| InputError(err.to_string()))?;
+    world.run_to_end();
+    let outcome = world.outcome();
+    if let Some(path) = &args.replay {
+        let replay = Replay::from_world(&world);
+        let text = serde_json::to_string(&replay)?;
+        std::fs::write(path, text).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&outcome)?);
+    } else {
+        print!("{}", summary(&outcome, world.programs().is_empty()));
+        if let Some(path) = &args.replay {
+            println!("Replay written to {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The readable summary of an outcome.
+pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} · seed {} · {:.1} s simulated ({} ticks) · state {}",
+        outcome.scenario, outcome.seed, outcome.sim_secs, outcome.ticks, outcome.state_hash
+    );
+    let _ = writeln!(out, "Score: {}", outcome.score);
+    let _ = writeln!(out, "Robots:");
+    for robot in &outcome.robots {
+        let _ = writeln!(
+            out,
+            "  {:<10} {:<14} at ({:.1}, {:.1}) cm, heading {:.1}°, travelled {:.1} cm, program {}",
+            robot.slot, robot.kit, robot.x_cm, robot.y_cm, robot.heading_deg, robot.distance_travelled_cm, robot.program
+        );
+    }
+    if no_programs {
+        let _ = writeln!(
+            out,
+            "  (no programs given: add one with --program SLOT=FILE.py, e.g. --program robot=examples/line_follower.py)"
+        );
+    }
+    write_events(&mut out, &outcome.events);
+    if !outcome.console.is_empty() {
+        const SHOWN: usize = 20;
+        let _ = writeln!(out, "Console ({} lines):", outcome.console.len());
+        for line in outcome.console.iter().take(SHOWN) {
+            let _ = writeln!(out, "  {:>8.3} s  {}: {}", line.t_secs, line.slot, line.text);
+        }
+        if outcome.console.len() > SHOWN {
+            let _ = writeln!(out, "  … {} more (use --json to see all)", outcome.console.len() - SHOWN);
+        }
+    }
+    if !outcome.errors.is_empty() {
+        let _ = writeln!(out, "Program errors:");
+        for error in &outcome.errors {
+            let _ = writeln!(out, "  {} at {:.3} s: {}", error.slot, error.t_secs, error.message);
+        }
+    }
+    out
+}
+
+fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
+    const SHOWN: usize = 30;
+    if events.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "Events ({}):", events.len());
+    for event in events.iter().take(SHOWN) {
+        let text = match &event.kind {
+            EventKind::ProgramFinished { slot } => format!("{slot}: program finished"),
+            EventKind::ProgramError { slot, message, .. } => format!("{slot}: program stopped: {message}"),
+            EventKind::Led { slot, color } => format!("{slot}: LED {color}"),
+            EventKind::Sound { slot, freq_hz, duration_ms } => format!("{slot}: sound {freq_hz} Hz for {duration_ms} ms"),
+            EventKind::Kick { slot, hit_ball } => {
+                format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
+            }
+            EventKind::Lap { slot, laps } => format!("{slot}: lap {laps} completed"),
+        };
+        let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
+    }
+    if events.len() > SHOWN {
+        let _ = writeln!(out, "  … {} more (use --json to see all)", events.len() - SHOWN);
+    }
+}
+
+fn load_replay(path: &Path) -> Result<Replay, InputError> {
+    let text = read_text(path)?;
+    Replay::parse(&path.display().to_string(), &text).map_err(|err| InputError(err.to_string()))
+}
+
+/// `arena replay verify`.
+pub fn replay_verify(path: &Path) -> anyhow::Result<ExitCode> {
+    let replay = load_replay(path)?;
+    let check = replay
+        .verify(&path.display().to_string())
+        .map_err(|err| InputError(err.to_string()))?;
+    if check.matches() {
+        println!(
+            "OK: {} re-simulated {} ticks, state hash {} matches",
+            path.display(),
+            replay.ticks,
+            check.actual_hash
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "MISMATCH: {} expected state hash {}, re-simulation gave {}",
+        path.display(),
+        check.expected_hash,
+        check.actual_hash
+    );
+    if let Some(frame) = check.first_differing_frame {
+        println!("  first differing frame: {frame} ({:.2} s)", frame as f64 / 100.0);
+    }
+    if !check.same_engine {
+        println!(
+            "  the replay was recorded by engine {}, this is {}: results are only guaranteed for the same version",
+            replay.engine_version,
+            sim_core::ENGINE_VERSION
+        );
+    }
+    Ok(ExitCode::FAILURE)
+}
+
+/// `arena replay show`.
+pub fn replay_show(path: &Path) -> anyhow::Result<ExitCode> {
+    let replay = load_replay(path)?;
+    println!(
+        "{} · seed {} · {} ticks · state {} · engine {}",
+        replay.scenario.name, replay.scenario.seed, replay.ticks, replay.state_hash, replay.engine_version
+    );
+    for (slot, program) in &replay.programs {
+        let what = match program {
+            sim_core::Program::Python { file_name, source } => format!("{file_name} ({} lines)", source.lines().count()),
+            sim_core::Program::Builtin { name } => format!("bot:{name}"),
+        };
+        println!("  {slot}: {what}");
+    }
+    let mut out = String::new();
+    write_events(&mut out, &replay.events);
+    if replay.events.is_empty() {
+        out.push_str("No events.\n");
+    }
+    print!("{out}");
+    Ok(ExitCode::SUCCESS)
+}

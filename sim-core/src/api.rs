@@ -1,0 +1,453 @@
+//! The robot API: the one set of functions every brain (Python or built-in)
+//! uses to sense and act, with the robot time each call costs.
+//!
+//! Student units: percent, cm, degrees (0 = straight ahead, positive = left /
+//! counter-clockwise), milliseconds. The Python names and docs are in
+//! `docs/robot-api.md`, generated from [`FUNCTIONS`].
+
+use rapier2d::prelude::RigidBodyHandle;
+
+use crate::data::kit::SensorKind;
+use crate::data::scenario::SensorNoise;
+use crate::events::{ConsoleLine, Event, EventKind};
+use crate::floor::FloorMap;
+use crate::geometry::{Vec2, round1, wrap_180};
+use crate::physics::Physics;
+use crate::robot::Robot;
+
+/// Robot time every API call costs, in µs (1 ms), except `wait(ms)` which costs `ms`.
+pub const CALL_COST_US: u64 = 1_000;
+
+/// The longest single `wait()`, in ms (one hour of robot time).
+pub const MAX_WAIT_MS: f64 = 3_600_000.0;
+
+/// One function of the student API, for documentation, completion and checks.
+#[derive(Clone, Copy, Debug)]
+pub struct ApiFunction {
+    /// Python name.
+    pub name: &'static str,
+    /// Signature as students write it.
+    pub signature: &'static str,
+    /// What it returns, in student words.
+    pub returns: &'static str,
+    /// One-sentence description.
+    pub doc: &'static str,
+}
+
+/// Every robot API function, in the order the docs list them.
+pub const FUNCTIONS: &[ApiFunction] = &[
+    ApiFunction { name: "motors", signature: "motors(left, right)", returns: "nothing", doc: "Sets the left and right motor power in percent (-100 to 100; negative = backwards). The motors keep running until you change them." },
+    ApiFunction { name: "drive", signature: "drive(direction_deg, speed, turn=0)", returns: "nothing", doc: "Omni-wheel robots: moves toward direction_deg (0 = ahead, 90 = left, -90 = right) at speed percent while turning at turn percent (positive = left). Differential robots accept direction 0 or 180 only." },
+    ApiFunction { name: "stop", signature: "stop()", returns: "nothing", doc: "Sets all motors to 0 (the robot brakes)." },
+    ApiFunction { name: "wait", signature: "wait(ms)", returns: "nothing", doc: "Lets ms milliseconds of robot time pass; motors keep doing what they were told." },
+    ApiFunction { name: "time", signature: "time()", returns: "milliseconds (int)", doc: "Robot time since the start, in milliseconds." },
+    ApiFunction { name: "light", signature: "light(i=0)", returns: "0 (black) to 100 (white)", doc: "Reflected light seen by floor sensor i." },
+    ApiFunction { name: "color", signature: "color(i=0)", returns: "\"white\", \"black\", \"green\", \"silver\", \"red\", \"blue\", \"yellow\" or \"other\"", doc: "Colour seen by floor sensor i." },
+    ApiFunction { name: "distance", signature: "distance(i=0)", returns: "cm (float)", doc: "Distance from distance sensor i to the nearest obstacle; the sensor's range when nothing is in sight." },
+    ApiFunction { name: "heading", signature: "heading()", returns: "degrees, -180 to 180", doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise)." },
+    ApiFunction { name: "gyro", signature: "gyro()", returns: "degrees per second", doc: "How fast the robot is turning; positive = turning left." },
+    ApiFunction { name: "touch", signature: "touch(i=0)", returns: "True or False", doc: "Whether touch sensor i is pressed." },
+    ApiFunction { name: "encoder", signature: "encoder(i)", returns: "degrees (int)", doc: "How far wheel i has turned since the start (0 = left, 1 = right on differential robots)." },
+    ApiFunction { name: "ball", signature: "ball()", returns: "(direction_deg, strength) or None", doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen." },
+    ApiFunction { name: "kick", signature: "kick()", returns: "nothing", doc: "Fires the kicker; a ball just in front of the robot flies forward. Needs a second to recharge." },
+    ApiFunction { name: "led", signature: "led(color)", returns: "nothing", doc: "Switches the LED to a colour name such as \"red\" or \"green\"; \"off\" switches it off." },
+    ApiFunction { name: "sound", signature: "sound(freq_hz, ms)", returns: "nothing", doc: "Plays a tone of freq_hz hertz for ms milliseconds (the program does not wait for it)." },
+    ApiFunction { name: "print", signature: "print(...)", returns: "nothing", doc: "Writes to the console, stamped with the robot time. Costs no robot time." },
+];
+
+/// Why a robot API call could not be carried out.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ApiError {
+    /// The kit does not have the sensor asked for.
+    #[error("{}", missing_sensor_message(kit, sensor, *index, *count, function))]
+    MissingSensor {
+        /// Kit name.
+        kit: String,
+        /// Sensor label.
+        sensor: &'static str,
+        /// The number asked for.
+        index: i64,
+        /// How many the kit has.
+        count: usize,
+        /// The API function.
+        function: &'static str,
+    },
+    /// Sideways driving on a differential robot.
+    #[error("{function}(): the '{kit}' robot has two wheels on one axle, so it can only drive straight (direction 0 or 180) and turn. Use motors(left, right) to steer, or an omni-wheel kit.")]
+    NeedsOmni {
+        /// Kit name.
+        kit: String,
+        /// The API function.
+        function: &'static str,
+    },
+    /// A kick without a kicker.
+    #[error("kick(): the '{kit}' robot has no kicker. Soccer kits such as 'omni-soccer' have one.")]
+    NoKicker {
+        /// Kit name.
+        kit: String,
+    },
+    /// A number outside what a function accepts.
+    #[error("{function}(): {message}")]
+    BadValue {
+        /// The API function.
+        function: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn missing_sensor_message(kit: &str, sensor: &str, index: i64, count: usize, function: &str) -> String {
+    match count {
+        0 => format!("{function}(): the '{kit}' robot has no {sensor}. Pick a kit that has one, or remove this call."),
+        1 => format!("{function}({index}): the '{kit}' robot has only one {sensor}, number 0. Use {function}(0) or {function}()."),
+        n => format!(
+            "{function}({index}): the '{kit}' robot has {n} {sensor}s, numbered 0 to {}.",
+            n - 1
+        ),
+    }
+}
+
+/// A ball as sensors see it.
+#[derive(Clone, Copy, Debug)]
+pub struct BallInfo {
+    /// Its rapier body.
+    pub body: RigidBodyHandle,
+    /// Diameter in cm.
+    pub diameter_cm: f32,
+}
+
+/// What a brain may touch while it runs: one robot, read-only views of the
+/// world for its sensors, and the run's logs.
+pub struct RobotApi<'a> {
+    /// The robot being programmed.
+    pub robot: &'a mut Robot,
+    pub(crate) physics: &'a Physics,
+    pub(crate) floor: &'a FloorMap,
+    pub(crate) balls: &'a [BallInfo],
+    pub(crate) noise: &'a SensorNoise,
+    pub(crate) events: &'a mut Vec<Event>,
+    pub(crate) console: &'a mut Vec<ConsoleLine>,
+}
+
+impl RobotApi<'_> {
+    /// The robot's clock, in µs.
+    pub fn clock_us(&self) -> u64 {
+        self.robot.clock_us
+    }
+
+    fn charge(&mut self) {
+        self.robot.clock_us += CALL_COST_US;
+    }
+
+    fn t_secs(&self) -> f64 {
+        self.robot.clock_us as f64 / 1e6
+    }
+
+    fn pose(&self) -> crate::physics::BodyPose {
+        self.physics.pose(self.robot.body)
+    }
+
+    fn mount(
+        &self,
+        function: &'static str,
+        i: i64,
+        label: &'static str,
+        matches: impl Fn(&SensorKind) -> bool + Copy,
+    ) -> Result<usize, ApiError> {
+        usize::try_from(i)
+            .ok()
+            .and_then(|i| self.robot.sensor_index(i, matches))
+            .ok_or_else(|| ApiError::MissingSensor {
+                kit: self.robot.kit.name.clone(),
+                sensor: label,
+                index: i,
+                count: self.robot.sensor_count(matches),
+                function,
+            })
+    }
+
+    /// `motors(left, right)`: motor power in percent.
+    pub fn motors(&mut self, left_pct: f64, right_pct: f64) -> Result<(), ApiError> {
+        self.charge();
+        for (name, v) in [("left", left_pct), ("right", right_pct)] {
+            if !v.is_finite() {
+                return Err(ApiError::BadValue {
+                    function: "motors",
+                    message: format!("{name} power must be a number from -100 to 100, not {v}"),
+                });
+            }
+        }
+        self.robot.drive.set_tank(left_pct as f32, right_pct as f32);
+        Ok(())
+    }
+
+    /// `drive(direction_deg, speed, turn)`.
+    pub fn drive(&mut self, direction_deg: f64, speed_pct: f64, turn_pct: f64) -> Result<(), ApiError> {
+        self.charge();
+        if !(direction_deg.is_finite() && speed_pct.is_finite() && turn_pct.is_finite()) {
+            return Err(ApiError::BadValue {
+                function: "drive",
+                message: "direction, speed and turn must be numbers".to_owned(),
+            });
+        }
+        if self.robot.drive.is_omni() {
+            self.robot
+                .drive
+                .set_omni(direction_deg as f32, speed_pct as f32, turn_pct as f32);
+            return Ok(());
+        }
+        let direction = wrap_180(direction_deg as f32);
+        let forward = if direction.abs() < 0.5 {
+            speed_pct
+        } else if direction.abs() > 179.5 {
+            -speed_pct
+        } else {
+            return Err(ApiError::NeedsOmni {
+                kit: self.robot.kit.name.clone(),
+                function: "drive",
+            });
+        };
+        self.robot
+            .drive
+            .set_tank((forward - turn_pct) as f32, (forward + turn_pct) as f32);
+        Ok(())
+    }
+
+    /// `stop()`.
+    pub fn stop(&mut self) {
+        self.charge();
+        self.robot.drive.stop();
+    }
+
+    /// `wait(ms)`: advances the robot clock by `ms` (rounded to whole µs).
+    pub fn wait(&mut self, ms: f64) -> Result<(), ApiError> {
+        if !ms.is_finite() || ms < 0.0 {
+            self.charge();
+            return Err(ApiError::BadValue {
+                function: "wait",
+                message: format!("the time must be 0 or more milliseconds, not {ms}"),
+            });
+        }
+        let us = (ms.min(MAX_WAIT_MS) * 1000.0).round() as u64;
+        // A zero wait still costs one call, so `while True: wait(0)` moves time on.
+        self.robot.clock_us += us.max(CALL_COST_US);
+        Ok(())
+    }
+
+    /// `time()`: robot time in ms.
+    pub fn time_ms(&mut self) -> i64 {
+        let now = self.robot.clock_us / 1000;
+        self.charge();
+        i64::try_from(now).unwrap_or(i64::MAX)
+    }
+
+    /// `light(i)`: reflected light 0–100 of floor sensor `i`.
+    pub fn light(&mut self, i: i64) -> Result<i64, ApiError> {
+        self.charge();
+        let index = self.mount("light", i, "floor light/colour sensor", |k| matches!(k, SensorKind::Floor { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let SensorKind::Floor { spot_radius_cm } = mount.kind else {
+            return Ok(0);
+        };
+        let centre = self.pose().to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        // Average the spot: the centre and six points on its rim, so a sensor
+        // half over a line edge reads a value between black and white.
+        let mut sum = self.floor.paint_at(centre).reflectance();
+        for k in 0..6 {
+            let offset = Vec2::from_angle(k as f32 * std::f32::consts::FRAC_PI_3) * spot_radius_cm;
+            sum += self.floor.paint_at(centre + offset).reflectance();
+        }
+        let reading = self.robot.noise.perturb(sum / 7.0, self.noise.light);
+        Ok(libm::roundf(reading.clamp(0.0, 100.0)) as i64)
+    }
+
+    /// `color(i)`: colour name under floor sensor `i`.
+    pub fn color(&mut self, i: i64) -> Result<&'static str, ApiError> {
+        self.charge();
+        let index = self.mount("color", i, "floor light/colour sensor", |k| matches!(k, SensorKind::Floor { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let centre = self.pose().to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        Ok(self.floor.paint_at(centre).color.as_str())
+    }
+
+    /// `distance(i)`: cm to the nearest obstacle in front of distance sensor `i`.
+    pub fn distance(&mut self, i: i64) -> Result<f64, ApiError> {
+        self.charge();
+        let index = self.mount("distance", i, "distance sensor", |k| matches!(k, SensorKind::Distance { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let SensorKind::Distance { range_cm } = mount.kind else {
+            return Ok(0.0);
+        };
+        let pose = self.pose();
+        let origin = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        let angle = pose.angle_rad + mount.angle_deg.to_radians();
+        let hit_cm = self
+            .physics
+            .cast_ray(origin, angle, range_cm, self.robot.body)
+            .map_or(range_cm, |(_, d)| d);
+        let reading = self.robot.noise.perturb(hit_cm, self.noise.distance_cm);
+        Ok(f64::from(round1(reading.clamp(0.0, range_cm))))
+    }
+
+    /// `heading()`: compass degrees, 0 = north, positive = left.
+    pub fn heading(&mut self) -> Result<f64, ApiError> {
+        self.charge();
+        self.mount("heading", 0, "compass", |k| matches!(k, SensorKind::Compass))?;
+        let heading = wrap_180(self.pose().angle_rad.to_degrees() - 90.0);
+        let reading = self.robot.noise.perturb(heading, self.noise.heading_deg);
+        Ok(f64::from(round1(wrap_180(reading))))
+    }
+
+    /// `gyro()`: turn rate in degrees per second, positive = left.
+    pub fn gyro(&mut self) -> Result<f64, ApiError> {
+        self.charge();
+        self.mount("gyro", 0, "gyro", |k| matches!(k, SensorKind::Gyro))?;
+        let (_, omega) = self.physics.velocity(self.robot.body);
+        let reading = self.robot.noise.perturb(omega.to_degrees(), self.noise.gyro_deg_per_s);
+        Ok(f64::from(round1(reading)))
+    }
+
+    /// `touch(i)`: whether touch sensor `i` is pressed.
+    pub fn touch(&mut self, i: i64) -> Result<bool, ApiError> {
+        self.charge();
+        let index = self.mount("touch", i, "touch sensor", |k| matches!(k, SensorKind::Touch { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let SensorKind::Touch { reach_cm } = mount.kind else {
+            return Ok(false);
+        };
+        let pose = self.pose();
+        let angle = pose.angle_rad + mount.angle_deg.to_radians();
+        // Three feelers across a 3 cm wide bumper plate.
+        let pressed = [-1.5f32, 0.0, 1.5].iter().any(|side| {
+            let local = Vec2::new(mount.x_cm, mount.y_cm) + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
+            self.physics
+                .cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body)
+                .is_some()
+        });
+        Ok(pressed)
+    }
+
+    /// `encoder(i)`: degrees wheel `i` has turned.
+    pub fn encoder(&mut self, i: i64) -> Result<i64, ApiError> {
+        self.charge();
+        let degrees = usize::try_from(i).ok().and_then(|i| self.robot.drive.encoder_deg(i));
+        degrees.map(|d| libm::round(d) as i64).ok_or_else(|| ApiError::MissingSensor {
+            kit: self.robot.kit.name.clone(),
+            sensor: "wheel encoder",
+            index: i,
+            count: self.robot.drive.wheel_count(),
+            function: "encoder",
+        })
+    }
+
+    /// `ball()`: `(direction_deg, strength)` of the nearest visible ball.
+    pub fn ball(&mut self) -> Result<Option<(f64, i64)>, ApiError> {
+        self.charge();
+        let index = self.mount("ball", 0, "IR ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let SensorKind::IrSeeker { range_cm } = mount.kind else {
+            return Ok(None);
+        };
+        let pose = self.pose();
+        let eye = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        let mut best: Option<(f32, f32)> = None;
+        for ball in self.balls {
+            let centre = self.physics.pose(ball.body).position_cm;
+            let to_ball = centre - eye;
+            let distance = to_ball.length();
+            if distance > range_cm {
+                continue;
+            }
+            // The IR light is blocked by other robots and walls in the way.
+            let visible = self
+                .physics
+                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body)
+                .is_none_or(|(hit, _)| hit == Some(ball.body));
+            if visible && best.is_none_or(|(d, _)| distance < d) {
+                let direction = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());
+                best = Some((distance, direction));
+            }
+        }
+        Ok(best.map(|(distance, direction)| {
+            let direction = wrap_180(self.robot.noise.perturb(direction, self.noise.ball_direction_deg));
+            // Strength falls off with distance: 100 touching, about 50 at 60 cm, 0 at the range.
+            let strength = 100.0 * (1.0 - distance / range_cm) / (1.0 + distance / 60.0) * 2.0;
+            (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
+        }))
+    }
+
+    /// `kick()`: fires the kicker at the next physics step.
+    pub fn kick(&mut self) -> Result<(), ApiError> {
+        self.charge();
+        let Some(kicker) = &self.robot.kit.kicker else {
+            return Err(ApiError::NoKicker {
+                kit: self.robot.kit.name.clone(),
+            });
+        };
+        let ready = self
+            .robot
+            .last_kick_us
+            .is_none_or(|t| self.robot.clock_us >= t + u64::from(kicker.reload_ms) * 1000);
+        if ready {
+            self.robot.kick_requested = true;
+            self.robot.last_kick_us = Some(self.robot.clock_us);
+        }
+        Ok(())
+    }
+
+    /// `led(color)`: sets the LED; `"off"` switches it off.
+    pub fn led(&mut self, color: &str) -> Result<(), ApiError> {
+        self.charge();
+        let color = color.trim().to_lowercase();
+        if color.is_empty() || color.len() > 20 {
+            return Err(ApiError::BadValue {
+                function: "led",
+                message: "give a colour name such as \"red\", or \"off\"".to_owned(),
+            });
+        }
+        let new = (color != "off").then_some(color.clone());
+        if new != self.robot.led {
+            self.robot.led = new;
+            let event = Event {
+                t_secs: self.t_secs(),
+                kind: EventKind::Led {
+                    slot: self.robot.slot.clone(),
+                    color,
+                },
+            };
+            self.events.push(event);
+        }
+        Ok(())
+    }
+
+    /// `sound(freq_hz, ms)`: plays a tone (an event; the program does not wait).
+    pub fn sound(&mut self, freq_hz: f64, ms: f64) -> Result<(), ApiError> {
+        self.charge();
+        if !(20.0..=20_000.0).contains(&freq_hz) || !(0.0..=60_000.0).contains(&ms) {
+            return Err(ApiError::BadValue {
+                function: "sound",
+                message: "the pitch must be 20 to 20000 Hz and the length 0 to 60000 ms".to_owned(),
+            });
+        }
+        let event = Event {
+            t_secs: self.t_secs(),
+            kind: EventKind::Sound {
+                slot: self.robot.slot.clone(),
+                freq_hz: freq_hz as f32,
+                duration_ms: ms as f32,
+            },
+        };
+        self.events.push(event);
+        Ok(())
+    }
+
+    /// `print(...)`: one console line, stamped with the robot time.
+    pub fn print(&mut self, text: String) {
+        let line = ConsoleLine {
+            slot: self.robot.slot.clone(),
+            t_secs: self.t_secs(),
+            text,
+        };
+        self.console.push(line);
+    }
+}

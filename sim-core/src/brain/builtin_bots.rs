@@ -1,0 +1,95 @@
+//! Built-in Rust bots: reference solutions and opponents, written against the
+//! same robot API (and so the same robot-time costs) as student programs.
+
+use super::{Brain, BrainStatus, ProgramFailure};
+use crate::api::{ApiError, RobotApi};
+use crate::events::ErrorCode;
+
+/// `(name, description)` of every built-in bot, sorted by name.
+pub const BUILTIN_BOTS: &[(&str, &str)] = &[
+    ("idle", "does nothing"),
+    ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
+    ("wanderer", "drives around, turning away from walls it sees or bumps into"),
+];
+
+/// The built-in bot called `name`.
+pub fn builtin_bot(name: &str) -> Option<Box<dyn Brain>> {
+    match name {
+        "idle" => Some(Box::new(super::IdleBrain)),
+        "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
+        "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
+        _ => None,
+    }
+}
+
+/// One pass of a bot's main loop.
+trait Controller: Send {
+    fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError>;
+}
+
+/// Runs a [`Controller`]'s loop until the requested robot time.
+struct LoopBrain<C>(C);
+
+impl<C: Controller> Brain for LoopBrain<C> {
+    fn run_until(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Result<BrainStatus, ProgramFailure> {
+        while api.clock_us() < until_us {
+            let before = api.clock_us();
+            self.0.think(api).map_err(|err| ProgramFailure {
+                line: None,
+                code: ErrorCode::MissingHardware,
+                message: err.to_string(),
+                detail: String::new(),
+            })?;
+            if api.clock_us() == before {
+                // A controller that made no call would spin forever at one instant.
+                api.wait(1.0).map_err(|err| ProgramFailure {
+                    line: None,
+                    code: ErrorCode::Runtime,
+                    message: err.to_string(),
+                    detail: String::new(),
+                })?;
+            }
+        }
+        Ok(BrainStatus::Running)
+    }
+}
+
+/// Proportional edge follower on floor sensor 0: keeps the sensor at the
+/// grey value halfway between black and white, on the line's left edge.
+struct LineFollower;
+
+impl Controller for LineFollower {
+    fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
+        let error = api.light(0)? as f64 - 48.0;
+        api.motors(30.0 + 0.6 * error, 30.0 - 0.6 * error)?;
+        api.wait(8.0)
+    }
+}
+
+/// Drives forward; backs off and turns when it sees or feels an obstacle.
+struct Wanderer {
+    turn_until_ms: i64,
+    turns: u32,
+}
+
+impl Controller for Wanderer {
+    fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
+        let now = api.time_ms();
+        if now < self.turn_until_ms {
+            api.wait(10.0)?;
+            return Ok(());
+        }
+        let blocked = api.distance(0)? < 25.0 || api.touch(0)?;
+        if blocked {
+            self.turns += 1;
+            // Alternate the turn direction and vary its length so it does not get stuck in a corner.
+            let left = self.turns % 2 == 0;
+            let (l, r) = if left { (-40.0, 40.0) } else { (40.0, -40.0) };
+            api.motors(l, r)?;
+            self.turn_until_ms = now + 400 + i64::from(self.turns % 5) * 120;
+        } else {
+            api.motors(50.0, 50.0)?;
+        }
+        api.wait(10.0)
+    }
+}

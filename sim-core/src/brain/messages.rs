@@ -1,0 +1,177 @@
+//! Friendly, student-readable explanations of program errors, with the line and a hint.
+
+use monty_types::{ExcType, MontyException};
+
+use super::ProgramFailure;
+use super::python::PythonLimits;
+use crate::api::FUNCTIONS;
+use crate::events::ErrorCode;
+
+/// A limit the host enforces itself (as opposed to an ordinary Python error).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Fault {
+    /// Too many instructions without a robot API call.
+    NoRobotCall,
+    /// Too much `print` output.
+    TooMuchOutput,
+}
+
+impl Fault {
+    /// The exception raised inside the program when the limit is hit.
+    pub(crate) fn exception(self) -> MontyException {
+        match self {
+            Self::NoRobotCall => MontyException::new(
+                ExcType::TimeoutError,
+                Some("the program ran too long without calling a robot function".to_owned()),
+            ),
+            Self::TooMuchOutput => MontyException::new(
+                ExcType::MemoryError,
+                Some("the program printed too much".to_owned()),
+            ),
+        }
+    }
+}
+
+/// The line of the innermost frame of the traceback.
+fn line_of(exc: &MontyException) -> Option<u32> {
+    exc.traceback().last().map(|frame| frame.start.line)
+}
+
+fn at_line(line: Option<u32>) -> String {
+    line.map_or_else(String::new, |l| format!("Line {l}: "))
+}
+
+/// Turns an interpreter exception (and any host fault) into a friendly failure.
+pub(crate) fn failure_from_exception(
+    exc: &MontyException,
+    fault: Option<Fault>,
+    limits: &PythonLimits,
+) -> ProgramFailure {
+    let line = line_of(exc).or_else(|| syntax_line(exc));
+    let detail = exc.to_string();
+    let raw = exc.message().unwrap_or_default().to_owned();
+    let (code, text) = match (fault, exc.exc_type()) {
+        (Some(Fault::NoRobotCall), _) | (None, ExcType::TimeoutError) => (
+            ErrorCode::NoRobotCall,
+            format!(
+                "your program ran for a long time (over {} million steps) without calling a robot function, so the robot froze. \
+                 Hint: add wait() inside your loop, for example wait(10), or check that the loop can end.",
+                u64::from(limits.checkpoints_per_call) * 255 / 1_000_000
+            ),
+        ),
+        (Some(Fault::TooMuchOutput), _) => (
+            ErrorCode::TooMuchOutput,
+            format!(
+                "your program printed more than {} KB, which is too much to show. \
+                 Hint: print less often, for example only when a value changes, or add wait() to your loop.",
+                limits.max_output_bytes / 1024
+            ),
+        ),
+        (None, ExcType::SyntaxError) => (
+            ErrorCode::Syntax,
+            format!(
+                "Python cannot understand this line ({raw}). \
+                 Hint: check for a missing ':' at the end of if/while/for/def lines, a missing bracket or quote, or wrong indentation."
+            ),
+        ),
+        (None, ExcType::NameError | ExcType::UnboundLocalError) => {
+            let name = quoted_name(&raw);
+            let suggestion = name
+                .as_deref()
+                .and_then(closest_api_name)
+                .map_or_else(String::new, |s| format!(" Did you mean {s}()?"));
+            (
+                ErrorCode::UnknownName,
+                format!(
+                    "'{}' is not a robot function or a variable your program has set yet.{suggestion} \
+                     Hint: check the spelling (Python cares about capital letters), and set variables before you use them.",
+                    name.unwrap_or(raw)
+                ),
+            )
+        }
+        (None, ExcType::TypeError) => (ErrorCode::WrongType, format!("{raw}.")),
+        (None, ExcType::ValueError) => (ErrorCode::BadValue, format!("{raw}.")),
+        (None, ExcType::RecursionError) => (
+            ErrorCode::Recursion,
+            format!(
+                "a function called itself too many times (more than {} deep). \
+                 Hint: make sure it has a case where it stops calling itself.",
+                limits.max_recursion_depth
+            ),
+        ),
+        (None, ExcType::MemoryError) => (
+            ErrorCode::Memory,
+            format!(
+                "your program used too much memory (more than {} MB). Hint: is a list or text growing forever?",
+                limits.max_memory_bytes / (1024 * 1024)
+            ),
+        ),
+        (None, ExcType::ZeroDivisionError) => (
+            ErrorCode::Runtime,
+            "you divided by zero. Hint: check the value before dividing, for example with if x != 0:".to_owned(),
+        ),
+        (None, ExcType::NotImplementedError) => (ErrorCode::Unsupported, format!("{raw}.")),
+        (None, ExcType::RuntimeError) if FUNCTIONS.iter().any(|f| raw.starts_with(&format!("{}(", f.name))) => {
+            (ErrorCode::MissingHardware, raw.clone())
+        }
+        (None, other) => (ErrorCode::Runtime, format!("{other}: {raw}")),
+    };
+    ProgramFailure {
+        line,
+        code,
+        message: format!("{}{text}", at_line(line)),
+        detail,
+    }
+}
+
+/// Syntax errors may carry their position only in the message text.
+fn syntax_line(exc: &MontyException) -> Option<u32> {
+    let text = exc.to_string();
+    let after = text.split("line ").nth(1)?;
+    after.chars().take_while(char::is_ascii_digit).collect::<String>().parse().ok()
+}
+
+/// The first `'quoted'` word of a message.
+fn quoted_name(message: &str) -> Option<String> {
+    let start = message.find('\'')? + 1;
+    let len = message[start..].find('\'')?;
+    Some(message[start..start + len].to_owned())
+}
+
+/// The robot function closest in spelling to `name`, if it is close.
+fn closest_api_name(name: &str) -> Option<&'static str> {
+    let lower = name.to_lowercase();
+    FUNCTIONS
+        .iter()
+        .map(|f| (edit_distance(&lower, f.name), f.name))
+        .filter(|(d, candidate)| *d <= 2.max(candidate.len() / 3) && *d > 0 || (*d == 0 && name != *candidate))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, n)| n)
+}
+
+/// Levenshtein distance.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut current = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != *cb);
+            current.push((previous[j] + cost).min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggests_close_robot_functions() {
+        assert_eq!(closest_api_name("moters"), Some("motors"));
+        assert_eq!(closest_api_name("Light"), Some("light"));
+        assert_eq!(closest_api_name("banana_split"), None);
+    }
+}

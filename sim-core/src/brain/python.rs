@@ -1,0 +1,597 @@
+//! Python robot programs on the embedded `monty` interpreter.
+//!
+//! The program runs sequentially, as on a real robot. The interpreter suspends
+//! at every robot API call; the simulator answers it and decides when to go
+//! on, so robot time only moves through API calls (see [`crate::api`]).
+//!
+//! # Limits (deterministic where the interpreter allows)
+//! - **Steps without a robot call**: the VM polls the print callback every 255
+//!   bytecode instructions; [`PythonLimits::checkpoints_per_call`] of those
+//!   polls without an API call stop the program. The stop is uncatchable: once
+//!   over budget every poll raises again, and the next API call aborts the run.
+//!   A wall-clock limit stays as a last backstop; robot time has not moved
+//!   when it fires, so the outcome is the same on every machine.
+//! - **Recursion depth**, **printed bytes** and (when the host installs
+//!   `monty-alloc`) **memory**.
+
+use std::borrow::Cow;
+use std::time::Duration;
+
+use monty::{FunctionCall, MontyRun, OsCall, RunProgress};
+use monty_types::{
+    CallArgs, CompileOptions, DateTimeSource, ExcType, ExtFunctionResult, MontyException, MontyObject,
+    NameLookupResult, ObjectRef, OsFunctionCall, OsPolicy, PrintWriter, PrintWriterCallback, RandomSeed, RandomStart,
+    ResourceLimits, ResourceTracker, SleepMode,
+};
+
+use super::messages::{Fault, failure_from_exception};
+use super::{Brain, BrainStatus, ProgramFailure};
+use crate::api::{ApiError, FUNCTIONS, RobotApi};
+use crate::events::ErrorCode;
+
+/// Resource limits of one Python program.
+#[derive(Clone, Debug)]
+pub struct PythonLimits {
+    /// VM checkpoints (255 instructions each) allowed between two robot API calls.
+    pub checkpoints_per_call: u32,
+    /// Deepest function-call nesting.
+    pub max_recursion_depth: usize,
+    /// Bytes a program may print in one run.
+    pub max_output_bytes: usize,
+    /// Heap ceiling in bytes; enforced only when the process uses `monty-alloc`.
+    pub max_memory_bytes: usize,
+    /// Wall-clock backstop for one stretch between API calls.
+    pub wall_backstop: Duration,
+}
+
+impl Default for PythonLimits {
+    fn default() -> Self {
+        Self {
+            // About 2.5 million bytecode instructions: tens of ms natively.
+            checkpoints_per_call: 10_000,
+            max_recursion_depth: 200,
+            max_output_bytes: 64 * 1024,
+            max_memory_bytes: 128 * 1024 * 1024,
+            wall_backstop: Duration::from_secs(20),
+        }
+    }
+}
+
+/// `random` in student programs starts from this mix of the scenario seed and slot,
+/// so a program that uses `random` behaves the same on every run of the same scenario.
+fn python_seed(seed: u64, robot_index: u32) -> i64 {
+    (seed.wrapping_mul(1_000_003).wrapping_add(u64::from(robot_index)) & 0x7fff_ffff_ffff_ffff) as i64
+}
+
+/// A fixed instant for `datetime.now()` / `time.time()` (2026-01-01 00:00 UTC):
+/// programs must use robot time, `time()`, and runs must not depend on the date.
+const FIXED_UNIX_SECONDS: i64 = 1_767_225_600;
+
+/// What the interpreter hands back between turns: print output and budget state.
+struct Host {
+    limits: PythonLimits,
+    /// Complete printed lines not yet given to the world.
+    lines: Vec<String>,
+    partial: String,
+    printed_bytes: usize,
+    checkpoints: u32,
+    fault: Option<Fault>,
+}
+
+impl Host {
+    fn exceeded(&mut self, fault: Fault) -> MontyException {
+        let exc = fault.exception();
+        self.fault.get_or_insert(fault);
+        exc
+    }
+
+    fn write(&mut self, text: &str) -> Result<(), MontyException> {
+        if let Some(fault) = self.fault {
+            return Err(fault.exception());
+        }
+        self.printed_bytes += text.len();
+        if self.printed_bytes > self.limits.max_output_bytes {
+            return Err(self.exceeded(Fault::TooMuchOutput));
+        }
+        self.partial.push_str(text);
+        Ok(())
+    }
+}
+
+impl PrintWriterCallback for Host {
+    fn stdout_write(&mut self, output: Cow<'_, str>) -> Result<(), MontyException> {
+        self.write(&output)
+    }
+
+    fn stdout_push(&mut self, end: char) -> Result<(), MontyException> {
+        if end == '\n' {
+            self.write("")?;
+            self.printed_bytes += 1;
+            self.lines.push(std::mem::take(&mut self.partial));
+            Ok(())
+        } else {
+            self.write(end.encode_utf8(&mut [0; 4]))
+        }
+    }
+
+    fn poll_flush(&mut self) -> Result<(), MontyException> {
+        self.checkpoints = self.checkpoints.saturating_add(1);
+        if self.checkpoints > self.limits.checkpoints_per_call {
+            return Err(self.exceeded(Fault::NoRobotCall));
+        }
+        match self.fault {
+            Some(fault) => Err(fault.exception()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A suspended call whose answer is ready.
+enum Pending {
+    Call(FunctionCall),
+    Os(OsCall),
+}
+
+impl Pending {
+    fn resume(self, answer: ExtFunctionResult, host: &mut Host) -> Result<RunProgress, MontyException> {
+        match self {
+            Self::Call(call) => call.resume(answer, PrintWriter::Callback(host)),
+            Self::Os(call) => call.resume(answer, PrintWriter::Callback(host)),
+        }
+    }
+}
+
+enum State {
+    /// Compiled, not yet started.
+    Ready(Box<MontyRun>),
+    /// Suspended (at an API call, name lookup, …).
+    Suspended(Box<RunProgress>),
+    /// An API call has been carried out, but its robot time (a `wait`, say)
+    /// reaches past the current tick: resume once the world catches up.
+    Answered(Box<Pending>, ExtFunctionResult),
+    /// Failed to compile; reported on the first run.
+    CompileError(Box<MontyException>),
+    /// Finished or failed.
+    Done,
+}
+
+/// A Python program driving one robot.
+pub struct PythonBrain {
+    state: State,
+    host: Host,
+    seed: i64,
+}
+
+impl PythonBrain {
+    /// Compiles `source`; errors (syntax, …) are reported when the robot first runs.
+    pub fn new(file_name: &str, source: &str, scenario_seed: u64, robot_index: u32, limits: PythonLimits) -> Self {
+        let input_names: Vec<String> = api_names().map(str::to_owned).collect();
+        let state = match MontyRun::new(source.to_owned(), file_name, input_names, CompileOptions::default()) {
+            Ok(run) => State::Ready(Box::new(run)),
+            Err(exc) => State::CompileError(Box::new(exc)),
+        };
+        Self {
+            state,
+            host: Host {
+                limits,
+                lines: Vec::new(),
+                partial: String::new(),
+                printed_bytes: 0,
+                checkpoints: 0,
+                fault: None,
+            },
+            seed: python_seed(scenario_seed, robot_index),
+        }
+    }
+
+    fn tracker(&self) -> ResourceTracker {
+        let limits = ResourceLimits {
+            max_recursion_depth: self.host.limits.max_recursion_depth,
+            max_suspensions: usize::MAX,
+            max_turn_duration: Some(self.host.limits.wall_backstop),
+            max_memory: Some(self.host.limits.max_memory_bytes),
+            ..ResourceLimits::default()
+        };
+        ResourceTracker::new(limits)
+    }
+
+    fn policy(&self) -> OsPolicy {
+        OsPolicy {
+            datetime: DateTimeSource::Fixed {
+                unix_seconds: FIXED_UNIX_SECONDS,
+                microsecond: 0,
+            },
+            sleep: SleepMode::CallHost,
+            random_start: RandomStart::Seed(RandomSeed::Int(self.seed.into())),
+            ..OsPolicy::default()
+        }
+    }
+
+    /// Hands printed lines to the world's console at the robot's current time.
+    fn flush_console(&mut self, api: &mut RobotApi<'_>) {
+        for line in self.host.lines.drain(..) {
+            api.print(line);
+        }
+    }
+
+    fn fail(&mut self, api: &mut RobotApi<'_>, exc: &MontyException) -> ProgramFailure {
+        if !self.host.partial.is_empty() {
+            self.host.lines.push(std::mem::take(&mut self.host.partial));
+        }
+        self.flush_console(api);
+        self.state = State::Done;
+        failure_from_exception(exc, self.host.fault, &self.host.limits)
+    }
+}
+
+impl Brain for PythonBrain {
+    fn run_until(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Result<BrainStatus, ProgramFailure> {
+        loop {
+            let progress = match std::mem::replace(&mut self.state, State::Done) {
+                State::Done => return Ok(BrainStatus::Finished),
+                State::CompileError(exc) => return Err(self.fail(api, &exc)),
+                State::Ready(run) => {
+                    let run = run.with_os_policy(self.policy());
+                    let inputs = api_names().map(|name| MontyObject::function(name, None)).collect();
+                    let tracker = self.tracker();
+                    run.start(inputs, tracker, PrintWriter::Callback(&mut self.host))
+                }
+                State::Answered(call, answer) => {
+                    if api.clock_us() >= until_us {
+                        self.state = State::Answered(call, answer);
+                        return Ok(BrainStatus::Running);
+                    }
+                    call.resume(answer, &mut self.host)
+                }
+                State::Suspended(progress) => match *progress {
+                    RunProgress::FunctionCall(call) => {
+                        if api.clock_us() >= until_us {
+                            self.state = State::Suspended(Box::new(RunProgress::FunctionCall(call)));
+                            return Ok(BrainStatus::Running);
+                        }
+                        if let Some(fault) = self.host.fault {
+                            // Over budget and the student caught the error: stop for good.
+                            let result = call.abort(fault.exception(), PrintWriter::Callback(&mut self.host));
+                            let exc = result.err().unwrap_or_else(|| fault.exception());
+                            return Err(self.fail(api, &exc));
+                        }
+                        self.host.checkpoints = 0;
+                        let answer = match answer_call(api, &call) {
+                            Answer::Value(value) => ExtFunctionResult::Return(value),
+                            Answer::Raise(exc) => ExtFunctionResult::Error(exc),
+                            Answer::Abort(exc, code) => {
+                                let exc = call
+                                    .abort(exc, PrintWriter::Callback(&mut self.host))
+                                    .err()
+                                    .unwrap_or_else(|| MontyException::new(ExcType::RuntimeError, None));
+                                let mut failure = self.fail(api, &exc);
+                                failure.code = code;
+                                return Err(failure);
+                            }
+                        };
+                        if api.clock_us() >= until_us {
+                            self.state = State::Answered(Box::new(Pending::Call(call)), answer);
+                            return Ok(BrainStatus::Running);
+                        }
+                        call.resume(answer, PrintWriter::Callback(&mut self.host))
+                    }
+                    RunProgress::NameLookup(lookup) => {
+                        lookup.resume(NameLookupResult::Undefined, PrintWriter::Callback(&mut self.host))
+                    }
+                    RunProgress::OsCall(call) => {
+                        let answer = match &call.function_call {
+                            // `time.sleep(s)` is treated as `wait(s * 1000)`.
+                            OsFunctionCall::Sleep(duration) => {
+                                match api.wait(duration.as_secs_f64() * 1000.0) {
+                                    Ok(()) => ExtFunctionResult::Return(MontyObject::none()),
+                                    Err(err) => ExtFunctionResult::Error(MontyException::new(
+                                        ExcType::ValueError,
+                                        Some(err.to_string()),
+                                    )),
+                                }
+                            }
+                            other => ExtFunctionResult::Error(MontyException::new(
+                                ExcType::OSError,
+                                Some(format!(
+                                    "'{}' is not available on the robot: it has no files, network or operating system",
+                                    <&'static str>::from(other)
+                                )),
+                            )),
+                        };
+                        if api.clock_us() >= until_us {
+                            self.state = State::Answered(Box::new(Pending::Os(call)), answer);
+                            return Ok(BrainStatus::Running);
+                        }
+                        call.resume(answer, PrintWriter::Callback(&mut self.host))
+                    }
+                    RunProgress::ResolveFutures(futures) => {
+                        let exc = MontyException::new(
+                            ExcType::NotImplementedError,
+                            Some("async/await is not supported in robot programs".to_owned()),
+                        );
+                        let exc = futures
+                            .abort(exc.clone(), PrintWriter::Callback(&mut self.host))
+                            .err()
+                            .unwrap_or(exc);
+                        let mut failure = self.fail(api, &exc);
+                        failure.code = ErrorCode::Unsupported;
+                        return Err(failure);
+                    }
+                    RunProgress::Complete(_) => {
+                        self.flush_console(api);
+                        return Ok(BrainStatus::Finished);
+                    }
+                },
+            };
+            match progress {
+                Ok(progress) => {
+                    self.flush_console(api);
+                    self.state = State::Suspended(Box::new(progress));
+                }
+                Err(exc) => return Err(self.fail(api, &exc)),
+            }
+        }
+    }
+}
+
+/// The robot API function names, as the program sees them.
+fn api_names() -> impl Iterator<Item = &'static str> {
+    FUNCTIONS.iter().map(|f| f.name).filter(|name| *name != "print")
+}
+
+/// How to answer a suspended API call.
+enum Answer {
+    /// Return this value.
+    Value(MontyObject),
+    /// Raise this (catchable) exception at the call.
+    Raise(MontyException),
+    /// Stop the program at the call (uncatchable).
+    Abort(MontyException, ErrorCode),
+}
+
+/// Positional and keyword arguments of one call, checked against a signature.
+struct Args<'a> {
+    function: &'static str,
+    signature: &'static str,
+    args: &'a CallArgs,
+}
+
+impl<'a> Args<'a> {
+    fn new(function: &'static str, args: &'a CallArgs) -> Self {
+        let signature = FUNCTIONS
+            .iter()
+            .find(|f| f.name == function)
+            .map_or(function, |f| f.signature);
+        Self {
+            function,
+            signature,
+            args,
+        }
+    }
+
+    /// Checks the argument count against `params` (the first `required` are required).
+    fn check_count(&self, params: &[&str], required: usize) -> Result<(), MontyException> {
+        let positional = self.args.args().len();
+        let unknown = self
+            .args
+            .kwargs()
+            .filter_map(|(key, _)| key.as_str().map(str::to_owned))
+            .find(|key| !params.contains(&key.as_str()));
+        if let Some(key) = unknown {
+            return Err(type_error(format!(
+                "{}() has no setting called '{key}'. Write it like this: {}",
+                self.function, self.signature
+            )));
+        }
+        let given = positional + self.args.kwargs().len();
+        if positional > params.len() || given < required {
+            let needs = match (required, params.len()) {
+                (0, 0) => "no values".to_owned(),
+                (r, p) if r == p => format!("{r} value{}", if r == 1 { "" } else { "s" }),
+                (r, p) => format!("{r} to {p} values"),
+            };
+            return Err(type_error(format!(
+                "{}() needs {needs} in the brackets but got {given}. Write it like this: {}",
+                self.function, self.signature
+            )));
+        }
+        Ok(())
+    }
+
+    fn get(&self, index: usize, name: &str) -> Option<ObjectRef<'a>> {
+        self.args.arg(index).or_else(|| self.args.kwarg(name))
+    }
+
+    fn number(&self, index: usize, name: &str, default: Option<f64>) -> Result<f64, MontyException> {
+        match self.get(index, name) {
+            None => default.ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature))),
+            Some(value) if value.type_name() == "bool" => Err(type_error(format!(
+                "{}(): '{name}' must be a number, but you gave {} (True/False). Write it like this: {}",
+                self.function,
+                describe(&value),
+                self.signature
+            ))),
+            Some(value) => value.as_float().ok_or_else(|| {
+                type_error(format!(
+                    "{}(): '{name}' must be a number, but you gave {}. Write it like this: {}",
+                    self.function,
+                    describe(&value),
+                    self.signature
+                ))
+            }),
+        }
+    }
+
+    fn index(&self, name: &str, default: Option<i64>) -> Result<i64, MontyException> {
+        let Some(value) = self.get(0, name) else {
+            return default.ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature)));
+        };
+        match value.as_int() {
+            Some(i) if value.type_name() != "bool" => Ok(i),
+            _ => Err(type_error(format!(
+                "{}(): the sensor number must be a whole number such as 0 or 1, but you gave {}",
+                self.function,
+                describe(&value)
+            ))),
+        }
+    }
+
+    fn text(&self, index: usize, name: &str) -> Result<String, MontyException> {
+        match self.get(index, name) {
+            Some(value) => value.as_str().map(str::to_owned).ok_or_else(|| {
+                type_error(format!(
+                    "{}(): '{name}' must be text in quotes such as \"red\", but you gave {}",
+                    self.function,
+                    describe(&value)
+                ))
+            }),
+            None => Err(type_error(format!("{}() is missing '{name}': {}", self.function, self.signature))),
+        }
+    }
+}
+
+fn describe(value: &ObjectRef<'_>) -> String {
+    let repr = value.to_owned().to_string();
+    let short: String = repr.chars().take(40).collect();
+    format!("a {} ({short})", value.type_name())
+}
+
+fn type_error(message: String) -> MontyException {
+    MontyException::new(ExcType::TypeError, Some(message))
+}
+
+/// Carries out one robot API call.
+fn answer_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Answer {
+    match run_call(api, call) {
+        Ok(value) => Answer::Value(value),
+        Err(CallError::Python(exc)) => Answer::Raise(exc),
+        Err(CallError::Api(err)) => {
+            let code = match err {
+                ApiError::BadValue { .. } => {
+                    return Answer::Raise(MontyException::new(ExcType::ValueError, Some(err.to_string())));
+                }
+                ApiError::MissingSensor { .. } | ApiError::NeedsOmni { .. } | ApiError::NoKicker { .. } => {
+                    ErrorCode::MissingHardware
+                }
+            };
+            Answer::Abort(MontyException::new(ExcType::RuntimeError, Some(err.to_string())), code)
+        }
+    }
+}
+
+enum CallError {
+    Python(MontyException),
+    Api(ApiError),
+}
+
+impl From<MontyException> for CallError {
+    fn from(exc: MontyException) -> Self {
+        Self::Python(exc)
+    }
+}
+
+impl From<ApiError> for CallError {
+    fn from(err: ApiError) -> Self {
+        Self::Api(err)
+    }
+}
+
+fn none() -> MontyObject {
+    MontyObject::none()
+}
+
+fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, CallError> {
+    let Some(function) = FUNCTIONS.iter().find(|f| f.name == call.function_name) else {
+        return Err(CallError::Python(MontyException::new(
+            ExcType::NameError,
+            Some(format!("name '{}' is not defined", call.function_name)),
+        )));
+    };
+    let a = Args::new(function.name, &call.args);
+    let value = match function.name {
+        "motors" => {
+            a.check_count(&["left", "right"], 2)?;
+            api.motors(a.number(0, "left", None)?, a.number(1, "right", None)?)?;
+            none()
+        }
+        "drive" => {
+            a.check_count(&["direction_deg", "speed", "turn"], 2)?;
+            let (direction, speed) = (a.number(0, "direction_deg", None)?, a.number(1, "speed", None)?);
+            api.drive(direction, speed, a.number(2, "turn", Some(0.0))?)?;
+            none()
+        }
+        "stop" => {
+            a.check_count(&[], 0)?;
+            api.stop();
+            none()
+        }
+        "wait" => {
+            a.check_count(&["ms"], 1)?;
+            api.wait(a.number(0, "ms", None)?)?;
+            none()
+        }
+        "time" => {
+            a.check_count(&[], 0)?;
+            MontyObject::int(api.time_ms())
+        }
+        "light" => {
+            a.check_count(&["i"], 0)?;
+            MontyObject::int(api.light(a.index("i", Some(0))?)?)
+        }
+        "color" => {
+            a.check_count(&["i"], 0)?;
+            MontyObject::string(api.color(a.index("i", Some(0))?)?)
+        }
+        "distance" => {
+            a.check_count(&["i"], 0)?;
+            MontyObject::float(api.distance(a.index("i", Some(0))?)?)
+        }
+        "heading" => {
+            a.check_count(&[], 0)?;
+            MontyObject::float(api.heading()?)
+        }
+        "gyro" => {
+            a.check_count(&[], 0)?;
+            MontyObject::float(api.gyro()?)
+        }
+        "touch" => {
+            a.check_count(&["i"], 0)?;
+            MontyObject::bool(api.touch(a.index("i", Some(0))?)?)
+        }
+        "encoder" => {
+            a.check_count(&["i"], 1)?;
+            MontyObject::int(api.encoder(a.index("i", None)?)?)
+        }
+        "ball" => {
+            a.check_count(&[], 0)?;
+            match api.ball()? {
+                Some((direction, strength)) => {
+                    MontyObject::tuple([MontyObject::float(direction), MontyObject::int(strength)])
+                }
+                None => none(),
+            }
+        }
+        "kick" => {
+            a.check_count(&[], 0)?;
+            api.kick()?;
+            none()
+        }
+        "led" => {
+            a.check_count(&["color"], 1)?;
+            api.led(&a.text(0, "color")?)?;
+            none()
+        }
+        "sound" => {
+            a.check_count(&["freq_hz", "ms"], 2)?;
+            api.sound(a.number(0, "freq_hz", None)?, a.number(1, "ms", None)?)?;
+            none()
+        }
+        _ => {
+            return Err(CallError::Python(MontyException::new(
+                ExcType::NameError,
+                Some(format!("name '{}' is not defined", function.name)),
+            )));
+        }
+    };
+    Ok(value)
+}

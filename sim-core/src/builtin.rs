@@ -1,0 +1,100 @@
+//! The built-in kits and scenarios, embedded from `assets/` at build time so the
+//! simulator needs no files at run time (the browser has none).
+
+use crate::data::kit::RobotKit;
+use crate::data::scenario::Scenario;
+use crate::data::{DataError, parse_kit, parse_scenario};
+
+/// `(name, file, JSON text)` of every built-in kit, sorted by name.
+pub const KITS: &[(&str, &str, &str)] = &[
+    (
+        "fischer-large",
+        "assets/robots/fischer-large.json",
+        include_str!("../../assets/robots/fischer-large.json"),
+    ),
+    (
+        "lego-small",
+        "assets/robots/lego-small.json",
+        include_str!("../../assets/robots/lego-small.json"),
+    ),
+    (
+        "omni-soccer",
+        "assets/robots/omni-soccer.json",
+        include_str!("../../assets/robots/omni-soccer.json"),
+    ),
+];
+
+/// `(name, file, JSON text)` of every built-in scenario, sorted by name.
+pub const SCENARIOS: &[(&str, &str, &str)] = &[
+    (
+        "line-oval",
+        "assets/scenarios/line-oval.json",
+        include_str!("../../assets/scenarios/line-oval.json"),
+    ),
+    (
+        "sandbox",
+        "assets/scenarios/sandbox.json",
+        include_str!("../../assets/scenarios/sandbox.json"),
+    ),
+];
+
+fn names(table: &[(&str, &str, &str)]) -> String {
+    table.iter().map(|(name, _, _)| *name).collect::<Vec<_>>().join(", ")
+}
+
+/// Names of the built-in kits, comma-separated (for messages).
+pub fn kit_names() -> String {
+    names(KITS)
+}
+
+/// Names of the built-in scenarios, comma-separated (for messages).
+pub fn scenario_names() -> String {
+    names(SCENARIOS)
+}
+
+/// The built-in kit called `name`, parsed and checked.
+pub fn kit(name: &str) -> Result<RobotKit, DataError> {
+    let Some((_, file, text)) = KITS.iter().find(|(n, _, _)| *n == name) else {
+        return Err(DataError::UnknownName {
+            file: "(built-in)".to_owned(),
+            path: "kit".to_owned(),
+            what: "robot kit",
+            name: name.to_owned(),
+            known: kit_names(),
+        });
+    };
+    parse_kit(file, text)
+}
+
+/// The built-in scenario called `name`, parsed and checked.
+pub fn scenario(name: &str) -> Option<Result<Scenario, DataError>> {
+    SCENARIOS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, file, text)| parse_scenario(file, text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_parses_and_is_named_after_its_file() {
+        for (name, _, _) in KITS {
+            let kit = kit(name).expect("built-in kit parses");
+            assert_eq!(&kit.name, name);
+        }
+        for (name, _, _) in SCENARIOS {
+            let scenario = scenario(name).expect("exists").expect("built-in scenario parses");
+            assert_eq!(&scenario.name, name);
+        }
+    }
+
+    #[test]
+    fn the_omni_soccer_kit_fits_the_lightweight_limits() {
+        let kit = kit("omni-soccer").expect("built-in kit");
+        assert!(kit.body.enclosing_diameter_cm() <= 22.0);
+        assert!(kit.mass_g <= 1400.0);
+        assert!(kit.kicker.is_some());
+    }
+}

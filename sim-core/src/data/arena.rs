@@ -1,0 +1,180 @@
+//! Arenas: the floor picture that floor sensors see and the walls robots bump into.
+//!
+//! # Field coordinates (documented once, used everywhere)
+//! Positions are in **centimetres**, with the **origin at the centre of the
+//! floor**, `x` to the right and `y` away from the viewer ("north"), as the
+//! arena is drawn from above with north at the top. World angles count
+//! **counter-clockwise**; a robot's *heading* is 0° when it faces north (+y)
+//! and 90° when it faces west (−x). Inside the engine the same positions are
+//! kept in metres and angles in radians from +x.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// An arena: floor plus walls.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Arena {
+    /// Floor width (along x) in cm; the floor spans `-width/2 ..= width/2`.
+    pub width_cm: f32,
+    /// Floor height (along y) in cm; the floor spans `-height/2 ..= height/2`.
+    pub height_cm: f32,
+    /// What the floor looks like.
+    pub floor: Floor,
+    /// Put a wall along all four edges of the floor.
+    #[serde(default)]
+    pub border_walls: bool,
+    /// Further walls, each a straight segment.
+    #[serde(default)]
+    pub walls: Vec<Wall>,
+}
+
+/// The floor picture: a base colour with shapes painted on top, later ones over earlier ones.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Floor {
+    /// Colour of the bare floor.
+    pub base: Paint,
+    /// Painted shapes, drawn in order.
+    #[serde(default)]
+    pub shapes: Vec<FloorShape>,
+}
+
+/// A colour on the floor and the light a floor sensor reads from it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Paint {
+    /// The colour name that `color()` reports.
+    pub color: ColorName,
+    /// Reflected light 0–100 that `light()` reads; defaults to the colour's usual value.
+    #[serde(default)]
+    pub light: Option<f32>,
+}
+
+impl Paint {
+    /// Reflected light 0–100 a floor sensor reads over this paint.
+    pub fn reflectance(&self) -> f32 {
+        self.light.unwrap_or_else(|| self.color.default_reflectance())
+    }
+}
+
+/// The colour names the robot API reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorName {
+    /// White floor or tile.
+    White,
+    /// Black line or tape.
+    Black,
+    /// Green marker or soccer field.
+    Green,
+    /// Silver (reflective) tape.
+    Silver,
+    /// Red.
+    Red,
+    /// Blue.
+    Blue,
+    /// Yellow.
+    Yellow,
+    /// Anything else (grey, brown, …).
+    Other,
+}
+
+impl ColorName {
+    /// The lower-case name that `color()` returns.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::White => "white",
+            Self::Black => "black",
+            Self::Green => "green",
+            Self::Silver => "silver",
+            Self::Red => "red",
+            Self::Blue => "blue",
+            Self::Yellow => "yellow",
+            Self::Other => "other",
+        }
+    }
+
+    /// Typical reflected light of the colour for a red-LED floor sensor.
+    pub fn default_reflectance(self) -> f32 {
+        match self {
+            Self::White => 90.0,
+            Self::Black => 6.0,
+            Self::Green => 22.0,
+            Self::Silver => 100.0,
+            Self::Red => 55.0,
+            Self::Blue => 18.0,
+            Self::Yellow => 80.0,
+            Self::Other => 45.0,
+        }
+    }
+}
+
+/// A shape painted on the floor.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FloorShape {
+    /// A line of constant width through the given points (tape).
+    Line {
+        /// Points `[x_cm, y_cm]` the line's centre passes through.
+        points: Vec<[f32; 2]>,
+        /// Line width in cm.
+        width_cm: f32,
+        /// Join the last point back to the first.
+        #[serde(default)]
+        closed: bool,
+        /// Paint of the line.
+        paint: Paint,
+    },
+    /// A circular arc of constant width.
+    Arc {
+        /// Centre `[x_cm, y_cm]`.
+        center: [f32; 2],
+        /// Radius of the line's centre, in cm.
+        radius_cm: f32,
+        /// Start angle in degrees, counter-clockwise from +x.
+        start_deg: f32,
+        /// Sweep in degrees (positive = counter-clockwise); 360 draws a full ring.
+        sweep_deg: f32,
+        /// Line width in cm.
+        width_cm: f32,
+        /// Paint of the line.
+        paint: Paint,
+    },
+    /// An axis-aligned filled rectangle.
+    Rect {
+        /// Centre `[x_cm, y_cm]`.
+        center: [f32; 2],
+        /// Size `[width_cm, height_cm]`.
+        size_cm: [f32; 2],
+        /// Paint of the rectangle.
+        paint: Paint,
+    },
+    /// A filled disc.
+    Disc {
+        /// Centre `[x_cm, y_cm]`.
+        center: [f32; 2],
+        /// Radius in cm.
+        radius_cm: f32,
+        /// Paint of the disc.
+        paint: Paint,
+    },
+}
+
+/// A straight wall.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    /// One end `[x_cm, y_cm]`.
+    pub from: [f32; 2],
+    /// Other end `[x_cm, y_cm]`.
+    pub to: [f32; 2],
+    /// Thickness in cm.
+    #[serde(default = "default_wall_thickness_cm")]
+    pub thickness_cm: f32,
+}
+
+/// Default wall thickness in cm.
+pub fn default_wall_thickness_cm() -> f32 {
+    2.0
+}

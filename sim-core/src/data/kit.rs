@@ -1,0 +1,294 @@
+//! Robot kits: the body, drive, kicker and sensors of a robot, as data.
+//!
+//! Kits live in `assets/robots/*.json`. All lengths are in centimetres and all
+//! angles in degrees, in the **robot frame**: `x` points forward, `y` to the
+//! robot's left, angles count counter-clockwise from straight ahead.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// A robot kit: everything about a robot except its program.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RobotKit {
+    /// Short machine name, e.g. `lego-small`.
+    pub name: String,
+    /// One line saying what the kit is like.
+    pub description: String,
+    /// Outline of the chassis seen from above.
+    pub body: BodyShape,
+    /// Total mass in grams.
+    pub mass_g: f32,
+    /// Tyre–floor friction coefficient (0.1 slippery … 1.5 sticky rubber).
+    #[serde(default = "default_traction")]
+    pub traction: f32,
+    /// How the wheels are arranged and how fast the motors are.
+    pub drive: Drive,
+    /// An optional solenoid kicker at the front of the robot.
+    #[serde(default)]
+    pub kicker: Option<Kicker>,
+    /// The sensors, in the order the robot API numbers them per kind.
+    #[serde(default)]
+    pub sensors: Vec<SensorMount>,
+}
+
+fn default_traction() -> f32 {
+    0.8
+}
+
+/// The chassis outline.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum BodyShape {
+    /// A rectangle centred on the robot origin.
+    Box {
+        /// Front-to-back length in cm.
+        length_cm: f32,
+        /// Side-to-side width in cm.
+        width_cm: f32,
+    },
+    /// A cylinder (a disc from above) centred on the robot origin.
+    Circle {
+        /// Diameter in cm.
+        diameter_cm: f32,
+    },
+}
+
+impl BodyShape {
+    /// Diameter of the smallest circle around the robot origin that holds the body, in cm.
+    pub fn enclosing_diameter_cm(&self) -> f32 {
+        match *self {
+            Self::Box { length_cm, width_cm } => libm::hypotf(length_cm, width_cm),
+            Self::Circle { diameter_cm } => diameter_cm,
+        }
+    }
+}
+
+/// The drive train.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Drive {
+    /// Two driven wheels on one axle (plus casters): `motors(left, right)`.
+    Differential {
+        /// Distance between the two wheels' contact points, in cm.
+        track_width_cm: f32,
+        /// Wheel diameter in cm (sets encoder degrees per cm).
+        wheel_diameter_cm: f32,
+        /// Motor limits.
+        #[serde(flatten)]
+        motor: MotorLimits,
+    },
+    /// Omni wheels around the body: `drive(direction, speed, turn)` moves in any direction.
+    Omni {
+        /// Where each wheel sits, as an angle around the centre (0 = front, 90 = left).
+        wheel_angles_deg: Vec<f32>,
+        /// Distance from the robot centre to each wheel, in cm.
+        base_radius_cm: f32,
+        /// Wheel diameter in cm.
+        wheel_diameter_cm: f32,
+        /// Motor limits.
+        #[serde(flatten)]
+        motor: MotorLimits,
+    },
+}
+
+impl Drive {
+    /// The motor limits, whatever the wheel layout.
+    pub fn motor(&self) -> &MotorLimits {
+        match self {
+            Self::Differential { motor, .. } | Self::Omni { motor, .. } => motor,
+        }
+    }
+
+    /// Wheel diameter in cm.
+    pub fn wheel_diameter_cm(&self) -> f32 {
+        match *self {
+            Self::Differential {
+                wheel_diameter_cm, ..
+            }
+            | Self::Omni {
+                wheel_diameter_cm, ..
+            } => wheel_diameter_cm,
+        }
+    }
+}
+
+/// Speed and acceleration limits of the drive motors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MotorLimits {
+    /// Wheel rim speed at 100 % power, in cm/s.
+    pub max_wheel_speed_cm_per_s: f32,
+    /// How quickly a wheel can change speed, in cm/s².
+    pub max_wheel_accel_cm_per_s2: f32,
+}
+
+/// A kicker that pushes the ball away from the front of the robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Kicker {
+    /// Ball speed right after a kick, in cm/s.
+    pub ball_speed_cm_per_s: f32,
+    /// How far in front of the body the ball may be and still be kicked, in cm.
+    pub reach_cm: f32,
+    /// Time the kicker needs to recharge, in ms.
+    pub reload_ms: u32,
+}
+
+/// A sensor and where it is mounted on the robot (read and written as a [`SensorSpec`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(from = "SensorSpec", into = "SensorSpec")]
+pub struct SensorMount {
+    /// What the sensor measures, with its own settings.
+    pub kind: SensorKind,
+    /// Mounting position forward of the robot centre, in cm.
+    pub x_cm: f32,
+    /// Mounting position left of the robot centre, in cm.
+    pub y_cm: f32,
+    /// Direction the sensor faces, in degrees (0 = forward, 90 = left).
+    pub angle_deg: f32,
+}
+
+/// A sensor as written in a kit file: its kind, settings and mounting pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SensorSpec {
+    /// Downward light/colour sensor: `light(i)` (0–100 reflected light) and `color(i)`.
+    Floor {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Radius of the spot the sensor averages over, in cm.
+        #[serde(default = "default_spot_cm")]
+        spot_radius_cm: f32,
+    },
+    /// Ultrasonic / laser range finder: `distance(i)` in cm.
+    Distance {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Direction it faces, in degrees (0 = forward, 90 = left).
+        #[serde(default)]
+        angle_deg: f32,
+        /// Longest distance it can measure, in cm.
+        range_cm: f32,
+    },
+    /// Bumper switch: `touch(i)` is true while something presses it.
+    Touch {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Direction it faces, in degrees (0 = forward, 90 = left).
+        #[serde(default)]
+        angle_deg: f32,
+        /// How far in front of the mount it feels, in cm.
+        #[serde(default = "default_touch_reach_cm")]
+        reach_cm: f32,
+    },
+    /// Compass: `heading()`.
+    Compass,
+    /// Gyroscope: `gyro()`.
+    Gyro,
+    /// Infrared ball seeker: `ball()`.
+    IrSeeker {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Distance beyond which the ball is not seen, in cm.
+        #[serde(default = "default_ir_range_cm")]
+        range_cm: f32,
+    },
+}
+
+impl From<SensorSpec> for SensorMount {
+    fn from(spec: SensorSpec) -> Self {
+        let (kind, x_cm, y_cm, angle_deg) = match spec {
+            SensorSpec::Floor { x_cm, y_cm, spot_radius_cm } => (SensorKind::Floor { spot_radius_cm }, x_cm, y_cm, 0.0),
+            SensorSpec::Distance { x_cm, y_cm, angle_deg, range_cm } => (SensorKind::Distance { range_cm }, x_cm, y_cm, angle_deg),
+            SensorSpec::Touch { x_cm, y_cm, angle_deg, reach_cm } => (SensorKind::Touch { reach_cm }, x_cm, y_cm, angle_deg),
+            SensorSpec::Compass => (SensorKind::Compass, 0.0, 0.0, 0.0),
+            SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
+            SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),
+        };
+        Self { kind, x_cm, y_cm, angle_deg }
+    }
+}
+
+impl From<SensorMount> for SensorSpec {
+    fn from(mount: SensorMount) -> Self {
+        let SensorMount { kind, x_cm, y_cm, angle_deg } = mount;
+        match kind {
+            SensorKind::Floor { spot_radius_cm } => Self::Floor { x_cm, y_cm, spot_radius_cm },
+            SensorKind::Distance { range_cm } => Self::Distance { x_cm, y_cm, angle_deg, range_cm },
+            SensorKind::Touch { reach_cm } => Self::Touch { x_cm, y_cm, angle_deg, reach_cm },
+            SensorKind::Compass => Self::Compass,
+            SensorKind::Gyro => Self::Gyro,
+            SensorKind::IrSeeker { range_cm } => Self::IrSeeker { x_cm, y_cm, range_cm },
+        }
+    }
+}
+
+/// The kinds of sensor a kit can carry, with their settings.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SensorKind {
+    /// Downward light/colour sensor.
+    Floor {
+        /// Radius of the spot the sensor averages over, in cm.
+        spot_radius_cm: f32,
+    },
+    /// Range finder.
+    Distance {
+        /// Longest distance it can measure, in cm.
+        range_cm: f32,
+    },
+    /// Bumper switch.
+    Touch {
+        /// How far in front of the mount it feels, in cm.
+        reach_cm: f32,
+    },
+    /// Compass.
+    Compass,
+    /// Gyroscope.
+    Gyro,
+    /// Infrared ball seeker.
+    IrSeeker {
+        /// Distance beyond which the ball is not seen, in cm.
+        range_cm: f32,
+    },
+}
+
+impl SensorKind {
+    /// The name students see in messages ("floor light sensor", …).
+    pub fn label(&self) -> &'static str {
+        match self {
+            Self::Floor { .. } => "floor light/colour sensor",
+            Self::Distance { .. } => "distance sensor",
+            Self::Touch { .. } => "touch sensor",
+            Self::Compass => "compass",
+            Self::Gyro => "gyro",
+            Self::IrSeeker { .. } => "IR ball seeker",
+        }
+    }
+}
+
+fn default_spot_cm() -> f32 {
+    0.6
+}
+fn default_touch_reach_cm() -> f32 {
+    0.8
+}
+fn default_ir_range_cm() -> f32 {
+    300.0
+}

@@ -1,0 +1,96 @@
+//! Strict JSON parsing of scenarios and kits with errors that name the file and
+//! the field path, so a teacher can find the mistake.
+
+use serde::de::DeserializeOwned;
+
+use super::kit::RobotKit;
+use super::scenario::Scenario;
+use super::validate::{Problem, validate_kit, validate_scenario};
+
+/// Why a scenario or kit could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum DataError {
+    /// The file is not valid JSON or does not match the expected shape.
+    #[error("{file}: at `{path}`: {message}")]
+    Invalid {
+        /// The file (or built-in name) that was read.
+        file: String,
+        /// Where in the document the problem is, e.g. `robots[0].kit`.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value is outside the range the simulator supports.
+    #[error("{file}: at `{path}`: {message}")]
+    OutOfRange {
+        /// The file (or built-in name) that was read.
+        file: String,
+        /// Where in the document the problem is.
+        path: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A kit or scenario name that is not built in.
+    #[error("{file}: at `{path}`: there is no built-in {what} called '{name}' (built-in: {known})")]
+    UnknownName {
+        /// The file (or built-in name) that was read.
+        file: String,
+        /// Where in the document the name is.
+        path: String,
+        /// "robot kit", "scenario", …
+        what: &'static str,
+        /// The unknown name.
+        name: String,
+        /// The names that exist, comma-separated.
+        known: String,
+    },
+}
+
+impl DataError {
+    pub(crate) fn from_problem(file: &str, problem: Problem) -> Self {
+        Self::OutOfRange {
+            file: file.to_owned(),
+            path: problem.path,
+            message: problem.message,
+        }
+    }
+}
+
+/// Parses `text` as `T`, reporting the failing field path and JSON line/column.
+fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataError> {
+    let mut deserializer = serde_json::Deserializer::from_str(text);
+    let parsed: Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
+    let value = parsed.map_err(|err| {
+        let path = err.path().to_string();
+        let inner = err.into_inner();
+        DataError::Invalid {
+            file: file.to_owned(),
+            path: if path == "." { "(top level)".to_owned() } else { path },
+            message: format!("{inner} — check the spelling and type of this field"),
+        }
+    })?;
+    deserializer.end().map_err(|err| DataError::Invalid {
+        file: file.to_owned(),
+        path: "(end of file)".to_owned(),
+        message: err.to_string(),
+    })?;
+    Ok(value)
+}
+
+/// Parses and checks a scenario. `file` names the source in error messages.
+pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, DataError> {
+    let scenario: Scenario = parse_strict(file, text)?;
+    if let Some(problem) = validate_scenario(&scenario).into_iter().next() {
+        return Err(DataError::from_problem(file, problem));
+    }
+    Ok(scenario)
+}
+
+/// Parses and checks a robot kit. `file` names the source in error messages.
+pub fn parse_kit(file: &str, text: &str) -> Result<RobotKit, DataError> {
+    let kit: RobotKit = parse_strict(file, text)?;
+    if let Some(problem) = validate_kit(&kit, "").into_iter().next() {
+        return Err(DataError::from_problem(file, problem));
+    }
+    Ok(kit)
+}

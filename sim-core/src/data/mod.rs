@@ -1,0 +1,10 @@
+//! Scenario, arena and robot-kit data: plain `serde` types, strict parsing that
+//! names the file and field of any mistake, and range checks.
+
+pub mod arena;
+pub mod kit;
+mod load;
+pub mod scenario;
+mod validate;
+
+pub use load::{DataError, parse_kit, parse_scenario};

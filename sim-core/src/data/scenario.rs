@@ -1,0 +1,130 @@
+//! Scenarios: one complete, reproducible simulation setup (arena, robots, balls, noise, rules, seed, duration).
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::arena::Arena;
+use super::kit::RobotKit;
+
+/// A complete simulation setup. Given the same scenario, programs and seed the
+/// simulator produces the same events, score and state hash everywhere.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short machine name, e.g. `line-oval`.
+    pub name: String,
+    /// One line saying what happens in it.
+    pub description: String,
+    /// Floor and walls.
+    pub arena: Arena,
+    /// The robots and where they start.
+    pub robots: Vec<RobotPlacement>,
+    /// Balls (IR-emitting) on the floor.
+    #[serde(default)]
+    pub balls: Vec<BallPlacement>,
+    /// Sensor noise; everything exact when left out.
+    #[serde(default)]
+    pub sensor_noise: SensorNoise,
+    /// How the run is scored.
+    #[serde(default)]
+    pub scoring: Scoring,
+    /// Seed of every random choice (sensor noise, Python's `random`).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Simulated length of the run, in seconds.
+    pub duration_secs: f32,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// Where a robot starts and which kit it is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RobotPlacement {
+    /// Program slot name, e.g. `robot` or `yellow1`.
+    pub slot: String,
+    /// Kit: the name of a built-in kit (`assets/robots/NAME.json`) or an inline kit.
+    pub kit: KitRef,
+    /// Start position x in cm (field coordinates).
+    pub x_cm: f32,
+    /// Start position y in cm (field coordinates).
+    pub y_cm: f32,
+    /// Start heading in degrees (0 = facing north / +y, 90 = facing west).
+    #[serde(default)]
+    pub heading_deg: f32,
+    /// Program used when none is given on the command line, e.g. `bot:wanderer`.
+    #[serde(default)]
+    pub default_program: Option<String>,
+}
+
+/// A kit given by name or written out in full.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum KitRef {
+    /// The name of a built-in kit.
+    Named(String),
+    /// A kit written out in the scenario.
+    Inline(Box<RobotKit>),
+}
+
+/// A ball and where it starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BallPlacement {
+    /// Start position x in cm.
+    pub x_cm: f32,
+    /// Start position y in cm.
+    pub y_cm: f32,
+    /// Diameter in cm (the RCJ IR ball is 7.4 cm).
+    #[serde(default = "default_ball_diameter_cm")]
+    pub diameter_cm: f32,
+    /// Mass in grams.
+    #[serde(default = "default_ball_mass_g")]
+    pub mass_g: f32,
+}
+
+fn default_ball_diameter_cm() -> f32 {
+    7.4
+}
+fn default_ball_mass_g() -> f32 {
+    80.0
+}
+
+/// Standard deviations of the Gaussian noise added to each sensor reading (0 = exact).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorNoise {
+    /// Floor light reading, in light units (0–100).
+    pub light: f32,
+    /// Distance sensors, in cm.
+    pub distance_cm: f32,
+    /// Compass, in degrees.
+    pub heading_deg: f32,
+    /// Gyro, in degrees per second.
+    pub gyro_deg_per_s: f32,
+    /// IR seeker direction, in degrees.
+    pub ball_direction_deg: f32,
+}
+
+/// How a run is scored.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Scoring {
+    /// No challenge: the score reports distance travelled.
+    #[default]
+    Free,
+    /// Line following: time on the line and laps around a centre point.
+    LineFollow {
+        /// A robot counts as on the line while its centre is within this distance of a black line, in cm.
+        #[serde(default = "default_on_line_cm")]
+        on_line_within_cm: f32,
+        /// Laps are full turns of the robot around this point `[x_cm, y_cm]`.
+        lap_center: [f32; 2],
+    },
+}
+
+fn default_on_line_cm() -> f32 {
+    6.0
+}

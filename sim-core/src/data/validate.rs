@@ -1,0 +1,178 @@
+//! Range checks on parsed data: the shape is right, but are the numbers sensible?
+
+use super::arena::{Arena, FloorShape};
+use super::kit::{Drive, RobotKit, SensorKind};
+use super::scenario::{KitRef, Scenario};
+
+/// One out-of-range value: where and why.
+#[derive(Debug)]
+pub struct Problem {
+    /// Field path, e.g. `robots[0].x_cm`.
+    pub path: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+/// Collects problems while walking a document.
+#[derive(Default)]
+struct Checker {
+    problems: Vec<Problem>,
+}
+
+impl Checker {
+    fn range(&mut self, path: impl Into<String>, value: f32, min: f32, max: f32, unit: &str) {
+        if !value.is_finite() || value < min || value > max {
+            self.problems.push(Problem {
+                path: path.into(),
+                message: format!("{value} {unit} is out of range; use a value from {min} to {max} {unit}"),
+            });
+        }
+    }
+
+    fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
+        self.problems.push(Problem {
+            path: path.into(),
+            message: message.into(),
+        });
+    }
+}
+
+/// Largest arena side in cm (a 5 × 4 m dance stage fits with room to spare).
+const MAX_ARENA_CM: f32 = 2000.0;
+
+pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
+    let mut check = Checker::default();
+    check.range("duration_secs", scenario.duration_secs, 0.01, 3600.0, "s");
+    validate_arena(&mut check, &scenario.arena);
+    if scenario.robots.is_empty() {
+        check.fail("robots", "a scenario needs at least one robot");
+    }
+    let half_w = scenario.arena.width_cm / 2.0;
+    let half_h = scenario.arena.height_cm / 2.0;
+    for (i, robot) in scenario.robots.iter().enumerate() {
+        let at = format!("robots[{i}]");
+        if robot.slot.is_empty() || !robot.slot.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            check.fail(format!("{at}.slot"), "a slot name uses letters, digits, '-' and '_' only");
+        }
+        if scenario.robots[..i].iter().any(|other| other.slot == robot.slot) {
+            check.fail(format!("{at}.slot"), format!("slot '{}' is used twice", robot.slot));
+        }
+        check.range(format!("{at}.x_cm"), robot.x_cm, -half_w, half_w, "cm");
+        check.range(format!("{at}.y_cm"), robot.y_cm, -half_h, half_h, "cm");
+        check.range(format!("{at}.heading_deg"), robot.heading_deg, -360.0, 360.0, "°");
+        if let KitRef::Inline(kit) = &robot.kit {
+            check.problems.extend(validate_kit(kit, &format!("{at}.kit.")));
+        }
+    }
+    for (i, ball) in scenario.balls.iter().enumerate() {
+        let at = format!("balls[{i}]");
+        check.range(format!("{at}.x_cm"), ball.x_cm, -half_w, half_w, "cm");
+        check.range(format!("{at}.y_cm"), ball.y_cm, -half_h, half_h, "cm");
+        check.range(format!("{at}.diameter_cm"), ball.diameter_cm, 1.0, 30.0, "cm");
+        check.range(format!("{at}.mass_g"), ball.mass_g, 1.0, 2000.0, "g");
+    }
+    let noise = &scenario.sensor_noise;
+    for (name, value) in [
+        ("light", noise.light),
+        ("distance_cm", noise.distance_cm),
+        ("heading_deg", noise.heading_deg),
+        ("gyro_deg_per_s", noise.gyro_deg_per_s),
+        ("ball_direction_deg", noise.ball_direction_deg),
+    ] {
+        check.range(format!("sensor_noise.{name}"), value, 0.0, 100.0, "");
+    }
+    check.problems
+}
+
+fn validate_arena(check: &mut Checker, arena: &Arena) {
+    check.range("arena.width_cm", arena.width_cm, 10.0, MAX_ARENA_CM, "cm");
+    check.range("arena.height_cm", arena.height_cm, 10.0, MAX_ARENA_CM, "cm");
+    for (i, shape) in arena.floor.shapes.iter().enumerate() {
+        let at = format!("arena.floor.shapes[{i}]");
+        match shape {
+            FloorShape::Line { points, width_cm, .. } => {
+                if points.len() < 2 {
+                    check.fail(format!("{at}.points"), "a line needs at least two points");
+                }
+                check.range(format!("{at}.width_cm"), *width_cm, 0.1, 100.0, "cm");
+            }
+            FloorShape::Arc {
+                radius_cm, width_cm, ..
+            } => {
+                check.range(format!("{at}.radius_cm"), *radius_cm, 0.1, MAX_ARENA_CM, "cm");
+                check.range(format!("{at}.width_cm"), *width_cm, 0.1, 100.0, "cm");
+            }
+            FloorShape::Rect { size_cm, .. } => {
+                check.range(format!("{at}.size_cm[0]"), size_cm[0], 0.0, MAX_ARENA_CM, "cm");
+                check.range(format!("{at}.size_cm[1]"), size_cm[1], 0.0, MAX_ARENA_CM, "cm");
+            }
+            FloorShape::Disc { radius_cm, .. } => {
+                check.range(format!("{at}.radius_cm"), *radius_cm, 0.0, MAX_ARENA_CM, "cm");
+            }
+        }
+    }
+    for (i, wall) in arena.walls.iter().enumerate() {
+        let at = format!("arena.walls[{i}]");
+        check.range(format!("{at}.thickness_cm"), wall.thickness_cm, 0.1, 50.0, "cm");
+        if wall.from == wall.to {
+            check.fail(at, "a wall's two ends must differ");
+        }
+    }
+}
+
+pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
+    let mut check = Checker::default();
+    let p = |field: &str| format!("{prefix}{field}");
+    check.range(p("mass_g"), kit.mass_g, 10.0, 20_000.0, "g");
+    check.range(p("traction"), kit.traction, 0.05, 2.0, "");
+    match kit.body {
+        super::kit::BodyShape::Box { length_cm, width_cm } => {
+            check.range(p("body.length_cm"), length_cm, 2.0, 100.0, "cm");
+            check.range(p("body.width_cm"), width_cm, 2.0, 100.0, "cm");
+        }
+        super::kit::BodyShape::Circle { diameter_cm } => {
+            check.range(p("body.diameter_cm"), diameter_cm, 2.0, 100.0, "cm");
+        }
+    }
+    let motor = kit.drive.motor();
+    check.range(p("drive.max_wheel_speed_cm_per_s"), motor.max_wheel_speed_cm_per_s, 1.0, 1000.0, "cm/s");
+    check.range(p("drive.max_wheel_accel_cm_per_s2"), motor.max_wheel_accel_cm_per_s2, 1.0, 20_000.0, "cm/s²");
+    check.range(p("drive.wheel_diameter_cm"), kit.drive.wheel_diameter_cm(), 0.5, 30.0, "cm");
+    match &kit.drive {
+        Drive::Differential { track_width_cm, .. } => {
+            check.range(p("drive.track_width_cm"), *track_width_cm, 1.0, 100.0, "cm");
+        }
+        Drive::Omni {
+            wheel_angles_deg,
+            base_radius_cm,
+            ..
+        } => {
+            if !(3..=8).contains(&wheel_angles_deg.len()) {
+                check.fail(p("drive.wheel_angles_deg"), "an omni drive needs 3 to 8 wheels");
+            }
+            check.range(p("drive.base_radius_cm"), *base_radius_cm, 1.0, 50.0, "cm");
+        }
+    }
+    if let Some(kicker) = &kit.kicker {
+        check.range(p("kicker.ball_speed_cm_per_s"), kicker.ball_speed_cm_per_s, 1.0, 1000.0, "cm/s");
+        check.range(p("kicker.reach_cm"), kicker.reach_cm, 0.0, 20.0, "cm");
+    }
+    for (i, sensor) in kit.sensors.iter().enumerate() {
+        let at = p(&format!("sensors[{i}]"));
+        check.range(format!("{at}.x_cm"), sensor.x_cm, -60.0, 60.0, "cm");
+        check.range(format!("{at}.y_cm"), sensor.y_cm, -60.0, 60.0, "cm");
+        match sensor.kind {
+            SensorKind::Floor { spot_radius_cm } => {
+                check.range(format!("{at}.spot_radius_cm"), spot_radius_cm, 0.0, 5.0, "cm");
+            }
+            SensorKind::Distance { range_cm } | SensorKind::IrSeeker { range_cm } => {
+                check.range(format!("{at}.range_cm"), range_cm, 1.0, 2000.0, "cm");
+            }
+            SensorKind::Touch { reach_cm } => {
+                check.range(format!("{at}.reach_cm"), reach_cm, 0.1, 10.0, "cm");
+            }
+            SensorKind::Compass | SensorKind::Gyro => {}
+        }
+    }
+    check.problems
+}

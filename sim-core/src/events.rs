@@ -1,0 +1,119 @@
+//! What happened during a run: events, console lines and program errors.
+
+use serde::{Deserialize, Serialize};
+
+/// Something that happened at one instant of simulated time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Simulated time in seconds since the start.
+    pub t_secs: f64,
+    /// What happened.
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// The kinds of event.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EventKind {
+    /// A robot's program ran to its end.
+    ProgramFinished {
+        /// Robot slot.
+        slot: String,
+    },
+    /// A robot's program stopped with an error; the robot stops moving.
+    ProgramError {
+        /// Robot slot.
+        slot: String,
+        /// Line of the program, when known.
+        line: Option<u32>,
+        /// Friendly explanation.
+        message: String,
+    },
+    /// A robot's LED changed colour.
+    Led {
+        /// Robot slot.
+        slot: String,
+        /// New colour name ("off" when switched off).
+        color: String,
+    },
+    /// A robot played a tone.
+    Sound {
+        /// Robot slot.
+        slot: String,
+        /// Pitch in Hz.
+        freq_hz: f32,
+        /// Length in ms.
+        duration_ms: f32,
+    },
+    /// A robot fired its kicker.
+    Kick {
+        /// Robot slot.
+        slot: String,
+        /// Whether a ball was in reach.
+        hit_ball: bool,
+    },
+    /// A robot completed a lap (line-follow scoring).
+    Lap {
+        /// Robot slot.
+        slot: String,
+        /// How many laps it has completed now.
+        laps: u32,
+    },
+}
+
+/// One line a program printed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConsoleLine {
+    /// Robot slot.
+    pub slot: String,
+    /// Simulated time in seconds when it was printed.
+    pub t_secs: f64,
+    /// The text, without the trailing newline.
+    pub text: String,
+}
+
+/// Why a program stopped early, in a form translations and the editor can use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// The program is not valid Python.
+    Syntax,
+    /// A name that is neither a robot function nor a variable.
+    UnknownName,
+    /// A value of the wrong type, e.g. text where a number belongs.
+    WrongType,
+    /// A value outside what the function accepts.
+    BadValue,
+    /// The robot does not have the sensor or actuator asked for.
+    MissingHardware,
+    /// The program computed for too long without calling a robot function.
+    NoRobotCall,
+    /// A function called itself too deeply.
+    Recursion,
+    /// The program used too much memory.
+    Memory,
+    /// The program printed too much.
+    TooMuchOutput,
+    /// A Python feature the robot's interpreter does not have.
+    Unsupported,
+    /// Any other Python error.
+    Runtime,
+}
+
+/// A program error with its line and friendly message.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgramError {
+    /// Robot slot.
+    pub slot: String,
+    /// Simulated time in seconds when it happened.
+    pub t_secs: f64,
+    /// Line of the program (1-based), when known.
+    pub line: Option<u32>,
+    /// Machine-readable reason.
+    pub code: ErrorCode,
+    /// Friendly explanation with a hint.
+    pub message: String,
+    /// The interpreter's own traceback, for advanced students.
+    pub detail: String,
+}

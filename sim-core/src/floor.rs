@@ -1,0 +1,181 @@
+//! The floor map that floor sensors sample: which paint is at a point.
+
+use crate::data::arena::{ColorName, Floor, FloorShape, Paint};
+use crate::geometry::{Vec2, distance_to_segment, wrap_pi};
+
+/// A floor ready for sampling (positions in cm).
+#[derive(Clone, Debug)]
+pub struct FloorMap {
+    floor: Floor,
+}
+
+impl FloorMap {
+    /// Wraps the floor description.
+    pub fn new(floor: Floor) -> Self {
+        Self { floor }
+    }
+
+    /// The floor description.
+    pub fn floor(&self) -> &Floor {
+        &self.floor
+    }
+
+    /// The topmost paint at `p_cm`.
+    pub fn paint_at(&self, p_cm: Vec2) -> &Paint {
+        self.floor
+            .shapes
+            .iter()
+            .rev()
+            .find(|shape| contains(shape, p_cm))
+            .map_or(&self.floor.base, shape_paint)
+    }
+
+    /// Distance from `p_cm` to the nearest black line or arc centre-line edge, in cm
+    /// (0 when on it). `f32::INFINITY` when the floor has no black lines.
+    pub fn distance_to_black_line(&self, p_cm: Vec2) -> f32 {
+        self.floor
+            .shapes
+            .iter()
+            .filter(|shape| shape_paint(shape).color == ColorName::Black)
+            .filter_map(|shape| match shape {
+                FloorShape::Line { .. } | FloorShape::Arc { .. } => {
+                    Some((centre_line_distance(shape, p_cm) - half_width(shape)).max(0.0))
+                }
+                FloorShape::Rect { .. } | FloorShape::Disc { .. } => None,
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
+}
+
+fn shape_paint(shape: &FloorShape) -> &Paint {
+    match shape {
+        FloorShape::Line { paint, .. }
+        | FloorShape::Arc { paint, .. }
+        | FloorShape::Rect { paint, .. }
+        | FloorShape::Disc { paint, .. } => paint,
+    }
+}
+
+fn half_width(shape: &FloorShape) -> f32 {
+    match shape {
+        FloorShape::Line { width_cm, .. } | FloorShape::Arc { width_cm, .. } => width_cm / 2.0,
+        FloorShape::Rect { .. } | FloorShape::Disc { .. } => 0.0,
+    }
+}
+
+fn to_vec(p: [f32; 2]) -> Vec2 {
+    Vec2::new(p[0], p[1])
+}
+
+/// Distance from `p` to the centre line of a line or arc shape.
+fn centre_line_distance(shape: &FloorShape, p: Vec2) -> f32 {
+    match shape {
+        FloorShape::Line { points, closed, .. } => {
+            let open = points
+                .windows(2)
+                .map(|pair| distance_to_segment(p, to_vec(pair[0]), to_vec(pair[1])));
+            let closing = match (closed, points.first(), points.last()) {
+                (true, Some(first), Some(last)) => Some(distance_to_segment(p, to_vec(*last), to_vec(*first))),
+                _ => None,
+            };
+            open.chain(closing).fold(f32::INFINITY, f32::min)
+        }
+        FloorShape::Arc {
+            center,
+            radius_cm,
+            start_deg,
+            sweep_deg,
+            ..
+        } => {
+            let c = to_vec(*center);
+            let rel = p - c;
+            if sweep_deg.abs() >= 360.0 || angle_in_sweep(rel.angle(), start_deg.to_radians(), sweep_deg.to_radians())
+            {
+                (rel.length() - radius_cm).abs()
+            } else {
+                let a = c + Vec2::from_angle(start_deg.to_radians()) * *radius_cm;
+                let b = c + Vec2::from_angle((start_deg + sweep_deg).to_radians()) * *radius_cm;
+                p.distance(a).min(p.distance(b))
+            }
+        }
+        FloorShape::Rect { .. } | FloorShape::Disc { .. } => f32::INFINITY,
+    }
+}
+
+/// Whether direction `angle` lies within the sweep starting at `start` (all radians).
+fn angle_in_sweep(angle: f32, start: f32, sweep: f32) -> bool {
+    let (start, sweep) = if sweep < 0.0 { (start + sweep, -sweep) } else { (start, sweep) };
+    let offset = wrap_pi(angle - start);
+    let offset = if offset < 0.0 { offset + std::f32::consts::TAU } else { offset };
+    offset <= sweep
+}
+
+fn contains(shape: &FloorShape, p: Vec2) -> bool {
+    match shape {
+        FloorShape::Line { .. } | FloorShape::Arc { .. } => centre_line_distance(shape, p) <= half_width(shape),
+        FloorShape::Rect { center, size_cm, .. } => {
+            (p.x - center[0]).abs() <= size_cm[0] / 2.0 && (p.y - center[1]).abs() <= size_cm[1] / 2.0
+        }
+        FloorShape::Disc { center, radius_cm, .. } => p.distance(to_vec(*center)) <= *radius_cm,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn black() -> Paint {
+        Paint {
+            color: ColorName::Black,
+            light: None,
+        }
+    }
+
+    fn map() -> FloorMap {
+        FloorMap::new(Floor {
+            base: Paint {
+                color: ColorName::White,
+                light: None,
+            },
+            shapes: vec![
+                FloorShape::Line {
+                    points: vec![[-50.0, 0.0], [50.0, 0.0]],
+                    width_cm: 2.0,
+                    closed: false,
+                    paint: black(),
+                },
+                FloorShape::Arc {
+                    center: [0.0, 0.0],
+                    radius_cm: 30.0,
+                    start_deg: 0.0,
+                    sweep_deg: 90.0,
+                    width_cm: 2.0,
+                    paint: black(),
+                },
+            ],
+        })
+    }
+
+    #[test]
+    fn line_is_black_and_floor_is_white() {
+        let map = map();
+        assert_eq!(map.paint_at(Vec2::new(10.0, 0.5)).color, ColorName::Black);
+        assert_eq!(map.paint_at(Vec2::new(10.0, 1.5)).color, ColorName::White);
+    }
+
+    #[test]
+    fn arc_only_covers_its_sweep() {
+        let map = map();
+        let on_arc = Vec2::from_angle(45f32.to_radians()) * 30.0;
+        assert_eq!(map.paint_at(on_arc).color, ColorName::Black);
+        let off_sweep = Vec2::from_angle(200f32.to_radians()) * 30.0;
+        assert_eq!(map.paint_at(off_sweep).color, ColorName::White);
+    }
+
+    #[test]
+    fn distance_to_black_line_is_zero_on_the_line() {
+        let map = map();
+        assert!(map.distance_to_black_line(Vec2::new(0.0, 0.5)) < 1e-6);
+        assert!((map.distance_to_black_line(Vec2::new(-20.0, 10.0)) - 9.0).abs() < 1e-4);
+    }
+}

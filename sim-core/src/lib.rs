@@ -1,0 +1,38 @@
+//! Deterministic 2D RoboCupJunior simulator: world, robots, sensors, brains, referees and replays.
+//!
+//! `sim-core` knows nothing of files, network, clocks, threads or UI. It takes
+//! a [`Scenario`] (data) and [`Program`]s (source text) and steps a [`World`]
+//! at a fixed timestep ([`SimParams`]). Same scenario + programs + seed ⇒ same
+//! events, score and [`Outcome::state_hash`], natively and in wasm.
+//!
+//! Coordinates: see [`data::arena`].
+
+#![forbid(unsafe_code)]
+
+pub mod api;
+pub mod brain;
+pub mod builtin;
+pub mod data;
+mod drive;
+pub mod events;
+pub mod floor;
+pub mod geometry;
+mod hash;
+mod noise;
+pub mod outcome;
+pub mod physics;
+pub mod replay;
+mod robot;
+pub mod schema;
+mod scoring;
+pub mod world;
+
+pub use brain::Program;
+pub use data::scenario::Scenario;
+pub use outcome::Outcome;
+pub use physics::SimParams;
+pub use world::{World, WorldError};
+
+/// Version of the simulation engine; part of every replay. Results are only
+/// guaranteed identical between runs of the same engine version.
+pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");

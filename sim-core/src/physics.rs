@@ -1,0 +1,193 @@
+//! The rapier2d world: walls, robot bodies and balls, stepped at a fixed timestep.
+//!
+//! The physics world is in **metres** and radians (what rapier is tuned for);
+//! everything students and data files see is in cm and degrees.
+
+use rapier2d::prelude::*;
+
+use crate::data::arena::Arena;
+use crate::data::kit::{BodyShape, RobotKit};
+use crate::data::scenario::BallPlacement;
+use crate::geometry::{CM_PER_M, Vec2};
+
+/// Fixed simulation parameters. The timestep is a documented field, never a `step()` argument.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimParams {
+    /// Length of one tick in microseconds (10 000 µs = 100 Hz).
+    pub tick_us: u64,
+}
+
+impl SimParams {
+    /// The engine's standard parameters: 100 ticks per simulated second.
+    pub const STANDARD: Self = Self { tick_us: 10_000 };
+
+    /// Tick length in seconds.
+    pub fn dt_secs(self) -> f32 {
+        self.tick_us as f32 / 1e6
+    }
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self::STANDARD
+    }
+}
+
+/// How fast a rolling ball slows down on carpet, as linear damping (1/s).
+const BALL_ROLLING_DAMPING: f32 = 0.35;
+
+/// Pose of a body in field units: centre in cm, angle in radians from +x.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyPose {
+    /// Centre in cm.
+    pub position_cm: Vec2,
+    /// Facing direction in radians counter-clockwise from +x.
+    pub angle_rad: f32,
+}
+
+impl BodyPose {
+    /// Field-frame position of a point given in the body frame (cm).
+    pub fn to_world(&self, local_cm: Vec2) -> Vec2 {
+        self.position_cm + local_cm.rotated(self.angle_rad)
+    }
+
+    /// Body-frame coordinates of a field-frame point (cm).
+    pub fn to_local(&self, world_cm: Vec2) -> Vec2 {
+        (world_cm - self.position_cm).rotated(-self.angle_rad)
+    }
+}
+
+/// The rapier world and the handles the simulator needs.
+pub struct Physics {
+    /// The rapier world (bodies, colliders, pipelines).
+    pub world: PhysicsWorld,
+}
+
+impl Physics {
+    /// An empty world without gravity (we look from above) at `params.tick_us`.
+    pub fn new(params: SimParams) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = params.dt_secs();
+        Self { world }
+    }
+
+    /// Adds the arena's walls as fixed colliders.
+    pub fn add_walls(&mut self, arena: &Arena) {
+        let mut segments: Vec<([f32; 2], [f32; 2], f32)> =
+            arena.walls.iter().map(|w| (w.from, w.to, w.thickness_cm)).collect();
+        if arena.border_walls {
+            let t = crate::data::arena::default_wall_thickness_cm();
+            let (hw, hh) = (arena.width_cm / 2.0 + t / 2.0, arena.height_cm / 2.0 + t / 2.0);
+            segments.extend([
+                ([-hw, -hh], [hw, -hh], t),
+                ([hw, -hh], [hw, hh], t),
+                ([hw, hh], [-hw, hh], t),
+                ([-hw, hh], [-hw, -hh], t),
+            ]);
+        }
+        for (from, to, thickness_cm) in segments {
+            let (a, b) = (Vec2::new(from[0], from[1]), Vec2::new(to[0], to[1]));
+            let mid = (a + b) * 0.5;
+            let half_len = a.distance(b) / 2.0 + thickness_cm / 2.0;
+            let collider = ColliderBuilder::cuboid(half_len / CM_PER_M, thickness_cm / 2.0 / CM_PER_M)
+                .translation(Vector::new(mid.x / CM_PER_M, mid.y / CM_PER_M))
+                .rotation((b - a).angle())
+                .friction(0.3)
+                .restitution(0.3)
+                .build();
+            self.world.colliders.insert(collider);
+        }
+    }
+
+    /// Adds a robot body; returns its body handle.
+    pub fn add_robot(&mut self, kit: &RobotKit, pose: BodyPose) -> RigidBodyHandle {
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .rotation(pose.angle_rad)
+            .can_sleep(false)
+            .build();
+        let handle = self.world.bodies.insert(body);
+        let shape = match kit.body {
+            BodyShape::Box { length_cm, width_cm } => {
+                ColliderBuilder::cuboid(length_cm / 2.0 / CM_PER_M, width_cm / 2.0 / CM_PER_M)
+            }
+            BodyShape::Circle { diameter_cm } => ColliderBuilder::ball(diameter_cm / 2.0 / CM_PER_M),
+        };
+        let collider = shape.mass(kit.mass_g / 1000.0).friction(0.4).restitution(0.1).build();
+        self.world
+            .colliders
+            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        handle
+    }
+
+    /// Adds a ball; returns its body handle.
+    pub fn add_ball(&mut self, ball: &BallPlacement) -> RigidBodyHandle {
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(ball.x_cm / CM_PER_M, ball.y_cm / CM_PER_M))
+            .linear_damping(BALL_ROLLING_DAMPING)
+            .angular_damping(1.0)
+            .ccd_enabled(true)
+            .can_sleep(false)
+            .build();
+        let handle = self.world.bodies.insert(body);
+        let collider = ColliderBuilder::ball(ball.diameter_cm / 2.0 / CM_PER_M)
+            .mass(ball.mass_g / 1000.0)
+            .friction(0.2)
+            .restitution(0.6)
+            .build();
+        self.world
+            .colliders
+            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        handle
+    }
+
+    /// Pose of a body in field units.
+    pub fn pose(&self, handle: RigidBodyHandle) -> BodyPose {
+        let Some(body) = self.world.bodies.get(handle) else {
+            return BodyPose {
+                position_cm: Vec2::default(),
+                angle_rad: 0.0,
+            };
+        };
+        let t = body.translation();
+        let rot = body.rotation();
+        BodyPose {
+            position_cm: Vec2::new(t.x * CM_PER_M, t.y * CM_PER_M),
+            angle_rad: libm::atan2f(rot.sin(), rot.cos()),
+        }
+    }
+
+    /// Linear velocity in cm/s (field frame) and angular velocity in rad/s.
+    pub fn velocity(&self, handle: RigidBodyHandle) -> (Vec2, f32) {
+        self.world.bodies.get(handle).map_or((Vec2::default(), 0.0), |body| {
+            let v = body.linvel();
+            (Vec2::new(v.x * CM_PER_M, v.y * CM_PER_M), body.angvel())
+        })
+    }
+
+    /// Casts a ray from `origin_cm` along `angle_rad`, ignoring `exclude`;
+    /// returns the hit collider's body and the distance in cm.
+    pub fn cast_ray(
+        &self,
+        origin_cm: Vec2,
+        angle_rad: f32,
+        max_cm: f32,
+        exclude: RigidBodyHandle,
+    ) -> Option<(Option<RigidBodyHandle>, f32)> {
+        let dir = Vec2::from_angle(angle_rad);
+        let ray = Ray::new(
+            Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M),
+            Vector::new(dir.x, dir.y),
+        );
+        let filter = QueryFilter::default().exclude_rigid_body(exclude);
+        let (collider, toi_m) = self.world.cast_ray(&ray, max_cm / CM_PER_M, true, filter)?;
+        let parent = self.world.colliders.get(collider).and_then(Collider::parent);
+        Some((parent, toi_m * CM_PER_M))
+    }
+
+    /// Steps the world by one tick.
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+}

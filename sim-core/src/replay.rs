@@ -1,0 +1,192 @@
+//! Replays: everything needed to re-simulate a run (scenario, programs, seed,
+//! engine version) plus the recorded frames for viewers and the expected
+//! outcome for verification.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::brain::Program;
+use crate::data::scenario::Scenario;
+use crate::events::Event;
+use crate::physics::BodyPose;
+use crate::world::{World, WorldError};
+
+/// The `format` field of every replay file.
+pub const REPLAY_FORMAT: &str = "junior-arena-replay";
+/// Version of the replay layout; bumped when fields change meaning.
+pub const REPLAY_FORMAT_VERSION: u32 = 1;
+
+/// Poses of every body at every tick, quantised to integers:
+/// x and y in 0.1 mm (cm × 100), angle in 0.01° (counter-clockwise from +x).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FrameRecorder {
+    /// Bodies per frame: robots in scenario order, then balls.
+    pub bodies: u32,
+    /// `3 × bodies` integers per frame.
+    pub data: Vec<i32>,
+}
+
+impl FrameRecorder {
+    /// An empty recording for `robots + balls` bodies.
+    pub fn new(robots: usize, balls: usize) -> Self {
+        Self {
+            bodies: u32::try_from(robots + balls).unwrap_or(u32::MAX),
+            data: Vec::new(),
+        }
+    }
+
+    /// Appends one frame.
+    pub fn push(&mut self, poses: &[BodyPose]) {
+        for pose in poses {
+            self.data.push(libm::roundf(pose.position_cm.x * 100.0) as i32);
+            self.data.push(libm::roundf(pose.position_cm.y * 100.0) as i32);
+            self.data.push(libm::roundf(pose.angle_rad.to_degrees() * 100.0) as i32);
+        }
+    }
+
+    /// Number of frames recorded.
+    pub fn frame_count(&self) -> usize {
+        if self.bodies == 0 { 0 } else { self.data.len() / (3 * self.bodies as usize) }
+    }
+}
+
+/// A replay file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Replay {
+    /// Always [`REPLAY_FORMAT`].
+    pub format: String,
+    /// [`REPLAY_FORMAT_VERSION`] when written.
+    pub format_version: u32,
+    /// Engine that recorded it ([`crate::ENGINE_VERSION`]).
+    pub engine_version: String,
+    /// The scenario as run (with seed and duration filled in).
+    pub scenario: Scenario,
+    /// Programs by slot.
+    pub programs: BTreeMap<String, Program>,
+    /// Final state hash of the recorded run.
+    pub state_hash: String,
+    /// Ticks that ran.
+    pub ticks: u64,
+    /// Events of the recorded run.
+    pub events: Vec<Event>,
+    /// Body poses at every tick (frame 0 = the start).
+    pub frames: FrameRecorder,
+}
+
+/// Why a replay could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// Not a replay file, or a broken one.
+    #[error("{file}: not a Junior Arena replay: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Written by a newer format.
+    #[error("{file}: replay format version {found} is newer than this program understands ({REPLAY_FORMAT_VERSION}); update Junior Arena")]
+    TooNew {
+        /// The file.
+        file: String,
+        /// The version found.
+        found: u32,
+    },
+    /// Its scenario or programs no longer build a world.
+    #[error("{file}: {source}")]
+    World {
+        /// The file.
+        file: String,
+        /// The reason.
+        source: WorldError,
+    },
+}
+
+/// The result of re-simulating a replay.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Verification {
+    /// Hash stored in the replay.
+    pub expected_hash: String,
+    /// Hash of the re-simulation.
+    pub actual_hash: String,
+    /// First frame where the recorded and re-simulated poses differ, if any.
+    pub first_differing_frame: Option<usize>,
+    /// Whether the replay came from this engine version.
+    pub same_engine: bool,
+}
+
+impl Verification {
+    /// Whether the re-simulation matched exactly.
+    pub fn matches(&self) -> bool {
+        self.expected_hash == self.actual_hash && self.first_differing_frame.is_none()
+    }
+}
+
+impl Replay {
+    /// Records a finished world as a replay.
+    pub fn from_world(world: &World) -> Self {
+        Self {
+            format: REPLAY_FORMAT.to_owned(),
+            format_version: REPLAY_FORMAT_VERSION,
+            engine_version: crate::ENGINE_VERSION.to_owned(),
+            scenario: world.scenario().clone(),
+            programs: world.programs().clone(),
+            state_hash: world.state_hash(),
+            ticks: world.tick(),
+            events: world.events().to_vec(),
+            frames: world.recorder().clone(),
+        }
+    }
+
+    /// Parses a replay file; `file` names it in errors.
+    pub fn parse(file: &str, text: &str) -> Result<Self, ReplayError> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|err| ReplayError::Invalid {
+            file: file.to_owned(),
+            message: err.to_string(),
+        })?;
+        if value.get("format").and_then(serde_json::Value::as_str) != Some(REPLAY_FORMAT) {
+            return Err(ReplayError::Invalid {
+                file: file.to_owned(),
+                message: format!("the \"format\" field is not \"{REPLAY_FORMAT}\""),
+            });
+        }
+        let version = value.get("format_version").and_then(serde_json::Value::as_u64).unwrap_or(0);
+        if version > u64::from(REPLAY_FORMAT_VERSION) {
+            return Err(ReplayError::TooNew {
+                file: file.to_owned(),
+                found: u32::try_from(version).unwrap_or(u32::MAX),
+            });
+        }
+        serde_path_to_error::deserialize(value).map_err(|err| ReplayError::Invalid {
+            file: file.to_owned(),
+            message: format!("at `{}`: {}", err.path(), err.inner()),
+        })
+    }
+
+    /// Re-simulates the replay and compares hash and frames.
+    pub fn verify(&self, file: &str) -> Result<Verification, ReplayError> {
+        let mut world = World::new(self.scenario.clone(), self.programs.clone()).map_err(|source| ReplayError::World {
+            file: file.to_owned(),
+            source,
+        })?;
+        while world.tick() < self.ticks && !world.is_finished() {
+            world.step();
+        }
+        let recorded = &self.frames.data;
+        let replayed = &world.recorder().data;
+        let per_frame = 3 * self.frames.bodies.max(1) as usize;
+        let first_differing_frame = recorded
+            .chunks(per_frame)
+            .zip(replayed.chunks(per_frame))
+            .position(|(a, b)| a != b)
+            .or_else(|| (recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len()) / per_frame));
+        Ok(Verification {
+            expected_hash: self.state_hash.clone(),
+            actual_hash: world.state_hash(),
+            first_differing_frame,
+            same_engine: self.engine_version == crate::ENGINE_VERSION,
+        })
+    }
+}

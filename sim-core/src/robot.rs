@@ -1,0 +1,53 @@
+//! A robot during a run: its kit, body handle, motors, clock and outputs.
+
+use rapier2d::prelude::RigidBodyHandle;
+
+use crate::data::kit::RobotKit;
+use crate::drive::DriveTrain;
+use crate::noise::NoiseSource;
+
+/// Everything the simulator tracks about one robot (its brain lives beside it in the world).
+pub struct Robot {
+    /// Program slot, e.g. `robot`.
+    pub slot: String,
+    /// Position of the robot in the scenario's list (also its noise stream).
+    pub index: u32,
+    /// The kit it is built from.
+    pub kit: RobotKit,
+    /// Its rapier body.
+    pub body: RigidBodyHandle,
+    /// Motors and wheels.
+    pub drive: DriveTrain,
+    /// The robot's own clock in µs: how far its program has got.
+    pub clock_us: u64,
+    /// Sensor noise stream.
+    pub noise: NoiseSource,
+    /// LED colour, `None` when off.
+    pub led: Option<String>,
+    /// A kick asked for since the last physics step.
+    pub kick_requested: bool,
+    /// Robot time of the last kick, in µs.
+    pub last_kick_us: Option<u64>,
+    /// Path length so far, in cm.
+    pub distance_travelled_cm: f64,
+    /// Whether the program has stopped (finished or failed); a stopped robot's motors are off.
+    pub halted: bool,
+}
+
+impl Robot {
+    /// Index of the `i`-th sensor of the kind `matches` accepts, in kit order.
+    pub fn sensor_index(&self, i: usize, matches: impl Fn(&crate::data::kit::SensorKind) -> bool) -> Option<usize> {
+        self.kit
+            .sensors
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| matches(&s.kind))
+            .nth(i)
+            .map(|(index, _)| index)
+    }
+
+    /// How many sensors of the kind `matches` accepts the kit has.
+    pub fn sensor_count(&self, matches: impl Fn(&crate::data::kit::SensorKind) -> bool) -> usize {
+        self.kit.sensors.iter().filter(|s| matches(&s.kind)).count()
+    }
+}

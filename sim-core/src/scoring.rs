@@ -1,0 +1,124 @@
+//! Scorers: watch the world each tick and turn what they see into the run's score.
+
+use serde_json::{Value, json};
+
+use crate::data::scenario::Scoring;
+use crate::events::{Event, EventKind};
+use crate::floor::FloorMap;
+use crate::geometry::{Vec2, wrap_pi};
+
+/// Rounds to one decimal for the score object.
+fn r1(value: f64) -> f64 {
+    (value * 10.0).round() / 10.0
+}
+use crate::robot::Robot;
+
+/// Per-robot line-following tally.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct LineTally {
+    ticks_on_line: u64,
+    last_angle: Option<f32>,
+    /// Total angle swept around the lap centre, in radians (counter-clockwise positive).
+    swept_rad: f64,
+    laps: u32,
+}
+
+/// The scorer chosen by the scenario.
+#[derive(Clone, Debug)]
+pub(crate) enum Scorer {
+    Free,
+    LineFollow {
+        within_cm: f32,
+        center: Vec2,
+        tallies: Vec<LineTally>,
+    },
+}
+
+impl Scorer {
+    pub(crate) fn new(scoring: &Scoring, robot_count: usize) -> Self {
+        match scoring {
+            Scoring::Free => Self::Free,
+            Scoring::LineFollow {
+                on_line_within_cm,
+                lap_center,
+            } => Self::LineFollow {
+                within_cm: *on_line_within_cm,
+                center: Vec2::new(lap_center[0], lap_center[1]),
+                tallies: vec![LineTally::default(); robot_count],
+            },
+        }
+    }
+
+    /// Looks at robot `index` at the end of a tick.
+    pub(crate) fn observe(
+        &mut self,
+        robot: &Robot,
+        index: usize,
+        position_cm: Vec2,
+        floor: &FloorMap,
+        t_secs: f64,
+        events: &mut Vec<Event>,
+    ) {
+        let Self::LineFollow {
+            within_cm,
+            center,
+            tallies,
+        } = self
+        else {
+            return;
+        };
+        let Some(tally) = tallies.get_mut(index) else {
+            return;
+        };
+        if floor.distance_to_black_line(position_cm) <= *within_cm {
+            tally.ticks_on_line += 1;
+        }
+        let angle = (position_cm - *center).angle();
+        if let Some(last) = tally.last_angle {
+            tally.swept_rad += f64::from(wrap_pi(angle - last));
+        }
+        tally.last_angle = Some(angle);
+        let laps = (tally.swept_rad.abs() / std::f64::consts::TAU) as u32;
+        if laps > tally.laps {
+            tally.laps = laps;
+            events.push(Event {
+                t_secs,
+                kind: EventKind::Lap {
+                    slot: robot.slot.clone(),
+                    laps,
+                },
+            });
+        }
+    }
+
+    /// The score object, given how many ticks ran.
+    pub(crate) fn score(&self, robots: &[Robot], ticks: u64) -> Value {
+        let distance: serde_json::Map<String, Value> = robots
+            .iter()
+            .map(|r| (r.slot.clone(), json!(r1(r.distance_travelled_cm))))
+            .collect();
+        match self {
+            Self::Free => json!({ "distance_travelled_cm": distance }),
+            Self::LineFollow { tallies, .. } => {
+                let per_robot: serde_json::Map<String, Value> = robots
+                    .iter()
+                    .zip(tallies)
+                    .map(|(robot, tally)| {
+                        let pct = if ticks == 0 { 0.0 } else { 100.0 * tally.ticks_on_line as f64 / ticks as f64 };
+                        let laps_exact = tally.swept_rad.abs() / std::f64::consts::TAU;
+                        (
+                            robot.slot.clone(),
+                            json!({
+                                "on_line_pct": r1(pct),
+                                "laps": tally.laps,
+                                "lap_progress": (laps_exact * 100.0).round() / 100.0,
+                                "distance_travelled_cm": r1(robot.distance_travelled_cm),
+                            }),
+                        )
+                    })
+                    .collect();
+                Value::Object(per_robot)
+            }
+        }
+    }
+}

@@ -1,0 +1,478 @@
+//! The world: builds a scenario, steps it one fixed tick at a time and reports the outcome.
+//!
+//! One tick: every robot's brain runs until its clock reaches the end of the
+//! tick (its API calls read sensors from the current state and set motor
+//! targets) → motors and kickers act → rapier steps → scorers observe → the
+//! recorder stores a frame.
+
+use std::collections::BTreeMap;
+
+use crate::api::{BallInfo, RobotApi};
+use crate::brain::{Brain, BrainStatus, IdleBrain, Program, PythonBrain, PythonLimits, builtin_bot};
+use crate::builtin;
+use crate::data::DataError;
+use crate::data::scenario::{KitRef, Scenario};
+use crate::drive::{DriveTrain, traction_dv_m_per_s};
+use crate::events::{ConsoleLine, Event, EventKind, ProgramError};
+use crate::floor::FloorMap;
+use crate::geometry::{CM_PER_M, Vec2, round1, wrap_180};
+use crate::hash::StateHasher;
+use crate::noise::NoiseSource;
+use crate::outcome::{Outcome, RobotSummary};
+use crate::physics::{BodyPose, Physics, SimParams};
+use crate::replay::FrameRecorder;
+use crate::robot::Robot;
+use crate::scoring::Scorer;
+
+/// Why a world could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// A kit name or kit is wrong.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// A program was given for a slot the scenario does not have.
+    #[error("scenario '{scenario}' has no robot slot '{slot}' (its slots: {known})")]
+    UnknownSlot {
+        /// Scenario name.
+        scenario: String,
+        /// The slot asked for.
+        slot: String,
+        /// Slots that exist.
+        known: String,
+    },
+    /// `bot:NAME` with an unknown name.
+    #[error("there is no built-in bot called '{name}' (built-in bots: {known})")]
+    UnknownBot {
+        /// The unknown name.
+        name: String,
+        /// Names that exist.
+        known: String,
+    },
+}
+
+/// State of a robot's program, for summaries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ProgramState {
+    None,
+    Running,
+    Finished,
+    Failed,
+}
+
+/// A running simulation.
+pub struct World {
+    params: SimParams,
+    scenario: Scenario,
+    programs: BTreeMap<String, Program>,
+    physics: Physics,
+    floor: FloorMap,
+    robots: Vec<Robot>,
+    brains: Vec<Box<dyn Brain>>,
+    program_states: Vec<ProgramState>,
+    balls: Vec<BallInfo>,
+    scorer: Scorer,
+    tick: u64,
+    total_ticks: u64,
+    events: Vec<Event>,
+    console: Vec<ConsoleLine>,
+    errors: Vec<ProgramError>,
+    recorder: FrameRecorder,
+}
+
+impl World {
+    /// Builds the world for `scenario` with `programs` by slot. Slots without a
+    /// program use the scenario's `default_program`, or stand still.
+    pub fn new(scenario: Scenario, programs: BTreeMap<String, Program>) -> Result<Self, WorldError> {
+        Self::with_limits(scenario, programs, PythonLimits::default())
+    }
+
+    /// Like [`World::new`] with explicit Python limits.
+    pub fn with_limits(
+        scenario: Scenario,
+        mut programs: BTreeMap<String, Program>,
+        limits: PythonLimits,
+    ) -> Result<Self, WorldError> {
+        let params = SimParams::STANDARD;
+        let known_slots = || scenario.robots.iter().map(|r| r.slot.as_str()).collect::<Vec<_>>().join(", ");
+        if let Some(slot) = programs.keys().find(|slot| !scenario.robots.iter().any(|r| &r.slot == *slot)) {
+            return Err(WorldError::UnknownSlot {
+                scenario: scenario.name.clone(),
+                slot: slot.clone(),
+                known: known_slots(),
+            });
+        }
+        for placement in &scenario.robots {
+            if !programs.contains_key(&placement.slot)
+                && let Some(default) = placement.default_program.as_deref().and_then(Program::builtin_from_ref)
+            {
+                programs.insert(placement.slot.clone(), default);
+            }
+        }
+
+        let mut physics = Physics::new(params);
+        physics.add_walls(&scenario.arena);
+        let mut robots = Vec::new();
+        let mut brains: Vec<Box<dyn Brain>> = Vec::new();
+        let mut program_states = Vec::new();
+        for (index, placement) in scenario.robots.iter().enumerate() {
+            let index = u32::try_from(index).unwrap_or(u32::MAX);
+            let kit = match &placement.kit {
+                KitRef::Named(name) => builtin::kit(name).map_err(|err| match err {
+                    DataError::UnknownName { what, name, known, .. } => DataError::UnknownName {
+                        file: format!("scenario '{}'", scenario.name),
+                        path: format!("robots[{index}].kit"),
+                        what,
+                        name,
+                        known,
+                    },
+                    other => other,
+                })?,
+                KitRef::Inline(kit) => (**kit).clone(),
+            };
+            let pose = BodyPose {
+                position_cm: Vec2::new(placement.x_cm, placement.y_cm),
+                angle_rad: (placement.heading_deg + 90.0).to_radians(),
+            };
+            let body = physics.add_robot(&kit, pose);
+            let (brain, state): (Box<dyn Brain>, _) = match programs.get(&placement.slot) {
+                None => (Box::new(IdleBrain), ProgramState::None),
+                Some(Program::Python { file_name, source }) => (
+                    Box::new(PythonBrain::new(file_name, source, scenario.seed, index, limits.clone())),
+                    ProgramState::Running,
+                ),
+                Some(Program::Builtin { name }) => {
+                    let brain = builtin_bot(name).ok_or_else(|| WorldError::UnknownBot {
+                        name: name.clone(),
+                        known: crate::brain::BUILTIN_BOTS
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })?;
+                    (brain, ProgramState::Running)
+                }
+            };
+            robots.push(Robot {
+                slot: placement.slot.clone(),
+                index,
+                drive: DriveTrain::new(&kit),
+                kit,
+                body,
+                clock_us: 0,
+                noise: NoiseSource::new(scenario.seed, index),
+                led: None,
+                kick_requested: false,
+                last_kick_us: None,
+                distance_travelled_cm: 0.0,
+                halted: false,
+            });
+            brains.push(brain);
+            program_states.push(state);
+        }
+        let balls = scenario
+            .balls
+            .iter()
+            .map(|ball| BallInfo {
+                body: physics.add_ball(ball),
+                diameter_cm: ball.diameter_cm,
+            })
+            .collect();
+        let total_ticks = (f64::from(scenario.duration_secs) * 1e6 / params.tick_us as f64).round() as u64;
+        let scorer = Scorer::new(&scenario.scoring, robots.len());
+        let floor = FloorMap::new(scenario.arena.floor.clone());
+        let mut world = Self {
+            params,
+            recorder: FrameRecorder::new(robots.len(), scenario.balls.len()),
+            scenario,
+            programs,
+            physics,
+            floor,
+            robots,
+            brains,
+            program_states,
+            balls,
+            scorer,
+            tick: 0,
+            total_ticks,
+            events: Vec::new(),
+            console: Vec::new(),
+            errors: Vec::new(),
+        };
+        world.record_frame();
+        Ok(world)
+    }
+
+    /// The scenario being run.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The programs by slot (including defaults filled in from the scenario).
+    pub fn programs(&self) -> &BTreeMap<String, Program> {
+        &self.programs
+    }
+
+    /// Ticks run so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Ticks in the whole run.
+    pub fn total_ticks(&self) -> u64 {
+        self.total_ticks
+    }
+
+    /// Whether the run has reached its duration.
+    pub fn is_finished(&self) -> bool {
+        self.tick >= self.total_ticks
+    }
+
+    /// Simulated seconds so far.
+    pub fn sim_secs(&self) -> f64 {
+        self.tick as f64 * self.params.tick_us as f64 / 1e6
+    }
+
+    /// Runs one tick (does nothing once the run is finished).
+    pub fn step(&mut self) {
+        if self.is_finished() {
+            return;
+        }
+        let tick_end_us = (self.tick + 1) * self.params.tick_us;
+        self.run_brains(tick_end_us);
+        self.actuate();
+        self.physics.step();
+        self.tick += 1;
+        self.observe();
+        self.record_frame();
+    }
+
+    /// Runs all remaining ticks.
+    pub fn run_to_end(&mut self) {
+        while !self.is_finished() {
+            self.step();
+        }
+    }
+
+    fn run_brains(&mut self, tick_end_us: u64) {
+        for i in 0..self.robots.len() {
+            if self.robots[i].halted {
+                continue;
+            }
+            let mut api = RobotApi {
+                robot: &mut self.robots[i],
+                physics: &self.physics,
+                floor: &self.floor,
+                balls: &self.balls,
+                noise: &self.scenario.sensor_noise,
+                events: &mut self.events,
+                console: &mut self.console,
+            };
+            let result = self.brains[i].run_until(&mut api, tick_end_us);
+            let robot = &mut self.robots[i];
+            let t_secs = robot.clock_us.min(tick_end_us) as f64 / 1e6;
+            match result {
+                Ok(BrainStatus::Running) => {}
+                Ok(BrainStatus::Finished) => {
+                    robot.halted = true;
+                    robot.drive.stop();
+                    if self.program_states[i] == ProgramState::Running {
+                        self.program_states[i] = ProgramState::Finished;
+                        self.events.push(Event {
+                            t_secs,
+                            kind: EventKind::ProgramFinished {
+                                slot: robot.slot.clone(),
+                            },
+                        });
+                    }
+                }
+                Err(failure) => {
+                    robot.halted = true;
+                    robot.drive.stop();
+                    self.program_states[i] = ProgramState::Failed;
+                    self.events.push(Event {
+                        t_secs,
+                        kind: EventKind::ProgramError {
+                            slot: robot.slot.clone(),
+                            line: failure.line,
+                            message: failure.message.clone(),
+                        },
+                    });
+                    self.errors.push(ProgramError {
+                        slot: robot.slot.clone(),
+                        t_secs,
+                        line: failure.line,
+                        code: failure.code,
+                        message: failure.message,
+                        detail: failure.detail,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Motors push the bodies toward the wheels' velocity within the tyres' grip; kickers fire.
+    fn actuate(&mut self) {
+        let dt = self.params.dt_secs();
+        for robot in &mut self.robots {
+            let (local_cm_per_s, omega_target) = robot.drive.update(dt);
+            let pose = self.physics.pose(robot.body);
+            let target = local_cm_per_s.rotated(pose.angle_rad) * (1.0 / CM_PER_M);
+            let grip = traction_dv_m_per_s(robot.kit.traction, dt);
+            let radius_m = robot.kit.body.enclosing_diameter_cm() / 2.0 / CM_PER_M;
+            if let Some(body) = self.physics.world.bodies.get_mut(robot.body) {
+                let v = body.linvel();
+                let dv = Vec2::new(target.x - v.x, target.y - v.y);
+                let len = dv.length();
+                let dv = if len > grip { dv * (grip / len) } else { dv };
+                body.set_linvel(rapier2d::prelude::Vector::new(v.x + dv.x, v.y + dv.y), true);
+                let w = body.angvel();
+                let max_dw = grip / radius_m.max(0.01) * 2.0;
+                body.set_angvel(w + (omega_target - w).clamp(-max_dw, max_dw), true);
+            }
+            if std::mem::take(&mut robot.kick_requested) {
+                let hit_ball = kick(&mut self.physics, robot, pose, &self.balls);
+                self.events.push(Event {
+                    t_secs: self.tick as f64 * self.params.tick_us as f64 / 1e6,
+                    kind: EventKind::Kick {
+                        slot: robot.slot.clone(),
+                        hit_ball,
+                    },
+                });
+            }
+        }
+    }
+
+    fn observe(&mut self) {
+        let t_secs = self.sim_secs();
+        for (index, robot) in self.robots.iter_mut().enumerate() {
+            let position = self.physics.pose(robot.body).position_cm;
+            let (velocity, _) = self.physics.velocity(robot.body);
+            robot.distance_travelled_cm += f64::from(velocity.length() * self.params.dt_secs());
+            self.scorer
+                .observe(robot, index, position, &self.floor, t_secs, &mut self.events);
+        }
+    }
+
+    fn record_frame(&mut self) {
+        let poses: Vec<BodyPose> = self
+            .robots
+            .iter()
+            .map(|r| r.body)
+            .chain(self.balls.iter().map(|b| b.body))
+            .map(|body| self.physics.pose(body))
+            .collect();
+        self.recorder.push(&poses);
+    }
+
+    /// Digest of the world: tick, every body's pose and velocity, motor state, clocks and event count.
+    pub fn state_hash(&self) -> String {
+        let mut h = StateHasher::new();
+        h.u64(self.tick);
+        for robot in &self.robots {
+            self.hash_body(&mut h, robot.body);
+            for speed in robot.drive.speeds_cm_per_s() {
+                h.f32(*speed);
+            }
+            for i in 0..robot.drive.wheel_count() {
+                h.f64(robot.drive.encoder_deg(i).unwrap_or_default());
+            }
+            h.u64(robot.clock_us);
+            h.bytes(robot.led.as_deref().unwrap_or("").as_bytes());
+        }
+        for ball in &self.balls {
+            self.hash_body(&mut h, ball.body);
+        }
+        h.u64(self.events.len() as u64);
+        h.u64(self.console.len() as u64);
+        h.finish()
+    }
+
+    fn hash_body(&self, h: &mut StateHasher, handle: rapier2d::prelude::RigidBodyHandle) {
+        if let Some(body) = self.physics.world.bodies.get(handle) {
+            let t = body.translation();
+            let r = body.rotation();
+            let v = body.linvel();
+            for value in [t.x, t.y, r.cos(), r.sin(), v.x, v.y, body.angvel()] {
+                h.f32(value);
+            }
+        }
+    }
+
+    /// Events so far.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Console lines so far.
+    pub fn console(&self) -> &[ConsoleLine] {
+        &self.console
+    }
+
+    /// The recorded frames so far.
+    pub fn recorder(&self) -> &FrameRecorder {
+        &self.recorder
+    }
+
+    /// The outcome so far (complete once [`World::is_finished`]).
+    pub fn outcome(&self) -> Outcome {
+        let robots = self
+            .robots
+            .iter()
+            .zip(&self.program_states)
+            .map(|(robot, state)| {
+                let pose = self.physics.pose(robot.body);
+                RobotSummary {
+                    slot: robot.slot.clone(),
+                    kit: robot.kit.name.clone(),
+                    x_cm: round1(pose.position_cm.x),
+                    y_cm: round1(pose.position_cm.y),
+                    heading_deg: round1(wrap_180(pose.angle_rad.to_degrees() - 90.0)),
+                    distance_travelled_cm: round1(robot.distance_travelled_cm as f32),
+                    program: match state {
+                        ProgramState::None => "none",
+                        ProgramState::Running => "running",
+                        ProgramState::Finished => "finished",
+                        ProgramState::Failed => "error",
+                    }
+                    .to_owned(),
+                }
+            })
+            .collect();
+        Outcome {
+            scenario: self.scenario.name.clone(),
+            seed: self.scenario.seed,
+            sim_secs: self.sim_secs(),
+            ticks: self.tick,
+            state_hash: self.state_hash(),
+            score: self.scorer.score(&self.robots, self.tick),
+            events: self.events.clone(),
+            robots,
+            console: self.console.clone(),
+            errors: self.errors.clone(),
+        }
+    }
+}
+
+/// Fires `robot`'s kicker at the balls in reach; returns whether one was hit.
+fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]) -> bool {
+    let Some(kicker) = &robot.kit.kicker else {
+        return false;
+    };
+    let front_cm = match robot.kit.body {
+        crate::data::kit::BodyShape::Box { length_cm, .. } => length_cm / 2.0,
+        crate::data::kit::BodyShape::Circle { diameter_cm } => diameter_cm / 2.0,
+    };
+    let mut hit = false;
+    for ball in balls {
+        let centre = physics.pose(ball.body).position_cm;
+        let local = pose.to_local(centre);
+        let radius = ball.diameter_cm / 2.0;
+        let in_reach = local.x > 0.0 && local.x - radius - front_cm <= kicker.reach_cm && local.y.abs() <= radius.max(4.0);
+        if in_reach && let Some(body) = physics.world.bodies.get_mut(ball.body) {
+            let dir = Vec2::from_angle(pose.angle_rad) * (kicker.ball_speed_cm_per_s / CM_PER_M);
+            body.set_linvel(rapier2d::prelude::Vector::new(dir.x, dir.y), true);
+            hit = true;
+        }
+    }
+    hit
+}
