@@ -453,7 +453,11 @@ impl<'a> Args<'a> {
 fn describe(value: &ObjectRef<'_>) -> String {
     let repr = value.to_owned().to_string();
     let short: String = repr.chars().take(40).collect();
-    format!("a {} ({short})", value.type_name())
+    match value.type_name() {
+        "str" => format!("the text '{short}'"),
+        "NoneType" => "None (nothing)".to_owned(),
+        other => format!("a {other} ({short})"),
+    }
 }
 
 fn type_error(message: String) -> MontyException {

@@ -56,6 +56,13 @@ impl DataError {
     }
 }
 
+/// Replaces Rust type names in serde messages with words teachers know.
+fn friendly_types(message: &str) -> String {
+    [("f32", "a number"), ("f64", "a number"), ("u64", "a whole number"), ("u32", "a whole number"), ("a sequence", "a list [...]"), ("a map", "an object {...}")]
+        .iter()
+        .fold(message.to_owned(), |text, (from, to)| text.replace(from, to))
+}
+
 /// Parses `text` as `T`, reporting the failing field path and JSON line/column.
 fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataError> {
     let mut deserializer = serde_json::Deserializer::from_str(text);
@@ -65,8 +72,8 @@ fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataEr
         let inner = err.into_inner();
         DataError::Invalid {
             file: file.to_owned(),
-            path: if path == "." { "(top level)".to_owned() } else { path },
-            message: format!("{inner} — check the spelling and type of this field"),
+            path: if path == "." || path == "?" { "(top level)".to_owned() } else { path },
+            message: format!("{} — check the spelling and type of this field", friendly_types(&inner.to_string())),
         }
     })?;
     deserializer.end().map_err(|err| DataError::Invalid {

@@ -60,7 +60,7 @@ pub struct RobotPlacement {
 }
 
 /// A kit given by name or written out in full.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(untagged)]
 pub enum KitRef {
     /// The name of a built-in kit.
@@ -127,4 +127,31 @@ pub enum Scoring {
 
 fn default_on_line_cm() -> f32 {
     6.0
+}
+
+impl<'de> Deserialize<'de> for KitRef {
+    /// A string is a kit name; an object is a kit, parsed strictly so that a
+    /// mistake inside it is reported with its own field path.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct KitRefVisitor;
+
+        impl<'de> serde::de::Visitor<'de> for KitRefVisitor {
+            type Value = KitRef;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a kit name such as \"lego-small\" or a kit object")
+            }
+
+            fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<KitRef, E> {
+                Ok(KitRef::Named(name.to_owned()))
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<KitRef, A::Error> {
+                let kit = RobotKit::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(KitRef::Inline(Box::new(kit)))
+            }
+        }
+
+        deserializer.deserialize_any(KitRefVisitor)
+    }
 }

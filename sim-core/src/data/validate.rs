@@ -60,8 +60,19 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
         check.range(format!("{at}.x_cm"), robot.x_cm, -half_w, half_w, "cm");
         check.range(format!("{at}.y_cm"), robot.y_cm, -half_h, half_h, "cm");
         check.range(format!("{at}.heading_deg"), robot.heading_deg, -360.0, 360.0, "°");
-        if let KitRef::Inline(kit) = &robot.kit {
-            check.problems.extend(validate_kit(kit, &format!("{at}.kit.")));
+        match &robot.kit {
+            KitRef::Inline(kit) => check.problems.extend(validate_kit(kit, &format!("{at}.kit."))),
+            KitRef::Named(name) => {
+                if !crate::builtin::KITS.iter().any(|(known, _, _)| known == name) {
+                    check.fail(
+                        format!("{at}.kit"),
+                        format!(
+                            "there is no built-in robot kit called '{name}' (built-in: {})",
+                            crate::builtin::kit_names()
+                        ),
+                    );
+                }
+            }
         }
     }
     for (i, ball) in scenario.balls.iter().enumerate() {

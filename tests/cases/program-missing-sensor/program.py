@@ -1,0 +1,2 @@
+print(light(1))
+print(light(2))

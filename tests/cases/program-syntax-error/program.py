@@ -1,0 +1,2 @@
+while True
+    motors(50, 50)

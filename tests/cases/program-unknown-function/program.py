@@ -1,0 +1,3 @@
+motors(50, 50)
+wait(100)
+moters(10, 10)

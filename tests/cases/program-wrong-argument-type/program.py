@@ -1,0 +1,2 @@
+# drive!
+motors("fast", 50)
