@@ -141,10 +141,8 @@ fn check_case(dir: &Path, case: &Case) -> Result<(), String> {
     let robots = serde_json::to_value(&outcome.robots).map_err(|e| e.to_string())?;
     for (path, wanted) in &expect.robots {
         let (slot, field) = path.split_once('.').ok_or_else(|| format!("robots key {path} is not slot.field"))?;
-        let actual = robots
-            .as_array()
-            .and_then(|list| list.iter().find(|r| r["slot"] == slot.as_ref() as &str))
-            .map(|r| r[field].clone());
+        let actual =
+            robots.as_array().and_then(|list| list.iter().find(|r| r["slot"] == slot)).map(|r| r[field].clone());
         if actual.as_ref() != Some(wanted) {
             return Err(format!("robot {path} = {actual:?}, expected {wanted}"));
         }

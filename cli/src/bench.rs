@@ -31,10 +31,7 @@ struct Case {
 }
 
 fn python(file_name: &str, source: &str) -> Program {
-    Program::Python {
-        file_name: file_name.to_owned(),
-        source: source.to_owned(),
-    }
+    Program::Python { file_name: file_name.to_owned(), source: source.to_owned() }
 }
 
 /// Runs `scenario` for `secs` with `program` in slot `robot`; returns (wall seconds, sim seconds).
@@ -60,10 +57,28 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let tight_loop = "while True:\n    light(0)\n";
     let cases: Vec<(&str, &str, Option<Program>, &str, u64)> = vec![
         ("physics only (no program)", "line-oval", None, "none", 0),
-        ("line follower (Python)", "line-oval", Some(python("line_follower.py", line_follower)), "examples/line_follower.py", 0),
-        ("line follower (built-in Rust bot)", "line-oval", Some(Program::Builtin { name: "line-follower".to_owned() }), "bot:line-follower", 0),
+        (
+            "line follower (Python)",
+            "line-oval",
+            Some(python("line_follower.py", line_follower)),
+            "examples/line_follower.py",
+            0,
+        ),
+        (
+            "line follower (built-in Rust bot)",
+            "line-oval",
+            Some(Program::Builtin { name: "line-follower".to_owned() }),
+            "bot:line-follower",
+            0,
+        ),
         ("wanderer (Python)", "sandbox", Some(python("wanderer.py", wanderer)), "examples/wanderer.py", 0),
-        ("tight loop: light() with no wait (Python)", "line-oval", Some(python("tight.py", tight_loop)), "while True: light(0)", 1000),
+        (
+            "tight loop: light() with no wait (Python)",
+            "line-oval",
+            Some(python("tight.py", tight_loop)),
+            "while True: light(0)",
+            1000,
+        ),
     ];
     let mut results = Vec::new();
     for (name, scenario, program, label, calls_per_sim_sec) in cases {
@@ -98,10 +113,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     println!("Junior Arena {} benchmark, one core, {secs} simulated s per case", sim_core::ENGINE_VERSION);
     println!("{:<44} {:>10} {:>10} {:>14}", "case", "sim s", "wall s", "× real time");
     for case in &results {
-        println!(
-            "{:<44} {:>10.1} {:>10.3} {:>13.0}×",
-            case.name, case.sim_secs, case.wall_secs, case.realtime_factor
-        );
+        println!("{:<44} {:>10.1} {:>10.3} {:>13.0}×", case.name, case.sim_secs, case.wall_secs, case.realtime_factor);
     }
     println!("one robot-API round trip (Python → simulator → Python): {per_call_us:.2} µs");
     Ok(())

@@ -42,9 +42,8 @@ pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, Inpu
             None => {
                 let path = Path::new(target);
                 let source = read_text(path)?;
-                let file_name = path
-                    .file_name()
-                    .map_or_else(|| target.to_owned(), |n| n.to_string_lossy().into_owned());
+                let file_name =
+                    path.file_name().map_or_else(|| target.to_owned(), |n| n.to_string_lossy().into_owned());
                 Program::Python { file_name, source }
             }
         };

@@ -8,6 +8,7 @@
 mod bench;
 mod inputs;
 mod report;
+mod svg;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -64,11 +65,14 @@ pub struct RunArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Simulated seconds to run (defaults to the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f32>,
     /// Write a replay file here.
     #[arg(long, value_name = "OUT")]
     pub replay: Option<PathBuf>,
+    /// Draw the arena and the robots' paths into this SVG file.
+    #[arg(long, value_name = "OUT")]
+    pub svg: Option<PathBuf>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     pub json: bool,
@@ -108,11 +112,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("error: {err:#}");
-            if err.downcast_ref::<InputError>().is_some() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::FAILURE
-            }
+            if err.downcast_ref::<InputError>().is_some() { ExitCode::from(2) } else { ExitCode::FAILURE }
         }
     }
 }
@@ -152,11 +152,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         },
         Command::Bench(args) => bench::run(&args)?,
         Command::Schema { format } => {
-            let text = if format == "kit" {
-                sim_core::schema::kit_schema()
-            } else {
-                sim_core::schema::scenario_schema()
-            };
+            let text =
+                if format == "kit" { sim_core::schema::kit_schema() } else { sim_core::schema::scenario_schema() };
             print!("{text}");
         }
     }

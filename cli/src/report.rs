@@ -38,12 +38,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         let text = serde_json::to_string(&replay)?;
         std::fs::write(path, text).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
     }
+    if let Some(path) = &args.svg {
+        let picture = crate::svg::render(world.scenario(), world.recorder());
+        std::fs::write(path, picture).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&outcome)?);
     } else {
         print!("{}", summary(&outcome, world.programs().is_empty()));
         if let Some(path) = &args.replay {
             println!("Replay written to {}", path.display());
+        }
+        if let Some(path) = &args.svg {
+            println!("Picture of the paths written to {}", path.display());
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -63,7 +70,13 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
         let _ = writeln!(
             out,
             "  {:<10} {:<14} at ({:.1}, {:.1}) cm, heading {:.1}°, travelled {:.1} cm, program {}",
-            robot.slot, robot.kit, robot.x_cm, robot.y_cm, robot.heading_deg, robot.distance_travelled_cm, robot.program
+            robot.slot,
+            robot.kit,
+            robot.x_cm,
+            robot.y_cm,
+            robot.heading_deg,
+            robot.distance_travelled_cm,
+            robot.program
         );
     }
     if no_programs {
@@ -103,7 +116,9 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
             EventKind::ProgramFinished { slot } => format!("{slot}: program finished"),
             EventKind::ProgramError { slot, message, .. } => format!("{slot}: program stopped: {message}"),
             EventKind::Led { slot, color } => format!("{slot}: LED {color}"),
-            EventKind::Sound { slot, freq_hz, duration_ms } => format!("{slot}: sound {freq_hz} Hz for {duration_ms} ms"),
+            EventKind::Sound { slot, freq_hz, duration_ms } => {
+                format!("{slot}: sound {freq_hz} Hz for {duration_ms} ms")
+            }
             EventKind::Kick { slot, hit_ball } => {
                 format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
             }
@@ -124,9 +139,7 @@ fn load_replay(path: &Path) -> Result<Replay, InputError> {
 /// `arena replay verify`.
 pub fn replay_verify(path: &Path) -> anyhow::Result<ExitCode> {
     let replay = load_replay(path)?;
-    let check = replay
-        .verify(&path.display().to_string())
-        .map_err(|err| InputError(err.to_string()))?;
+    let check = replay.verify(&path.display().to_string()).map_err(|err| InputError(err.to_string()))?;
     if check.matches() {
         println!(
             "OK: {} re-simulated {} ticks, state hash {} matches",
@@ -164,7 +177,9 @@ pub fn replay_show(path: &Path) -> anyhow::Result<ExitCode> {
     );
     for (slot, program) in &replay.programs {
         let what = match program {
-            sim_core::Program::Python { file_name, source } => format!("{file_name} ({} lines)", source.lines().count()),
+            sim_core::Program::Python { file_name, source } => {
+                format!("{file_name} ({} lines)", source.lines().count())
+            }
             sim_core::Program::Builtin { name } => format!("bot:{name}"),
         };
         println!("  {slot}: {what}");

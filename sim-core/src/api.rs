@@ -36,23 +36,108 @@ pub struct ApiFunction {
 
 /// Every robot API function, in the order the docs list them.
 pub const FUNCTIONS: &[ApiFunction] = &[
-    ApiFunction { name: "motors", signature: "motors(left, right)", returns: "nothing", doc: "Sets the left and right motor power in percent (-100 to 100; negative = backwards). The motors keep running until you change them." },
-    ApiFunction { name: "drive", signature: "drive(direction_deg, speed, turn=0)", returns: "nothing", doc: "Omni-wheel robots: moves toward direction_deg (0 = ahead, 90 = left, -90 = right) at speed percent while turning at turn percent (positive = left). Differential robots accept direction 0 or 180 only." },
-    ApiFunction { name: "stop", signature: "stop()", returns: "nothing", doc: "Sets all motors to 0 (the robot brakes)." },
-    ApiFunction { name: "wait", signature: "wait(ms)", returns: "nothing", doc: "Lets ms milliseconds of robot time pass; motors keep doing what they were told." },
-    ApiFunction { name: "time", signature: "time()", returns: "milliseconds (int)", doc: "Robot time since the start, in milliseconds." },
-    ApiFunction { name: "light", signature: "light(i=0)", returns: "0 (black) to 100 (white)", doc: "Reflected light seen by floor sensor i." },
-    ApiFunction { name: "color", signature: "color(i=0)", returns: "\"white\", \"black\", \"green\", \"silver\", \"red\", \"blue\", \"yellow\" or \"other\"", doc: "Colour seen by floor sensor i." },
-    ApiFunction { name: "distance", signature: "distance(i=0)", returns: "cm (float)", doc: "Distance from distance sensor i to the nearest obstacle; the sensor's range when nothing is in sight." },
-    ApiFunction { name: "heading", signature: "heading()", returns: "degrees, -180 to 180", doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise)." },
-    ApiFunction { name: "gyro", signature: "gyro()", returns: "degrees per second", doc: "How fast the robot is turning; positive = turning left." },
-    ApiFunction { name: "touch", signature: "touch(i=0)", returns: "True or False", doc: "Whether touch sensor i is pressed." },
-    ApiFunction { name: "encoder", signature: "encoder(i)", returns: "degrees (int)", doc: "How far wheel i has turned since the start (0 = left, 1 = right on differential robots)." },
-    ApiFunction { name: "ball", signature: "ball()", returns: "(direction_deg, strength) or None", doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen." },
-    ApiFunction { name: "kick", signature: "kick()", returns: "nothing", doc: "Fires the kicker; a ball just in front of the robot flies forward. Needs a second to recharge." },
-    ApiFunction { name: "led", signature: "led(color)", returns: "nothing", doc: "Switches the LED to a colour name such as \"red\" or \"green\"; \"off\" switches it off." },
-    ApiFunction { name: "sound", signature: "sound(freq_hz, ms)", returns: "nothing", doc: "Plays a tone of freq_hz hertz for ms milliseconds (the program does not wait for it)." },
-    ApiFunction { name: "print", signature: "print(...)", returns: "nothing", doc: "Writes to the console, stamped with the robot time. Costs no robot time." },
+    ApiFunction {
+        name: "motors",
+        signature: "motors(left, right)",
+        returns: "nothing",
+        doc: "Sets the left and right motor power in percent (-100 to 100; negative = backwards). The motors keep running until you change them.",
+    },
+    ApiFunction {
+        name: "drive",
+        signature: "drive(direction_deg, speed, turn=0)",
+        returns: "nothing",
+        doc: "Omni-wheel robots: moves toward direction_deg (0 = ahead, 90 = left, -90 = right) at speed percent while turning at turn percent (positive = left). Differential robots accept direction 0 or 180 only.",
+    },
+    ApiFunction {
+        name: "stop",
+        signature: "stop()",
+        returns: "nothing",
+        doc: "Sets all motors to 0 (the robot brakes).",
+    },
+    ApiFunction {
+        name: "wait",
+        signature: "wait(ms)",
+        returns: "nothing",
+        doc: "Lets ms milliseconds of robot time pass; motors keep doing what they were told.",
+    },
+    ApiFunction {
+        name: "time",
+        signature: "time()",
+        returns: "milliseconds (int)",
+        doc: "Robot time since the start, in milliseconds.",
+    },
+    ApiFunction {
+        name: "light",
+        signature: "light(i=0)",
+        returns: "0 (black) to 100 (white)",
+        doc: "Reflected light seen by floor sensor i.",
+    },
+    ApiFunction {
+        name: "color",
+        signature: "color(i=0)",
+        returns: "\"white\", \"black\", \"green\", \"silver\", \"red\", \"blue\", \"yellow\" or \"other\"",
+        doc: "Colour seen by floor sensor i.",
+    },
+    ApiFunction {
+        name: "distance",
+        signature: "distance(i=0)",
+        returns: "cm (float)",
+        doc: "Distance from distance sensor i to the nearest obstacle; the sensor's range when nothing is in sight.",
+    },
+    ApiFunction {
+        name: "heading",
+        signature: "heading()",
+        returns: "degrees, -180 to 180",
+        doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise).",
+    },
+    ApiFunction {
+        name: "gyro",
+        signature: "gyro()",
+        returns: "degrees per second",
+        doc: "How fast the robot is turning; positive = turning left.",
+    },
+    ApiFunction {
+        name: "touch",
+        signature: "touch(i=0)",
+        returns: "True or False",
+        doc: "Whether touch sensor i is pressed.",
+    },
+    ApiFunction {
+        name: "encoder",
+        signature: "encoder(i)",
+        returns: "degrees (int)",
+        doc: "How far wheel i has turned since the start (0 = left, 1 = right on differential robots).",
+    },
+    ApiFunction {
+        name: "ball",
+        signature: "ball()",
+        returns: "(direction_deg, strength) or None",
+        doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen.",
+    },
+    ApiFunction {
+        name: "kick",
+        signature: "kick()",
+        returns: "nothing",
+        doc: "Fires the kicker; a ball just in front of the robot flies forward. Needs a second to recharge.",
+    },
+    ApiFunction {
+        name: "led",
+        signature: "led(color)",
+        returns: "nothing",
+        doc: "Switches the LED to a colour name such as \"red\" or \"green\"; \"off\" switches it off.",
+    },
+    ApiFunction {
+        name: "sound",
+        signature: "sound(freq_hz, ms)",
+        returns: "nothing",
+        doc: "Plays a tone of freq_hz hertz for ms milliseconds (the program does not wait for it).",
+    },
+    ApiFunction {
+        name: "print",
+        signature: "print(...)",
+        returns: "nothing",
+        doc: "Writes to the console, stamped with the robot time. Costs no robot time.",
+    },
 ];
 
 /// Why a robot API call could not be carried out.
@@ -73,7 +158,9 @@ pub enum ApiError {
         function: &'static str,
     },
     /// Sideways driving on a differential robot.
-    #[error("{function}(): the '{kit}' robot has two wheels on one axle, so it can only drive straight (direction 0 or 180) and turn. Use motors(left, right) to steer, or an omni-wheel kit.")]
+    #[error(
+        "{function}(): the '{kit}' robot has two wheels on one axle, so it can only drive straight (direction 0 or 180) and turn. Use motors(left, right) to steer, or an omni-wheel kit."
+    )]
     NeedsOmni {
         /// Kit name.
         kit: String,
@@ -99,11 +186,10 @@ pub enum ApiError {
 fn missing_sensor_message(kit: &str, sensor: &str, index: i64, count: usize, function: &str) -> String {
     match count {
         0 => format!("{function}(): the '{kit}' robot has no {sensor}. Pick a kit that has one, or remove this call."),
-        1 => format!("{function}({index}): the '{kit}' robot has only one {sensor}, number 0. Use {function}(0) or {function}()."),
-        n => format!(
-            "{function}({index}): the '{kit}' robot has {n} {sensor}s, numbered 0 to {}.",
-            n - 1
+        1 => format!(
+            "{function}({index}): the '{kit}' robot has only one {sensor}, number 0. Use {function}(0) or {function}()."
         ),
+        n => format!("{function}({index}): the '{kit}' robot has {n} {sensor}s, numbered 0 to {}.", n - 1),
     }
 }
 
@@ -154,16 +240,15 @@ impl RobotApi<'_> {
         label: &'static str,
         matches: impl Fn(&SensorKind) -> bool + Copy,
     ) -> Result<usize, ApiError> {
-        usize::try_from(i)
-            .ok()
-            .and_then(|i| self.robot.sensor_index(i, matches))
-            .ok_or_else(|| ApiError::MissingSensor {
+        usize::try_from(i).ok().and_then(|i| self.robot.sensor_index(i, matches)).ok_or_else(|| {
+            ApiError::MissingSensor {
                 kit: self.robot.kit.name.clone(),
                 sensor: label,
                 index: i,
                 count: self.robot.sensor_count(matches),
                 function,
-            })
+            }
+        })
     }
 
     /// `motors(left, right)`: motor power in percent.
@@ -191,9 +276,7 @@ impl RobotApi<'_> {
             });
         }
         if self.robot.drive.is_omni() {
-            self.robot
-                .drive
-                .set_omni(direction_deg as f32, speed_pct as f32, turn_pct as f32);
+            self.robot.drive.set_omni(direction_deg as f32, speed_pct as f32, turn_pct as f32);
             return Ok(());
         }
         let direction = wrap_180(direction_deg as f32);
@@ -202,14 +285,9 @@ impl RobotApi<'_> {
         } else if direction.abs() > 179.5 {
             -speed_pct
         } else {
-            return Err(ApiError::NeedsOmni {
-                kit: self.robot.kit.name.clone(),
-                function: "drive",
-            });
+            return Err(ApiError::NeedsOmni { kit: self.robot.kit.name.clone(), function: "drive" });
         };
-        self.robot
-            .drive
-            .set_tank((forward - turn_pct) as f32, (forward + turn_pct) as f32);
+        self.robot.drive.set_tank((forward - turn_pct) as f32, (forward + turn_pct) as f32);
         Ok(())
     }
 
@@ -281,10 +359,7 @@ impl RobotApi<'_> {
         let pose = self.pose();
         let origin = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
         let angle = pose.angle_rad + mount.angle_deg.to_radians();
-        let hit_cm = self
-            .physics
-            .cast_ray(origin, angle, range_cm, self.robot.body)
-            .map_or(range_cm, |(_, d)| d);
+        let hit_cm = self.physics.cast_ray(origin, angle, range_cm, self.robot.body).map_or(range_cm, |(_, d)| d);
         let reading = self.robot.noise.perturb(hit_cm, self.noise.distance_cm);
         Ok(f64::from(round1(reading.clamp(0.0, range_cm))))
     }
@@ -319,10 +394,9 @@ impl RobotApi<'_> {
         let angle = pose.angle_rad + mount.angle_deg.to_radians();
         // Three feelers across a 3 cm wide bumper plate.
         let pressed = [-1.5f32, 0.0, 1.5].iter().any(|side| {
-            let local = Vec2::new(mount.x_cm, mount.y_cm) + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
-            self.physics
-                .cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body)
-                .is_some()
+            let local = Vec2::new(mount.x_cm, mount.y_cm)
+                + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
+            self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body).is_some()
         });
         Ok(pressed)
     }
@@ -370,8 +444,10 @@ impl RobotApi<'_> {
         }
         Ok(best.map(|(distance, direction)| {
             let direction = wrap_180(self.robot.noise.perturb(direction, self.noise.ball_direction_deg));
-            // Strength falls off with distance: 100 touching, about 50 at 60 cm, 0 at the range.
-            let strength = 100.0 * (1.0 - distance / range_cm) / (1.0 + distance / 60.0) * 2.0;
+            // Strength falls off roughly with the square of the distance, reaching 0 at the range:
+            // 100 touching, about 50 at 40 cm, about 13 at 1 m.
+            let falloff = distance / 50.0;
+            let strength = 100.0 * (1.0 - distance / range_cm) / (1.0 + falloff * falloff);
             (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
         }))
     }
@@ -380,14 +456,10 @@ impl RobotApi<'_> {
     pub fn kick(&mut self) -> Result<(), ApiError> {
         self.charge();
         let Some(kicker) = &self.robot.kit.kicker else {
-            return Err(ApiError::NoKicker {
-                kit: self.robot.kit.name.clone(),
-            });
+            return Err(ApiError::NoKicker { kit: self.robot.kit.name.clone() });
         };
-        let ready = self
-            .robot
-            .last_kick_us
-            .is_none_or(|t| self.robot.clock_us >= t + u64::from(kicker.reload_ms) * 1000);
+        let ready =
+            self.robot.last_kick_us.is_none_or(|t| self.robot.clock_us >= t + u64::from(kicker.reload_ms) * 1000);
         if ready {
             self.robot.kick_requested = true;
             self.robot.last_kick_us = Some(self.robot.clock_us);
@@ -408,13 +480,7 @@ impl RobotApi<'_> {
         let new = (color != "off").then_some(color.clone());
         if new != self.robot.led {
             self.robot.led = new;
-            let event = Event {
-                t_secs: self.t_secs(),
-                kind: EventKind::Led {
-                    slot: self.robot.slot.clone(),
-                    color,
-                },
-            };
+            let event = Event { t_secs: self.t_secs(), kind: EventKind::Led { slot: self.robot.slot.clone(), color } };
             self.events.push(event);
         }
         Ok(())
@@ -431,11 +497,7 @@ impl RobotApi<'_> {
         }
         let event = Event {
             t_secs: self.t_secs(),
-            kind: EventKind::Sound {
-                slot: self.robot.slot.clone(),
-                freq_hz: freq_hz as f32,
-                duration_ms: ms as f32,
-            },
+            kind: EventKind::Sound { slot: self.robot.slot.clone(), freq_hz: freq_hz as f32, duration_ms: ms as f32 },
         };
         self.events.push(event);
         Ok(())
@@ -443,11 +505,7 @@ impl RobotApi<'_> {
 
     /// `print(...)`: one console line, stamped with the robot time.
     pub fn print(&mut self, text: String) {
-        let line = ConsoleLine {
-            slot: self.robot.slot.clone(),
-            t_secs: self.t_secs(),
-            text,
-        };
+        let line = ConsoleLine { slot: self.robot.slot.clone(), t_secs: self.t_secs(), text };
         self.console.push(line);
     }
 }

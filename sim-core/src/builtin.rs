@@ -7,35 +7,15 @@ use crate::data::{DataError, parse_kit, parse_scenario};
 
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
-    (
-        "fischer-large",
-        "assets/robots/fischer-large.json",
-        include_str!("../../assets/robots/fischer-large.json"),
-    ),
-    (
-        "lego-small",
-        "assets/robots/lego-small.json",
-        include_str!("../../assets/robots/lego-small.json"),
-    ),
-    (
-        "omni-soccer",
-        "assets/robots/omni-soccer.json",
-        include_str!("../../assets/robots/omni-soccer.json"),
-    ),
+    ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../assets/robots/fischer-large.json")),
+    ("lego-small", "assets/robots/lego-small.json", include_str!("../../assets/robots/lego-small.json")),
+    ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../assets/robots/omni-soccer.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
-    (
-        "line-oval",
-        "assets/scenarios/line-oval.json",
-        include_str!("../../assets/scenarios/line-oval.json"),
-    ),
-    (
-        "sandbox",
-        "assets/scenarios/sandbox.json",
-        include_str!("../../assets/scenarios/sandbox.json"),
-    ),
+    ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
+    ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
 ];
 
 fn names(table: &[(&str, &str, &str)]) -> String {
@@ -68,10 +48,7 @@ pub fn kit(name: &str) -> Result<RobotKit, DataError> {
 
 /// The built-in scenario called `name`, parsed and checked.
 pub fn scenario(name: &str) -> Option<Result<Scenario, DataError>> {
-    SCENARIOS
-        .iter()
-        .find(|(n, _, _)| *n == name)
-        .map(|(_, file, text)| parse_scenario(file, text))
+    SCENARIOS.iter().find(|(n, _, _)| *n == name).map(|(_, file, text)| parse_scenario(file, text))
 }
 
 #[cfg(test)]

@@ -38,20 +38,10 @@ impl DriveTrain {
     pub fn new(kit: &RobotKit) -> Self {
         let wheels: Vec<Wheel> = match &kit.drive {
             Drive::Differential { track_width_cm, .. } => vec![
-                Wheel {
-                    position_cm: Vec2::new(0.0, track_width_cm / 2.0),
-                    direction: Vec2::new(1.0, 0.0),
-                },
-                Wheel {
-                    position_cm: Vec2::new(0.0, -track_width_cm / 2.0),
-                    direction: Vec2::new(1.0, 0.0),
-                },
+                Wheel { position_cm: Vec2::new(0.0, track_width_cm / 2.0), direction: Vec2::new(1.0, 0.0) },
+                Wheel { position_cm: Vec2::new(0.0, -track_width_cm / 2.0), direction: Vec2::new(1.0, 0.0) },
             ],
-            Drive::Omni {
-                wheel_angles_deg,
-                base_radius_cm,
-                ..
-            } => wheel_angles_deg
+            Drive::Omni { wheel_angles_deg, base_radius_cm, .. } => wheel_angles_deg
                 .iter()
                 .map(|angle_deg| {
                     let angle = angle_deg.to_radians();
@@ -144,11 +134,8 @@ impl DriveTrain {
     /// wheels ask for: `(forward/sideways velocity in robot frame, cm/s; turn rate, rad/s)`.
     pub fn update(&mut self, dt_secs: f32) -> (Vec2, f32) {
         let max_step = self.max_accel_cm_per_s2 * dt_secs;
-        for ((speed, target), rotation) in self
-            .speed_cm_per_s
-            .iter_mut()
-            .zip(&self.target_cm_per_s)
-            .zip(&mut self.rotation_deg)
+        for ((speed, target), rotation) in
+            self.speed_cm_per_s.iter_mut().zip(&self.target_cm_per_s).zip(&mut self.rotation_deg)
         {
             *speed += (target - *speed).clamp(-max_step, max_step);
             *rotation += f64::from(*speed * dt_secs / self.wheel_circumference_cm * 360.0);

@@ -22,12 +22,7 @@ impl FloorMap {
 
     /// The topmost paint at `p_cm`.
     pub fn paint_at(&self, p_cm: Vec2) -> &Paint {
-        self.floor
-            .shapes
-            .iter()
-            .rev()
-            .find(|shape| contains(shape, p_cm))
-            .map_or(&self.floor.base, shape_paint)
+        self.floor.shapes.iter().rev().find(|shape| contains(shape, p_cm)).map_or(&self.floor.base, shape_paint)
     }
 
     /// Distance from `p_cm` to the nearest black line or arc centre-line edge, in cm
@@ -71,26 +66,17 @@ fn to_vec(p: [f32; 2]) -> Vec2 {
 fn centre_line_distance(shape: &FloorShape, p: Vec2) -> f32 {
     match shape {
         FloorShape::Line { points, closed, .. } => {
-            let open = points
-                .windows(2)
-                .map(|pair| distance_to_segment(p, to_vec(pair[0]), to_vec(pair[1])));
+            let open = points.windows(2).map(|pair| distance_to_segment(p, to_vec(pair[0]), to_vec(pair[1])));
             let closing = match (closed, points.first(), points.last()) {
                 (true, Some(first), Some(last)) => Some(distance_to_segment(p, to_vec(*last), to_vec(*first))),
                 _ => None,
             };
             open.chain(closing).fold(f32::INFINITY, f32::min)
         }
-        FloorShape::Arc {
-            center,
-            radius_cm,
-            start_deg,
-            sweep_deg,
-            ..
-        } => {
+        FloorShape::Arc { center, radius_cm, start_deg, sweep_deg, .. } => {
             let c = to_vec(*center);
             let rel = p - c;
-            if sweep_deg.abs() >= 360.0 || angle_in_sweep(rel.angle(), start_deg.to_radians(), sweep_deg.to_radians())
-            {
+            if sweep_deg.abs() >= 360.0 || angle_in_sweep(rel.angle(), start_deg.to_radians(), sweep_deg.to_radians()) {
                 (rel.length() - radius_cm).abs()
             } else {
                 let a = c + Vec2::from_angle(start_deg.to_radians()) * *radius_cm;
@@ -125,18 +111,12 @@ mod tests {
     use super::*;
 
     fn black() -> Paint {
-        Paint {
-            color: ColorName::Black,
-            light: None,
-        }
+        Paint { color: ColorName::Black, light: None }
     }
 
     fn map() -> FloorMap {
         FloorMap::new(Floor {
-            base: Paint {
-                color: ColorName::White,
-                light: None,
-            },
+            base: Paint { color: ColorName::White, light: None },
             shapes: vec![
                 FloorShape::Line {
                     points: vec![[-50.0, 0.0], [50.0, 0.0]],

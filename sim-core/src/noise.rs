@@ -13,9 +13,7 @@ pub struct NoiseSource {
 impl NoiseSource {
     /// The stream for robot number `robot_index` in a scenario seeded with `seed`.
     pub fn new(seed: u64, robot_index: u32) -> Self {
-        Self {
-            rng: Pcg32::seed_from_u64(seed ^ (u64::from(robot_index) + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
-        }
+        Self { rng: Pcg32::seed_from_u64(seed ^ (u64::from(robot_index) + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)) }
     }
 
     /// `value` plus Gaussian noise with standard deviation `sigma` (exact when `sigma` is 0).

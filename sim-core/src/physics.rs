@@ -115,9 +115,7 @@ impl Physics {
             BodyShape::Circle { diameter_cm } => ColliderBuilder::ball(diameter_cm / 2.0 / CM_PER_M),
         };
         let collider = shape.mass(kit.mass_g / 1000.0).friction(0.4).restitution(0.1).build();
-        self.world
-            .colliders
-            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
         handle
     }
 
@@ -136,19 +134,14 @@ impl Physics {
             .friction(0.2)
             .restitution(0.6)
             .build();
-        self.world
-            .colliders
-            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
         handle
     }
 
     /// Pose of a body in field units.
     pub fn pose(&self, handle: RigidBodyHandle) -> BodyPose {
         let Some(body) = self.world.bodies.get(handle) else {
-            return BodyPose {
-                position_cm: Vec2::default(),
-                angle_rad: 0.0,
-            };
+            return BodyPose { position_cm: Vec2::default(), angle_rad: 0.0 };
         };
         let t = body.translation();
         let rot = body.rotation();
@@ -176,10 +169,7 @@ impl Physics {
         exclude: RigidBodyHandle,
     ) -> Option<(Option<RigidBodyHandle>, f32)> {
         let dir = Vec2::from_angle(angle_rad);
-        let ray = Ray::new(
-            Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M),
-            Vector::new(dir.x, dir.y),
-        );
+        let ray = Ray::new(Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M), Vector::new(dir.x, dir.y));
         let filter = QueryFilter::default().exclude_rigid_body(exclude);
         let (collider, toi_m) = self.world.cast_ray(&ray, max_cm / CM_PER_M, true, filter)?;
         let parent = self.world.colliders.get(collider).and_then(Collider::parent);

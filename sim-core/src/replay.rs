@@ -30,10 +30,7 @@ pub struct FrameRecorder {
 impl FrameRecorder {
     /// An empty recording for `robots + balls` bodies.
     pub fn new(robots: usize, balls: usize) -> Self {
-        Self {
-            bodies: u32::try_from(robots + balls).unwrap_or(u32::MAX),
-            data: Vec::new(),
-        }
+        Self { bodies: u32::try_from(robots + balls).unwrap_or(u32::MAX), data: Vec::new() }
     }
 
     /// Appends one frame.
@@ -87,7 +84,9 @@ pub enum ReplayError {
         message: String,
     },
     /// Written by a newer format.
-    #[error("{file}: replay format version {found} is newer than this program understands ({REPLAY_FORMAT_VERSION}); update Junior Arena")]
+    #[error(
+        "{file}: replay format version {found} is newer than this program understands ({REPLAY_FORMAT_VERSION}); update Junior Arena"
+    )]
     TooNew {
         /// The file.
         file: String,
@@ -100,7 +99,7 @@ pub enum ReplayError {
         /// The file.
         file: String,
         /// The reason.
-        source: WorldError,
+        source: Box<WorldError>,
     },
 }
 
@@ -142,10 +141,8 @@ impl Replay {
 
     /// Parses a replay file; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Self, ReplayError> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|err| ReplayError::Invalid {
-            file: file.to_owned(),
-            message: err.to_string(),
-        })?;
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|err| ReplayError::Invalid { file: file.to_owned(), message: err.to_string() })?;
         if value.get("format").and_then(serde_json::Value::as_str) != Some(REPLAY_FORMAT) {
             return Err(ReplayError::Invalid {
                 file: file.to_owned(),
@@ -167,10 +164,8 @@ impl Replay {
 
     /// Re-simulates the replay and compares hash and frames.
     pub fn verify(&self, file: &str) -> Result<Verification, ReplayError> {
-        let mut world = World::new(self.scenario.clone(), self.programs.clone()).map_err(|source| ReplayError::World {
-            file: file.to_owned(),
-            source,
-        })?;
+        let mut world = World::new(self.scenario.clone(), self.programs.clone())
+            .map_err(|source| ReplayError::World { file: file.to_owned(), source: Box::new(source) })?;
         while world.tick() < self.ticks && !world.is_finished() {
             world.step();
         }

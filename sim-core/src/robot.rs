@@ -37,13 +37,7 @@ pub struct Robot {
 impl Robot {
     /// Index of the `i`-th sensor of the kind `matches` accepts, in kit order.
     pub fn sensor_index(&self, i: usize, matches: impl Fn(&crate::data::kit::SensorKind) -> bool) -> Option<usize> {
-        self.kit
-            .sensors
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| matches(&s.kind))
-            .nth(i)
-            .map(|(index, _)| index)
+        self.kit.sensors.iter().enumerate().filter(|(_, s)| matches(&s.kind)).nth(i).map(|(index, _)| index)
     }
 
     /// How many sensors of the kind `matches` accepts the kit has.

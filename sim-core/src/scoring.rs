@@ -27,21 +27,14 @@ pub(crate) struct LineTally {
 #[derive(Clone, Debug)]
 pub(crate) enum Scorer {
     Free,
-    LineFollow {
-        within_cm: f32,
-        center: Vec2,
-        tallies: Vec<LineTally>,
-    },
+    LineFollow { within_cm: f32, center: Vec2, tallies: Vec<LineTally> },
 }
 
 impl Scorer {
     pub(crate) fn new(scoring: &Scoring, robot_count: usize) -> Self {
         match scoring {
             Scoring::Free => Self::Free,
-            Scoring::LineFollow {
-                on_line_within_cm,
-                lap_center,
-            } => Self::LineFollow {
+            Scoring::LineFollow { on_line_within_cm, lap_center } => Self::LineFollow {
                 within_cm: *on_line_within_cm,
                 center: Vec2::new(lap_center[0], lap_center[1]),
                 tallies: vec![LineTally::default(); robot_count],
@@ -59,12 +52,7 @@ impl Scorer {
         t_secs: f64,
         events: &mut Vec<Event>,
     ) {
-        let Self::LineFollow {
-            within_cm,
-            center,
-            tallies,
-        } = self
-        else {
+        let Self::LineFollow { within_cm, center, tallies } = self else {
             return;
         };
         let Some(tally) = tallies.get_mut(index) else {
@@ -81,22 +69,14 @@ impl Scorer {
         let laps = (tally.swept_rad.abs() / std::f64::consts::TAU) as u32;
         if laps > tally.laps {
             tally.laps = laps;
-            events.push(Event {
-                t_secs,
-                kind: EventKind::Lap {
-                    slot: robot.slot.clone(),
-                    laps,
-                },
-            });
+            events.push(Event { t_secs, kind: EventKind::Lap { slot: robot.slot.clone(), laps } });
         }
     }
 
     /// The score object, given how many ticks ran.
     pub(crate) fn score(&self, robots: &[Robot], ticks: u64) -> Value {
-        let distance: serde_json::Map<String, Value> = robots
-            .iter()
-            .map(|r| (r.slot.clone(), json!(r1(r.distance_travelled_cm))))
-            .collect();
+        let distance: serde_json::Map<String, Value> =
+            robots.iter().map(|r| (r.slot.clone(), json!(r1(r.distance_travelled_cm)))).collect();
         match self {
             Self::Free => json!({ "distance_travelled_cm": distance }),
             Self::LineFollow { tallies, .. } => {

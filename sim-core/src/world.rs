@@ -143,11 +143,7 @@ impl World {
                 Some(Program::Builtin { name }) => {
                     let brain = builtin_bot(name).ok_or_else(|| WorldError::UnknownBot {
                         name: name.clone(),
-                        known: crate::brain::BUILTIN_BOTS
-                            .iter()
-                            .map(|(n, _)| *n)
-                            .collect::<Vec<_>>()
-                            .join(", "),
+                        known: crate::brain::BUILTIN_BOTS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
                     })?;
                     (brain, ProgramState::Running)
                 }
@@ -172,11 +168,10 @@ impl World {
         let balls = scenario
             .balls
             .iter()
-            .map(|ball| BallInfo {
-                body: physics.add_ball(ball),
-                diameter_cm: ball.diameter_cm,
-            })
+            .map(|ball| BallInfo { body: physics.add_ball(ball), diameter_cm: ball.diameter_cm })
             .collect();
+        // Build the broad phase once so sensors see walls and bodies before the first step.
+        physics.world.detect_collisions(&(), &());
         let total_ticks = (f64::from(scenario.duration_secs) * 1e6 / params.tick_us as f64).round() as u64;
         let scorer = Scorer::new(&scenario.scoring, robots.len());
         let floor = FloorMap::new(scenario.arena.floor.clone());
@@ -277,12 +272,8 @@ impl World {
                     robot.drive.stop();
                     if self.program_states[i] == ProgramState::Running {
                         self.program_states[i] = ProgramState::Finished;
-                        self.events.push(Event {
-                            t_secs,
-                            kind: EventKind::ProgramFinished {
-                                slot: robot.slot.clone(),
-                            },
-                        });
+                        self.events
+                            .push(Event { t_secs, kind: EventKind::ProgramFinished { slot: robot.slot.clone() } });
                     }
                 }
                 Err(failure) => {
@@ -333,10 +324,7 @@ impl World {
                 let hit_ball = kick(&mut self.physics, robot, pose, &self.balls);
                 self.events.push(Event {
                     t_secs: self.tick as f64 * self.params.tick_us as f64 / 1e6,
-                    kind: EventKind::Kick {
-                        slot: robot.slot.clone(),
-                        hit_ball,
-                    },
+                    kind: EventKind::Kick { slot: robot.slot.clone(), hit_ball },
                 });
             }
         }
@@ -348,8 +336,7 @@ impl World {
             let position = self.physics.pose(robot.body).position_cm;
             let (velocity, _) = self.physics.velocity(robot.body);
             robot.distance_travelled_cm += f64::from(velocity.length() * self.params.dt_secs());
-            self.scorer
-                .observe(robot, index, position, &self.floor, t_secs, &mut self.events);
+            self.scorer.observe(robot, index, position, &self.floor, t_secs, &mut self.events);
         }
     }
 
@@ -467,7 +454,8 @@ fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]
         let centre = physics.pose(ball.body).position_cm;
         let local = pose.to_local(centre);
         let radius = ball.diameter_cm / 2.0;
-        let in_reach = local.x > 0.0 && local.x - radius - front_cm <= kicker.reach_cm && local.y.abs() <= radius.max(4.0);
+        let in_reach =
+            local.x > 0.0 && local.x - radius - front_cm <= kicker.reach_cm && local.y.abs() <= radius.max(4.0);
         if in_reach && let Some(body) = physics.world.bodies.get_mut(ball.body) {
             let dir = Vec2::from_angle(pose.angle_rad) * (kicker.ball_speed_cm_per_s / CM_PER_M);
             body.set_linvel(rapier2d::prelude::Vector::new(dir.x, dir.y), true);

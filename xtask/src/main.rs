@@ -1,1 +1,122 @@
-fn main(){}
+//! Project automation. `cargo xtask <task>`:
+//!
+//! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` (the Quick start).
+//! - `test`  — everything CI checks: formatting, clippy, all tests, and native-vs-wasm determinism.
+//! - `bench` — `arena bench` in release mode.
+//! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
+//! - `schemas` — regenerate `assets/schema/*.schema.json`.
+
+#![forbid(unsafe_code)]
+
+mod wasm;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, bail};
+
+fn main() -> anyhow::Result<()> {
+    let task = std::env::args().nth(1).unwrap_or_default();
+    let root = repo_root();
+    std::env::set_current_dir(&root).context("cannot enter the repository root")?;
+    match task.as_str() {
+        "demo" => demo(&root),
+        "test" => test(&root),
+        "bench" => run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "bench"]),
+        "bless-hashes" => bless_hashes(),
+        "schemas" => schemas(&root),
+        _ => {
+            eprintln!(
+                "usage: cargo xtask <task>\n\n  demo          build and run the line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types"
+            );
+            if task.is_empty() || task == "help" || task == "--help" { Ok(()) } else { bail!("unknown task '{task}'") }
+        }
+    }
+}
+
+/// The workspace root (the parent of this crate's folder).
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
+/// Runs a command, failing with its name if it fails.
+pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
+    step(&format!("{program} {}", args.join(" ")));
+    let status = Command::new(program).args(args).status().with_context(|| format!("cannot start {program}"))?;
+    if !status.success() {
+        bail!("`{program} {}` failed ({status})", args.join(" "));
+    }
+    Ok(())
+}
+
+/// Prints a step heading.
+pub fn step(text: &str) {
+    println!("\n==> {text}");
+}
+
+fn demo(root: &Path) -> anyhow::Result<()> {
+    run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
+    let arena = root.join("target/release/arena");
+    let out = root.join("out");
+    std::fs::create_dir_all(&out)?;
+    let replay = out.join("line-oval.replay.json");
+    let svg = out.join("line-oval.svg");
+    let arena = arena.to_string_lossy().into_owned();
+    run(
+        &arena,
+        &[
+            "run",
+            "line-oval",
+            "--program",
+            "robot=examples/line_follower.py",
+            "--replay",
+            &replay.to_string_lossy(),
+            "--svg",
+            &svg.to_string_lossy(),
+        ],
+    )?;
+    run(&arena, &["replay", "verify", &replay.to_string_lossy()])?;
+    println!(
+        "\nThe robot's path is drawn in {} (open it in a browser).\nTry your own program: {} run line-oval --program robot=my_program.py",
+        svg.display(),
+        arena
+    );
+    Ok(())
+}
+
+fn test(root: &Path) -> anyhow::Result<()> {
+    run("cargo", &["fmt", "--all", "--check"])?;
+    run("cargo", &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"])?;
+    run("cargo", &["test", "--workspace", "--release"])?;
+    wasm::determinism(root)?;
+    println!("\nAll checks passed.");
+    Ok(())
+}
+
+fn schemas(root: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(root.join("assets/schema"))?;
+    for (format, file) in [("scenario", "scenario.schema.json"), ("kit", "robot-kit.schema.json")] {
+        step(&format!("arena schema {format} > assets/schema/{file}"));
+        let output = Command::new("cargo")
+            .args(["run", "--release", "--quiet", "-p", "arena-cli", "--", "schema", format])
+            .output()?;
+        if !output.status.success() {
+            bail!("arena schema {format} failed: {}", String::from_utf8_lossy(&output.stderr));
+        }
+        std::fs::write(root.join("assets/schema").join(file), output.stdout)?;
+    }
+    Ok(())
+}
+
+fn bless_hashes() -> anyhow::Result<()> {
+    step("ARENA_BLESS=1 cargo test -p arena-sim-core --test golden_hashes");
+    let status = Command::new("cargo")
+        .args(["test", "--release", "-p", "arena-sim-core", "--test", "golden_hashes"])
+        .env("ARENA_BLESS", "1")
+        .status()?;
+    if !status.success() {
+        bail!("blessing failed");
+    }
+    println!("tests/wasm/golden.json rewritten; review `git diff` and say why in the commit.");
+    Ok(())
+}

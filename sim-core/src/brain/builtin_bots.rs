@@ -83,7 +83,7 @@ impl Controller for Wanderer {
         if blocked {
             self.turns += 1;
             // Alternate the turn direction and vary its length so it does not get stuck in a corner.
-            let left = self.turns % 2 == 0;
+            let left = self.turns.is_multiple_of(2);
             let (l, r) = if left { (-40.0, 40.0) } else { (40.0, -40.0) };
             api.motors(l, r)?;
             self.turn_until_ms = now + 400 + i64::from(self.turns % 5) * 120;

@@ -24,10 +24,9 @@ impl Fault {
                 ExcType::TimeoutError,
                 Some("the program ran too long without calling a robot function".to_owned()),
             ),
-            Self::TooMuchOutput => MontyException::new(
-                ExcType::MemoryError,
-                Some("the program printed too much".to_owned()),
-            ),
+            Self::TooMuchOutput => {
+                MontyException::new(ExcType::MemoryError, Some("the program printed too much".to_owned()))
+            }
         }
     }
 }
@@ -89,6 +88,13 @@ pub(crate) fn failure_from_exception(
                 ),
             )
         }
+        (None, ExcType::TypeError) if raw.contains("'module' object is not callable") => (
+            ErrorCode::WrongType,
+            format!(
+                "{raw}. Hint: an import with the same name as a robot function (like `import time`) hides that function; \
+                 write `import time as clock` instead."
+            ),
+        ),
         (None, ExcType::TypeError) => (ErrorCode::WrongType, format!("{raw}.")),
         (None, ExcType::ValueError) => (ErrorCode::BadValue, format!("{raw}.")),
         (None, ExcType::RecursionError) => (
@@ -116,12 +122,7 @@ pub(crate) fn failure_from_exception(
         }
         (None, other) => (ErrorCode::Runtime, format!("{other}: {raw}")),
     };
-    ProgramFailure {
-        line,
-        code,
-        message: format!("{}{text}", at_line(line)),
-        detail,
-    }
+    ProgramFailure { line, code, message: format!("{}{text}", at_line(line)), detail }
 }
 
 /// Syntax errors may carry their position only in the message text.

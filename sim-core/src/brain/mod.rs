@@ -35,9 +35,7 @@ pub enum Program {
 impl Program {
     /// Parses a command-line style program reference: `bot:NAME` is a built-in bot.
     pub fn builtin_from_ref(reference: &str) -> Option<Self> {
-        reference.strip_prefix("bot:").map(|name| Self::Builtin {
-            name: name.to_owned(),
-        })
+        reference.strip_prefix("bot:").map(|name| Self::Builtin { name: name.to_owned() })
     }
 }
 

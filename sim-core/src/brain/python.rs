@@ -197,10 +197,7 @@ impl PythonBrain {
 
     fn policy(&self) -> OsPolicy {
         OsPolicy {
-            datetime: DateTimeSource::Fixed {
-                unix_seconds: FIXED_UNIX_SECONDS,
-                microsecond: 0,
-            },
+            datetime: DateTimeSource::Fixed { unix_seconds: FIXED_UNIX_SECONDS, microsecond: 0 },
             sleep: SleepMode::CallHost,
             random_start: RandomStart::Seed(RandomSeed::Int(self.seed.into())),
             ..OsPolicy::default()
@@ -281,15 +278,13 @@ impl Brain for PythonBrain {
                     RunProgress::OsCall(call) => {
                         let answer = match &call.function_call {
                             // `time.sleep(s)` is treated as `wait(s * 1000)`.
-                            OsFunctionCall::Sleep(duration) => {
-                                match api.wait(duration.as_secs_f64() * 1000.0) {
-                                    Ok(()) => ExtFunctionResult::Return(MontyObject::none()),
-                                    Err(err) => ExtFunctionResult::Error(MontyException::new(
-                                        ExcType::ValueError,
-                                        Some(err.to_string()),
-                                    )),
-                                }
-                            }
+                            OsFunctionCall::Sleep(duration) => match api.wait(duration.as_secs_f64() * 1000.0) {
+                                Ok(()) => ExtFunctionResult::Return(MontyObject::none()),
+                                Err(err) => ExtFunctionResult::Error(MontyException::new(
+                                    ExcType::ValueError,
+                                    Some(err.to_string()),
+                                )),
+                            },
                             other => ExtFunctionResult::Error(MontyException::new(
                                 ExcType::OSError,
                                 Some(format!(
@@ -309,10 +304,8 @@ impl Brain for PythonBrain {
                             ExcType::NotImplementedError,
                             Some("async/await is not supported in robot programs".to_owned()),
                         );
-                        let exc = futures
-                            .abort(exc.clone(), PrintWriter::Callback(&mut self.host))
-                            .err()
-                            .unwrap_or(exc);
+                        let exc =
+                            futures.abort(exc.clone(), PrintWriter::Callback(&mut self.host)).err().unwrap_or(exc);
                         let mut failure = self.fail(api, &exc);
                         failure.code = ErrorCode::Unsupported;
                         return Err(failure);
@@ -358,15 +351,8 @@ struct Args<'a> {
 
 impl<'a> Args<'a> {
     fn new(function: &'static str, args: &'a CallArgs) -> Self {
-        let signature = FUNCTIONS
-            .iter()
-            .find(|f| f.name == function)
-            .map_or(function, |f| f.signature);
-        Self {
-            function,
-            signature,
-            args,
-        }
+        let signature = FUNCTIONS.iter().find(|f| f.name == function).map_or(function, |f| f.signature);
+        Self { function, signature, args }
     }
 
     /// Checks the argument count against `params` (the first `required` are required).
@@ -404,7 +390,8 @@ impl<'a> Args<'a> {
 
     fn number(&self, index: usize, name: &str, default: Option<f64>) -> Result<f64, MontyException> {
         match self.get(index, name) {
-            None => default.ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature))),
+            None => default
+                .ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature))),
             Some(value) if value.type_name() == "bool" => Err(type_error(format!(
                 "{}(): '{name}' must be a number, but you gave {} (True/False). Write it like this: {}",
                 self.function,
@@ -424,7 +411,8 @@ impl<'a> Args<'a> {
 
     fn index(&self, name: &str, default: Option<i64>) -> Result<i64, MontyException> {
         let Some(value) = self.get(0, name) else {
-            return default.ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature)));
+            return default
+                .ok_or_else(|| type_error(format!("{}() is missing '{name}': {}", self.function, self.signature)));
         };
         match value.as_int() {
             Some(i) if value.type_name() != "bool" => Ok(i),

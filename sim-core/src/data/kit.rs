@@ -103,12 +103,7 @@ impl Drive {
     /// Wheel diameter in cm.
     pub fn wheel_diameter_cm(&self) -> f32 {
         match *self {
-            Self::Differential {
-                wheel_diameter_cm, ..
-            }
-            | Self::Omni {
-                wheel_diameter_cm, ..
-            } => wheel_diameter_cm,
+            Self::Differential { wheel_diameter_cm, .. } | Self::Omni { wheel_diameter_cm, .. } => wheel_diameter_cm,
         }
     }
 }
@@ -216,8 +211,12 @@ impl From<SensorSpec> for SensorMount {
     fn from(spec: SensorSpec) -> Self {
         let (kind, x_cm, y_cm, angle_deg) = match spec {
             SensorSpec::Floor { x_cm, y_cm, spot_radius_cm } => (SensorKind::Floor { spot_radius_cm }, x_cm, y_cm, 0.0),
-            SensorSpec::Distance { x_cm, y_cm, angle_deg, range_cm } => (SensorKind::Distance { range_cm }, x_cm, y_cm, angle_deg),
-            SensorSpec::Touch { x_cm, y_cm, angle_deg, reach_cm } => (SensorKind::Touch { reach_cm }, x_cm, y_cm, angle_deg),
+            SensorSpec::Distance { x_cm, y_cm, angle_deg, range_cm } => {
+                (SensorKind::Distance { range_cm }, x_cm, y_cm, angle_deg)
+            }
+            SensorSpec::Touch { x_cm, y_cm, angle_deg, reach_cm } => {
+                (SensorKind::Touch { reach_cm }, x_cm, y_cm, angle_deg)
+            }
             SensorSpec::Compass => (SensorKind::Compass, 0.0, 0.0, 0.0),
             SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
             SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),

@@ -48,19 +48,22 @@ pub enum DataError {
 
 impl DataError {
     pub(crate) fn from_problem(file: &str, problem: Problem) -> Self {
-        Self::OutOfRange {
-            file: file.to_owned(),
-            path: problem.path,
-            message: problem.message,
-        }
+        Self::OutOfRange { file: file.to_owned(), path: problem.path, message: problem.message }
     }
 }
 
 /// Replaces Rust type names in serde messages with words teachers know.
 fn friendly_types(message: &str) -> String {
-    [("f32", "a number"), ("f64", "a number"), ("u64", "a whole number"), ("u32", "a whole number"), ("a sequence", "a list [...]"), ("a map", "an object {...}")]
-        .iter()
-        .fold(message.to_owned(), |text, (from, to)| text.replace(from, to))
+    [
+        ("f32", "a number"),
+        ("f64", "a number"),
+        ("u64", "a whole number"),
+        ("u32", "a whole number"),
+        ("a sequence", "a list [...]"),
+        ("a map", "an object {...}"),
+    ]
+    .iter()
+    .fold(message.to_owned(), |text, (from, to)| text.replace(from, to))
 }
 
 /// Parses `text` as `T`, reporting the failing field path and JSON line/column.

@@ -30,10 +30,7 @@ impl Checker {
     }
 
     fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
-        self.problems.push(Problem {
-            path: path.into(),
-            message: message.into(),
-        });
+        self.problems.push(Problem { path: path.into(), message: message.into() });
     }
 }
 
@@ -107,9 +104,7 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
                 }
                 check.range(format!("{at}.width_cm"), *width_cm, 0.1, 100.0, "cm");
             }
-            FloorShape::Arc {
-                radius_cm, width_cm, ..
-            } => {
+            FloorShape::Arc { radius_cm, width_cm, .. } => {
                 check.range(format!("{at}.radius_cm"), *radius_cm, 0.1, MAX_ARENA_CM, "cm");
                 check.range(format!("{at}.width_cm"), *width_cm, 0.1, 100.0, "cm");
             }
@@ -153,11 +148,7 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
         Drive::Differential { track_width_cm, .. } => {
             check.range(p("drive.track_width_cm"), *track_width_cm, 1.0, 100.0, "cm");
         }
-        Drive::Omni {
-            wheel_angles_deg,
-            base_radius_cm,
-            ..
-        } => {
+        Drive::Omni { wheel_angles_deg, base_radius_cm, .. } => {
             if !(3..=8).contains(&wheel_angles_deg.len()) {
                 check.fail(p("drive.wheel_angles_deg"), "an omni drive needs 3 to 8 wheels");
             }

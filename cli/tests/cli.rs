@@ -1,0 +1,158 @@
+//! The `arena` binary as a user runs it: exit codes, JSON fields, replays.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn arena(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_arena")).args(args).current_dir(repo()).output().unwrap()
+}
+
+fn json(output: &Output) -> serde_json::Value {
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("arena-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn run_json_has_the_documented_fields() {
+    let out =
+        arena(&["run", "line-oval", "--program", "robot=examples/line_follower.py", "--duration", "30", "--json"]);
+    assert_eq!(out.status.code(), Some(0));
+    let v = json(&out);
+    for field in
+        ["scenario", "seed", "sim_secs", "ticks", "state_hash", "score", "events", "robots", "console", "errors"]
+    {
+        assert!(v.get(field).is_some(), "missing {field}");
+    }
+    assert_eq!(v["scenario"], "line-oval");
+    assert_eq!(v["ticks"], 3000);
+    assert!(v["state_hash"].as_str().unwrap().chars().all(|c| c.is_ascii_hexdigit()));
+    let robot = &v["robots"][0];
+    for field in ["slot", "x_cm", "y_cm", "heading_deg", "distance_travelled_cm"] {
+        assert!(robot.get(field).is_some(), "robots[0] missing {field}");
+    }
+    assert!(v["score"]["robot"]["on_line_pct"].as_f64().unwrap() > 95.0, "{}", v["score"]);
+    assert!(v["events"].as_array().unwrap().iter().all(|e| e["t_secs"].is_number() && e["kind"].is_string()));
+}
+
+#[test]
+fn program_errors_are_part_of_the_result_and_exit_0() {
+    let program = temp("bad.py");
+    std::fs::write(&program, "motors(40, 40)\nwait(200)\nprint('hi')\nmoters(1, 2)\n").unwrap();
+    let out = arena(&["run", "sandbox", "--program", &format!("robot={}", program.display()), "--json"]);
+    assert_eq!(out.status.code(), Some(0));
+    let v = json(&out);
+    assert_eq!(v["errors"][0]["slot"], "robot");
+    assert_eq!(v["errors"][0]["line"], 4);
+    assert!(v["errors"][0]["message"].as_str().unwrap().contains("Did you mean motors()?"));
+    assert_eq!(v["console"][0]["text"], "hi");
+    assert_eq!(v["console"][0]["slot"], "robot");
+    assert!(v["console"][0]["t_secs"].is_number());
+}
+
+#[test]
+fn invalid_input_exits_2_with_a_message_naming_the_problem() {
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["run".into(), "no-such-scenario".into()], "no built-in scenario or file"),
+        (vec!["run".into(), "sandbox".into(), "--program".into(), "robot=missing.py".into()], "cannot read missing.py"),
+        (
+            vec!["run".into(), "sandbox".into(), "--program".into(), "robt=examples/hello.py".into()],
+            "no robot slot 'robt'",
+        ),
+        (vec!["run".into(), "sandbox".into(), "--program".into(), "robot=bot:nobody".into()], "no built-in bot"),
+        (vec!["run".into(), "sandbox".into(), "--duration".into(), "-3".into()], "--duration"),
+        (vec!["run".into(), "tests/cases/scenario-unknown-field/scenario.json".into()], "unknown field `colour`"),
+        (vec!["replay".into(), "verify".into(), "README.md".into()], "not a Junior Arena replay"),
+    ];
+    for (args, wanted) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = arena(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(wanted), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn replay_verify_and_show() {
+    let replay = temp("run.replay.json");
+    let svg = temp("run.svg");
+    let out = arena(&[
+        "run",
+        "line-oval",
+        "--program",
+        "robot=examples/line_follower.py",
+        "--duration",
+        "40",
+        "--replay",
+        &replay.to_string_lossy(),
+        "--svg",
+        &svg.to_string_lossy(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let verify = arena(&["replay", "verify", &replay.to_string_lossy()]);
+    assert_eq!(verify.status.code(), Some(0), "{}", String::from_utf8_lossy(&verify.stdout));
+    assert!(String::from_utf8_lossy(&verify.stdout).starts_with("OK"));
+    let show = arena(&["replay", "show", &replay.to_string_lossy()]);
+    assert!(String::from_utf8_lossy(&show.stdout).contains("lap 1 completed"));
+    // Change the recorded program: verification must fail with exit 1.
+    let text = std::fs::read_to_string(&replay).unwrap().replace("SPEED = 30", "SPEED = 35");
+    std::fs::write(&replay, text).unwrap();
+    let verify = arena(&["replay", "verify", &replay.to_string_lossy()]);
+    assert_eq!(verify.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&verify.stdout).contains("MISMATCH"));
+}
+
+#[test]
+fn the_same_run_twice_gives_the_same_hash_and_seed_is_reported() {
+    let a = json(&arena(&["run", "sandbox", "--program", "robot=examples/wanderer.py", "--seed", "5", "--json"]));
+    let b = json(&arena(&["run", "sandbox", "--program", "robot=examples/wanderer.py", "--seed", "5", "--json"]));
+    assert_eq!(a["state_hash"], b["state_hash"]);
+    assert_eq!(a["seed"], 5);
+}
+
+#[test]
+fn every_command_has_help() {
+    for args in [
+        vec!["--help"],
+        vec!["run", "--help"],
+        vec!["replay", "verify", "--help"],
+        vec!["replay", "show", "--help"],
+        vec!["bench", "--help"],
+        vec!["scenarios", "--help"],
+    ] {
+        let out = arena(&args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"), "{args:?}");
+    }
+}
+
+#[test]
+fn listing_commands_name_the_builtins() {
+    let scenarios = String::from_utf8_lossy(&arena(&["scenarios"]).stdout).into_owned();
+    assert!(scenarios.contains("sandbox") && scenarios.contains("line-oval"));
+    let kits = String::from_utf8_lossy(&arena(&["kits"]).stdout).into_owned();
+    assert!(kits.contains("lego-small") && kits.contains("fischer-large") && kits.contains("omni-soccer"));
+}
+
+#[test]
+fn committed_schemas_match_the_rust_types() {
+    for (format, file) in
+        [("scenario", "assets/schema/scenario.schema.json"), ("kit", "assets/schema/robot-kit.schema.json")]
+    {
+        let out = arena(&["schema", format]);
+        let committed = std::fs::read_to_string(repo().join(file)).unwrap_or_default();
+        assert_eq!(String::from_utf8_lossy(&out.stdout), committed, "{file} is out of date: run `cargo xtask schemas`");
+    }
+}

@@ -1,0 +1,174 @@
+//! Sensor and actuator behaviour in constructed situations.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{printed, python, run, scenario};
+use sim_core::data::scenario::BallPlacement;
+
+fn number(line: &str) -> f64 {
+    line.trim().parse().unwrap()
+}
+
+#[test]
+fn a_light_sensor_over_the_line_reads_dark_and_off_it_reads_bright() {
+    // line-oval's robot starts with its two floor sensors straddling the line's edges;
+    // move it so sensor 0 is right over the line's centre, then off it.
+    let mut s = scenario("line-oval", 0.05);
+    s.robots[0].y_cm = -36.5; // sensor 0 sits 1.5 cm left (north) of the centre
+    let over = run(s.clone(), python("print(light(0))\nprint(color(0))\n"));
+    assert!(number(&printed(&over)[0]) < 15.0, "{:?}", printed(&over));
+    assert_eq!(printed(&over)[1], "black");
+    s.robots[0].y_cm = -20.0;
+    let off = run(s, python("print(light(0))\nprint(color(0))\n"));
+    assert!(number(&printed(&off)[0]) > 80.0);
+    assert_eq!(printed(&off)[1], "white");
+}
+
+#[test]
+fn half_on_the_edge_reads_in_between() {
+    let mut s = scenario("line-oval", 0.05);
+    s.robots[0].y_cm = -35.0 - 1.5; // sensor 0 on the line's northern edge (y = -34)
+    s.robots[0].y_cm += 1.0;
+    let outcome = run(s, python("print(light(0))\n"));
+    let value = number(&printed(&outcome)[0]);
+    assert!((20.0..80.0).contains(&value), "edge reading {value}");
+}
+
+#[test]
+fn driving_at_50_percent_for_2_s_moves_about_40_cm() {
+    // lego-small: 40 cm/s at 100 %, 200 cm/s² acceleration: 0.1 s to reach 20 cm/s.
+    let outcome = run(scenario("sandbox", 3.0), python("motors(50, 50)\nwait(2000)\nstop()\n"));
+    let robot = &outcome.robots[0];
+    assert!((37.0..41.0).contains(&robot.y_cm), "moved to y = {}", robot.y_cm);
+    assert!(robot.x_cm.abs() < 0.5 && robot.heading_deg.abs() < 0.5);
+}
+
+#[test]
+fn wait_500_takes_500_ms_of_robot_time() {
+    let outcome = run(scenario("sandbox", 1.0), python("a = time()\nwait(500)\nb = time()\nprint(b - a)\n"));
+    // time() itself costs 1 ms, so the difference is the wait plus one call.
+    assert_eq!(printed(&outcome), vec!["501"]);
+    assert!((outcome.console[0].t_secs - 0.502).abs() < 1e-9);
+}
+
+#[test]
+fn every_api_call_costs_one_millisecond() {
+    let outcome = run(scenario("sandbox", 1.0), python("light()\nlight()\nlight()\nprint(time())\n"));
+    assert_eq!(printed(&outcome), vec!["3"]);
+}
+
+#[test]
+fn turning_left_makes_the_compass_and_gyro_go_positive() {
+    let program = "motors(-30, 30)\nwait(500)\nprint(gyro())\nwait(500)\nprint(heading())\n";
+    let outcome = run(scenario("sandbox", 1.5), python(program));
+    let lines = printed(&outcome);
+    assert!(number(&lines[0]) > 30.0, "gyro {}", lines[0]);
+    assert!(number(&lines[1]) > 30.0, "heading {}", lines[1]);
+}
+
+#[test]
+fn the_distance_sensor_sees_the_wall_and_touch_feels_it() {
+    // sandbox is 200 × 200 cm; the robot faces north from the centre, sensor 8 cm ahead.
+    let program = "print(distance())\nprint(touch())\nmotors(60, 60)\nwait(4000)\nprint(touch())\nprint(distance())\n";
+    let outcome = run(scenario("sandbox", 5.0), python(program));
+    let lines = printed(&outcome);
+    assert!((number(&lines[0]) - 92.0).abs() < 0.5, "distance {}", lines[0]);
+    assert_eq!(lines[1], "False");
+    assert_eq!(lines[2], "True");
+    assert!(number(&lines[3]) < 1.0);
+}
+
+#[test]
+fn encoders_count_wheel_degrees() {
+    // 20 cm at 5.6 cm wheels is 20 / (π · 5.6) · 360 ≈ 409°.
+    let outcome =
+        run(scenario("sandbox", 2.0), python("motors(50, 50)\nwait(1000)\nprint(encoder(0))\nprint(encoder(1))\n"));
+    let lines = printed(&outcome);
+    let left = number(&lines[0]);
+    assert!((380.0..420.0).contains(&left), "encoder {left}");
+    assert_eq!(lines[0], lines[1]);
+}
+
+fn soccer_sandbox() -> sim_core::Scenario {
+    let mut s = scenario("sandbox", 2.0);
+    s.robots[0].kit = sim_core::data::scenario::KitRef::Named("omni-soccer".to_owned());
+    s.balls.push(BallPlacement { x_cm: -40.0, y_cm: 0.0, diameter_cm: 7.4, mass_g: 80.0 });
+    s
+}
+
+#[test]
+fn the_ir_seeker_points_at_the_ball() {
+    // The robot faces north; the ball is 40 cm to the west, i.e. to its left.
+    let outcome = run(soccer_sandbox(), python("print(ball())\n"));
+    let text = &printed(&outcome)[0];
+    let inner = text.trim_matches(|c| c == '(' || c == ')');
+    let (direction, strength) = inner.split_once(", ").unwrap();
+    assert!((number(direction) - 90.0).abs() < 1.0, "{text}");
+    assert!((30..=90).contains(&(number(strength) as i64)), "{text}");
+}
+
+#[test]
+fn omni_robots_drive_sideways_and_kick() {
+    let mut s = soccer_sandbox();
+    s.balls[0].x_cm = -16.0; // just left of the robot (radius 10.5 cm)
+    let program = "drive(90, 0, 0)\nfor i in range(9):\n    drive(0, 0, 20)\n    wait(100)\nstop()\nwait(300)\nkick()\nwait(200)\nprint(ball())\n";
+    let outcome = run(s, python(program));
+    assert!(outcome.errors.is_empty(), "{:?}", outcome.errors);
+    assert!(outcome.events.iter().any(|e| matches!(e.kind, sim_core::events::EventKind::Kick { .. })));
+}
+
+#[test]
+fn a_differential_robot_cannot_drive_sideways() {
+    let outcome = run(scenario("sandbox", 0.5), python("drive(90, 50)\n"));
+    assert!(outcome.errors[0].message.contains("can only drive straight"), "{:?}", outcome.errors);
+}
+
+#[test]
+fn sensor_noise_is_seeded_and_off_means_exact() {
+    let program = "for i in range(5):\n    print(distance())\n";
+    let exact = run(scenario("sandbox", 0.1), python(program));
+    assert!(printed(&exact).iter().all(|l| l == &printed(&exact)[0]));
+    let mut noisy = scenario("sandbox", 0.1);
+    noisy.sensor_noise.distance_cm = 3.0;
+    let a = run(noisy.clone(), python(program));
+    let b = run(noisy, python(program));
+    assert_eq!(printed(&a), printed(&b));
+    assert!(printed(&a).iter().any(|l| l != &printed(&a)[0]));
+}
+
+#[test]
+fn led_and_sound_become_events() {
+    let outcome = run(scenario("sandbox", 0.1), python("led('green')\nsound(440, 200)\nled('off')\n"));
+    let kinds: Vec<String> =
+        outcome.events.iter().map(|e| serde_json::to_value(e).unwrap()["kind"].as_str().unwrap().to_owned()).collect();
+    assert_eq!(kinds, ["led", "sound", "led", "program_finished"]);
+}
+
+#[test]
+fn time_sleep_is_robot_time_too() {
+    let outcome = run(
+        scenario("sandbox", 1.0),
+        python("import time as clock\nclock.sleep(0.25)\nprint(clock.time() > 0)\nprint(time())\n"),
+    );
+    assert_eq!(printed(&outcome), vec!["True", "250"]);
+}
+
+#[test]
+fn docs_robot_api_lists_every_function_and_nothing_else() {
+    let doc = include_str!("../../docs/robot-api.md");
+    for function in sim_core::api::FUNCTIONS {
+        assert!(
+            doc.contains(&format!("### {}\n`{}`", function.name, function.signature)),
+            "docs/robot-api.md lacks {}",
+            function.signature
+        );
+    }
+    let documented = doc.lines().filter(|l| l.starts_with("### ")).count();
+    assert_eq!(
+        documented,
+        sim_core::api::FUNCTIONS.len(),
+        "docs/robot-api.md documents functions the API does not have"
+    );
+}
