@@ -12,4 +12,4 @@ GAIN = 0.6      # how hard to steer for each unit of error
 while True:
     error = light(0) - TARGET          # > 0: too far onto the white, < 0: too far onto the black
     motors(SPEED + GAIN * error, SPEED - GAIN * error)
-    wait(8)                            # let the robot move a little before looking again
+    wait(10)                           # let the robot move a little before looking again

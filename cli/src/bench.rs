@@ -34,18 +34,27 @@ fn python(file_name: &str, source: &str) -> Program {
     Program::Python { file_name: file_name.to_owned(), source: source.to_owned() }
 }
 
-/// Runs `scenario` for `secs` with `program` in slot `robot`; returns (wall seconds, sim seconds).
-fn measure(scenario: &str, program: Option<Program>, secs: f32) -> anyhow::Result<(f64, f64)> {
+/// Runs `scenario` for `secs` with `program` in slot `robot`; returns (wall seconds, sim seconds, API calls).
+fn measure(scenario: &str, program: Option<Program>, secs: f32) -> anyhow::Result<(f64, f64, u64)> {
     let Some(scenario) = sim_core::builtin::scenario(scenario) else {
         anyhow::bail!("no built-in scenario {scenario}");
     };
     let mut scenario = scenario?;
     scenario.duration_secs = secs;
     let programs: BTreeMap<String, Program> = program.into_iter().map(|p| ("robot".to_owned(), p)).collect();
-    let mut world = World::new(scenario, programs)?;
-    let start = Instant::now();
-    world.run_to_end();
-    Ok((start.elapsed().as_secs_f64(), world.sim_secs()))
+    // The fastest of three runs: the least disturbed by whatever else the machine is doing.
+    let mut best = f64::INFINITY;
+    let mut sim = 0.0;
+    let mut calls = 0;
+    for _ in 0..3 {
+        let mut world = World::new(scenario.clone(), programs.clone())?;
+        let start = Instant::now();
+        world.run_to_end();
+        best = best.min(start.elapsed().as_secs_f64());
+        sim = world.sim_secs();
+        calls = world.api_calls();
+    }
+    Ok((best, sim, calls))
 }
 
 /// `arena bench`.
@@ -53,36 +62,33 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let secs = args.secs.clamp(1.0, 3600.0);
     let line_follower = include_str!("../../examples/line_follower.py");
     let wanderer = include_str!("../../examples/wanderer.py");
-    // Robot API calls cost 1 ms of robot time each, so a loop of one call makes 1000 calls per simulated second.
+    // Robot API calls cost 1 ms of robot time each: this loop makes 1000 calls per simulated second.
     let tight_loop = "while True:\n    light(0)\n";
-    let cases: Vec<(&str, &str, Option<Program>, &str, u64)> = vec![
-        ("physics only (no program)", "line-oval", None, "none", 0),
+    let cases: Vec<(&str, &str, Option<Program>, &str)> = vec![
+        ("physics only (no program)", "line-oval", None, "none"),
         (
             "line follower (Python)",
             "line-oval",
             Some(python("line_follower.py", line_follower)),
             "examples/line_follower.py",
-            0,
         ),
         (
             "line follower (built-in Rust bot)",
             "line-oval",
             Some(Program::Builtin { name: "line-follower".to_owned() }),
             "bot:line-follower",
-            0,
         ),
-        ("wanderer (Python)", "sandbox", Some(python("wanderer.py", wanderer)), "examples/wanderer.py", 0),
+        ("wanderer (Python)", "sandbox", Some(python("wanderer.py", wanderer)), "examples/wanderer.py"),
         (
             "tight loop: light() with no wait (Python)",
             "line-oval",
             Some(python("tight.py", tight_loop)),
             "while True: light(0)",
-            1000,
         ),
     ];
     let mut results = Vec::new();
-    for (name, scenario, program, label, calls_per_sim_sec) in cases {
-        let (wall, sim) = measure(scenario, program, secs)?;
+    for (name, scenario, program, label) in cases {
+        let (wall, sim, api_calls) = measure(scenario, program, secs)?;
         results.push(Case {
             name: name.to_owned(),
             scenario: scenario.to_owned(),
@@ -90,7 +96,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             sim_secs: sim,
             wall_secs: wall,
             realtime_factor: sim / wall.max(1e-9),
-            api_calls: (sim * calls_per_sim_sec as f64) as u64,
+            api_calls,
         });
     }
     let physics_wall_per_sim = results[0].wall_secs / results[0].sim_secs.max(1e-9);
@@ -110,10 +116,14 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&json)?);
         return Ok(());
     }
-    println!("Junior Arena {} benchmark, one core, {secs} simulated s per case", sim_core::ENGINE_VERSION);
-    println!("{:<44} {:>10} {:>10} {:>14}", "case", "sim s", "wall s", "× real time");
+    println!("Junior Arena {} benchmark, one core, {secs} simulated s per case (best of 3)", sim_core::ENGINE_VERSION);
+    println!("{:<44} {:>8} {:>8} {:>12} {:>13}", "case", "sim s", "wall s", "calls/sim s", "× real time");
     for case in &results {
-        println!("{:<44} {:>10.1} {:>10.3} {:>13.0}×", case.name, case.sim_secs, case.wall_secs, case.realtime_factor);
+        let calls_per_sim_sec = case.api_calls as f64 / case.sim_secs.max(1e-9);
+        println!(
+            "{:<44} {:>8.1} {:>8.3} {:>12.0} {:>12.0}×",
+            case.name, case.sim_secs, case.wall_secs, calls_per_sim_sec, case.realtime_factor
+        );
     }
     println!("one robot-API round trip (Python → simulator → Python): {per_call_us:.2} µs");
     Ok(())

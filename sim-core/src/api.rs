@@ -223,6 +223,7 @@ impl RobotApi<'_> {
 
     fn charge(&mut self) {
         self.robot.clock_us += CALL_COST_US;
+        self.robot.api_calls += 1;
     }
 
     fn t_secs(&self) -> f64 {
@@ -307,6 +308,7 @@ impl RobotApi<'_> {
             });
         }
         let us = (ms.min(MAX_WAIT_MS) * 1000.0).round() as u64;
+        self.robot.api_calls += 1;
         // A zero wait still costs one call, so `while True: wait(0)` moves time on.
         self.robot.clock_us += us.max(CALL_COST_US);
         Ok(())

@@ -7,12 +7,52 @@ use crate::geometry::{Vec2, distance_to_segment, wrap_pi};
 #[derive(Clone, Debug)]
 pub struct FloorMap {
     floor: Floor,
+    /// Bounding box of each shape (grown by its half width): points outside it cannot be on it.
+    bounds: Vec<Bounds>,
+}
+
+/// An axis-aligned box `[min_x, min_y, max_x, max_y]` in cm.
+#[derive(Clone, Copy, Debug)]
+struct Bounds([f32; 4]);
+
+impl Bounds {
+    fn around(points: impl Iterator<Item = Vec2>, margin: f32) -> Self {
+        let mut b = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
+        for p in points {
+            b = [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)];
+        }
+        Self([b[0] - margin, b[1] - margin, b[2] + margin, b[3] + margin])
+    }
+
+    fn contains(&self, p: Vec2) -> bool {
+        p.x >= self.0[0] && p.y >= self.0[1] && p.x <= self.0[2] && p.y <= self.0[3]
+    }
+}
+
+fn bounds_of(shape: &FloorShape) -> Bounds {
+    match shape {
+        FloorShape::Line { points, width_cm, .. } => Bounds::around(points.iter().map(|p| to_vec(*p)), width_cm / 2.0),
+        FloorShape::Arc { center, radius_cm, width_cm, .. } => {
+            let c = to_vec(*center);
+            let r = radius_cm + width_cm / 2.0;
+            Bounds::around([c - Vec2::new(r, r), c + Vec2::new(r, r)].into_iter(), 0.0)
+        }
+        FloorShape::Rect { center, size_cm, .. } => {
+            let half = Vec2::new(size_cm[0] / 2.0, size_cm[1] / 2.0);
+            Bounds::around([to_vec(*center) - half, to_vec(*center) + half].into_iter(), 0.0)
+        }
+        FloorShape::Disc { center, radius_cm, .. } => {
+            let r = Vec2::new(*radius_cm, *radius_cm);
+            Bounds::around([to_vec(*center) - r, to_vec(*center) + r].into_iter(), 0.0)
+        }
+    }
 }
 
 impl FloorMap {
-    /// Wraps the floor description.
+    /// Prepares the floor for sampling.
     pub fn new(floor: Floor) -> Self {
-        Self { floor }
+        let bounds = floor.shapes.iter().map(bounds_of).collect();
+        Self { floor, bounds }
     }
 
     /// The floor description.
@@ -22,7 +62,13 @@ impl FloorMap {
 
     /// The topmost paint at `p_cm`.
     pub fn paint_at(&self, p_cm: Vec2) -> &Paint {
-        self.floor.shapes.iter().rev().find(|shape| contains(shape, p_cm)).map_or(&self.floor.base, shape_paint)
+        self.floor
+            .shapes
+            .iter()
+            .zip(&self.bounds)
+            .rev()
+            .find(|(shape, bounds)| bounds.contains(p_cm) && contains(shape, p_cm))
+            .map_or(&self.floor.base, |(shape, _)| shape_paint(shape))
     }
 
     /// Distance from `p_cm` to the nearest black line or arc centre-line edge, in cm
@@ -98,6 +144,13 @@ fn angle_in_sweep(angle: f32, start: f32, sweep: f32) -> bool {
 
 fn contains(shape: &FloorShape, p: Vec2) -> bool {
     match shape {
+        // A point within half a width of an arc is within that of its circle too
+        // (triangle inequality), so the cheap ring test can come first.
+        FloorShape::Arc { center, radius_cm, width_cm, .. }
+            if (p.distance(to_vec(*center)) - radius_cm).abs() > width_cm / 2.0 =>
+        {
+            false
+        }
         FloorShape::Line { .. } | FloorShape::Arc { .. } => centre_line_distance(shape, p) <= half_width(shape),
         FloorShape::Rect { center, size_cm, .. } => {
             (p.x - center[0]).abs() <= size_cm[0] / 2.0 && (p.y - center[1]).abs() <= size_cm[1] / 2.0

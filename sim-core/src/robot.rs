@@ -30,6 +30,8 @@ pub struct Robot {
     pub last_kick_us: Option<u64>,
     /// Path length so far, in cm.
     pub distance_travelled_cm: f64,
+    /// Robot API calls made so far (for benchmarks and statistics).
+    pub api_calls: u64,
     /// Whether the program has stopped (finished or failed); a stopped robot's motors are off.
     pub halted: bool,
 }

@@ -75,10 +75,13 @@ impl Scorer {
 
     /// The score object, given how many ticks ran.
     pub(crate) fn score(&self, robots: &[Robot], ticks: u64) -> Value {
-        let distance: serde_json::Map<String, Value> =
-            robots.iter().map(|r| (r.slot.clone(), json!(r1(r.distance_travelled_cm)))).collect();
         match self {
-            Self::Free => json!({ "distance_travelled_cm": distance }),
+            Self::Free => Value::Object(
+                robots
+                    .iter()
+                    .map(|r| (r.slot.clone(), json!({ "distance_travelled_cm": r1(r.distance_travelled_cm) })))
+                    .collect(),
+            ),
             Self::LineFollow { tallies, .. } => {
                 let per_robot: serde_json::Map<String, Value> = robots
                     .iter()

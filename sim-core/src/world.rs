@@ -160,6 +160,7 @@ impl World {
                 kick_requested: false,
                 last_kick_us: None,
                 distance_travelled_cm: 0.0,
+                api_calls: 0,
                 halted: false,
             });
             brains.push(brain);
@@ -383,6 +384,11 @@ impl World {
                 h.f32(value);
             }
         }
+    }
+
+    /// Robot API calls made so far by all robots together.
+    pub fn api_calls(&self) -> u64 {
+        self.robots.iter().map(|r| r.api_calls).sum()
     }
 
     /// Events so far.

@@ -62,7 +62,7 @@ impl Controller for LineFollower {
     fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
         let error = api.light(0)? as f64 - 48.0;
         api.motors(30.0 + 0.6 * error, 30.0 - 0.6 * error)?;
-        api.wait(8.0)
+        api.wait(10.0)
     }
 }
 
@@ -82,11 +82,9 @@ impl Controller for Wanderer {
         let blocked = api.distance(0)? < 25.0 || api.touch(0)?;
         if blocked {
             self.turns += 1;
-            // Alternate the turn direction and vary its length so it does not get stuck in a corner.
-            let left = self.turns.is_multiple_of(2);
-            let (l, r) = if left { (-40.0, 40.0) } else { (40.0, -40.0) };
-            api.motors(l, r)?;
-            self.turn_until_ms = now + 400 + i64::from(self.turns % 5) * 120;
+            // Always spin right, for a different time each turn, so it explores instead of rocking in a corner.
+            api.motors(40.0, -40.0)?;
+            self.turn_until_ms = now + 400 + i64::from(self.turns % 5) * 150;
         } else {
             api.motors(50.0, 50.0)?;
         }
