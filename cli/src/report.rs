@@ -65,7 +65,9 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
         outcome.scenario, outcome.seed, outcome.sim_secs, outcome.ticks, outcome.state_hash
     );
     let _ = writeln!(out, "Score:");
-    write_score(&mut out, &outcome.score, 1);
+    for line in sim_core::outcome::describe_score(&outcome.score) {
+        let _ = writeln!(out, "  {line}");
+    }
     let _ = writeln!(out, "Robots:");
     for robot in &outcome.robots {
         let _ = writeln!(
@@ -104,38 +106,6 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
         }
     }
     out
-}
-
-/// Writes a score object as indented lines, with units read off the key names.
-fn write_score(out: &mut String, value: &serde_json::Value, depth: usize) {
-    let indent = "  ".repeat(depth);
-    let Some(map) = value.as_object() else {
-        let _ = writeln!(out, "{indent}{value}");
-        return;
-    };
-    let leaves: Vec<String> = map
-        .iter()
-        .filter(|(_, v)| !v.is_object())
-        .map(|(key, v)| {
-            let (name, unit) = [("_pct", " %"), ("_cm", " cm"), ("_secs", " s")]
-                .iter()
-                .find_map(|(suffix, unit)| key.strip_suffix(suffix).map(|name| (name, *unit)))
-                .unwrap_or((key.as_str(), ""));
-            format!("{} {v}{unit}", name.replace('_', " "))
-        })
-        .collect();
-    if !leaves.is_empty() {
-        let _ = writeln!(out, "{indent}{}", leaves.join(", "));
-    }
-    for (key, v) in map.iter().filter(|(_, v)| v.is_object()) {
-        if v.as_object().is_some_and(|m| m.values().all(|x| !x.is_object())) {
-            let _ = write!(out, "{indent}{key}: ");
-            write_score(out, v, 0);
-        } else {
-            let _ = writeln!(out, "{indent}{key}:");
-            write_score(out, v, depth + 1);
-        }
-    }
 }
 
 fn write_events(out: &mut String, events: &[sim_core::events::Event]) {

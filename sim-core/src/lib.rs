@@ -25,6 +25,7 @@ pub mod replay;
 mod robot;
 pub mod schema;
 mod scoring;
+pub mod telemetry;
 pub mod world;
 
 pub use brain::Program;

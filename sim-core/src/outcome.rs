@@ -47,3 +47,45 @@ pub struct RobotSummary {
     /// What its program did: `running`, `finished`, `error` or `none`.
     pub program: String,
 }
+
+/// The score as short readable lines (`robot: on line 100.0 %, laps 1`), with units read off the key names.
+pub fn describe_score(score: &serde_json::Value) -> Vec<String> {
+    let mut lines = Vec::new();
+    describe_into(&mut lines, "", score);
+    lines
+}
+
+fn describe_into(lines: &mut Vec<String>, prefix: &str, value: &serde_json::Value) {
+    let Some(map) = value.as_object() else {
+        lines.push(format!("{prefix}{value}"));
+        return;
+    };
+    let leaves: Vec<String> = map
+        .iter()
+        .filter(|(_, v)| !v.is_object())
+        .map(|(key, v)| {
+            let (name, unit) = [("_pct", " %"), ("_cm", " cm"), ("_secs", " s")]
+                .iter()
+                .find_map(|(suffix, unit)| key.strip_suffix(suffix).map(|name| (name, *unit)))
+                .unwrap_or((key.as_str(), ""));
+            format!("{} {v}{unit}", name.replace('_', " "))
+        })
+        .collect();
+    if !leaves.is_empty() {
+        lines.push(format!("{prefix}{}", leaves.join(", ")));
+    }
+    for (key, v) in map.iter().filter(|(_, v)| v.is_object()) {
+        describe_into(lines, &format!("{prefix}{key}: "), v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_read_as_sentences_with_units() {
+        let score = serde_json::json!({ "robot": { "on_line_pct": 99.5, "laps": 2, "distance_travelled_cm": 10.0 } });
+        assert_eq!(describe_score(&score), vec!["robot: distance travelled 10.0 cm, laps 2, on line 99.5 %"]);
+    }
+}

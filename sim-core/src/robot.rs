@@ -7,6 +7,7 @@ use crate::drive::DriveTrain;
 use crate::noise::NoiseSource;
 
 /// Everything the simulator tracks about one robot (its brain lives beside it in the world).
+#[derive(Clone)]
 pub struct Robot {
     /// Program slot, e.g. `robot`.
     pub slot: String,

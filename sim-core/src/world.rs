@@ -386,6 +386,57 @@ impl World {
         }
     }
 
+    /// What a viewer needs to draw robot `index` and its sensors now (exact readings, no noise,
+    /// no robot time used: looking does not change the run).
+    pub fn robot_view(&self, index: usize) -> Option<crate::telemetry::RobotView> {
+        let robot = self.robots.get(index)?;
+        let pose = self.physics.pose(robot.body);
+        let mut probe = robot.clone();
+        let quiet = crate::data::scenario::SensorNoise::default();
+        let mut events = Vec::new();
+        let mut console = Vec::new();
+        let mut api = RobotApi {
+            robot: &mut probe,
+            physics: &self.physics,
+            floor: &self.floor,
+            balls: &self.balls,
+            noise: &quiet,
+            events: &mut events,
+            console: &mut console,
+        };
+        let sensors = crate::telemetry::read_all(&mut api, pose);
+        Some(crate::telemetry::RobotView {
+            slot: robot.slot.clone(),
+            kit: robot.kit.clone(),
+            position_cm: pose.position_cm,
+            angle_rad: pose.angle_rad,
+            led: robot.led.clone(),
+            motor_speeds_cm_per_s: robot.drive.speeds_cm_per_s().to_vec(),
+            sensors,
+            program: match self.program_states[index] {
+                ProgramState::None => "none",
+                ProgramState::Running => "running",
+                ProgramState::Finished => "finished",
+                ProgramState::Failed => "error",
+            },
+        })
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Ball centres in cm and diameters.
+    pub fn ball_views(&self) -> Vec<(Vec2, f32)> {
+        self.balls.iter().map(|b| (self.physics.pose(b.body).position_cm, b.diameter_cm)).collect()
+    }
+
+    /// Program errors so far.
+    pub fn errors(&self) -> &[ProgramError] {
+        &self.errors
+    }
+
     /// Robot API calls made so far by all robots together.
     pub fn api_calls(&self) -> u64 {
         self.robots.iter().map(|r| r.api_calls).sum()

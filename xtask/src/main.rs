@@ -1,14 +1,17 @@
 //! Project automation. `cargo xtask <task>`:
 //!
-//! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` (the Quick start).
-//! - `test`  — everything CI checks: formatting, clippy, all tests, and native-vs-wasm determinism.
+//! - `serve` — build the browser app and serve it on 127.0.0.1 (the Quick start).
+//! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` headlessly.
+//! - `test`  — everything CI checks: formatting, clippy, all tests, native-vs-wasm determinism, browser tests.
 //! - `bench` — `arena bench` in release mode.
 //! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
 //! - `schemas` — regenerate `assets/schema/*.schema.json`.
+//! - `screenshot` — the browser tests, keeping `docs/screenshot.png`.
 
 #![forbid(unsafe_code)]
 
 mod wasm;
+mod web;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,13 +24,15 @@ fn main() -> anyhow::Result<()> {
     std::env::set_current_dir(&root).context("cannot enter the repository root")?;
     match task.as_str() {
         "demo" => demo(&root),
+        "serve" => serve(&root),
         "test" => test(&root),
         "bench" => run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "bench"]),
         "bless-hashes" => bless_hashes(),
         "schemas" => schemas(&root),
+        "screenshot" => web::browser_tests(&root, Some(&root.join("docs"))),
         _ => {
             eprintln!(
-                "usage: cargo xtask <task>\n\n  demo          build and run the line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types"
+                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
             );
             if task.is_empty() || task == "help" || task == "--help" { Ok(()) } else { bail!("unknown task '{task}'") }
         }
@@ -52,6 +57,15 @@ pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
 /// Prints a step heading.
 pub fn step(text: &str) {
     println!("\n==> {text}");
+}
+
+fn serve(root: &Path) -> anyhow::Result<()> {
+    web::build(root)?;
+    let port = std::env::var("PORT").ok().and_then(|p| p.parse().ok()).unwrap_or(8080);
+    let server = web::DevServer::bind(web::dist_dir(root), port)?;
+    println!("\nJunior Arena is ready: open {} in a browser (Ctrl+C stops the server).", server.url());
+    server.serve_forever();
+    Ok(())
 }
 
 fn demo(root: &Path) -> anyhow::Result<()> {
@@ -89,6 +103,7 @@ fn test(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"])?;
     run("cargo", &["test", "--workspace", "--release"])?;
     wasm::determinism(root)?;
+    web::browser_tests(root, None)?;
     println!("\nAll checks passed.");
     Ok(())
 }

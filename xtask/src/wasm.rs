@@ -72,7 +72,7 @@ pub fn determinism(root: &Path) -> anyhow::Result<()> {
 
 /// Installs a rustup target when it is missing (rust-toolchain.toml lists it,
 /// but an already-installed toolchain does not always pick new targets up).
-fn ensure_target(target: &str) -> anyhow::Result<()> {
+pub fn ensure_target(target: &str) -> anyhow::Result<()> {
     let installed = Command::new("rustup").args(["target", "list", "--installed"]).output();
     match installed {
         Ok(output) if String::from_utf8_lossy(&output.stdout).lines().any(|l| l.trim() == target) => Ok(()),

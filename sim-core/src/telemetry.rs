@@ -1,0 +1,100 @@
+//! Telemetry: exact sensor readings and robot state for viewers and plots,
+//! read without noise and without using robot time.
+
+use crate::api::RobotApi;
+use crate::data::kit::{RobotKit, SensorKind};
+use crate::geometry::Vec2;
+use crate::physics::BodyPose;
+
+/// One sensor's reading and where it is, for drawing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorReading {
+    /// The call a program would make, e.g. `light(0)`.
+    pub call: String,
+    /// The value as text, as `print` would show it.
+    pub text: String,
+    /// The value as a number, for plots (`None` for text-only readings such as colours).
+    pub value: Option<f64>,
+    /// Where the sensor is, in field cm.
+    pub position_cm: Vec2,
+    /// Which way it looks, radians from +x (field frame).
+    pub angle_rad: f32,
+    /// Kind of sensor.
+    pub kind: SensorKind,
+}
+
+/// A robot as a viewer sees it.
+#[derive(Clone, Debug)]
+pub struct RobotView {
+    /// Slot name.
+    pub slot: String,
+    /// Its kit (for the body outline).
+    pub kit: RobotKit,
+    /// Centre in cm.
+    pub position_cm: Vec2,
+    /// Facing direction, radians from +x.
+    pub angle_rad: f32,
+    /// LED colour, if on.
+    pub led: Option<String>,
+    /// Motor rim speeds in cm/s.
+    pub motor_speeds_cm_per_s: Vec<f32>,
+    /// Every sensor's current reading.
+    pub sensors: Vec<SensorReading>,
+    /// `none`, `running`, `finished` or `error`.
+    pub program: &'static str,
+}
+
+/// Reads every sensor of the kit through the same code a program uses.
+pub(crate) fn read_all(api: &mut RobotApi<'_>, pose: BodyPose) -> Vec<SensorReading> {
+    let mounts = api.robot.kit.sensors.clone();
+    let mut counts = [0i64; 6];
+    let mut out = Vec::new();
+    for mount in mounts {
+        let slot = match mount.kind {
+            SensorKind::Floor { .. } => 0,
+            SensorKind::Distance { .. } => 1,
+            SensorKind::Touch { .. } => 2,
+            SensorKind::Compass => 3,
+            SensorKind::Gyro => 4,
+            SensorKind::IrSeeker { .. } => 5,
+        };
+        let i = counts[slot];
+        counts[slot] += 1;
+        let position_cm = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        let angle_rad = pose.angle_rad + mount.angle_deg.to_radians();
+        let mut push = |call: String, text: String, value: Option<f64>| {
+            out.push(SensorReading { call, text, value, position_cm, angle_rad, kind: mount.kind.clone() });
+        };
+        match mount.kind {
+            SensorKind::Floor { .. } => {
+                let light = api.light(i).unwrap_or_default();
+                push(format!("light({i})"), light.to_string(), Some(light as f64));
+                let color = api.color(i).unwrap_or("other");
+                push(format!("color({i})"), color.to_owned(), None);
+            }
+            SensorKind::Distance { .. } => {
+                let d = api.distance(i).unwrap_or_default();
+                push(format!("distance({i})"), format!("{d:.1}"), Some(d));
+            }
+            SensorKind::Touch { .. } => {
+                let t = api.touch(i).unwrap_or_default();
+                push(format!("touch({i})"), if t { "True" } else { "False" }.to_owned(), Some(f64::from(u8::from(t))));
+            }
+            SensorKind::Compass => {
+                let h = api.heading().unwrap_or_default();
+                push("heading()".to_owned(), format!("{h:.1}"), Some(h));
+            }
+            SensorKind::Gyro => {
+                let g = api.gyro().unwrap_or_default();
+                push("gyro()".to_owned(), format!("{g:.1}"), Some(g));
+            }
+            SensorKind::IrSeeker { .. } => match api.ball().unwrap_or_default() {
+                Some((direction, strength)) => {
+                    push("ball()".to_owned(), format!("({direction:.1}, {strength})"), Some(direction))
+                }
+                None => push("ball()".to_owned(), "None".to_owned(), None),
+            },
+        }
+    }
+    out
+}

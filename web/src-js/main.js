@@ -1,0 +1,210 @@
+// The page around the wasm app: DOM controls, the CodeMirror Python editor,
+// the console, saving work in the browser, translations and window.juniorArena.
+import { EditorView, basicSetup } from 'codemirror';
+import { python } from '@codemirror/lang-python';
+import { autocompletion } from '@codemirror/autocomplete';
+import { hoverTooltip, keymap } from '@codemirror/view';
+import { setDiagnostics } from '@codemirror/lint';
+import init, { WebHandle } from '../dist/pkg/arena_web.js';
+import en from '../../assets/i18n/en.json';
+import ja from '../../assets/i18n/ja.json';
+
+const LANGUAGES = { en, ja };
+const STARTER = '# Your robot program. Press Run (Ctrl+Enter).\nmotors(30, 30)\nwait(2000)\nstop()\nprint("done at", time(), "ms")\n';
+const $ = (id) => document.getElementById(id);
+
+let language = localStorage.getItem('junior-arena:language') || (navigator.language.startsWith('ja') ? 'ja' : 'en');
+const t = (key, vars = {}) => (LANGUAGES[language][key] ?? en[key] ?? key).replace(/\{(\w+)\}/g, (_, k) => vars[k] ?? '');
+
+function applyLanguage() {
+  document.documentElement.lang = language;
+  for (const el of document.querySelectorAll('[data-i18n]')) el.textContent = t(el.dataset.i18n);
+  $('language').value = language;
+  document.title = t('app.title');
+}
+
+function setStatus(key) {
+  const status = $('status');
+  status.dataset.i18n = key;
+  status.textContent = t(key);
+}
+
+async function main() {
+  applyLanguage();
+  await init({ module_or_path: 'pkg/arena_web_bg.wasm' });
+  const handle = new WebHandle();
+  const api = JSON.parse(handle.apiFunctions());
+  const scenarios = JSON.parse(handle.scenarios());
+  let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
+  if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
+  const slotOf = () => scenarios.find((s) => s.name === scenario).slots[0];
+  const storageKey = () => `junior-arena:program:${scenario}:${slotOf()}`;
+
+  // The Python editor, with robot-API completion and hover docs.
+  const completions = api.map((f) => ({ label: f.name, type: 'function', detail: f.signature, info: f.doc, apply: f.name + '(' }));
+  const hover = hoverTooltip((view, pos) => {
+    const word = view.state.wordAt(pos);
+    if (!word) return null;
+    const fn = api.find((f) => f.name === view.state.sliceDoc(word.from, word.to));
+    if (!fn) return null;
+    return { pos: word.from, end: word.to, create: () => {
+      const dom = document.createElement('div');
+      dom.className = 'api-doc';
+      dom.innerHTML = '<code></code><div></div>';
+      dom.firstChild.textContent = fn.signature + ' → ' + fn.returns;
+      dom.lastChild.textContent = fn.doc;
+      return { dom };
+    } };
+  });
+  let saveTimer = null;
+  const editor = new EditorView({
+    parent: $('editor'),
+    doc: localStorage.getItem(storageKey()) ?? STARTER,
+    extensions: [
+      basicSetup, python(), hover, EditorView.lineWrapping,
+      autocompletion({ override: [(ctx) => {
+        const word = ctx.matchBefore(/\w+/);
+        return word && (word.from !== word.to || ctx.explicit) ? { from: word.from, options: completions } : null;
+      }] }),
+      keymap.of([{ key: 'Mod-Enter', run: () => { run(); return true; } }]),
+      EditorView.updateListener.of((u) => {
+        if (!u.docChanged) return;
+        clearTimeout(saveTimer);
+        saveTimer = setTimeout(() => localStorage.setItem(storageKey(), editor.state.doc.toString()), 300);
+      }),
+      EditorView.contentAttributes.of({ 'aria-label': 'Python program' }),
+    ],
+  });
+  const code = () => editor.state.doc.toString();
+
+  function loadScenario(name) {
+    localStorage.setItem(storageKey(), code());
+    scenario = name;
+    localStorage.setItem('junior-arena:scenario', name);
+    handle.load(name);
+    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: localStorage.getItem(storageKey()) ?? STARTER } });
+    $('slot').textContent = slotOf();
+    $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
+    showConsole(JSON.parse(handle.state()).outcome);
+    setStatus('status.ready');
+  }
+
+  function showConsole(outcome) {
+    const out = $('console');
+    out.textContent = '';
+    for (const line of outcome.console) {
+      const row = document.createElement('div');
+      const time = document.createElement('span');
+      time.className = 't';
+      time.textContent = `${line.t_secs.toFixed(3)} s  `;
+      row.append(time, line.text);
+      out.append(row);
+    }
+    const diagnostics = [];
+    for (const error of outcome.errors) {
+      const row = document.createElement('div');
+      row.className = 'err';
+      row.textContent = `${error.t_secs.toFixed(3)} s  ${error.message}`;
+      out.append(row);
+      if (error.line && error.line <= editor.state.doc.lines) {
+        const line = editor.state.doc.line(error.line);
+        diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: error.message });
+      }
+    }
+    if (!outcome.console.length && !outcome.errors.length) out.textContent = t('console.empty');
+    editor.dispatch(setDiagnostics(editor.state, diagnostics));
+    out.scrollTop = out.scrollHeight;
+  }
+
+  function run() {
+    localStorage.setItem(storageKey(), code());
+    try {
+      handle.setProgram(slotOf(), code());
+    } catch (e) {
+      $('console').textContent = String(e.message ?? e);
+      return;
+    }
+    handle.play();
+    setStatus('status.running');
+  }
+
+  // Console and status follow the simulation.
+  let lastTick = -1;
+  setInterval(() => {
+    const state = JSON.parse(handle.state());
+    if (state.tick === lastTick) return;
+    lastTick = state.tick;
+    showConsole(state.outcome);
+    if (state.outcome.errors.length) setStatus('status.error');
+    else if (state.finished) setStatus('status.finished');
+    else if (state.playing) setStatus('status.running');
+    else setStatus('status.paused');
+  }, 250);
+
+  for (const s of scenarios) $('scenario').append(new Option(s.name, s.name));
+  $('scenario').value = scenario;
+  $('scenario').addEventListener('change', (e) => loadScenario(e.target.value));
+  $('run').addEventListener('click', run);
+  $('pause').addEventListener('click', () => { handle.pause(); setStatus('status.paused'); });
+  $('step').addEventListener('click', () => handle.step());
+  $('reset').addEventListener('click', () => { handle.reset(); setStatus('status.ready'); });
+  $('speed').addEventListener('change', (e) => handle.setSpeed(Number(e.target.value)));
+  const overlays = () => handle.setOverlays($('show-sensors').checked, $('show-trail').checked);
+  $('show-sensors').addEventListener('change', overlays);
+  $('show-trail').addEventListener('change', overlays);
+  $('language').addEventListener('change', (e) => {
+    language = e.target.value;
+    localStorage.setItem('junior-arena:language', language);
+    applyLanguage();
+  });
+  $('help').addEventListener('click', () => {
+    const help = $('help-text');
+    help.hidden = !help.hidden;
+    $('help').setAttribute('aria-expanded', String(!help.hidden));
+  });
+  const download = (name, text, type) => {
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(new Blob([text], { type }));
+    a.download = name;
+    a.click();
+    URL.revokeObjectURL(a.href);
+  };
+  $('export').addEventListener('click', () => download(`${scenario}-${slotOf()}.py`, code(), 'text/x-python'));
+  $('import').addEventListener('change', async (e) => {
+    const file = e.target.files[0];
+    if (!file) return;
+    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: await file.text() } });
+    e.target.value = '';
+  });
+  $('save-replay').addEventListener('click', () => download(`${scenario}.replay.json`, handle.replay(), 'application/json'));
+  document.addEventListener('keydown', (e) => {
+    if (e.ctrlKey && e.key === 'Enter') { e.preventDefault(); run(); return; }
+    if (e.target.closest('.cm-editor') || ['INPUT', 'SELECT', 'TEXTAREA'].includes(e.target.tagName)) return;
+    if (e.key === ' ') { e.preventDefault(); JSON.parse(handle.state()).playing ? handle.pause() : handle.play(); }
+    else if (e.key === 'ArrowRight') handle.step();
+    else if (e.key === 'r' || e.key === 'R') handle.reset();
+  });
+
+  await handle.start($('arena-canvas'));
+  loadScenario(scenario);
+
+  // The JS API, for automation and tests.
+  window.juniorArena = {
+    scenarios: () => JSON.parse(handle.scenarios()),
+    load: (name) => { $('scenario').value = name; loadScenario(name); },
+    setProgram: (slot, source) => {
+      if (slot === slotOf()) editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: source } });
+      handle.setProgram(slot, source);
+    },
+    run: ({ seed, duration } = {}) => JSON.parse(handle.runHeadless(seed ?? undefined, duration ?? undefined)),
+    state: () => JSON.parse(handle.state()),
+    play: () => handle.play(),
+    handle,
+  };
+  document.body.dataset.ready = 'true';
+}
+
+main().catch((e) => {
+  console.error(e);
+  $('status').textContent = 'Junior Arena could not start: ' + (e.message ?? e);
+});

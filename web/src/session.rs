@@ -1,0 +1,356 @@
+//! A simulation session in the browser: the scenario and programs being edited,
+//! the live world stepped at a chosen speed, and the history for the replay
+//! timeline and plots. Pure Rust, so it is tested natively.
+
+use std::collections::BTreeMap;
+
+use sim_core::outcome::Outcome;
+use sim_core::replay::Replay;
+use sim_core::telemetry::RobotView;
+use sim_core::{Program, Scenario, World, WorldError};
+
+/// Largest number of ticks one frame may run when playing at a fixed speed,
+/// so a slow laptop drops simulated time instead of freezing.
+const MAX_TICKS_PER_FRAME: u32 = 400;
+
+/// How fast the simulation plays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Speed {
+    /// A multiple of real time (¼× … 16×).
+    Times(f32),
+    /// As many ticks per frame as fit in a few milliseconds.
+    AsFastAsPossible,
+}
+
+/// One sample of every plotted value, per tick.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sample {
+    /// Simulated time in seconds.
+    pub t_secs: f64,
+    /// `(robot slot, label, value)` for each numeric sensor and motor.
+    pub values: Vec<(String, String, f64)>,
+}
+
+/// The state behind the screen.
+pub struct Session {
+    scenario_name: String,
+    scenario: Scenario,
+    programs: BTreeMap<String, Program>,
+    world: World,
+    /// Plot and timeline history: one sample per tick.
+    history: Vec<Sample>,
+    playing: bool,
+    speed: Speed,
+    accumulator_secs: f64,
+    /// Tick shown when scrubbing the timeline (`None` = the live world).
+    scrub_tick: Option<u64>,
+    /// Ticks already run when the last error appeared (for the editor's marker).
+    last_build_error: Option<String>,
+}
+
+impl Session {
+    /// A session on a built-in scenario with no programs.
+    pub fn new(scenario_name: &str) -> Result<Self, String> {
+        let scenario = load_builtin(scenario_name)?;
+        let world = World::new(scenario.clone(), BTreeMap::new()).map_err(|e| e.to_string())?;
+        let mut session = Self {
+            scenario_name: scenario_name.to_owned(),
+            scenario,
+            programs: BTreeMap::new(),
+            world,
+            history: Vec::new(),
+            playing: false,
+            speed: Speed::Times(1.0),
+            accumulator_secs: 0.0,
+            scrub_tick: None,
+            last_build_error: None,
+        };
+        session.record();
+        Ok(session)
+    }
+
+    /// Switches to another built-in scenario (programs are kept per slot where the slot exists).
+    pub fn load(&mut self, scenario_name: &str) -> Result<(), String> {
+        let scenario = load_builtin(scenario_name)?;
+        self.scenario_name = scenario_name.to_owned();
+        self.programs.retain(|slot, _| scenario.robots.iter().any(|r| &r.slot == slot));
+        self.scenario = scenario;
+        self.reset()
+    }
+
+    /// Name of the loaded scenario.
+    pub fn scenario_name(&self) -> &str {
+        &self.scenario_name
+    }
+
+    /// The loaded scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Sets the Python program of `slot` (takes effect at the next reset).
+    pub fn set_program(&mut self, slot: &str, source: &str) -> Result<(), String> {
+        if !self.scenario.robots.iter().any(|r| r.slot == slot) {
+            let known: Vec<&str> = self.scenario.robots.iter().map(|r| r.slot.as_str()).collect();
+            return Err(format!(
+                "scenario '{}' has no robot slot '{slot}' (its slots: {})",
+                self.scenario_name,
+                known.join(", ")
+            ));
+        }
+        self.programs
+            .insert(slot.to_owned(), Program::Python { file_name: format!("{slot}.py"), source: source.to_owned() });
+        Ok(())
+    }
+
+    /// Rebuilds the world from the scenario and programs, at tick 0, paused.
+    pub fn reset(&mut self) -> Result<(), String> {
+        self.playing = false;
+        self.accumulator_secs = 0.0;
+        self.scrub_tick = None;
+        self.history.clear();
+        match World::new(self.scenario.clone(), self.programs.clone()) {
+            Ok(world) => {
+                self.world = world;
+                self.last_build_error = None;
+                self.record();
+                Ok(())
+            }
+            Err(err) => {
+                let message = err.to_string();
+                self.last_build_error = Some(message.clone());
+                Err(message)
+            }
+        }
+    }
+
+    /// Starts or resumes playing (from the live end, leaving any scrub position).
+    pub fn play(&mut self) {
+        if self.world.is_finished() {
+            // Pressing Run after the end starts again.
+            let _ = self.reset();
+        }
+        self.scrub_tick = None;
+        self.playing = true;
+    }
+
+    /// Pauses.
+    pub fn pause(&mut self) {
+        self.playing = false;
+    }
+
+    /// Whether it is playing.
+    pub fn is_playing(&self) -> bool {
+        self.playing
+    }
+
+    /// Runs exactly one tick (and pauses).
+    pub fn step_once(&mut self) {
+        self.playing = false;
+        self.scrub_tick = None;
+        self.tick();
+    }
+
+    /// Sets the playback speed.
+    pub fn set_speed(&mut self, speed: Speed) {
+        self.speed = speed;
+    }
+
+    /// The playback speed.
+    pub fn speed(&self) -> Speed {
+        self.speed
+    }
+
+    fn tick(&mut self) {
+        if !self.world.is_finished() {
+            self.world.step();
+            self.record();
+        }
+    }
+
+    /// Advances by `frame_secs` of wall time at the current speed.
+    /// `budget_ticks` caps the work when playing as fast as possible.
+    pub fn advance(&mut self, frame_secs: f64, budget_ticks: u32) {
+        if !self.playing {
+            return;
+        }
+        let ticks = match self.speed {
+            Speed::AsFastAsPossible => budget_ticks,
+            Speed::Times(factor) => {
+                self.accumulator_secs += frame_secs * f64::from(factor);
+                let tick_secs = sim_core::SimParams::STANDARD.dt_secs() as f64;
+                let whole = (self.accumulator_secs / tick_secs).floor();
+                self.accumulator_secs -= whole * tick_secs;
+                let ticks = (whole as u32).min(MAX_TICKS_PER_FRAME);
+                if ticks == MAX_TICKS_PER_FRAME {
+                    self.accumulator_secs = 0.0;
+                }
+                ticks
+            }
+        };
+        for _ in 0..ticks {
+            self.tick();
+        }
+        if self.world.is_finished() {
+            self.playing = false;
+        }
+    }
+
+    fn record(&mut self) {
+        let mut values = Vec::new();
+        for index in 0..self.world.robot_count() {
+            let Some(view) = self.world.robot_view(index) else { continue };
+            for sensor in &view.sensors {
+                if let Some(value) = sensor.value {
+                    values.push((view.slot.clone(), sensor.call.clone(), value));
+                }
+            }
+            let max = view.kit.drive.motor().max_wheel_speed_cm_per_s.max(1e-3);
+            for (i, speed) in view.motor_speeds_cm_per_s.iter().enumerate() {
+                values.push((view.slot.clone(), format!("motor {i} %"), f64::from(speed / max * 100.0)));
+            }
+        }
+        self.history.push(Sample { t_secs: self.world.sim_secs(), values });
+    }
+
+    /// The live world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Per-tick history of plotted values (index = tick).
+    pub fn history(&self) -> &[Sample] {
+        &self.history
+    }
+
+    /// Shows tick `tick` of the history (clamped); pauses.
+    pub fn scrub_to(&mut self, tick: u64) {
+        self.playing = false;
+        let last = self.world.tick();
+        self.scrub_tick = if tick >= last { None } else { Some(tick) };
+    }
+
+    /// The tick on screen: the scrub position or the live tick.
+    pub fn shown_tick(&self) -> u64 {
+        self.scrub_tick.unwrap_or_else(|| self.world.tick())
+    }
+
+    /// Robot poses at the shown tick: `(x_cm, y_cm, angle_rad)` per robot, then per ball.
+    pub fn poses_at_shown_tick(&self) -> Vec<(f32, f32, f32)> {
+        let frames = self.world.recorder();
+        let bodies = frames.bodies as usize;
+        let start = self.shown_tick() as usize * 3 * bodies;
+        frames
+            .data
+            .get(start..start + 3 * bodies)
+            .map(|chunk| {
+                chunk
+                    .chunks(3)
+                    .map(|p| (p[0] as f32 / 100.0, p[1] as f32 / 100.0, (p[2] as f32 / 100.0).to_radians()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// Views of the live robots (sensor readings are for the live tick).
+    pub fn robot_views(&self) -> Vec<RobotView> {
+        (0..self.world.robot_count()).filter_map(|i| self.world.robot_view(i)).collect()
+    }
+
+    /// A world-building error from the last reset (e.g. an unknown slot).
+    pub fn build_error(&self) -> Option<&str> {
+        self.last_build_error.as_deref()
+    }
+
+    /// The current outcome, as `arena run --json` prints it.
+    pub fn outcome(&self) -> Outcome {
+        self.world.outcome()
+    }
+
+    /// A replay of the run so far.
+    pub fn replay(&self) -> Replay {
+        Replay::from_world(&self.world)
+    }
+
+    /// Runs the scenario with the current programs to the end, away from the
+    /// screen (the `run()` of the JS API): the same result as `arena run --json`.
+    pub fn run_headless(&self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<Outcome, String> {
+        let mut scenario = self.scenario.clone();
+        if let Some(seed) = seed {
+            scenario.seed = seed;
+        }
+        if let Some(duration) = duration_secs {
+            if !(duration > 0.0 && duration <= 3600.0) {
+                return Err(format!("duration {duration}: give a number of seconds above 0 and at most 3600"));
+            }
+            scenario.duration_secs = duration;
+        }
+        let mut world = World::new(scenario, self.programs.clone()).map_err(|e: WorldError| e.to_string())?;
+        world.run_to_end();
+        Ok(world.outcome())
+    }
+}
+
+fn load_builtin(name: &str) -> Result<Scenario, String> {
+    match sim_core::builtin::scenario(name) {
+        Some(result) => result.map_err(|e| e.to_string()),
+        None => Err(format!(
+            "there is no built-in scenario called '{name}' (built-in: {})",
+            sim_core::builtin::scenario_names()
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    const FOLLOWER: &str = include_str!("../../examples/line_follower.py");
+
+    #[test]
+    fn playing_at_1x_runs_one_tick_per_10_ms() {
+        let mut session = Session::new("line-oval").unwrap();
+        session.set_program("robot", FOLLOWER).unwrap();
+        session.reset().unwrap();
+        session.play();
+        for _ in 0..60 {
+            session.advance(1.0 / 60.0, 0);
+        }
+        assert_eq!(session.world().tick(), 100);
+        assert_eq!(session.history().len(), 101);
+    }
+
+    #[test]
+    fn headless_run_matches_the_native_cli_result() {
+        let mut session = Session::new("line-oval").unwrap();
+        session.set_program("robot", FOLLOWER).unwrap();
+        let outcome = session.run_headless(Some(1), Some(20.0)).unwrap();
+        let golden: serde_json::Value = serde_json::from_str(include_str!("../../tests/wasm/golden.json")).unwrap();
+        assert_eq!(outcome.state_hash, golden["cases"]["line-oval-python"]["state_hash"].as_str().unwrap());
+    }
+
+    #[test]
+    fn scrubbing_shows_recorded_poses_and_pauses() {
+        let mut session = Session::new("line-oval").unwrap();
+        session.set_program("robot", FOLLOWER).unwrap();
+        session.reset().unwrap();
+        session.play();
+        session.advance(2.0, 0);
+        let live = session.world().tick();
+        session.scrub_to(0);
+        assert!(!session.is_playing());
+        assert_eq!(session.shown_tick(), 0);
+        let start = session.poses_at_shown_tick()[0];
+        assert!((start.0 - -20.0).abs() < 0.01 && (start.1 - -35.0).abs() < 0.01);
+        session.scrub_to(live + 10);
+        assert_eq!(session.shown_tick(), live);
+    }
+
+    #[test]
+    fn an_unknown_slot_is_refused_with_the_known_slots() {
+        let mut session = Session::new("sandbox").unwrap();
+        let err = session.set_program("robt", "stop()").unwrap_err();
+        assert!(err.contains("its slots: robot"), "{err}");
+    }
+}

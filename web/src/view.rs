@@ -1,0 +1,249 @@
+//! The simulator view: the arena to scale with robots, balls, sensor
+//! visualisation and path trails, with zoom (scroll) and pan (drag).
+
+use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2 as EVec2};
+use sim_core::data::arena::{ColorName, FloorShape, Paint};
+use sim_core::data::kit::{BodyShape, SensorKind};
+use sim_core::telemetry::RobotView;
+
+use crate::session::Session;
+
+/// Robot trail colours by slot index (distinct for colour-blind viewers: blue, orange, purple, teal).
+pub const ROBOT_COLOURS: [Color32; 4] = [
+    Color32::from_rgb(0, 114, 178),
+    Color32::from_rgb(230, 159, 0),
+    Color32::from_rgb(204, 121, 167),
+    Color32::from_rgb(0, 158, 115),
+];
+
+/// What the view shows, toggled by the user.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewOptions {
+    /// Light spots, distance rays and IR direction.
+    pub sensors: bool,
+    /// The path each robot has driven.
+    pub trail: bool,
+}
+
+impl Default for ViewOptions {
+    fn default() -> Self {
+        Self { sensors: true, trail: true }
+    }
+}
+
+/// Zoom and pan state.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    zoom: f32,
+    pan: EVec2,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self { zoom: 1.0, pan: EVec2::ZERO }
+    }
+}
+
+fn paint_colour(paint: &Paint) -> Color32 {
+    match paint.color {
+        ColorName::White => Color32::from_rgb(250, 250, 250),
+        ColorName::Black => Color32::from_rgb(20, 20, 20),
+        ColorName::Green => Color32::from_rgb(47, 158, 68),
+        ColorName::Silver => Color32::from_rgb(192, 198, 204),
+        ColorName::Red => Color32::from_rgb(214, 40, 40),
+        ColorName::Blue => Color32::from_rgb(29, 78, 216),
+        ColorName::Yellow => Color32::from_rgb(250, 204, 21),
+        ColorName::Other => Color32::from_rgb(136, 136, 136),
+    }
+}
+
+/// Maps field cm (y up) to screen points (y down).
+struct Transform {
+    centre: Pos2,
+    scale: f32,
+}
+
+impl Transform {
+    fn to_screen(&self, x_cm: f32, y_cm: f32) -> Pos2 {
+        Pos2::new(self.centre.x + x_cm * self.scale, self.centre.y - y_cm * self.scale)
+    }
+}
+
+/// Draws the session into the available space.
+pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, options: ViewOptions) {
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
+    let rect = response.rect;
+    if response.dragged() {
+        camera.pan += response.drag_delta();
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            camera.zoom = (camera.zoom * (1.0 + scroll * 0.002)).clamp(0.3, 8.0);
+        }
+    }
+    if response.double_clicked() {
+        *camera = Camera::default();
+    }
+    let arena = &session.scenario().arena;
+    let fit = ((rect.width() - 20.0) / arena.width_cm).min((rect.height() - 20.0) / arena.height_cm).max(0.1);
+    let t = Transform { centre: rect.center() + camera.pan, scale: fit * camera.zoom };
+    painter.rect_filled(rect, 0.0, Color32::from_rgb(60, 64, 72));
+    draw_floor(&painter, &t, session);
+    let poses = session.poses_at_shown_tick();
+    let views = session.robot_views();
+    if options.trail {
+        draw_trails(&painter, &t, session);
+    }
+    let live = session.shown_tick() == session.world().tick();
+    for (index, view) in views.iter().enumerate() {
+        let Some(&(x, y, angle)) = poses.get(index) else { continue };
+        if options.sensors && live {
+            draw_sensors(&painter, &t, view);
+        }
+        draw_robot(&painter, &t, view, (x, y, angle), ROBOT_COLOURS[index % ROBOT_COLOURS.len()]);
+    }
+    for (i, (_, diameter)) in session.world().ball_views().iter().enumerate() {
+        if let Some(&(x, y, _)) = poses.get(views.len() + i) {
+            painter.circle_filled(t.to_screen(x, y), diameter / 2.0 * t.scale, Color32::from_rgb(255, 120, 0));
+        }
+    }
+}
+
+fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
+    let arena = &session.scenario().arena;
+    let (hw, hh) = (arena.width_cm / 2.0, arena.height_cm / 2.0);
+    let floor = Rect::from_two_pos(t.to_screen(-hw, hh), t.to_screen(hw, -hh));
+    painter.rect_filled(floor, 0.0, paint_colour(&arena.floor.base));
+    for shape in &arena.floor.shapes {
+        match shape {
+            FloorShape::Line { points, width_cm, closed, paint } => {
+                let mut pts: Vec<Pos2> = points.iter().map(|p| t.to_screen(p[0], p[1])).collect();
+                if *closed && let Some(first) = pts.first().copied() {
+                    pts.push(first);
+                }
+                painter.add(Shape::line(pts, Stroke::new(width_cm * t.scale, paint_colour(paint))));
+            }
+            FloorShape::Arc { center, radius_cm, start_deg, sweep_deg, width_cm, paint } => {
+                let steps = (sweep_deg.abs() / 4.0).ceil().max(2.0) as usize;
+                let pts: Vec<Pos2> = (0..=steps)
+                    .map(|i| {
+                        let a = (start_deg + sweep_deg * i as f32 / steps as f32).to_radians();
+                        t.to_screen(center[0] + radius_cm * a.cos(), center[1] + radius_cm * a.sin())
+                    })
+                    .collect();
+                painter.add(Shape::line(pts, Stroke::new(width_cm * t.scale, paint_colour(paint))));
+            }
+            FloorShape::Rect { center, size_cm, paint } => {
+                let r = Rect::from_two_pos(
+                    t.to_screen(center[0] - size_cm[0] / 2.0, center[1] + size_cm[1] / 2.0),
+                    t.to_screen(center[0] + size_cm[0] / 2.0, center[1] - size_cm[1] / 2.0),
+                );
+                painter.rect_filled(r, 0.0, paint_colour(paint));
+            }
+            FloorShape::Disc { center, radius_cm, paint } => {
+                painter.circle_filled(t.to_screen(center[0], center[1]), radius_cm * t.scale, paint_colour(paint));
+            }
+        }
+    }
+    let wall = Stroke::new((2.0 * t.scale).max(2.0), Color32::from_rgb(40, 40, 40));
+    if arena.border_walls {
+        painter.rect_stroke(floor, 0.0, wall, egui::StrokeKind::Outside);
+    }
+    for w in &arena.walls {
+        painter.line_segment(
+            [t.to_screen(w.from[0], w.from[1]), t.to_screen(w.to[0], w.to[1])],
+            Stroke::new(w.thickness_cm * t.scale, Color32::from_rgb(40, 40, 40)),
+        );
+    }
+}
+
+fn draw_trails(painter: &egui::Painter, t: &Transform, session: &Session) {
+    let frames = session.world().recorder();
+    let bodies = frames.bodies as usize;
+    let per_frame = 3 * bodies.max(1);
+    let shown = session.shown_tick() as usize + 1;
+    for index in 0..session.world().robot_count() {
+        let pts: Vec<Pos2> = frames
+            .data
+            .chunks(per_frame)
+            .take(shown)
+            .step_by(4)
+            .filter_map(|f| f.get(3 * index..3 * index + 2))
+            .map(|xy| t.to_screen(xy[0] as f32 / 100.0, xy[1] as f32 / 100.0))
+            .collect();
+        let colour = ROBOT_COLOURS[index % ROBOT_COLOURS.len()].gamma_multiply(0.7);
+        painter.add(Shape::line(pts, Stroke::new(1.5, colour)));
+    }
+}
+
+fn draw_sensors(painter: &egui::Painter, t: &Transform, view: &RobotView) {
+    for sensor in &view.sensors {
+        let at = t.to_screen(sensor.position_cm.x, sensor.position_cm.y);
+        match &sensor.kind {
+            SensorKind::Floor { spot_radius_cm } if sensor.call.starts_with("light") => {
+                let level = sensor.value.unwrap_or(0.0).clamp(0.0, 100.0) as f32 / 100.0;
+                let grey = (level * 255.0) as u8;
+                let r = (spot_radius_cm * t.scale).max(3.0);
+                painter.circle(at, r, Color32::from_gray(grey), Stroke::new(1.5, Color32::from_rgb(220, 38, 38)));
+            }
+            SensorKind::Distance { .. } => {
+                let d = sensor.value.unwrap_or(0.0) as f32;
+                let end = sensor.position_cm + sim_core::geometry::Vec2::from_angle(sensor.angle_rad) * d;
+                painter.line_segment(
+                    [at, t.to_screen(end.x, end.y)],
+                    Stroke::new(1.0, Color32::from_rgba_unmultiplied(0, 160, 255, 160)),
+                );
+            }
+            SensorKind::IrSeeker { .. } => {
+                if let Some(direction_deg) = sensor.value {
+                    let a = view.angle_rad + (direction_deg as f32).to_radians();
+                    let end = sensor.position_cm + sim_core::geometry::Vec2::from_angle(a) * 25.0;
+                    painter.arrow(at, t.to_screen(end.x, end.y) - at, Stroke::new(2.0, Color32::from_rgb(255, 120, 0)));
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+fn draw_robot(painter: &egui::Painter, t: &Transform, view: &RobotView, pose: (f32, f32, f32), colour: Color32) {
+    let (x, y, angle) = pose;
+    let (s, c) = angle.sin_cos();
+    let local = |lx: f32, ly: f32| t.to_screen(x + lx * c - ly * s, y + lx * s + ly * c);
+    let outline = Stroke::new(1.5, Color32::from_rgb(15, 15, 15));
+    let body_fill = colour.gamma_multiply(0.85);
+    let front_cm = match view.kit.body {
+        BodyShape::Box { length_cm, width_cm } => {
+            let (hl, hw) = (length_cm / 2.0, width_cm / 2.0);
+            let pts = vec![local(hl, hw), local(-hl, hw), local(-hl, -hw), local(hl, -hw)];
+            painter.add(Shape::convex_polygon(pts, body_fill, outline));
+            hl
+        }
+        BodyShape::Circle { diameter_cm } => {
+            painter.circle(t.to_screen(x, y), diameter_cm / 2.0 * t.scale, body_fill, outline);
+            diameter_cm / 2.0
+        }
+    };
+    painter.line_segment([t.to_screen(x, y), local(front_cm, 0.0)], Stroke::new(2.5, Color32::WHITE));
+    if let Some(led) = &view.led {
+        let led_colour = match led.as_str() {
+            "red" => Color32::RED,
+            "green" => Color32::GREEN,
+            "blue" => Color32::from_rgb(60, 120, 255),
+            "yellow" => Color32::YELLOW,
+            "white" => Color32::WHITE,
+            _ => Color32::from_rgb(255, 0, 255),
+        };
+        painter.circle(local(-front_cm * 0.5, 0.0), 4.0, led_colour, Stroke::new(1.0, Color32::BLACK));
+    }
+    // The slot name on a dark tag so it reads on white and green floors alike.
+    let anchor = t.to_screen(x, y) + EVec2::new(0.0, -front_cm * t.scale - 6.0);
+    let galley = painter.layout_no_wrap(view.slot.clone(), egui::FontId::proportional(12.0), Color32::WHITE);
+    let tag = egui::Rect::from_center_size(
+        anchor - EVec2::new(0.0, galley.size().y / 2.0),
+        galley.size() + EVec2::new(8.0, 2.0),
+    );
+    painter.rect_filled(tag, 3.0, Color32::from_black_alpha(170));
+    painter.galley(tag.center() - galley.size() / 2.0, galley, Color32::WHITE);
+}

@@ -1,0 +1,188 @@
+//! The wasm entry point: `WebHandle`, called from `web/src-js/main.js`.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use wasm_bindgen::prelude::*;
+
+use crate::app::ArenaApp;
+use crate::session::{Session, Speed};
+use crate::view::ViewOptions;
+
+/// The running app, as JavaScript sees it.
+#[wasm_bindgen]
+pub struct WebHandle {
+    runner: eframe::WebRunner,
+    session: Rc<RefCell<Session>>,
+    options: Rc<RefCell<ViewOptions>>,
+    /// The egui context, once started (to ask for a repaint after a change from JS).
+    ctx: Rc<RefCell<Option<egui::Context>>>,
+}
+
+fn js_error(message: impl Into<String>) -> JsValue {
+    js_sys::Error::new(&message.into()).into()
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> Result<String, JsValue> {
+    serde_json::to_string(value).map_err(|e| js_error(e.to_string()))
+}
+
+#[wasm_bindgen]
+impl WebHandle {
+    /// Creates the app on the `line-oval` scenario.
+    #[wasm_bindgen(constructor)]
+    #[allow(clippy::new_without_default)]
+    pub fn new() -> Result<WebHandle, JsValue> {
+        eframe::WebLogger::init(log::LevelFilter::Warn).ok();
+        let session = Session::new("line-oval").map_err(js_error)?;
+        Ok(Self {
+            runner: eframe::WebRunner::new(),
+            session: Rc::new(RefCell::new(session)),
+            options: Rc::new(RefCell::new(ViewOptions::default())),
+            ctx: Rc::new(RefCell::new(None)),
+        })
+    }
+
+    /// Starts drawing into `canvas`.
+    pub async fn start(&self, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+        let session = Rc::clone(&self.session);
+        let options = Rc::clone(&self.options);
+        let ctx = Rc::clone(&self.ctx);
+        let creator: eframe::AppCreator<'static> = Box::new(move |cc| {
+            *ctx.borrow_mut() = Some(cc.egui_ctx.clone());
+            Ok(Box::new(ArenaApp::new(session, options)))
+        });
+        self.runner.start(canvas, eframe::WebOptions::default(), creator).await
+    }
+
+    /// Stops the app.
+    pub fn destroy(&self) {
+        self.runner.destroy();
+    }
+
+    /// Whether the app has crashed.
+    pub fn has_panicked(&self) -> bool {
+        self.runner.has_panicked()
+    }
+
+    /// The crash message, if any.
+    pub fn panic_message(&self) -> Option<String> {
+        self.runner.panic_summary().map(|s| s.message())
+    }
+
+    /// The robot API as JSON `[{name, signature, returns, doc}]`, for completion and hover docs.
+    #[wasm_bindgen(js_name = apiFunctions)]
+    pub fn api_functions(&self) -> Result<String, JsValue> {
+        let list: Vec<serde_json::Value> = sim_core::api::FUNCTIONS
+            .iter()
+            .map(
+                |f| serde_json::json!({ "name": f.name, "signature": f.signature, "returns": f.returns, "doc": f.doc }),
+            )
+            .collect();
+        to_json(&list)
+    }
+
+    /// The built-in scenarios as JSON: `[{name, description, slots}]`.
+    pub fn scenarios(&self) -> Result<String, JsValue> {
+        let list: Vec<serde_json::Value> = sim_core::builtin::SCENARIOS
+            .iter()
+            .filter_map(|(_, file, text)| sim_core::data::parse_scenario(file, text).ok())
+            .map(|s| {
+                let slots: Vec<&str> = s.robots.iter().map(|r| r.slot.as_str()).collect();
+                serde_json::json!({ "name": s.name, "description": s.description, "slots": slots })
+            })
+            .collect();
+        to_json(&list)
+    }
+
+    /// Loads a built-in scenario.
+    pub fn load(&self, name: &str) -> Result<(), JsValue> {
+        self.session.borrow_mut().load(name).map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
+    /// Sets the Python program of `slot` and resets the world so it takes effect.
+    #[wasm_bindgen(js_name = setProgram)]
+    pub fn set_program(&self, slot: &str, source: &str) -> Result<(), JsValue> {
+        let mut session = self.session.borrow_mut();
+        session.set_program(slot, source).map_err(js_error)?;
+        session.reset().map_err(js_error)?;
+        drop(session);
+        self.repaint();
+        Ok(())
+    }
+
+    /// Runs to the end away from the screen; returns the `arena run --json` object as JSON text.
+    #[wasm_bindgen(js_name = runHeadless)]
+    pub fn run_headless(&self, seed: Option<f64>, duration_secs: Option<f32>) -> Result<String, JsValue> {
+        let seed = seed.map(|s| s.max(0.0) as u64);
+        let outcome = self.session.borrow().run_headless(seed, duration_secs).map_err(js_error)?;
+        to_json(&outcome)
+    }
+
+    /// The live state as JSON: scenario, tick, playing, outcome so far.
+    pub fn state(&self) -> Result<String, JsValue> {
+        let session = self.session.borrow();
+        let world = session.world();
+        let state = serde_json::json!({
+            "scenario": session.scenario_name(),
+            "tick": world.tick(),
+            "shown_tick": session.shown_tick(),
+            "total_ticks": world.total_ticks(),
+            "playing": session.is_playing(),
+            "finished": world.is_finished(),
+            "outcome": world.outcome(),
+        });
+        to_json(&state)
+    }
+
+    /// Plays from the live end.
+    pub fn play(&self) {
+        self.session.borrow_mut().play();
+        self.repaint();
+    }
+
+    /// Pauses.
+    pub fn pause(&self) {
+        self.session.borrow_mut().pause();
+    }
+
+    /// Runs one tick.
+    pub fn step(&self) {
+        self.session.borrow_mut().step_once();
+        self.repaint();
+    }
+
+    /// Back to tick 0.
+    pub fn reset(&self) -> Result<(), JsValue> {
+        self.session.borrow_mut().reset().map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
+    /// Sets the speed: a factor (0.25 … 16), or 0 for "as fast as possible".
+    #[wasm_bindgen(js_name = setSpeed)]
+    pub fn set_speed(&self, factor: f32) {
+        let speed = if factor <= 0.0 { Speed::AsFastAsPossible } else { Speed::Times(factor.clamp(0.25, 16.0)) };
+        self.session.borrow_mut().set_speed(speed);
+    }
+
+    /// Shows or hides the sensor overlays and the path trail.
+    #[wasm_bindgen(js_name = setOverlays)]
+    pub fn set_overlays(&self, sensors: bool, trail: bool) {
+        *self.options.borrow_mut() = ViewOptions { sensors, trail };
+        self.repaint();
+    }
+
+    /// The replay of the run so far, as JSON (the `arena replay` format).
+    pub fn replay(&self) -> Result<String, JsValue> {
+        to_json(&self.session.borrow().replay())
+    }
+
+    fn repaint(&self) {
+        if let Some(ctx) = self.ctx.borrow().as_ref() {
+            ctx.request_repaint();
+        }
+    }
+}

@@ -1,0 +1,108 @@
+// Browser tests: the real page in headless Chromium (playwright-core, Debian's /usr/bin/chromium).
+// `cargo xtask test` builds the site, serves it and sets ARENA_URL; run alone with
+// ARENA_URL=http://127.0.0.1:8080/ node --test web/tests/ while `cargo xtask serve` runs.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { readFile } from 'node:fs/promises';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const url = process.env.ARENA_URL ?? 'http://127.0.0.1:8080/';
+const repo = fileURLToPath(new URL('../../', import.meta.url));
+const golden = JSON.parse(await readFile(repo + 'tests/wasm/golden.json', 'utf8'));
+const follower = await readFile(repo + 'examples/line_follower.py', 'utf8');
+let browser;
+
+before(async () => {
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run'],
+  });
+});
+after(async () => browser?.close());
+
+async function openPage() {
+  const page = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  const problems = [];
+  const log = [];
+  page.on('console', (m) => { log.push(m.text()); if (m.type() === 'error') problems.push(m.text()); });
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(url);
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  return { page, problems, log };
+}
+
+test('the page loads on the WebGL2 path without console errors', async () => {
+  const { page, problems, log } = await openPage();
+  await page.waitForTimeout(500);
+  assert.deepEqual(problems, []);
+  assert.ok(log.some((l) => l.includes('backend: Gl')), 'expected the WebGL2 (GL) backend, log: ' + log.join(' | '));
+  const scenarios = await page.evaluate(() => window.juniorArena.scenarios().map((s) => s.name));
+  assert.ok(scenarios.includes('line-oval') && scenarios.includes('sandbox'));
+  await page.close();
+});
+
+test('run() in the page gives the same state hash as the native simulator', async () => {
+  const { page } = await openPage();
+  const outcome = await page.evaluate((src) => {
+    window.juniorArena.load('line-oval');
+    window.juniorArena.setProgram('robot', src);
+    return window.juniorArena.run({ seed: 1, duration: 20 });
+  }, follower);
+  assert.equal(outcome.state_hash, golden.cases['line-oval-python'].state_hash);
+  for (const field of ['scenario', 'seed', 'sim_secs', 'ticks', 'score', 'events', 'robots', 'console', 'errors']) {
+    assert.ok(field in outcome, 'missing ' + field);
+  }
+  await page.close();
+});
+
+test('a Python error is marked on the line the interpreter reports', async () => {
+  const { page } = await openPage();
+  await page.evaluate(() => window.juniorArena.setProgram('robot', 'motors(20, 20)\nwait(50)\nmoters(1, 2)\n'));
+  await page.click('#run');
+  await page.waitForSelector('.cm-lintRange-error', { timeout: 20_000 });
+  const marked = await page.evaluate(() => {
+    const mark = document.querySelector('.cm-lintRange-error');
+    return mark.closest('.cm-line').textContent;
+  });
+  assert.equal(marked, 'moters(1, 2)');
+  const consoleText = await page.textContent('#console');
+  assert.match(consoleText, /Line 3: 'moters'.*Did you mean motors\(\)\?/);
+  await page.close();
+});
+
+test('the language switch changes the interface', async () => {
+  const { page } = await openPage();
+  await page.selectOption('#language', 'ja');
+  assert.equal(await page.textContent('#run'), '実行');
+  assert.equal(await page.getAttribute('html', 'lang'), 'ja');
+  await page.selectOption('#language', 'en');
+  assert.equal(await page.textContent('#run'), 'Run');
+  await page.close();
+});
+
+test('work survives a reload', async () => {
+  const { page } = await openPage();
+  await page.click('.cm-content');
+  await page.keyboard.press('Control+End');
+  await page.keyboard.type('\n# my note');
+  await page.waitForTimeout(600);
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.match(await page.textContent('.cm-content'), /# my note/);
+  await page.close();
+});
+
+test('screenshot of the main screen for the README', async () => {
+  const { page } = await openPage();
+  await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);
+  await page.click('#run');
+  await page.selectOption('#speed', '4');
+  await page.waitForTimeout(3500);
+  await page.click('#pause');
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/screenshot.png' });
+  const state = await page.evaluate(() => window.juniorArena.state());
+  assert.ok(state.tick > 100, 'the simulation advanced: ' + state.tick);
+  await page.close();
+});

@@ -1,0 +1,211 @@
+//! Building and serving the browser app: the wasm (release), its JS glue
+//! (wasm-bindgen, the library at the exact version of the crate), the page's
+//! npm packages and bundle (esbuild), then a static server on 127.0.0.1.
+
+use std::io::{Read as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, bail};
+
+use crate::{run, step};
+
+/// Where the built site goes.
+pub fn dist_dir(root: &Path) -> PathBuf {
+    root.join("web/dist")
+}
+
+/// Builds everything the page needs into `web/dist/`.
+pub fn build(root: &Path) -> anyhow::Result<()> {
+    crate::wasm::ensure_target("wasm32-unknown-unknown")?;
+    run("cargo", &["build", "--release", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
+    let dist = dist_dir(root);
+    let pkg = dist.join("pkg");
+    std::fs::create_dir_all(&pkg)?;
+    step("wasm-bindgen (library, same version as the wasm-bindgen crate)");
+    let wasm = root.join("target/wasm32-unknown-unknown/release/arena_web.wasm");
+    let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
+    bindgen.input_path(&wasm).web(true)?.typescript(false);
+    bindgen.generate(&pkg).context("wasm-bindgen failed")?;
+    npm_ci(root)?;
+    let esbuild = root.join("web/node_modules/.bin/esbuild");
+    run(
+        &esbuild.to_string_lossy(),
+        &[
+            &root.join("web/src-js/main.js").to_string_lossy(),
+            "--bundle",
+            "--format=esm",
+            "--minify",
+            "--log-level=warning",
+            &format!("--outfile={}", dist.join("app.js").display()),
+        ],
+    )?;
+    for file in ["index.html", "style.css"] {
+        std::fs::copy(root.join("web").join(file), dist.join(file)).with_context(|| format!("copying {file}"))?;
+    }
+    precompress(&dist)?;
+    Ok(())
+}
+
+/// `npm ci` in `web/` unless `node_modules` is newer than the lock file.
+pub fn npm_ci(root: &Path) -> anyhow::Result<()> {
+    let web = root.join("web");
+    let lock = web.join("package-lock.json");
+    let marker = web.join("node_modules/.package-lock.json");
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    if let (Some(installed), Some(locked)) = (modified(&marker), modified(&lock))
+        && installed >= locked
+    {
+        return Ok(());
+    }
+    step("npm ci (web/)");
+    let status = Command::new("npm")
+        .args(["ci", "--no-audit", "--no-fund", "--loglevel=error"])
+        .current_dir(&web)
+        .status()
+        .context("cannot start npm (Node.js 20 or newer with npm is needed)")?;
+    if !status.success() {
+        bail!("npm ci failed in web/");
+    }
+    Ok(())
+}
+
+/// Writes `NAME.gz` next to every compressible file so the server can send it compressed.
+fn precompress(dir: &Path) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            precompress(&path)?;
+            continue;
+        }
+        let compressible =
+            matches!(path.extension().and_then(|e| e.to_str()), Some("wasm" | "js" | "css" | "html" | "json"));
+        if !compressible {
+            continue;
+        }
+        let mut data = Vec::new();
+        std::fs::File::open(&path)?.read_to_end(&mut data)?;
+        let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        encoder.write_all(&data)?;
+        let mut gz = path.clone().into_os_string();
+        gz.push(".gz");
+        std::fs::write(gz, encoder.finish()?)?;
+    }
+    Ok(())
+}
+
+fn mime(path: &Path) -> &'static str {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript; charset=utf-8",
+        Some("css") => "text/css; charset=utf-8",
+        Some("wasm") => "application/wasm",
+        Some("json") => "application/json",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
+        _ => "application/octet-stream",
+    }
+}
+
+/// A static server for `dir` on 127.0.0.1, trying ports from `first_port` up.
+pub struct DevServer {
+    server: tiny_http::Server,
+    dir: PathBuf,
+}
+
+impl DevServer {
+    /// Binds the first free port from `first_port`.
+    pub fn bind(dir: PathBuf, first_port: u16) -> anyhow::Result<Self> {
+        for port in first_port..first_port.saturating_add(20) {
+            if let Ok(server) = tiny_http::Server::http(("127.0.0.1", port)) {
+                return Ok(Self { server, dir });
+            }
+        }
+        bail!("no free port between {first_port} and {}", first_port.saturating_add(19))
+    }
+
+    /// The URL it serves.
+    pub fn url(&self) -> String {
+        match self.server.server_addr().to_ip() {
+            Some(addr) => format!("http://{addr}/"),
+            None => "http://127.0.0.1/".to_owned(),
+        }
+    }
+
+    /// Serves requests until the process ends.
+    pub fn serve_forever(&self) {
+        for request in self.server.incoming_requests() {
+            self.respond(request);
+        }
+    }
+
+    fn respond(&self, request: tiny_http::Request) {
+        let url_path = request.url().split('?').next().unwrap_or("/").to_owned();
+        let relative = url_path.trim_start_matches('/');
+        let relative = if relative.is_empty() { "index.html" } else { relative };
+        let safe = !relative.split('/').any(|part| part == ".." || part.is_empty());
+        let path = self.dir.join(relative);
+        if !safe || !path.is_file() {
+            let _ = request.respond(tiny_http::Response::from_string("not found").with_status_code(404));
+            return;
+        }
+        let gzip_ok =
+            request.headers().iter().any(|h| h.field.equiv("Accept-Encoding") && h.value.as_str().contains("gzip"));
+        let mut gz = path.clone().into_os_string();
+        gz.push(".gz");
+        let gz = PathBuf::from(gz);
+        let (file, encoded) = if gzip_ok && gz.is_file() { (gz, true) } else { (path.clone(), false) };
+        let Ok(body) = std::fs::read(&file) else {
+            let _ = request.respond(tiny_http::Response::from_string("cannot read file").with_status_code(500));
+            return;
+        };
+        let mut response = tiny_http::Response::from_data(body);
+        let mut headers = vec![("Content-Type", mime(&path)), ("Cache-Control", "no-cache")];
+        if encoded {
+            headers.push(("Content-Encoding", "gzip"));
+        }
+        for (name, value) in headers {
+            if let Ok(header) = tiny_http::Header::from_bytes(name.as_bytes(), value.as_bytes()) {
+                response.add_header(header);
+            }
+        }
+        let _ = request.respond(response);
+    }
+}
+
+/// Installs Debian's Chromium when `/usr/bin/chromium` is missing (the browser tests need it).
+pub fn ensure_chromium() -> anyhow::Result<()> {
+    if Path::new("/usr/bin/chromium").exists() {
+        return Ok(());
+    }
+    step("installing Chromium for the browser tests (apt-get install -y chromium)");
+    let update = Command::new("apt-get").args(["update", "-qq"]).status();
+    if !update.is_ok_and(|s| s.success()) {
+        bail!("apt-get update failed; install Chromium by hand (Debian: apt-get install chromium)");
+    }
+    run("apt-get", &["install", "-y", "-qq", "chromium"])
+}
+
+/// Builds the site, serves it on a free port and runs `node --test web/tests/` against it.
+pub fn browser_tests(root: &Path, screenshot_dir: Option<&Path>) -> anyhow::Result<()> {
+    run(
+        "cargo",
+        &["clippy", "-p", "arena-web", "--release", "--target", "wasm32-unknown-unknown", "--", "-D", "warnings"],
+    )?;
+    build(root)?;
+    ensure_chromium()?;
+    let server = DevServer::bind(dist_dir(root), 18_080)?;
+    let url = server.url();
+    std::thread::spawn(move || server.serve_forever());
+    step(&format!("browser tests (node --test web/tests/, Chromium headless) against {url}"));
+    let mut command = Command::new("node");
+    command.args(["--test", "--test-concurrency=1", "web/tests/"]).current_dir(root).env("ARENA_URL", &url);
+    if let Some(dir) = screenshot_dir {
+        command.env("ARENA_SCREENSHOT_DIR", dir);
+    }
+    let status = command.status().context("cannot start node")?;
+    if !status.success() {
+        bail!("browser tests failed");
+    }
+    Ok(())
+}
