@@ -6,6 +6,7 @@ import { autocompletion } from '@codemirror/autocomplete';
 import { hoverTooltip, keymap } from '@codemirror/view';
 import { setDiagnostics } from '@codemirror/lint';
 import init, { WebHandle } from '../dist/pkg/arena_web.js';
+import { BlocksEditor } from './blocks.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
 
@@ -38,7 +39,17 @@ async function main() {
   let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
   if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
   const slotOf = () => scenarios.find((s) => s.name === scenario).slots[0];
-  const storageKey = () => `junior-arena:program:${scenario}:${slotOf()}`;
+  const storageKey = () => `junior-arena:work:${scenario}:${slotOf()}`;
+  // A robot's work: `mode` says which editor holds the truth; blocks and Python are both kept.
+  const readWork = () => {
+    try {
+      return JSON.parse(localStorage.getItem(storageKey())) ?? { mode: 'blocks', blocks: null, python: '' };
+    } catch {
+      return { mode: 'blocks', blocks: null, python: '' };
+    }
+  };
+  let work = readWork();
+  const saveWork = () => localStorage.setItem(storageKey(), JSON.stringify(work));
 
   // The Python editor, with robot-API completion and hover docs.
   const completions = api.map((f) => ({ label: f.name, type: 'function', detail: f.signature, info: f.doc, apply: f.name + '(' }));
@@ -57,9 +68,10 @@ async function main() {
     } };
   });
   let saveTimer = null;
+  let applyingGenerated = false;
   const editor = new EditorView({
     parent: $('editor'),
-    doc: localStorage.getItem(storageKey()) ?? STARTER,
+    doc: work.python || STARTER,
     extensions: [
       basicSetup, python(), hover, EditorView.lineWrapping,
       autocompletion({ override: [(ctx) => {
@@ -68,21 +80,70 @@ async function main() {
       }] }),
       keymap.of([{ key: 'Mod-Enter', run: () => { run(); return true; } }]),
       EditorView.updateListener.of((u) => {
-        if (!u.docChanged) return;
+        if (!u.docChanged || applyingGenerated) return;
+        work.mode = 'python';
+        work.python = editor.state.doc.toString();
         clearTimeout(saveTimer);
-        saveTimer = setTimeout(() => localStorage.setItem(storageKey(), editor.state.doc.toString()), 300);
+        saveTimer = setTimeout(saveWork, 300);
       }),
       EditorView.contentAttributes.of({ 'aria-label': 'Python program' }),
     ],
   });
-  const code = () => editor.state.doc.toString();
+  const code = () => (work.mode === 'blocks' ? blocks.python() : editor.state.doc.toString());
+  const setEditorText = (text) => {
+    applyingGenerated = true;
+    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: text } });
+    applyingGenerated = false;
+  };
+
+  // The block editor; its Python is shown live under it and in the Python tab.
+  const blocks = new BlocksEditor($('blocks'), {
+    language,
+    t,
+    onChange: (python) => {
+      if (work.mode !== 'blocks') return;
+      work.blocks = blocks.save();
+      work.python = python;
+      $('blocks-python').textContent = python || t('editor.blocks_hint');
+      setEditorText(python);
+      saveWork();
+    },
+  });
+
+  function showTab(tab) {
+    if (tab === 'blocks' && work.mode === 'python' && work.python.trim() !== blocks.python().trim()) {
+      if (!window.confirm(t('editor.confirm_back_to_blocks'))) return;
+      localStorage.setItem(storageKey() + ':python-backup', work.python);
+    }
+    if (tab === 'blocks') {
+      work.mode = 'blocks';
+      work.python = blocks.python();
+      setEditorText(work.python);
+      $('blocks-python').textContent = work.python || t('editor.blocks_hint');
+      saveWork();
+    }
+    $('tab-blocks').setAttribute('aria-selected', String(tab === 'blocks'));
+    $('tab-python').setAttribute('aria-selected', String(tab === 'python'));
+    $('blocks-pane').hidden = tab !== 'blocks';
+    $('editor').hidden = tab !== 'python';
+    if (tab === 'blocks') blocks.resize();
+  }
+
+  function showWork() {
+    work = readWork();
+    blocks.load(work.blocks);
+    setEditorText(work.mode === 'blocks' ? blocks.python() : work.python || STARTER);
+    if (work.mode === 'python' && !work.python) work.python = STARTER;
+    $('blocks-python').textContent = blocks.python() || t('editor.blocks_hint');
+    showTab(work.mode);
+  }
 
   function loadScenario(name) {
-    localStorage.setItem(storageKey(), code());
+    saveWork();
     scenario = name;
     localStorage.setItem('junior-arena:scenario', name);
     handle.load(name);
-    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: localStorage.getItem(storageKey()) ?? STARTER } });
+    showWork();
     $('slot').textContent = slotOf();
     $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
     showConsole(JSON.parse(handle.state()).outcome);
@@ -117,7 +178,7 @@ async function main() {
   }
 
   function run() {
-    localStorage.setItem(storageKey(), code());
+    saveWork();
     try {
       handle.setProgram(slotOf(), code());
     } catch (e) {
@@ -156,7 +217,10 @@ async function main() {
     language = e.target.value;
     localStorage.setItem('junior-arena:language', language);
     applyLanguage();
+    blocks.setLanguage(language);
   });
+  $('tab-blocks').addEventListener('click', () => showTab('blocks'));
+  $('tab-python').addEventListener('click', () => showTab('python'));
   $('help').addEventListener('click', () => {
     const help = $('help-text');
     help.hidden = !help.hidden;
@@ -170,11 +234,18 @@ async function main() {
     URL.revokeObjectURL(a.href);
   };
   $('export').addEventListener('click', () => download(`${scenario}-${slotOf()}.py`, code(), 'text/x-python'));
+  $('export-blocks').addEventListener('click', () => download(`${scenario}-${slotOf()}.blocks.json`, JSON.stringify(blocks.save(), null, 2), 'application/json'));
   $('import').addEventListener('change', async (e) => {
     const file = e.target.files[0];
     if (!file) return;
-    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: await file.text() } });
+    const text = await file.text();
     e.target.value = '';
+    if (file.name.endsWith('.json')) {
+      if (blocks.load(JSON.parse(text))) showTab('blocks');
+      return;
+    }
+    showTab('python');
+    editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: text } });
   });
   $('save-replay').addEventListener('click', () => download(`${scenario}.replay.json`, handle.replay(), 'application/json'));
   document.addEventListener('keydown', (e) => {
@@ -193,9 +264,18 @@ async function main() {
     scenarios: () => JSON.parse(handle.scenarios()),
     load: (name) => { $('scenario').value = name; loadScenario(name); },
     setProgram: (slot, source) => {
-      if (slot === slotOf()) editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: source } });
+      if (slot === slotOf()) {
+        showTab('python');
+        editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: source } });
+      }
       handle.setProgram(slot, source);
     },
+    blocks: {
+      add: (json) => { showTab('blocks'); blocks.appendBlock(json); },
+      python: () => blocks.python(),
+      clear: () => { showTab('blocks'); blocks.load({}); },
+    },
+    runFromEditor: () => run(),
     run: ({ seed, duration } = {}) => JSON.parse(handle.runHeadless(seed ?? undefined, duration ?? undefined)),
     state: () => JSON.parse(handle.state()),
     play: () => handle.play(),

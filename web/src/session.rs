@@ -354,3 +354,25 @@ mod tests {
         assert!(err.contains("its slots: robot"), "{err}");
     }
 }
+
+#[cfg(test)]
+mod i18n_tests {
+    #![allow(clippy::unwrap_used)]
+
+    fn keys(text: &str) -> std::collections::BTreeSet<String> {
+        let map: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text).unwrap();
+        map.keys().cloned().collect()
+    }
+
+    #[test]
+    fn every_language_has_every_ui_text() {
+        let en = keys(include_str!("../../assets/i18n/en.json"));
+        let ja = keys(include_str!("../../assets/i18n/ja.json"));
+        let missing: Vec<_> = en.symmetric_difference(&ja).collect();
+        assert!(missing.is_empty(), "keys in only one of en.json / ja.json: {missing:?}");
+        let page = include_str!("../index.html");
+        for key in page.split("data-i18n=\"").skip(1).filter_map(|rest| rest.split('"').next()) {
+            assert!(en.contains(key), "index.html uses {key}, which assets/i18n/en.json lacks");
+        }
+    }
+}

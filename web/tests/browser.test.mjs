@@ -84,6 +84,7 @@ test('the language switch changes the interface', async () => {
 
 test('work survives a reload', async () => {
   const { page } = await openPage();
+  await page.click('#tab-python');
   await page.click('.cm-content');
   await page.keyboard.press('Control+End');
   await page.keyboard.type('\n# my note');
@@ -104,5 +105,59 @@ test('screenshot of the main screen for the README', async () => {
   await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/screenshot.png' });
   const state = await page.evaluate(() => window.juniorArena.state());
   assert.ok(state.tick > 100, 'the simulation advanced: ' + state.tick);
+  await page.close();
+});
+
+const n = (value) => ({ block: { type: 'math_number', fields: { NUM: value } } });
+const op = (OP, A, B) => ({ block: { type: 'math_arithmetic', fields: { OP }, inputs: { A, B } } });
+const lightError = () => op('MINUS', { block: { type: 'robot_light', fields: { I: 0 } } }, n(48));
+const LINE_FOLLOWER_BLOCKS = {
+  type: 'robot_forever',
+  inputs: { DO: { block: {
+    type: 'robot_motors',
+    inputs: { LEFT: op('ADD', n(30), op('MULTIPLY', n(0.6), lightError())), RIGHT: op('MINUS', n(30), op('MULTIPLY', n(0.6), lightError())) },
+    next: { block: { type: 'robot_wait', inputs: { MS: n(10) } } },
+  } } },
+};
+
+test('a blocks program generates readable Python that follows the line', async () => {
+  const { page, problems } = await openPage();
+  const python = await page.evaluate((json) => {
+    window.juniorArena.load('line-oval');
+    window.juniorArena.blocks.clear();
+    window.juniorArena.blocks.add(json);
+    return window.juniorArena.blocks.python();
+  }, LINE_FOLLOWER_BLOCKS);
+  assert.match(python, /^while True:\n {2}motors\(30 \+ 0\.6 \* \(light\(0\) - 48\), 30 - 0\.6 \* \(light\(0\) - 48\)\)\n {2}wait\(10\)\n$/);
+  assert.match(await page.textContent('#blocks-python'), /while True:/);
+  const outcome = await page.evaluate(() => {
+    window.juniorArena.runFromEditor();
+    return window.juniorArena.run({ seed: 1, duration: 40 });
+  });
+  assert.deepEqual(outcome.errors, []);
+  assert.ok(outcome.score.robot.on_line_pct > 90, JSON.stringify(outcome.score));
+  assert.ok(outcome.score.robot.laps >= 1, JSON.stringify(outcome.score));
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('going back from edited Python to blocks asks first and keeps a backup', async () => {
+  const { page } = await openPage();
+  await page.evaluate(() => { window.juniorArena.load('sandbox'); window.juniorArena.blocks.clear(); });
+  await page.click('#tab-python');
+  await page.click('.cm-content');
+  await page.keyboard.type('motors(10, 10)  # typed by hand');
+  let asked = 0;
+  page.once('dialog', (dialog) => { asked += 1; dialog.dismiss(); });
+  await page.click('#tab-blocks');
+  assert.equal(asked, 1);
+  assert.equal(await page.getAttribute('#tab-python', 'aria-selected'), 'true');
+  assert.match(await page.textContent('.cm-content'), /typed by hand/);
+  page.once('dialog', (dialog) => { asked += 1; dialog.accept(); });
+  await page.click('#tab-blocks');
+  assert.equal(asked, 2);
+  assert.equal(await page.getAttribute('#tab-blocks', 'aria-selected'), 'true');
+  const backup = await page.evaluate(() => localStorage.getItem('junior-arena:work:sandbox:robot:python-backup'));
+  assert.match(backup, /typed by hand/);
   await page.close();
 });

@@ -43,7 +43,23 @@ pub fn build(root: &Path) -> anyhow::Result<()> {
     for file in ["index.html", "style.css"] {
         std::fs::copy(root.join("web").join(file), dist.join(file)).with_context(|| format!("copying {file}"))?;
     }
+    // Blockly's icons and sounds, served locally so nothing is fetched from the internet.
+    copy_dir(&root.join("web/node_modules/blockly/media"), &dist.join("blockly-media"))?;
     precompress(&dist)?;
+    Ok(())
+}
+
+fn copy_dir(from: &Path, to: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            copy_dir(&entry.path(), &target)?;
+        } else {
+            std::fs::copy(entry.path(), target)?;
+        }
+    }
     Ok(())
 }
 
@@ -103,6 +119,10 @@ fn mime(path: &Path) -> &'static str {
         Some("json") => "application/json",
         Some("svg") => "image/svg+xml",
         Some("png") => "image/png",
+        Some("mp3") => "audio/mpeg",
+        Some("ogg") => "audio/ogg",
+        Some("wav") => "audio/wav",
+        Some("cur") => "image/x-icon",
         _ => "application/octet-stream",
     }
 }

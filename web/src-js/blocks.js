@@ -1,0 +1,186 @@
+// The block editor: Blockly with one block per robot-API function (docs/robot-api.md)
+// plus Blockly's own logic, loops, maths, text, variables and functions, generating
+// readable Python that runs exactly like typed Python.
+import * as Blockly from 'blockly';
+import { pythonGenerator, Order } from 'blockly/python';
+import * as BlocklyEn from 'blockly/msg/en';
+import * as BlocklyJa from 'blockly/msg/ja';
+
+const MOTION = 230;
+const SENSING = 160;
+const SHOW = 290;
+const LED_COLOURS = ['red', 'green', 'blue', 'yellow', 'white', 'off'];
+const FLOOR_COLOURS = ['black', 'white', 'green', 'silver', 'red', 'blue', 'yellow', 'other'];
+
+const num = (name, check = 'Number') => ({ type: 'input_value', name, check });
+const index = { type: 'field_number', name: 'I', value: 0, min: 0, max: 9, precision: 1 };
+
+const BLOCKS = [
+  { type: 'robot_forever', message0: '%{BKY_ROBOT_FOREVER} %1 %2', args0: [{ type: 'input_dummy' }, { type: 'input_statement', name: 'DO' }], previousStatement: null, colour: MOTION, tooltip: '%{BKY_ROBOT_FOREVER_TIP}' },
+  { type: 'robot_motors', message0: '%{BKY_ROBOT_MOTORS}', args0: [num('LEFT'), num('RIGHT')], inputsInline: true, previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'motors(left, right)' },
+  { type: 'robot_drive', message0: '%{BKY_ROBOT_DRIVE}', args0: [num('DIRECTION'), num('SPEED'), num('TURN')], inputsInline: true, previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'drive(direction_deg, speed, turn)' },
+  { type: 'robot_stop', message0: '%{BKY_ROBOT_STOP}', previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'stop()' },
+  { type: 'robot_wait', message0: '%{BKY_ROBOT_WAIT}', args0: [num('MS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'wait(ms)' },
+  { type: 'robot_kick', message0: '%{BKY_ROBOT_KICK}', previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'kick()' },
+  { type: 'robot_time', message0: '%{BKY_ROBOT_TIME}', output: 'Number', colour: SENSING, tooltip: 'time()' },
+  { type: 'robot_light', message0: '%{BKY_ROBOT_LIGHT}', args0: [index], output: 'Number', colour: SENSING, tooltip: 'light(i)' },
+  { type: 'robot_color', message0: '%{BKY_ROBOT_COLOR}', args0: [index], output: 'String', colour: SENSING, tooltip: 'color(i)' },
+  { type: 'robot_color_is', message0: '%{BKY_ROBOT_COLOR_IS}', args0: [index, { type: 'field_dropdown', name: 'COLOR', options: FLOOR_COLOURS.map((c) => [c, c]) }], output: 'Boolean', colour: SENSING, tooltip: 'color(i) == ...' },
+  { type: 'robot_distance', message0: '%{BKY_ROBOT_DISTANCE}', args0: [index], output: 'Number', colour: SENSING, tooltip: 'distance(i)' },
+  { type: 'robot_heading', message0: '%{BKY_ROBOT_HEADING}', output: 'Number', colour: SENSING, tooltip: 'heading()' },
+  { type: 'robot_gyro', message0: '%{BKY_ROBOT_GYRO}', output: 'Number', colour: SENSING, tooltip: 'gyro()' },
+  { type: 'robot_touch', message0: '%{BKY_ROBOT_TOUCH}', args0: [index], output: 'Boolean', colour: SENSING, tooltip: 'touch(i)' },
+  { type: 'robot_encoder', message0: '%{BKY_ROBOT_ENCODER}', args0: [index], output: 'Number', colour: SENSING, tooltip: 'encoder(i)' },
+  { type: 'robot_ball_seen', message0: '%{BKY_ROBOT_BALL_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'ball() is not None' },
+  { type: 'robot_ball_direction', message0: '%{BKY_ROBOT_BALL_DIRECTION}', output: 'Number', colour: SENSING, tooltip: 'ball()[0]' },
+  { type: 'robot_ball_strength', message0: '%{BKY_ROBOT_BALL_STRENGTH}', output: 'Number', colour: SENSING, tooltip: 'ball()[1]' },
+  { type: 'robot_led', message0: '%{BKY_ROBOT_LED}', args0: [{ type: 'field_dropdown', name: 'COLOR', options: LED_COLOURS.map((c) => [c, c]) }], previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'led(color)' },
+  { type: 'robot_sound', message0: '%{BKY_ROBOT_SOUND}', args0: [num('FREQ'), num('MS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'sound(freq_hz, ms)' },
+];
+
+const value = (block, name, fallback = '0') => pythonGenerator.valueToCode(block, name, Order.NONE) || fallback;
+const call = (code) => [code, Order.FUNCTION_CALL];
+const GENERATORS = {
+  robot_forever: (block) => `while True:\n${pythonGenerator.statementToCode(block, 'DO') || pythonGenerator.INDENT + 'wait(10)\n'}`,
+  robot_motors: (block) => `motors(${value(block, 'LEFT')}, ${value(block, 'RIGHT')})\n`,
+  robot_drive: (block) => `drive(${value(block, 'DIRECTION')}, ${value(block, 'SPEED')}, ${value(block, 'TURN')})\n`,
+  robot_stop: () => 'stop()\n',
+  robot_wait: (block) => `wait(${value(block, 'MS', '10')})\n`,
+  robot_kick: () => 'kick()\n',
+  robot_time: () => call('time()'),
+  robot_light: (block) => call(`light(${block.getFieldValue('I')})`),
+  robot_color: (block) => call(`color(${block.getFieldValue('I')})`),
+  robot_color_is: (block) => [`color(${block.getFieldValue('I')}) == "${block.getFieldValue('COLOR')}"`, Order.RELATIONAL],
+  robot_distance: (block) => call(`distance(${block.getFieldValue('I')})`),
+  robot_heading: () => call('heading()'),
+  robot_gyro: () => call('gyro()'),
+  robot_touch: (block) => call(`touch(${block.getFieldValue('I')})`),
+  robot_encoder: (block) => call(`encoder(${block.getFieldValue('I')})`),
+  robot_ball_seen: () => ['ball() is not None', Order.RELATIONAL],
+  robot_ball_direction: () => ['(ball() or (0, 0))[0]', Order.MEMBER],
+  robot_ball_strength: () => ['(ball() or (0, 0))[1]', Order.MEMBER],
+  robot_led: (block) => `led("${block.getFieldValue('COLOR')}")\n`,
+  robot_sound: (block) => `sound(${value(block, 'FREQ', '440')}, ${value(block, 'MS', '200')})\n`,
+};
+
+const shadowNumber = (n) => ({ shadow: { type: 'math_number', fields: { NUM: n } } });
+const TOOLBOX = (t) => ({
+  kind: 'categoryToolbox',
+  contents: [
+    { kind: 'category', name: t('blocks.category.motion'), colour: MOTION, contents: [
+      { kind: 'block', type: 'robot_forever' },
+      { kind: 'block', type: 'robot_motors', inputs: { LEFT: shadowNumber(30), RIGHT: shadowNumber(30) } },
+      { kind: 'block', type: 'robot_drive', inputs: { DIRECTION: shadowNumber(0), SPEED: shadowNumber(50), TURN: shadowNumber(0) } },
+      { kind: 'block', type: 'robot_stop' },
+      { kind: 'block', type: 'robot_wait', inputs: { MS: shadowNumber(10) } },
+      { kind: 'block', type: 'robot_kick' },
+    ] },
+    { kind: 'category', name: t('blocks.category.sensing'), colour: SENSING, contents: [
+      'robot_light', 'robot_color_is', 'robot_color', 'robot_distance', 'robot_touch', 'robot_heading', 'robot_gyro',
+      'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_time',
+    ].map((type) => ({ kind: 'block', type })) },
+    { kind: 'category', name: t('blocks.category.show'), colour: SHOW, contents: [
+      { kind: 'block', type: 'robot_led' },
+      { kind: 'block', type: 'robot_sound', inputs: { FREQ: shadowNumber(440), MS: shadowNumber(200) } },
+      { kind: 'block', type: 'text_print', inputs: { TEXT: { shadow: { type: 'text', fields: { TEXT: 'hello' } } } } },
+    ] },
+    { kind: 'sep' },
+    { kind: 'category', name: t('blocks.category.logic'), categorystyle: 'logic_category', contents: [
+      'controls_if', 'logic_compare', 'logic_operation', 'logic_negate', 'logic_boolean'].map((type) => ({ kind: 'block', type })) },
+    { kind: 'category', name: t('blocks.category.loops'), categorystyle: 'loop_category', contents: [
+      { kind: 'block', type: 'controls_repeat_ext', inputs: { TIMES: shadowNumber(10) } },
+      { kind: 'block', type: 'controls_whileUntil' },
+      { kind: 'block', type: 'controls_for' },
+      { kind: 'block', type: 'controls_flow_statements' },
+    ] },
+    { kind: 'category', name: t('blocks.category.math'), categorystyle: 'math_category', contents: [
+      'math_number', 'math_arithmetic', 'math_single', 'math_round', 'math_modulo', 'math_constrain', 'math_random_int'].map((type) => ({ kind: 'block', type })) },
+    { kind: 'category', name: t('blocks.category.text'), categorystyle: 'text_category', contents: [
+      'text', 'text_join', 'text_length'].map((type) => ({ kind: 'block', type })) },
+    { kind: 'category', name: t('blocks.category.variables'), categorystyle: 'variable_category', custom: 'VARIABLE' },
+    { kind: 'category', name: t('blocks.category.functions'), categorystyle: 'procedure_category', custom: 'PROCEDURE' },
+  ],
+});
+
+Blockly.common.defineBlocksWithJsonArray(BLOCKS);
+Object.assign(pythonGenerator.forBlock, GENERATORS);
+
+/** Sets Blockly's messages (its own and ours) for `language`. */
+function setMessages(language, t) {
+  Blockly.setLocale(language === 'ja' ? BlocklyJa : BlocklyEn);
+  for (const key of Object.keys(BLOCK_MESSAGE_KEYS)) Blockly.Msg[key] = t(BLOCK_MESSAGE_KEYS[key]);
+}
+
+const BLOCK_MESSAGE_KEYS = {
+  ROBOT_FOREVER: 'blocks.forever', ROBOT_FOREVER_TIP: 'blocks.forever_tip', ROBOT_MOTORS: 'blocks.motors',
+  ROBOT_DRIVE: 'blocks.drive', ROBOT_STOP: 'blocks.stop', ROBOT_WAIT: 'blocks.wait', ROBOT_KICK: 'blocks.kick',
+  ROBOT_TIME: 'blocks.time', ROBOT_LIGHT: 'blocks.light', ROBOT_COLOR: 'blocks.color', ROBOT_COLOR_IS: 'blocks.color_is',
+  ROBOT_DISTANCE: 'blocks.distance', ROBOT_HEADING: 'blocks.heading', ROBOT_GYRO: 'blocks.gyro', ROBOT_TOUCH: 'blocks.touch',
+  ROBOT_ENCODER: 'blocks.encoder', ROBOT_BALL_SEEN: 'blocks.ball_seen', ROBOT_BALL_DIRECTION: 'blocks.ball_direction',
+  ROBOT_BALL_STRENGTH: 'blocks.ball_strength', ROBOT_LED: 'blocks.led', ROBOT_SOUND: 'blocks.sound',
+};
+
+/** The block editor in `container`; `onChange(python)` runs after every edit. */
+export class BlocksEditor {
+  constructor(container, { language, t, onChange }) {
+    this.container = container;
+    this.onChange = onChange;
+    this.t = t;
+    this.inject(language, null);
+  }
+
+  inject(language, state) {
+    setMessages(language, this.t);
+    this.workspace?.dispose();
+    this.workspace = Blockly.inject(this.container, {
+      toolbox: TOOLBOX(this.t),
+      trashcan: true,
+      zoom: { controls: true, wheel: true, startScale: 0.9 },
+      grid: { spacing: 24, length: 2, colour: '#e3e6ea', snap: true },
+      renderer: 'zelos',
+      // Served with the page (no CDN): the site must work offline.
+      media: 'blockly-media/',
+    });
+    if (state) this.load(state);
+    this.workspace.addChangeListener((event) => {
+      if (event.isUiEvent) return;
+      this.onChange(this.python());
+    });
+  }
+
+  /** Re-creates the workspace in another language, keeping the blocks. */
+  setLanguage(language) {
+    this.inject(language, this.save());
+  }
+
+  /** The generated Python. */
+  python() {
+    return pythonGenerator.workspaceToCode(this.workspace);
+  }
+
+  /** The blocks as JSON-able state. */
+  save() {
+    return Blockly.serialization.workspaces.save(this.workspace);
+  }
+
+  /** Replaces the blocks; returns false if `state` is not a block workspace. */
+  load(state) {
+    try {
+      Blockly.serialization.workspaces.load(state ?? {}, this.workspace);
+      return true;
+    } catch (e) {
+      console.warn('could not load blocks', e);
+      return false;
+    }
+  }
+
+  /** Adds blocks from Blockly's JSON serialisation of one top block (for tests and lessons). */
+  appendBlock(json) {
+    return Blockly.serialization.blocks.append(json, this.workspace);
+  }
+
+  /** Lays the blocks out again after the container was resized or shown. */
+  resize() {
+    Blockly.svgResize(this.workspace);
+  }
+}
