@@ -16,6 +16,7 @@ pub const KITS: &[(&str, &str, &str)] = &[
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
+    ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),
 ];
 
 fn names(table: &[(&str, &str, &str)]) -> String {

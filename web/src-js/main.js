@@ -150,6 +150,14 @@ async function main() {
     setStatus('status.ready');
   }
 
+  // A program error in the interface language: a translated explanation for its code,
+  // followed by the simulator's own (English) message when the language is not English.
+  function explain(error) {
+    if (language === 'en') return error.message;
+    const line = error.line ? t('console.error_on_line', { line: error.line }) + ': ' : '';
+    return `${line}${t('error.' + error.code)}  (${error.message})`;
+  }
+
   function showConsole(outcome) {
     const out = $('console');
     out.textContent = '';
@@ -165,11 +173,11 @@ async function main() {
     for (const error of outcome.errors) {
       const row = document.createElement('div');
       row.className = 'err';
-      row.textContent = `${error.t_secs.toFixed(3)} s  ${error.message}`;
+      row.textContent = `${error.t_secs.toFixed(3)} s  ${explain(error)}`;
       out.append(row);
       if (error.line && error.line <= editor.state.doc.lines) {
         const line = editor.state.doc.line(error.line);
-        diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: error.message });
+        diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: explain(error) });
       }
     }
     if (!outcome.console.length && !outcome.errors.length) out.textContent = t('console.empty');
@@ -248,6 +256,21 @@ async function main() {
     editor.dispatch({ changes: { from: 0, to: editor.state.doc.length, insert: text } });
   });
   $('save-replay').addEventListener('click', () => download(`${scenario}.replay.json`, handle.replay(), 'application/json'));
+  $('load-replay').addEventListener('change', async (e) => {
+    const file = e.target.files[0];
+    if (!file) return;
+    e.target.value = '';
+    try {
+      const matched = handle.loadReplay(file.name, await file.text());
+      const state = JSON.parse(handle.state());
+      scenario = state.scenario;
+      $('scenario').value = scenario;
+      showConsole(state.outcome);
+      $('status').textContent = t(matched ? 'replay.loaded' : 'replay.mismatch', { file: file.name });
+    } catch (err) {
+      $('status').textContent = String(err.message ?? err);
+    }
+  });
   document.addEventListener('keydown', (e) => {
     if (e.ctrlKey && e.key === 'Enter') { e.preventDefault(); run(); return; }
     if (e.target.closest('.cm-editor') || ['INPUT', 'SELECT', 'TEXTAREA'].includes(e.target.tagName)) return;

@@ -14,6 +14,23 @@ use crate::view::{Camera, ROBOT_COLOURS, ViewOptions, simulator_ui};
 /// Ticks one frame may run when playing "as fast as possible" (about 4 ms of work natively).
 const FAST_TICKS_PER_FRAME: u32 = 300;
 
+/// CPU time of recent frames (simulation steps + egui layout and tessellation), for benchmarks.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    /// CPU seconds of the last frames, newest last (at most 120).
+    pub recent_secs: Vec<f32>,
+}
+
+impl FrameStats {
+    /// Mean CPU milliseconds per frame over the recent frames.
+    pub fn mean_ms(&self) -> f32 {
+        if self.recent_secs.is_empty() {
+            return 0.0;
+        }
+        self.recent_secs.iter().sum::<f32>() / self.recent_secs.len() as f32 * 1000.0
+    }
+}
+
 /// The app state that is not the simulation itself.
 pub struct ArenaApp {
     session: Rc<RefCell<Session>>,
@@ -22,13 +39,19 @@ pub struct ArenaApp {
     options: Rc<RefCell<ViewOptions>>,
     /// Plotted series, as `slot · call` labels.
     plotted: BTreeSet<String>,
+    /// Shared with the page: frame CPU times.
+    stats: Rc<RefCell<FrameStats>>,
 }
 
 impl ArenaApp {
     /// An app showing `session`.
-    pub fn new(session: Rc<RefCell<Session>>, options: Rc<RefCell<ViewOptions>>) -> Self {
+    pub fn new(
+        session: Rc<RefCell<Session>>,
+        options: Rc<RefCell<ViewOptions>>,
+        stats: Rc<RefCell<FrameStats>>,
+    ) -> Self {
         let plotted = BTreeSet::from(["robot · light(0)".to_owned(), "robot · motor 0 %".to_owned()]);
-        Self { session, camera: Camera::default(), options, plotted }
+        Self { session, camera: Camera::default(), options, plotted, stats }
     }
 
     /// Advances the simulation by one display frame of `dt_secs`.
@@ -105,10 +128,25 @@ impl ArenaApp {
         } else {
             "||"
         };
-        let mut text = format!("{status} {:.2} s · tick {}", world.sim_secs(), world.tick());
+        let shown = session.shown_tick();
+        let mut text = format!("{status} {:.2} s · tick {shown}", shown as f64 / 100.0);
+        if shown != world.tick() {
+            text.push_str(&format!(" (replay; live {:.2} s)", world.sim_secs()));
+        }
         for line in sim_core::outcome::describe_score(&outcome_score) {
             text.push('\n');
             text.push_str(&line);
+        }
+        // Sensor readings at the tick on screen, as text (colours by name, not only by hue).
+        if let Some(sample) = session.history().get(shown as usize) {
+            let mut current_slot = "";
+            for (slot, call, reading) in &sample.readings {
+                if slot != current_slot {
+                    text.push_str(&format!("\n{slot}:"));
+                    current_slot = slot;
+                }
+                text.push_str(&format!(" {call} {reading}"));
+            }
         }
         egui::Frame::new().fill(Color32::from_black_alpha(170)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
             ui.label(RichText::new(text).color(Color32::WHITE).monospace());
@@ -117,7 +155,14 @@ impl ArenaApp {
 }
 
 impl eframe::App for ArenaApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if let Some(cpu_secs) = frame.info().cpu_usage {
+            let mut stats = self.stats.borrow_mut();
+            stats.recent_secs.push(cpu_secs);
+            if stats.recent_secs.len() > 120 {
+                stats.recent_secs.remove(0);
+            }
+        }
         let dt = ui.input(|i| f64::from(i.stable_dt));
         self.advance(dt);
         egui::Panel::bottom("timeline-and-plot").resizable(true).default_size(190.0).show(ui, |ui| {

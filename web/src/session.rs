@@ -29,6 +29,8 @@ pub struct Sample {
     pub t_secs: f64,
     /// `(robot slot, label, value)` for each numeric sensor and motor.
     pub values: Vec<(String, String, f64)>,
+    /// `(robot slot, call, reading as text)` for every sensor, colours included.
+    pub readings: Vec<(String, String, String)>,
 }
 
 /// The state behind the screen.
@@ -124,13 +126,13 @@ impl Session {
         }
     }
 
-    /// Starts or resumes playing (from the live end, leaving any scrub position).
+    /// Starts or resumes playing. From a scrub position it plays the recording
+    /// back first and carries on live when it reaches the end of what has run.
     pub fn play(&mut self) {
-        if self.world.is_finished() {
+        if self.world.is_finished() && self.scrub_tick.is_none() {
             // Pressing Run after the end starts again.
             let _ = self.reset();
         }
-        self.scrub_tick = None;
         self.playing = true;
     }
 
@@ -189,28 +191,35 @@ impl Session {
             }
         };
         for _ in 0..ticks {
-            self.tick();
+            match self.scrub_tick {
+                // Playing back what has already been simulated.
+                Some(tick) if tick + 1 < self.world.tick() => self.scrub_tick = Some(tick + 1),
+                Some(_) => self.scrub_tick = None,
+                None => self.tick(),
+            }
         }
-        if self.world.is_finished() {
+        if self.world.is_finished() && self.scrub_tick.is_none() {
             self.playing = false;
         }
     }
 
     fn record(&mut self) {
         let mut values = Vec::new();
+        let mut readings = Vec::new();
         for index in 0..self.world.robot_count() {
             let Some(view) = self.world.robot_view(index) else { continue };
             for sensor in &view.sensors {
                 if let Some(value) = sensor.value {
                     values.push((view.slot.clone(), sensor.call.clone(), value));
                 }
+                readings.push((view.slot.clone(), sensor.call.clone(), sensor.text.clone()));
             }
             let max = view.kit.drive.motor().max_wheel_speed_cm_per_s.max(1e-3);
             for (i, speed) in view.motor_speeds_cm_per_s.iter().enumerate() {
                 values.push((view.slot.clone(), format!("motor {i} %"), f64::from(speed / max * 100.0)));
             }
         }
-        self.history.push(Sample { t_secs: self.world.sim_secs(), values });
+        self.history.push(Sample { t_secs: self.world.sim_secs(), values, readings });
     }
 
     /// The live world.
@@ -226,6 +235,7 @@ impl Session {
     /// Shows tick `tick` of the history (clamped); pauses.
     pub fn scrub_to(&mut self, tick: u64) {
         self.playing = false;
+        self.accumulator_secs = 0.0;
         let last = self.world.tick();
         self.scrub_tick = if tick >= last { None } else { Some(tick) };
     }
@@ -270,6 +280,22 @@ impl Session {
     /// A replay of the run so far.
     pub fn replay(&self) -> Replay {
         Replay::from_world(&self.world)
+    }
+
+    /// Opens a replay file: its scenario and programs are re-simulated up to
+    /// the recorded tick (which also rebuilds the plots), then shown from the start.
+    /// Returns whether the re-simulation matched the recorded hash.
+    pub fn load_replay(&mut self, file: &str, text: &str) -> Result<bool, String> {
+        let replay = Replay::parse(file, text).map_err(|e| e.to_string())?;
+        self.scenario_name = replay.scenario.name.clone();
+        self.scenario = replay.scenario.clone();
+        self.programs = replay.programs.clone();
+        self.reset()?;
+        while self.world.tick() < replay.ticks && !self.world.is_finished() {
+            self.tick();
+        }
+        self.scrub_to(0);
+        Ok(self.world.state_hash() == replay.state_hash)
     }
 
     /// Runs the scenario with the current programs to the end, away from the
@@ -345,6 +371,43 @@ mod tests {
         assert!((start.0 - -20.0).abs() < 0.01 && (start.1 - -35.0).abs() < 0.01);
         session.scrub_to(live + 10);
         assert_eq!(session.shown_tick(), live);
+    }
+
+    #[test]
+    fn playing_from_a_scrub_position_plays_the_recording_back_then_goes_live() {
+        let mut session = Session::new("line-oval").unwrap();
+        session.set_program("robot", FOLLOWER).unwrap();
+        session.reset().unwrap();
+        session.play();
+        session.advance(1.0, 0);
+        assert_eq!(session.world().tick(), 100);
+        session.scrub_to(20);
+        session.play();
+        session.advance(0.5, 0);
+        assert_eq!(session.shown_tick(), 70);
+        assert_eq!(session.world().tick(), 100, "playback does not simulate");
+        session.advance(0.5, 0);
+        assert!(session.world().tick() > 100, "then it goes live");
+        let sample = &session.history()[10];
+        assert!(
+            sample.readings.iter().any(|(slot, call, text)| slot == "robot" && call == "color(0)" && !text.is_empty())
+        );
+    }
+
+    #[test]
+    fn a_saved_replay_opens_and_matches() {
+        let mut session = Session::new("line-oval").unwrap();
+        session.set_program("robot", FOLLOWER).unwrap();
+        session.reset().unwrap();
+        session.play();
+        session.advance(3.0, 0);
+        let text = serde_json::to_string(&session.replay()).unwrap();
+        let mut other = Session::new("sandbox").unwrap();
+        assert!(other.load_replay("run.json", &text).unwrap());
+        assert_eq!(other.scenario_name(), "line-oval");
+        assert_eq!(other.shown_tick(), 0);
+        assert_eq!(other.world().tick(), 300);
+        assert!(other.load_replay("bad.json", "{}").unwrap_err().contains("not a Junior Arena replay"));
     }
 
     #[test]

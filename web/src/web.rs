@@ -5,7 +5,7 @@ use std::rc::Rc;
 
 use wasm_bindgen::prelude::*;
 
-use crate::app::ArenaApp;
+use crate::app::{ArenaApp, FrameStats};
 use crate::session::{Session, Speed};
 use crate::view::ViewOptions;
 
@@ -15,6 +15,8 @@ pub struct WebHandle {
     runner: eframe::WebRunner,
     session: Rc<RefCell<Session>>,
     options: Rc<RefCell<ViewOptions>>,
+    /// Frame CPU times, for benchmarks.
+    stats: Rc<RefCell<FrameStats>>,
     /// The egui context, once started (to ask for a repaint after a change from JS).
     ctx: Rc<RefCell<Option<egui::Context>>>,
 }
@@ -40,6 +42,7 @@ impl WebHandle {
             session: Rc::new(RefCell::new(session)),
             options: Rc::new(RefCell::new(ViewOptions::default())),
             ctx: Rc::new(RefCell::new(None)),
+            stats: Rc::new(RefCell::new(FrameStats::default())),
         })
     }
 
@@ -48,9 +51,10 @@ impl WebHandle {
         let session = Rc::clone(&self.session);
         let options = Rc::clone(&self.options);
         let ctx = Rc::clone(&self.ctx);
+        let stats = Rc::clone(&self.stats);
         let creator: eframe::AppCreator<'static> = Box::new(move |cc| {
             *ctx.borrow_mut() = Some(cc.egui_ctx.clone());
-            Ok(Box::new(ArenaApp::new(session, options)))
+            Ok(Box::new(ArenaApp::new(session, options, stats)))
         });
         self.runner.start(canvas, eframe::WebOptions::default(), creator).await
     }
@@ -178,6 +182,20 @@ impl WebHandle {
     /// The replay of the run so far, as JSON (the `arena replay` format).
     pub fn replay(&self) -> Result<String, JsValue> {
         to_json(&self.session.borrow().replay())
+    }
+
+    /// Mean CPU milliseconds of our recent frames (simulation + egui layout and tessellation).
+    #[wasm_bindgen(js_name = frameCpuMs)]
+    pub fn frame_cpu_ms(&self) -> f32 {
+        self.stats.borrow().mean_ms()
+    }
+
+    /// Opens a replay file's text; returns whether it re-simulated to the recorded hash.
+    #[wasm_bindgen(js_name = loadReplay)]
+    pub fn load_replay(&self, file: &str, text: &str) -> Result<bool, JsValue> {
+        let matched = self.session.borrow_mut().load_replay(file, text).map_err(js_error)?;
+        self.repaint();
+        Ok(matched)
     }
 
     fn repaint(&self) {

@@ -161,3 +161,14 @@ test('going back from edited Python to blocks asks first and keeps a backup', as
   assert.match(backup, /typed by hand/);
   await page.close();
 });
+
+test('errors are explained in Japanese when the interface is Japanese', async () => {
+  const { page } = await openPage();
+  await page.selectOption('#language', 'ja');
+  await page.evaluate(() => window.juniorArena.setProgram('robot', 'x = 0\nwhile True:\n    x = x + 1\n'));
+  await page.click('#run');
+  await page.waitForSelector('#console .err', { timeout: 30_000 });
+  const text = await page.textContent('#console .err');
+  assert.match(text, /wait\(\) を入れましょう/);
+  await page.close();
+});

@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
         "screenshot" => web::browser_tests(&root, Some(&root.join("docs"))),
         _ => {
             eprintln!(
-                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
+                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/ (--optimize: also wasm-opt)\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
             );
             if task.is_empty() || task == "help" || task == "--help" { Ok(()) } else { bail!("unknown task '{task}'") }
         }
@@ -60,7 +60,8 @@ pub fn step(text: &str) {
 }
 
 fn serve(root: &Path) -> anyhow::Result<()> {
-    web::build(root)?;
+    let optimize = std::env::args().any(|a| a == "--optimize");
+    web::build(root, optimize)?;
     let port = std::env::var("PORT").ok().and_then(|p| p.parse().ok()).unwrap_or(8080);
     let server = web::DevServer::bind(web::dist_dir(root), port)?;
     println!("\nJunior Arena is ready: open {} in a browser (Ctrl+C stops the server).", server.url());

@@ -15,18 +15,44 @@ pub fn dist_dir(root: &Path) -> PathBuf {
     root.join("web/dist")
 }
 
-/// Builds everything the page needs into `web/dist/`.
-pub fn build(root: &Path) -> anyhow::Result<()> {
+/// The binaryen release whose `wasm-opt` `serve --optimize` uses (Debian's binaryen 108 breaks the module).
+const BINARYEN_VERSION: &str = "132.0.0";
+
+/// Builds everything the page needs into `web/dist/`; `optimize` also runs `wasm-opt` (takes minutes).
+pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     crate::wasm::ensure_target("wasm32-unknown-unknown")?;
-    run("cargo", &["build", "--release", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
+    // The `web` profile (Cargo.toml) optimises for size: this is what schools download.
+    run("cargo", &["build", "--profile", "web", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
     let dist = dist_dir(root);
     let pkg = dist.join("pkg");
     std::fs::create_dir_all(&pkg)?;
     step("wasm-bindgen (library, same version as the wasm-bindgen crate)");
-    let wasm = root.join("target/wasm32-unknown-unknown/release/arena_web.wasm");
+    let wasm = root.join("target/wasm32-unknown-unknown/web/arena_web.wasm");
     let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
-    bindgen.input_path(&wasm).web(true)?.typescript(false);
+    bindgen.input_path(&wasm).web(true)?.typescript(false).remove_name_section(true).remove_producers_section(true);
     bindgen.generate(&pkg).context("wasm-bindgen failed")?;
+    if optimize {
+        let module = pkg.join("arena_web_bg.wasm").to_string_lossy().into_owned();
+        let package = format!("--package=binaryen@{BINARYEN_VERSION}");
+        run(
+            "npm",
+            &[
+                "exec",
+                "--yes",
+                &package,
+                "--",
+                "wasm-opt",
+                "-Os",
+                "--enable-bulk-memory",
+                "--enable-nontrapping-float-to-int",
+                "--enable-sign-ext",
+                "--enable-mutable-globals",
+                &module,
+                "-o",
+                &module,
+            ],
+        )?;
+    }
     npm_ci(root)?;
     let esbuild = root.join("web/node_modules/.bin/esbuild");
     run(
@@ -212,7 +238,7 @@ pub fn browser_tests(root: &Path, screenshot_dir: Option<&Path>) -> anyhow::Resu
         "cargo",
         &["clippy", "-p", "arena-web", "--release", "--target", "wasm32-unknown-unknown", "--", "-D", "warnings"],
     )?;
-    build(root)?;
+    build(root, false)?;
     ensure_chromium()?;
     let server = DevServer::bind(dist_dir(root), 18_080)?;
     let url = server.url();
