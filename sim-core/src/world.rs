@@ -422,6 +422,11 @@ impl World {
         })
     }
 
+    /// The score so far (what [`World::outcome`] reports, without copying the logs).
+    pub fn score(&self) -> serde_json::Value {
+        self.scorer.score(&self.robots, self.tick)
+    }
+
     /// Number of robots.
     pub fn robot_count(&self) -> usize {
         self.robots.len()

@@ -99,17 +99,33 @@ impl ArenaApp {
             }
         });
         let shown = session.shown_tick() as f64 / 100.0;
-        Plot::new("sensor-plot").height(ui.available_height().max(60.0)).legend(Legend::default()).show(ui, |plot| {
-            for (i, label) in self.plotted.iter().enumerate() {
-                let points: Vec<[f64; 2]> = history
+        // Every sample lists the same values in the same order, so find each plotted
+        // series' position once and read that slot from each sample; at most ~1500
+        // points per line keep the plot cheap however long the run.
+        let positions: Vec<(String, usize)> = history
+            .last()
+            .map(|sample| {
+                self.plotted
                     .iter()
-                    .filter_map(|sample| {
+                    .filter_map(|label| {
                         sample
                             .values
                             .iter()
-                            .find(|(slot, l, _)| format!("{slot} · {l}") == *label)
-                            .map(|(_, _, v)| [sample.t_secs, *v])
+                            .position(|(slot, l, _)| {
+                                label.strip_prefix(slot.as_str()).and_then(|r| r.strip_prefix(" · ")) == Some(l)
+                            })
+                            .map(|p| (label.clone(), p))
                     })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let step = (history.len() / 1500).max(1);
+        Plot::new("sensor-plot").height(ui.available_height().max(60.0)).legend(Legend::default()).show(ui, |plot| {
+            for (i, (label, position)) in positions.iter().enumerate() {
+                let points: Vec<[f64; 2]> = history
+                    .iter()
+                    .step_by(step)
+                    .filter_map(|sample| sample.values.get(*position).map(|(_, _, v)| [sample.t_secs, *v]))
                     .collect();
                 plot.line(Line::new(label.clone(), points).color(ROBOT_COLOURS[i % ROBOT_COLOURS.len()]));
             }
@@ -120,7 +136,7 @@ impl ArenaApp {
     fn hud_ui(&self, ui: &mut egui::Ui) {
         let session = self.session.borrow();
         let world = session.world();
-        let outcome_score = world.outcome().score;
+        let outcome_score = world.score();
         let status = if session.is_playing() {
             "▶"
         } else if world.is_finished() {

@@ -129,7 +129,8 @@ test('a blocks program generates readable Python that follows the line', async (
     return window.juniorArena.blocks.python();
   }, LINE_FOLLOWER_BLOCKS);
   assert.match(python, /^while True:\n {2}motors\(30 \+ 0\.6 \* \(light\(0\) - 48\), 30 - 0\.6 \* \(light\(0\) - 48\)\)\n {2}wait\(10\)\n$/);
-  assert.match(await page.textContent('#blocks-python'), /while True:/);
+  // Blockly reports changes asynchronously; the live preview follows within a moment.
+  await page.waitForFunction(() => document.querySelector('#blocks-python').textContent.includes('while True:'));
   const outcome = await page.evaluate(() => {
     window.juniorArena.runFromEditor();
     return window.juniorArena.run({ seed: 1, duration: 40 });
