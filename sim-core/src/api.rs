@@ -11,7 +11,7 @@ use crate::data::kit::SensorKind;
 use crate::data::scenario::SensorNoise;
 use crate::events::{ConsoleLine, Event, EventKind};
 use crate::floor::FloorMap;
-use crate::geometry::{Vec2, round1, wrap_180};
+use crate::geometry::{Vec2, compass_heading_deg, round1, wrap_180};
 use crate::physics::Physics;
 use crate::robot::Robot;
 
@@ -370,7 +370,7 @@ impl RobotApi<'_> {
     pub fn heading(&mut self) -> Result<f64, ApiError> {
         self.charge();
         self.mount("heading", 0, "compass", |k| matches!(k, SensorKind::Compass))?;
-        let heading = wrap_180(self.pose().angle_rad.to_degrees() - 90.0);
+        let heading = compass_heading_deg(self.pose().angle_rad);
         let reading = self.robot.noise.perturb(heading, self.noise.heading_deg);
         Ok(f64::from(round1(wrap_180(reading))))
     }

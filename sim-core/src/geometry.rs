@@ -89,6 +89,12 @@ pub fn wrap_180(angle_deg: f32) -> f32 {
     wrap_pi(angle_deg.to_radians()).to_degrees()
 }
 
+/// Compass heading in degrees (0 = facing north / +y, positive = turned left) of a
+/// body facing `angle_rad` counter-clockwise from +x.
+pub fn compass_heading_deg(angle_rad: f32) -> f32 {
+    wrap_180(angle_rad.to_degrees() - 90.0)
+}
+
 /// Distance from `p` to the segment `a`–`b`.
 pub fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;

@@ -15,7 +15,7 @@ use crate::data::scenario::{KitRef, Scenario};
 use crate::drive::{DriveTrain, traction_dv_m_per_s};
 use crate::events::{ConsoleLine, Event, EventKind, ProgramError};
 use crate::floor::FloorMap;
-use crate::geometry::{CM_PER_M, Vec2, round1, wrap_180};
+use crate::geometry::{CM_PER_M, Vec2, compass_heading_deg, round1};
 use crate::hash::StateHasher;
 use crate::noise::NoiseSource;
 use crate::outcome::{Outcome, RobotSummary};
@@ -57,6 +57,18 @@ enum ProgramState {
     Running,
     Finished,
     Failed,
+}
+
+impl ProgramState {
+    /// The name summaries use: `none`, `running`, `finished` or `error`.
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Running => "running",
+            Self::Finished => "finished",
+            Self::Failed => "error",
+        }
+    }
 }
 
 /// A running simulation.
@@ -413,12 +425,7 @@ impl World {
             led: robot.led.clone(),
             motor_speeds_cm_per_s: robot.drive.speeds_cm_per_s().to_vec(),
             sensors,
-            program: match self.program_states[index] {
-                ProgramState::None => "none",
-                ProgramState::Running => "running",
-                ProgramState::Finished => "finished",
-                ProgramState::Failed => "error",
-            },
+            program: self.program_states[index].as_str(),
         })
     }
 
@@ -475,15 +482,9 @@ impl World {
                     kit: robot.kit.name.clone(),
                     x_cm: round1(pose.position_cm.x),
                     y_cm: round1(pose.position_cm.y),
-                    heading_deg: round1(wrap_180(pose.angle_rad.to_degrees() - 90.0)),
+                    heading_deg: round1(compass_heading_deg(pose.angle_rad)),
                     distance_travelled_cm: round1(robot.distance_travelled_cm as f32),
-                    program: match state {
-                        ProgramState::None => "none",
-                        ProgramState::Running => "running",
-                        ProgramState::Finished => "finished",
-                        ProgramState::Failed => "error",
-                    }
-                    .to_owned(),
+                    program: state.as_str().to_owned(),
                 }
             })
             .collect();
