@@ -11,24 +11,10 @@ use sim_core::{World, events::EventKind};
 use crate::inputs::{load_programs, load_scenario, read_text};
 use crate::{InputError, RunArgs};
 
-/// Longest run the command line accepts, in simulated seconds.
-const MAX_DURATION_SECS: f32 = 3600.0;
-
 /// `arena run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let mut scenario = load_scenario(&args.scenario)?;
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
-    if let Some(duration) = args.duration {
-        if !(duration > 0.0 && duration <= MAX_DURATION_SECS) {
-            return Err(InputError(format!(
-                "--duration {duration}: give a number of seconds above 0 and at most {MAX_DURATION_SECS}"
-            ))
-            .into());
-        }
-        scenario.duration_secs = duration;
-    }
+    scenario.override_run(args.seed, args.duration).map_err(|message| InputError(format!("--{message}")))?;
     let programs = load_programs(&args.programs)?;
     let mut world = World::new(scenario, programs).map_err(|err| InputError(err.to_string()))?;
     world.run_to_end();

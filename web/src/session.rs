@@ -302,15 +302,7 @@ impl Session {
     /// screen (the `run()` of the JS API): the same result as `arena run --json`.
     pub fn run_headless(&self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<Outcome, String> {
         let mut scenario = self.scenario.clone();
-        if let Some(seed) = seed {
-            scenario.seed = seed;
-        }
-        if let Some(duration) = duration_secs {
-            if !(duration > 0.0 && duration <= 3600.0) {
-                return Err(format!("duration {duration}: give a number of seconds above 0 and at most 3600"));
-            }
-            scenario.duration_secs = duration;
-        }
+        scenario.override_run(seed, duration_secs)?;
         let mut world = World::new(scenario, self.programs.clone()).map_err(|e: WorldError| e.to_string())?;
         world.run_to_end();
         Ok(world.outcome())
@@ -334,12 +326,18 @@ mod tests {
 
     const FOLLOWER: &str = include_str!("../../examples/line_follower.py");
 
-    #[test]
-    fn playing_at_1x_runs_one_tick_per_10_ms() {
+    /// A session on `line-oval` with the example line follower, playing from tick 0.
+    fn playing_line_follower() -> Session {
         let mut session = Session::new("line-oval").unwrap();
         session.set_program("robot", FOLLOWER).unwrap();
         session.reset().unwrap();
         session.play();
+        session
+    }
+
+    #[test]
+    fn playing_at_1x_runs_one_tick_per_10_ms() {
+        let mut session = playing_line_follower();
         for _ in 0..60 {
             session.advance(1.0 / 60.0, 0);
         }
@@ -358,10 +356,7 @@ mod tests {
 
     #[test]
     fn scrubbing_shows_recorded_poses_and_pauses() {
-        let mut session = Session::new("line-oval").unwrap();
-        session.set_program("robot", FOLLOWER).unwrap();
-        session.reset().unwrap();
-        session.play();
+        let mut session = playing_line_follower();
         session.advance(2.0, 0);
         let live = session.world().tick();
         session.scrub_to(0);
@@ -375,10 +370,7 @@ mod tests {
 
     #[test]
     fn playing_from_a_scrub_position_plays_the_recording_back_then_goes_live() {
-        let mut session = Session::new("line-oval").unwrap();
-        session.set_program("robot", FOLLOWER).unwrap();
-        session.reset().unwrap();
-        session.play();
+        let mut session = playing_line_follower();
         session.advance(1.0, 0);
         assert_eq!(session.world().tick(), 100);
         session.scrub_to(20);
@@ -396,10 +388,7 @@ mod tests {
 
     #[test]
     fn a_saved_replay_opens_and_matches() {
-        let mut session = Session::new("line-oval").unwrap();
-        session.set_program("robot", FOLLOWER).unwrap();
-        session.reset().unwrap();
-        session.play();
+        let mut session = playing_line_follower();
         session.advance(3.0, 0);
         let text = serde_json::to_string(&session.replay()).unwrap();
         let mut other = Session::new("sandbox").unwrap();

@@ -39,6 +39,28 @@ fn default_seed() -> u64 {
     1
 }
 
+/// Longest run a scenario may last, in simulated seconds.
+pub const MAX_DURATION_SECS: f32 = 3600.0;
+
+impl Scenario {
+    /// Replaces the seed and/or the duration, as `arena run --seed/--duration` and the
+    /// page's `run({ seed, duration })` do. The error names the bad value and the allowed range.
+    pub fn override_run(&mut self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<(), String> {
+        if let Some(duration) = duration_secs {
+            if !(duration > 0.0 && duration <= MAX_DURATION_SECS) {
+                return Err(format!(
+                    "duration {duration}: give a number of seconds above 0 and at most {MAX_DURATION_SECS}"
+                ));
+            }
+            self.duration_secs = duration;
+        }
+        if let Some(seed) = seed {
+            self.seed = seed;
+        }
+        Ok(())
+    }
+}
+
 /// Where a robot starts and which kit it is.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]

@@ -39,7 +39,7 @@ const MAX_ARENA_CM: f32 = 2000.0;
 
 pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     let mut check = Checker::default();
-    check.range("duration_secs", scenario.duration_secs, 0.01, 3600.0, "s");
+    check.range("duration_secs", scenario.duration_secs, 0.01, super::scenario::MAX_DURATION_SECS, "s");
     validate_arena(&mut check, &scenario.arena);
     if scenario.robots.is_empty() {
         check.fail("robots", "a scenario needs at least one robot");
