@@ -2,7 +2,7 @@
 //! read without noise and without using robot time.
 
 use crate::api::RobotApi;
-use crate::data::kit::{RobotKit, SensorKind};
+use crate::data::kit::{RobotKit, SensorKind, SensorMount};
 use crate::geometry::Vec2;
 use crate::physics::BodyPose;
 
@@ -13,8 +13,10 @@ pub struct SensorReading {
     pub call: String,
     /// The value as text, as `print` would show it.
     pub text: String,
-    /// The value as a number, for plots (`None` for text-only readings such as colours).
+    /// The value as a number, for plots (`None` for text-only readings such as colours, or no ball seen).
     pub value: Option<f64>,
+    /// Whether this reading is ever a number (false for colours): what a plot can offer.
+    pub numeric: bool,
     /// Where the sensor is, in field cm.
     pub position_cm: Vec2,
     /// Which way it looks, radians from +x (field frame).
@@ -44,11 +46,10 @@ pub struct RobotView {
     pub program: &'static str,
 }
 
-/// Reads every sensor of the kit through the same code a program uses.
-pub(crate) fn read_all(api: &mut RobotApi<'_>, pose: BodyPose) -> Vec<SensorReading> {
-    let mounts = api.robot.kit.sensors.clone();
+/// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.
+pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: BodyPose) -> Vec<SensorReading> {
     let mut counts = [0i64; 6];
-    let mut out = Vec::new();
+    let mut out = Vec::with_capacity(mounts.len() + 2);
     for mount in mounts {
         let slot = match mount.kind {
             SensorKind::Floor { .. } => 0,
@@ -63,7 +64,8 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, pose: BodyPose) -> Vec<SensorRead
         let position_cm = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
         let angle_rad = pose.angle_rad + mount.angle_deg.to_radians();
         let mut push = |call: String, text: String, value: Option<f64>| {
-            out.push(SensorReading { call, text, value, position_cm, angle_rad, kind: mount.kind.clone() });
+            let numeric = !matches!(mount.kind, SensorKind::Floor { .. }) || value.is_some();
+            out.push(SensorReading { call, text, value, numeric, position_cm, angle_rad, kind: mount.kind.clone() });
         };
         match mount.kind {
             SensorKind::Floor { .. } => {

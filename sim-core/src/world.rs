@@ -416,7 +416,7 @@ impl World {
             events: &mut events,
             console: &mut console,
         };
-        let sensors = crate::telemetry::read_all(&mut api, pose);
+        let sensors = crate::telemetry::read_all(&mut api, &robot.kit.sensors, pose);
         Some(crate::telemetry::RobotView {
             slot: robot.slot.clone(),
             kit: robot.kit.clone(),

@@ -7,6 +7,7 @@ import { hoverTooltip, keymap } from '@codemirror/view';
 import { setDiagnostics } from '@codemirror/lint';
 import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BlocksEditor } from './blocks.js';
+import { describeScore } from './score.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
 
@@ -15,11 +16,13 @@ const STARTER = '# Your robot program. Press Run (Ctrl+Enter).\nmotors(30, 30)\n
 const $ = (id) => document.getElementById(id);
 
 let language = localStorage.getItem('junior-arena:language') || (navigator.language.startsWith('ja') ? 'ja' : 'en');
+const has = (key) => key in LANGUAGES[language] || key in en;
 const t = (key, vars = {}) => (LANGUAGES[language][key] ?? en[key] ?? key).replace(/\{(\w+)\}/g, (_, k) => vars[k] ?? '');
 
 function applyLanguage() {
   document.documentElement.lang = language;
   for (const el of document.querySelectorAll('[data-i18n]')) el.textContent = t(el.dataset.i18n);
+  for (const el of document.querySelectorAll('[data-i18n-label]')) el.setAttribute('aria-label', t(el.dataset.i18nLabel));
   $('language').value = language;
   document.title = t('app.title');
 }
@@ -86,7 +89,7 @@ async function main() {
         clearTimeout(saveTimer);
         saveTimer = setTimeout(saveWork, 300);
       }),
-      EditorView.contentAttributes.of({ 'aria-label': 'Python program' }),
+      EditorView.contentAttributes.of({ 'aria-label': t('a11y.python_editor') }),
     ],
   });
   const code = () => (work.mode === 'blocks' ? blocks.python() : editor.state.doc.toString());
@@ -146,7 +149,9 @@ async function main() {
     showWork();
     $('slot').textContent = slotOf();
     $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
-    showConsole(JSON.parse(handle.state()).outcome);
+    const state = JSON.parse(handle.state());
+    showConsole(state.outcome);
+    showScore(state.outcome.score);
     setStatus('status.ready');
   }
 
@@ -185,6 +190,12 @@ async function main() {
     out.scrollTop = out.scrollHeight;
   }
 
+  let lastScore = null;
+  function showScore(score) {
+    if (score !== undefined) lastScore = score;
+    $('score').textContent = lastScore ? describeScore(lastScore, t, has) : '';
+  }
+
   function run() {
     saveWork();
     try {
@@ -204,6 +215,7 @@ async function main() {
     if (state.tick === lastTick) return;
     lastTick = state.tick;
     showConsole(state.outcome);
+    showScore(state.outcome.score);
     if (state.outcome.errors.length) setStatus('status.error');
     else if (state.finished) setStatus('status.finished');
     else if (state.playing) setStatus('status.running');
@@ -226,6 +238,7 @@ async function main() {
     localStorage.setItem('junior-arena:language', language);
     applyLanguage();
     blocks.setLanguage(language);
+    showScore();
   });
   $('tab-blocks').addEventListener('click', () => showTab('blocks'));
   $('tab-python').addEventListener('click', () => showTab('python'));

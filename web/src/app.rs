@@ -1,5 +1,6 @@
 //! The egui app: the simulator view with its HUD, the sensor plot and the replay timeline.
 //! Controls and editors live in the page's DOM and talk to the same [`Session`].
+//! Plain egui (no eframe), so the frame cost is also measured natively (`cargo bench -p arena-web`).
 
 use std::cell::RefCell;
 use std::collections::BTreeSet;
@@ -14,21 +15,63 @@ use crate::view::{Camera, ROBOT_COLOURS, ViewOptions, simulator_ui};
 /// Ticks one frame may run when playing "as fast as possible" (about 4 ms of work natively).
 const FAST_TICKS_PER_FRAME: u32 = 300;
 
-/// CPU time of recent frames (simulation steps + egui layout and tessellation), for benchmarks.
+/// Points drawn per plotted line at most (the history is thinned evenly beyond that).
+const MAX_PLOT_POINTS: usize = 1000;
+
+/// How many recent frames [`FrameStats`] averages over.
+const STATS_FRAMES: usize = 120;
+
+/// Times of recent frames, for benchmarks.
 #[derive(Clone, Debug, Default)]
 pub struct FrameStats {
-    /// CPU seconds of the last frames, newest last (at most 120).
+    /// eframe's CPU seconds per frame (our update, tessellation and the wgpu/WebGL submission), newest last.
     pub recent_secs: Vec<f32>,
+    /// Seconds of our own update per frame (simulation steps + egui layout), newest last.
+    pub recent_update_secs: Vec<f32>,
+    /// Seconds of simulation steps per frame (part of the update), newest last.
+    pub recent_sim_secs: Vec<f32>,
 }
 
 impl FrameStats {
-    /// Mean CPU milliseconds per frame over the recent frames.
-    pub fn mean_ms(&self) -> f32 {
-        if self.recent_secs.is_empty() {
-            return 0.0;
-        }
-        self.recent_secs.iter().sum::<f32>() / self.recent_secs.len() as f32 * 1000.0
+    /// Median milliseconds per frame of eframe's whole frame (robust to the odd slow frame).
+    pub fn median_ms(&self) -> f32 {
+        median_ms(&self.recent_secs)
     }
+
+    /// Median milliseconds per frame of our update alone.
+    pub fn median_update_ms(&self) -> f32 {
+        median_ms(&self.recent_update_secs)
+    }
+
+    /// Median milliseconds per frame of the simulation steps alone.
+    pub fn median_sim_ms(&self) -> f32 {
+        median_ms(&self.recent_sim_secs)
+    }
+
+    /// Forgets the recorded frames (to measure from now on).
+    pub fn clear(&mut self) {
+        self.recent_secs.clear();
+        self.recent_update_secs.clear();
+        self.recent_sim_secs.clear();
+    }
+
+    /// Adds a frame's update time.
+    pub fn push_update(&mut self, secs: f32) {
+        push_recent(&mut self.recent_update_secs, secs);
+    }
+}
+
+fn push_recent(recent: &mut Vec<f32>, secs: f32) {
+    recent.push(secs);
+    if recent.len() > STATS_FRAMES {
+        recent.remove(0);
+    }
+}
+
+fn median_ms(recent: &[f32]) -> f32 {
+    let mut sorted = recent.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    sorted.get(sorted.len() / 2).map_or(0.0, |secs| secs * 1000.0)
 }
 
 /// The app state that is not the simulation itself.
@@ -41,6 +84,8 @@ pub struct ArenaApp {
     plotted: BTreeSet<String>,
     /// Shared with the page: frame CPU times.
     stats: Rc<RefCell<FrameStats>>,
+    /// A millisecond clock for [`FrameStats`] (the page's `performance.now`), if any.
+    clock_ms: Option<fn() -> f64>,
 }
 
 impl ArenaApp {
@@ -51,7 +96,18 @@ impl ArenaApp {
         stats: Rc<RefCell<FrameStats>>,
     ) -> Self {
         let plotted = BTreeSet::from(["robot · light(0)".to_owned(), "robot · motor 0 %".to_owned()]);
-        Self { session, camera: Camera::default(), options, plotted, stats }
+        Self { session, camera: Camera::default(), options, plotted, stats, clock_ms: None }
+    }
+
+    /// Times the simulation steps of each frame with `clock_ms` (milliseconds).
+    pub fn with_clock(mut self, clock_ms: fn() -> f64) -> Self {
+        self.clock_ms = Some(clock_ms);
+        self
+    }
+
+    /// The frame times shared with the page.
+    pub fn stats(&self) -> &Rc<RefCell<FrameStats>> {
+        &self.stats
     }
 
     /// Advances the simulation by one display frame of `dt_secs`.
@@ -70,7 +126,7 @@ impl ArenaApp {
             let width = ui.available_width() - 90.0;
             ui.spacing_mut().slider_width = width.max(100.0);
             let slider = egui::Slider::new(&mut shown, 0..=last).show_value(false);
-            if ui.add_enabled(last > 0, slider).on_hover_text("Drag to see any moment of the run").changed() {
+            if ui.add_enabled(last > 0, slider).changed() {
                 session.scrub_to(shown);
             }
             ui.label(RichText::new(format!("{:.0} s", total as f64 / 100.0)).monospace());
@@ -80,107 +136,76 @@ impl ArenaApp {
     fn plot_ui(&mut self, ui: &mut egui::Ui) {
         let session = self.session.borrow();
         let history = session.history();
-        let mut labels: BTreeSet<String> = BTreeSet::new();
-        if let Some(sample) = history.last() {
-            for (slot, label, _) in &sample.values {
-                labels.insert(format!("{slot} · {label}"));
-            }
-        }
         ui.horizontal_wrapped(|ui| {
-            for label in &labels {
-                let mut on = self.plotted.contains(label);
-                if ui.toggle_value(&mut on, label.as_str()).changed() {
+            for channel in history.channels() {
+                let title = channel.title();
+                let mut on = self.plotted.contains(&title);
+                if ui.toggle_value(&mut on, title.as_str()).changed() {
                     if on {
-                        self.plotted.insert(label.clone());
+                        self.plotted.insert(title);
                     } else {
-                        self.plotted.remove(label);
+                        self.plotted.remove(&title);
                     }
                 }
             }
         });
         let shown = session.shown_tick() as f64 / 100.0;
-        // Every sample lists the same values in the same order, so find each plotted
-        // series' position once and read that slot from each sample; at most ~1500
-        // points per line keep the plot cheap however long the run.
-        let positions: Vec<(String, usize)> = history
-            .last()
-            .map(|sample| {
-                self.plotted
-                    .iter()
-                    .filter_map(|label| {
-                        sample
-                            .values
-                            .iter()
-                            .position(|(slot, l, _)| {
-                                label.strip_prefix(slot.as_str()).and_then(|r| r.strip_prefix(" · ")) == Some(l)
-                            })
-                            .map(|p| (label.clone(), p))
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        let step = (history.len() / 1500).max(1);
+        // At most ~MAX_PLOT_POINTS points per line keep the plot cheap however long the run.
+        let step = history.len().div_ceil(MAX_PLOT_POINTS).max(1);
         Plot::new("sensor-plot").height(ui.available_height().max(60.0)).legend(Legend::default()).show(ui, |plot| {
-            for (i, (label, position)) in positions.iter().enumerate() {
-                let points: Vec<[f64; 2]> = history
-                    .iter()
+            for (i, title) in self.plotted.iter().enumerate() {
+                let Some(channel) = history.channel_index(title) else { continue };
+                let points: Vec<[f64; 2]> = (0..history.len())
                     .step_by(step)
-                    .filter_map(|sample| sample.values.get(*position).map(|(_, _, v)| [sample.t_secs, *v]))
+                    .filter_map(|tick| history.value(tick, channel).map(|v| [history.secs_at(tick), f64::from(v)]))
                     .collect();
-                plot.line(Line::new(label.clone(), points).color(ROBOT_COLOURS[i % ROBOT_COLOURS.len()]));
+                plot.line(Line::new(title.clone(), points).color(ROBOT_COLOURS[i % ROBOT_COLOURS.len()]));
             }
             plot.vline(egui_plot::VLine::new("now", shown).color(Color32::GRAY));
         });
     }
 
+    /// The clock and the sensor readings at the tick on screen. Only numbers and code
+    /// (`light(0) 48`) are drawn in the canvas, so it needs no fonts beyond Latin; the
+    /// translated texts (status, score) are the page's DOM.
     fn hud_ui(&self, ui: &mut egui::Ui) {
         let session = self.session.borrow();
         let world = session.world();
-        let outcome_score = world.score();
-        let status = if session.is_playing() {
-            "▶"
-        } else if world.is_finished() {
-            "■"
-        } else {
-            "||"
-        };
         let shown = session.shown_tick();
-        let mut text = format!("{status} {:.2} s · tick {shown}", shown as f64 / 100.0);
+        let mut text = format!("{:.2} s", shown as f64 / 100.0);
         if shown != world.tick() {
-            text.push_str(&format!(" (replay; live {:.2} s)", world.sim_secs()));
-        }
-        for line in sim_core::outcome::describe_score(&outcome_score) {
-            text.push('\n');
-            text.push_str(&line);
+            text.push_str(&format!(" / {:.2} s", world.sim_secs()));
         }
         // Sensor readings at the tick on screen, as text (colours by name, not only by hue).
-        if let Some(sample) = session.history().get(shown as usize) {
-            let mut current_slot = "";
-            for (slot, call, reading) in &sample.readings {
-                if slot != current_slot {
-                    text.push_str(&format!("\n{slot}:"));
-                    current_slot = slot;
-                }
-                text.push_str(&format!(" {call} {reading}"));
+        let mut current_slot = "";
+        for (slot, call, reading) in session.history().readings_at(shown as usize) {
+            if slot != current_slot {
+                text.push_str(&format!("\n{slot}:"));
+                current_slot = slot;
             }
+            text.push_str(&format!(" {call} {reading}"));
         }
+        // Half the view at most, so the arena stays visible; long readings wrap.
+        ui.set_max_width((ui.available_width() * 0.5).max(260.0));
         egui::Frame::new().fill(Color32::from_black_alpha(170)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
-            ui.label(RichText::new(text).color(Color32::WHITE).monospace());
+            ui.add(egui::Label::new(RichText::new(text).color(Color32::WHITE).monospace()).wrap());
         });
     }
 }
 
-impl eframe::App for ArenaApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        if let Some(cpu_secs) = frame.info().cpu_usage {
-            let mut stats = self.stats.borrow_mut();
-            stats.recent_secs.push(cpu_secs);
-            if stats.recent_secs.len() > 120 {
-                stats.recent_secs.remove(0);
-            }
+impl ArenaApp {
+    /// Builds one frame: advances the simulation by the frame's time, then lays out the
+    /// timeline, plot, view and HUD. `cpu_secs` is the previous frame's CPU time, if known.
+    pub fn frame(&mut self, ui: &mut egui::Ui, cpu_secs: Option<f32>) {
+        if let Some(cpu_secs) = cpu_secs {
+            push_recent(&mut self.stats.borrow_mut().recent_secs, cpu_secs);
         }
         let dt = ui.input(|i| f64::from(i.stable_dt));
+        let started = self.clock_ms.map(|now| now());
         self.advance(dt);
+        if let (Some(now), Some(started)) = (self.clock_ms, started) {
+            push_recent(&mut self.stats.borrow_mut().recent_sim_secs, ((now() - started) / 1000.0) as f32);
+        }
         egui::Panel::bottom("timeline-and-plot").resizable(true).default_size(190.0).show(ui, |ui| {
             self.timeline_ui(ui);
             ui.separator();

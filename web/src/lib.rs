@@ -7,8 +7,8 @@
 
 #![forbid(unsafe_code)]
 
-#[cfg(target_arch = "wasm32")]
 pub mod app;
+pub mod history;
 pub mod session;
 pub mod view;
 

@@ -9,6 +9,8 @@ use sim_core::replay::Replay;
 use sim_core::telemetry::RobotView;
 use sim_core::{Program, Scenario, World, WorldError};
 
+use crate::history::History;
+
 /// Largest number of ticks one frame may run when playing at a fixed speed,
 /// so a slow laptop drops simulated time instead of freezing.
 const MAX_TICKS_PER_FRAME: u32 = 400;
@@ -22,25 +24,14 @@ pub enum Speed {
     AsFastAsPossible,
 }
 
-/// One sample of every plotted value, per tick.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Sample {
-    /// Simulated time in seconds.
-    pub t_secs: f64,
-    /// `(robot slot, label, value)` for each numeric sensor and motor.
-    pub values: Vec<(String, String, f64)>,
-    /// `(robot slot, call, reading as text)` for every sensor, colours included.
-    pub readings: Vec<(String, String, String)>,
-}
-
 /// The state behind the screen.
 pub struct Session {
     scenario_name: String,
     scenario: Scenario,
     programs: BTreeMap<String, Program>,
     world: World,
-    /// Plot and timeline history: one sample per tick.
-    history: Vec<Sample>,
+    /// Plot and timeline history, one row per tick.
+    history: History,
     playing: bool,
     speed: Speed,
     accumulator_secs: f64,
@@ -60,7 +51,7 @@ impl Session {
             scenario,
             programs: BTreeMap::new(),
             world,
-            history: Vec::new(),
+            history: History::new(f64::from(sim_core::SimParams::STANDARD.dt_secs())),
             playing: false,
             speed: Speed::Times(1.0),
             accumulator_secs: 0.0,
@@ -103,6 +94,12 @@ impl Session {
         self.programs
             .insert(slot.to_owned(), Program::Python { file_name: format!("{slot}.py"), source: source.to_owned() });
         Ok(())
+    }
+
+    /// Changes the loaded scenario's seed and/or duration (checked like `arena run --seed/--duration`), then resets.
+    pub fn override_run(&mut self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<(), String> {
+        self.scenario.override_run(seed, duration_secs)?;
+        self.reset()
     }
 
     /// Rebuilds the world from the scenario and programs, at tick 0, paused.
@@ -204,22 +201,7 @@ impl Session {
     }
 
     fn record(&mut self) {
-        let mut values = Vec::new();
-        let mut readings = Vec::new();
-        for index in 0..self.world.robot_count() {
-            let Some(view) = self.world.robot_view(index) else { continue };
-            for sensor in &view.sensors {
-                if let Some(value) = sensor.value {
-                    values.push((view.slot.clone(), sensor.call.clone(), value));
-                }
-                readings.push((view.slot.clone(), sensor.call.clone(), sensor.text.clone()));
-            }
-            let max = view.kit.drive.motor().max_wheel_speed_cm_per_s.max(1e-3);
-            for (i, speed) in view.motor_speeds_cm_per_s.iter().enumerate() {
-                values.push((view.slot.clone(), format!("motor {i} %"), f64::from(speed / max * 100.0)));
-            }
-        }
-        self.history.push(Sample { t_secs: self.world.sim_secs(), values, readings });
+        self.history.push(&self.world);
     }
 
     /// The live world.
@@ -227,8 +209,8 @@ impl Session {
         &self.world
     }
 
-    /// Per-tick history of plotted values (index = tick).
-    pub fn history(&self) -> &[Sample] {
+    /// Per-tick history of plotted values and readings (index = tick).
+    pub fn history(&self) -> &History {
         &self.history
     }
 
@@ -380,10 +362,8 @@ mod tests {
         assert_eq!(session.world().tick(), 100, "playback does not simulate");
         session.advance(0.5, 0);
         assert!(session.world().tick() > 100, "then it goes live");
-        let sample = &session.history()[10];
-        assert!(
-            sample.readings.iter().any(|(slot, call, text)| slot == "robot" && call == "color(0)" && !text.is_empty())
-        );
+        let mut readings = session.history().readings_at(10);
+        assert!(readings.any(|(slot, call, text)| slot == "robot" && call == "color(0)" && !text.is_empty()));
     }
 
     #[test]
@@ -423,8 +403,10 @@ mod i18n_tests {
         let missing: Vec<_> = en.symmetric_difference(&ja).collect();
         assert!(missing.is_empty(), "keys in only one of en.json / ja.json: {missing:?}");
         let page = include_str!("../index.html");
-        for key in page.split("data-i18n=\"").skip(1).filter_map(|rest| rest.split('"').next()) {
-            assert!(en.contains(key), "index.html uses {key}, which assets/i18n/en.json lacks");
+        for attribute in ["data-i18n=\"", "data-i18n-label=\""] {
+            for key in page.split(attribute).skip(1).filter_map(|rest| rest.split('"').next()) {
+                assert!(en.contains(key), "index.html uses {key}, which assets/i18n/en.json lacks");
+            }
         }
     }
 }

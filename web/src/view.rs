@@ -21,7 +21,7 @@ pub const ROBOT_COLOURS: [Color32; 4] = [
 pub struct ViewOptions {
     /// Light spots, distance rays and IR direction.
     pub sensors: bool,
-    /// The path each robot has driven.
+    /// The path each robot has driven in the last 30 s.
     pub trail: bool,
 }
 
@@ -158,20 +158,33 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
     }
 }
 
+/// How much path the trail shows: the last this many ticks before the tick on screen.
+const TRAIL_TICKS: usize = 3000;
+/// Ticks between trail points (20 per second).
+const TRAIL_STEP_TICKS: usize = 5;
+/// A trail point closer than this to the previous one is skipped (a robot standing still adds nothing).
+const TRAIL_MIN_STEP_CM: f32 = 0.5;
+
 fn draw_trails(painter: &egui::Painter, t: &Transform, session: &Session) {
     let frames = session.world().recorder();
-    let bodies = frames.bodies as usize;
-    let per_frame = 3 * bodies.max(1);
-    let shown = session.shown_tick() as usize + 1;
+    let per_frame = 3 * (frames.bodies as usize).max(1);
+    let shown = session.shown_tick() as usize;
+    let first = shown.saturating_sub(TRAIL_TICKS);
+    let pose = |tick: usize, index: usize| {
+        let at = tick * per_frame + 3 * index;
+        frames.data.get(at..at + 2).map(|xy| (xy[0] as f32 / 100.0, xy[1] as f32 / 100.0))
+    };
     for index in 0..session.world().robot_count() {
-        let pts: Vec<Pos2> = frames
-            .data
-            .chunks(per_frame)
-            .take(shown)
-            .step_by(4)
-            .filter_map(|f| f.get(3 * index..3 * index + 2))
-            .map(|xy| t.to_screen(xy[0] as f32 / 100.0, xy[1] as f32 / 100.0))
-            .collect();
+        let mut pts: Vec<Pos2> = Vec::with_capacity(TRAIL_TICKS / TRAIL_STEP_TICKS + 2);
+        let mut last: Option<(f32, f32)> = None;
+        let ticks = (first..shown).step_by(TRAIL_STEP_TICKS).chain(std::iter::once(shown));
+        for (x, y) in ticks.filter_map(|tick| pose(tick, index)) {
+            let far_enough = last.is_none_or(|(lx, ly)| (x - lx).abs() + (y - ly).abs() >= TRAIL_MIN_STEP_CM);
+            if far_enough {
+                pts.push(t.to_screen(x, y));
+                last = Some((x, y));
+            }
+        }
         let colour = ROBOT_COLOURS[index % ROBOT_COLOURS.len()].gamma_multiply(0.7);
         painter.add(Shape::line(pts, Stroke::new(1.5, colour)));
     }

@@ -54,7 +54,7 @@ impl WebHandle {
         let stats = Rc::clone(&self.stats);
         let creator: eframe::AppCreator<'static> = Box::new(move |cc| {
             *ctx.borrow_mut() = Some(cc.egui_ctx.clone());
-            Ok(Box::new(ArenaApp::new(session, options, stats)))
+            Ok(Box::new(EframeApp(ArenaApp::new(session, options, stats).with_clock(now_ms))))
         });
         self.runner.start(canvas, eframe::WebOptions::default(), creator).await
     }
@@ -184,10 +184,29 @@ impl WebHandle {
         to_json(&self.session.borrow().replay())
     }
 
-    /// Mean CPU milliseconds of our recent frames (simulation + egui layout and tessellation).
+    /// Median CPU milliseconds of the last 120 frames as eframe measures them
+    /// (our update, tessellation and the wgpu/WebGL submission).
     #[wasm_bindgen(js_name = frameCpuMs)]
     pub fn frame_cpu_ms(&self) -> f32 {
-        self.stats.borrow().mean_ms()
+        self.stats.borrow().median_ms()
+    }
+
+    /// Median milliseconds of simulation steps in the last 120 frames.
+    #[wasm_bindgen(js_name = frameSimMs)]
+    pub fn frame_sim_ms(&self) -> f32 {
+        self.stats.borrow().median_sim_ms()
+    }
+
+    /// Forgets the recorded frame times, to measure from now on.
+    #[wasm_bindgen(js_name = clearFrameStats)]
+    pub fn clear_frame_stats(&self) {
+        self.stats.borrow_mut().clear();
+    }
+
+    /// Median milliseconds of our own update in the last 120 frames (simulation steps + egui layout).
+    #[wasm_bindgen(js_name = frameUpdateMs)]
+    pub fn frame_update_ms(&self) -> f32 {
+        self.stats.borrow().median_update_ms()
     }
 
     /// Opens a replay file's text; returns whether it re-simulated to the recorded hash.
@@ -203,4 +222,20 @@ impl WebHandle {
             ctx.request_repaint();
         }
     }
+}
+
+/// eframe's side of the app: hands each frame to [`ArenaApp::frame`] with eframe's CPU time.
+struct EframeApp(ArenaApp);
+
+impl eframe::App for EframeApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let started = now_ms();
+        self.0.frame(ui, frame.info().cpu_usage);
+        self.0.stats().borrow_mut().push_update(((now_ms() - started) / 1000.0) as f32);
+    }
+}
+
+/// The page's `performance.now()` in milliseconds (0 where there is none).
+fn now_ms() -> f64 {
+    web_sys::window().and_then(|w| w.performance()).map_or(0.0, |p| p.now())
 }

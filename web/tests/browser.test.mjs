@@ -74,11 +74,15 @@ test('a Python error is marked on the line the interpreter reports', async () =>
 
 test('the language switch changes the interface', async () => {
   const { page } = await openPage();
+  await page.evaluate(() => window.juniorArena.load('line-oval'));
   await page.selectOption('#language', 'ja');
   assert.equal(await page.textContent('#run'), '実行');
   assert.equal(await page.getAttribute('html', 'lang'), 'ja');
+  assert.match(await page.textContent('#score'), /走行距離 0 cm/, 'the score is translated too');
+  assert.equal(await page.getAttribute('#arena-canvas', 'aria-label'), 'シミュレーター画面:フィールド、ロボット、センサー');
   await page.selectOption('#language', 'en');
   assert.equal(await page.textContent('#run'), 'Run');
+  assert.match(await page.textContent('#score'), /distance travelled 0 cm/);
   await page.close();
 });
 

@@ -3,7 +3,8 @@
 //! - `serve` — build the browser app and serve it on 127.0.0.1 (the Quick start).
 //! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` headlessly.
 //! - `test`  — everything CI checks: formatting, clippy, all tests, native-vs-wasm determinism, browser tests.
-//! - `bench` — `arena bench` in release mode.
+//! - `bench` — `arena bench` in release mode and the native frame-cost benchmark of the browser app.
+//! - `bench-web` — the browser benchmark in headless Chromium (download size, frame CPU, in-page runs).
 //! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
 //! - `schemas` — regenerate `assets/schema/*.schema.json`.
 //! - `screenshot` — the browser tests, keeping `docs/screenshot.png`.
@@ -26,13 +27,14 @@ fn main() -> anyhow::Result<()> {
         "demo" => demo(&root),
         "serve" => serve(&root),
         "test" => test(&root),
-        "bench" => run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "bench"]),
+        "bench" => bench(),
+        "bench-web" => web::browser_bench(&root),
         "bless-hashes" => bless_hashes(),
         "schemas" => schemas(&root),
         "screenshot" => web::browser_tests(&root, Some(&root.join("docs"))),
         _ => {
             eprintln!(
-                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/ (--optimize: also wasm-opt)\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
+                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/ (--optimize: also wasm-opt)\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed and the browser app's frame cost (native)\n  bench-web     measure the browser app in headless Chromium (size, start-up, frame CPU, run speed)\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
             );
             if task.is_empty() || task == "help" || task == "--help" { Ok(()) } else { bail!("unknown task '{task}'") }
         }
@@ -57,6 +59,11 @@ pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
 /// Prints a step heading.
 pub fn step(text: &str) {
     println!("\n==> {text}");
+}
+
+fn bench() -> anyhow::Result<()> {
+    run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "bench"])?;
+    run("cargo", &["bench", "--quiet", "-p", "arena-web"])
 }
 
 fn serve(root: &Path) -> anyhow::Result<()> {

@@ -112,7 +112,9 @@ pub fn npm_ci(root: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes `NAME.gz` next to every compressible file so the server can send it compressed.
+/// Writes `NAME.br` (brotli) and `NAME.gz` next to every compressible file so the server
+/// can send it compressed; files whose compressed copies are newer are skipped (brotli at
+/// its best setting takes about half a minute for the wasm).
 fn precompress(dir: &Path) -> anyhow::Result<()> {
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
@@ -125,15 +127,42 @@ fn precompress(dir: &Path) -> anyhow::Result<()> {
         if !compressible {
             continue;
         }
+        let (gz, br) = (with_suffix(&path, ".gz"), with_suffix(&path, ".br"));
+        if is_newer(&gz, &path) && is_newer(&br, &path) {
+            continue;
+        }
         let mut data = Vec::new();
         std::fs::File::open(&path)?.read_to_end(&mut data)?;
         let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
         encoder.write_all(&data)?;
-        let mut gz = path.clone().into_os_string();
-        gz.push(".gz");
-        std::fs::write(gz, encoder.finish()?)?;
+        std::fs::write(&gz, encoder.finish()?)?;
+        if data.len() > 1_000_000 {
+            step(&format!("brotli-compressing {} ({:.1} MB)", path.display(), data.len() as f64 / 1e6));
+        }
+        let params = brotli::enc::BrotliEncoderParams {
+            quality: 11,
+            lgwin: 24,
+            size_hint: data.len(),
+            ..brotli::enc::BrotliEncoderParams::default()
+        };
+        let mut compressed = Vec::new();
+        brotli::BrotliCompress(&mut data.as_slice(), &mut compressed, &params)
+            .with_context(|| format!("brotli-compressing {}", path.display()))?;
+        std::fs::write(&br, compressed)?;
     }
     Ok(())
+}
+
+fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
+/// Whether `derived` exists and was written after `source` changed.
+fn is_newer(derived: &Path, source: &Path) -> bool {
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    matches!((modified(derived), modified(source)), (Some(d), Some(s)) if d >= s)
 }
 
 fn mime(path: &Path) -> &'static str {
@@ -195,20 +224,29 @@ impl DevServer {
             let _ = request.respond(tiny_http::Response::from_string("not found").with_status_code(404));
             return;
         }
-        let gzip_ok =
-            request.headers().iter().any(|h| h.field.equiv("Accept-Encoding") && h.value.as_str().contains("gzip"));
-        let mut gz = path.clone().into_os_string();
-        gz.push(".gz");
-        let gz = PathBuf::from(gz);
-        let (file, encoded) = if gzip_ok && gz.is_file() { (gz, true) } else { (path.clone(), false) };
+        let accepted = request
+            .headers()
+            .iter()
+            .filter(|h| h.field.equiv("Accept-Encoding"))
+            .map(|h| h.value.as_str().to_owned())
+            .collect::<Vec<_>>()
+            .join(",");
+        let accepts = |coding: &str| accepted.split(',').any(|c| c.split(';').next().map(str::trim) == Some(coding));
+        // Brotli where the browser takes it (Chromium does on 127.0.0.1), else gzip, else plain.
+        let (file, encoding) = [("br", ".br"), ("gzip", ".gz")]
+            .into_iter()
+            .map(|(coding, suffix)| (coding, with_suffix(&path, suffix)))
+            .find(|(coding, file)| accepts(coding) && file.is_file())
+            .map_or((path.clone(), None), |(coding, file)| (file, Some(coding)));
         let Ok(body) = std::fs::read(&file) else {
             let _ = request.respond(tiny_http::Response::from_string("cannot read file").with_status_code(500));
             return;
         };
         let mut response = tiny_http::Response::from_data(body);
-        let mut headers = vec![("Content-Type", mime(&path)), ("Cache-Control", "no-cache")];
-        if encoded {
-            headers.push(("Content-Encoding", "gzip"));
+        let mut headers =
+            vec![("Content-Type", mime(&path)), ("Cache-Control", "no-cache"), ("Vary", "Accept-Encoding")];
+        if let Some(coding) = encoding {
+            headers.push(("Content-Encoding", coding));
         }
         for (name, value) in headers {
             if let Ok(header) = tiny_http::Header::from_bytes(name.as_bytes(), value.as_bytes()) {
@@ -238,20 +276,35 @@ pub fn browser_tests(root: &Path, screenshot_dir: Option<&Path>) -> anyhow::Resu
         "cargo",
         &["clippy", "-p", "arena-web", "--release", "--target", "wasm32-unknown-unknown", "--", "-D", "warnings"],
     )?;
+    let mut env = Vec::new();
+    if let Some(dir) = screenshot_dir {
+        env.push(("ARENA_SCREENSHOT_DIR", dir.to_string_lossy().into_owned()));
+    }
+    run_node_against_site(root, "browser tests", &["--test", "--test-concurrency=1", "web/tests/"], &env)
+}
+
+/// Builds the site, serves it and runs the browser benchmark (`web/bench/page.mjs`) against it.
+pub fn browser_bench(root: &Path) -> anyhow::Result<()> {
+    run_node_against_site(root, "browser benchmark", &["web/bench/page.mjs"], &[])
+}
+
+/// Builds the site, serves it on a spare port and runs `node ARGS` with `ARENA_URL` set.
+fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, String)]) -> anyhow::Result<()> {
     build(root, false)?;
     ensure_chromium()?;
     let server = DevServer::bind(dist_dir(root), 18_080)?;
     let url = server.url();
     std::thread::spawn(move || server.serve_forever());
-    step(&format!("browser tests (node --test web/tests/, Chromium headless) against {url}"));
-    let mut command = Command::new("node");
-    command.args(["--test", "--test-concurrency=1", "web/tests/"]).current_dir(root).env("ARENA_URL", &url);
-    if let Some(dir) = screenshot_dir {
-        command.env("ARENA_SCREENSHOT_DIR", dir);
-    }
-    let status = command.status().context("cannot start node")?;
+    step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
+    let status = Command::new("node")
+        .args(args)
+        .current_dir(root)
+        .env("ARENA_URL", &url)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+        .status()
+        .context("cannot start node")?;
     if !status.success() {
-        bail!("browser tests failed");
+        bail!("{what} failed");
     }
     Ok(())
 }

@@ -1,0 +1,28 @@
+// The score as short lines in the interface language: `score.<name>` texts from
+// assets/i18n name each value, and the key's suffix gives its unit
+// (`on_line_pct` → "on line 99.5 %"). Nested objects (one per robot or team) get
+// their key as a prefix. The same shape as `describe_score` in sim-core (the CLI's).
+const UNITS = [['_pct', ' %'], ['_cm', ' cm'], ['_secs', ' s']];
+
+export function describeScore(score, t, has) {
+  const lines = [];
+  const name = (key) => {
+    const [suffix, unit] = UNITS.find(([s]) => key.endsWith(s)) ?? ['', ''];
+    const bare = suffix ? key.slice(0, -suffix.length) : key;
+    return [has('score.' + bare) ? t('score.' + bare) : bare.replace(/_/g, ' '), unit];
+  };
+  const walk = (prefix, value) => {
+    if (value === null || typeof value !== 'object') {
+      lines.push(prefix + String(value));
+      return;
+    }
+    const leaves = Object.entries(value).filter(([, v]) => v === null || typeof v !== 'object')
+      .map(([key, v]) => { const [label, unit] = name(key); return `${label} ${v}${unit}`; });
+    if (leaves.length) lines.push(prefix + leaves.join(', '));
+    for (const [key, v] of Object.entries(value)) {
+      if (v !== null && typeof v === 'object') walk(`${has('score.' + key) ? t('score.' + key) : key}: `, v);
+    }
+  };
+  walk('', score);
+  return lines.join('\n');
+}
