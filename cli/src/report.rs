@@ -96,11 +96,25 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
 
 fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
     const SHOWN: usize = 30;
-    if events.is_empty() {
+    const SHOWN_CALLS: usize = 60;
+    let (calls, others): (Vec<_>, Vec<_>) =
+        events.iter().partition(|event| matches!(event.kind, EventKind::Referee(_)));
+    if !calls.is_empty() {
+        let _ = writeln!(out, "Referee ({} calls):", calls.len());
+        for event in calls.iter().take(SHOWN_CALLS) {
+            if let EventKind::Referee(call) = &event.kind {
+                let _ = writeln!(out, "  {:>8.3} s  {}", event.t_secs, call.explanation);
+            }
+        }
+        if calls.len() > SHOWN_CALLS {
+            let _ = writeln!(out, "  … {} more (use --json to see all)", calls.len() - SHOWN_CALLS);
+        }
+    }
+    if others.is_empty() {
         return;
     }
-    let _ = writeln!(out, "Events ({}):", events.len());
-    for event in events.iter().take(SHOWN) {
+    let _ = writeln!(out, "Events ({}):", others.len());
+    for event in others.iter().take(SHOWN) {
         let text = match &event.kind {
             EventKind::ProgramFinished { slot } => format!("{slot}: program finished"),
             EventKind::ProgramError { slot, message, .. } => format!("{slot}: program stopped: {message}"),
@@ -112,11 +126,12 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
                 format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
             }
             EventKind::Lap { slot, laps } => format!("{slot}: lap {laps} completed"),
+            EventKind::Referee(call) => call.explanation.clone(),
         };
         let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
     }
-    if events.len() > SHOWN {
-        let _ = writeln!(out, "  … {} more (use --json to see all)", events.len() - SHOWN);
+    if others.len() > SHOWN {
+        let _ = writeln!(out, "  … {} more (use --json to see all)", others.len() - SHOWN);
     }
 }
 

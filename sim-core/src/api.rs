@@ -361,7 +361,8 @@ impl RobotApi<'_> {
         let pose = self.pose();
         let origin = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
         let angle = pose.angle_rad + mount.angle_deg.to_radians();
-        let hit_cm = self.physics.cast_ray(origin, angle, range_cm, self.robot.body).map_or(range_cm, |(_, d)| d);
+        let hit_cm =
+            self.physics.cast_ray(origin, angle, range_cm, self.robot.body, false).map_or(range_cm, |(_, d)| d);
         let reading = self.robot.noise.perturb(hit_cm, self.noise.distance_cm);
         Ok(f64::from(round1(reading.clamp(0.0, range_cm))))
     }
@@ -370,7 +371,7 @@ impl RobotApi<'_> {
     pub fn heading(&mut self) -> Result<f64, ApiError> {
         self.charge();
         self.mount("heading", 0, "compass", |k| matches!(k, SensorKind::Compass))?;
-        let heading = compass_heading_deg(self.pose().angle_rad);
+        let heading = wrap_180(compass_heading_deg(self.pose().angle_rad) - self.robot.compass_zero_deg);
         let reading = self.robot.noise.perturb(heading, self.noise.heading_deg);
         Ok(f64::from(round1(wrap_180(reading))))
     }
@@ -398,7 +399,7 @@ impl RobotApi<'_> {
         let pressed = [-1.5f32, 0.0, 1.5].iter().any(|side| {
             let local = Vec2::new(mount.x_cm, mount.y_cm)
                 + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
-            self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body).is_some()
+            self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body, false).is_some()
         });
         Ok(pressed)
     }
@@ -437,7 +438,7 @@ impl RobotApi<'_> {
             // The IR light is blocked by other robots and walls in the way.
             let visible = self
                 .physics
-                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body)
+                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body, true)
                 .is_none_or(|(hit, _)| hit == Some(ball.body));
             if visible && best.is_none_or(|(d, _)| distance < d) {
                 let direction = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());

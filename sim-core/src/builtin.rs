@@ -1,9 +1,10 @@
 //! The built-in kits and scenarios, embedded from `assets/` at build time so the
 //! simulator needs no files at run time (the browser has none).
 
+use crate::data::field::SoccerField;
 use crate::data::kit::RobotKit;
 use crate::data::scenario::Scenario;
-use crate::data::{DataError, parse_kit, parse_scenario};
+use crate::data::{DataError, parse_field, parse_kit, parse_scenario};
 
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
@@ -12,11 +13,38 @@ pub const KITS: &[(&str, &str, &str)] = &[
     ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../assets/robots/omni-soccer.json")),
 ];
 
+/// `(name, file, JSON text)` of every built-in soccer field, sorted by name.
+pub const FIELDS: &[(&str, &str, &str)] = &[
+    ("entry-1v1", "assets/fields/entry-1v1.json", include_str!("../../assets/fields/entry-1v1.json")),
+    (
+        "lightweight-2025",
+        "assets/fields/lightweight-2025.json",
+        include_str!("../../assets/fields/lightweight-2025.json"),
+    ),
+];
+
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),
+    ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../assets/scenarios/soccer-1v1.json")),
+    ("soccer-2v2", "assets/scenarios/soccer-2v2.json", include_str!("../../assets/scenarios/soccer-2v2.json")),
+    (
+        "soccer-empty-goal",
+        "assets/scenarios/soccer-empty-goal.json",
+        include_str!("../../assets/scenarios/soccer-empty-goal.json"),
+    ),
+    (
+        "soccer-friendship",
+        "assets/scenarios/soccer-friendship.json",
+        include_str!("../../assets/scenarios/soccer-friendship.json"),
+    ),
+    (
+        "soccer-penalty",
+        "assets/scenarios/soccer-penalty.json",
+        include_str!("../../assets/scenarios/soccer-penalty.json"),
+    ),
 ];
 
 fn names(table: &[(&str, &str, &str)]) -> String {
@@ -47,6 +75,25 @@ pub fn kit(name: &str) -> Result<RobotKit, DataError> {
     parse_kit(file, text)
 }
 
+/// Names of the built-in soccer fields, comma-separated (for messages).
+pub fn field_names() -> String {
+    names(FIELDS)
+}
+
+/// The built-in soccer field called `name`, parsed and checked.
+pub fn field(name: &str) -> Result<SoccerField, DataError> {
+    let Some((_, file, text)) = FIELDS.iter().find(|(n, _, _)| *n == name) else {
+        return Err(DataError::UnknownName {
+            file: "(built-in)".to_owned(),
+            path: "arena".to_owned(),
+            what: "soccer field",
+            name: name.to_owned(),
+            known: field_names(),
+        });
+    };
+    parse_field(file, text)
+}
+
 /// The built-in scenario called `name`, parsed and checked.
 pub fn scenario(name: &str) -> Option<Result<Scenario, DataError>> {
     SCENARIOS.iter().find(|(n, _, _)| *n == name).map(|(_, file, text)| parse_scenario(file, text))
@@ -61,6 +108,10 @@ mod tests {
         for (name, _, _) in KITS {
             let kit = kit(name).expect("built-in kit parses");
             assert_eq!(&kit.name, name);
+        }
+        for (name, _, _) in FIELDS {
+            let field = field(name).expect("built-in field parses");
+            assert_eq!(&field.name, name);
         }
         for (name, _, _) in SCENARIOS {
             let scenario = scenario(name).expect("exists").expect("built-in scenario parses");

@@ -60,6 +60,54 @@ pub enum EventKind {
         /// How many laps it has completed now.
         laps: u32,
     },
+    /// Soccer: the referee's call (kick-off, goal, out of bounds, …).
+    #[serde(untagged)]
+    Referee(RefereeCall),
+}
+
+/// A soccer referee's call: which rule, who, where, and a sentence a student can read.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RefereeCall {
+    /// The rule, e.g. `goal` or `out_of_bounds` (the event's `kind`).
+    pub kind: RefereeRule,
+    /// The robot concerned, if one is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slot: Option<String>,
+    /// The team concerned (`yellow` or `blue`), if one is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub team: Option<String>,
+    /// Where it happened `[x_cm, y_cm]` (the ball or the robot).
+    pub at_cm: [f32; 2],
+    /// What the referee says, in English; the page translates by `kind`.
+    pub explanation: String,
+}
+
+/// The soccer rules a referee's call can come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefereeRule {
+    /// Play (re)starts from the centre.
+    Kickoff,
+    /// The ball touched the back wall of a goal.
+    Goal,
+    /// A goal that does not count (e.g. a teammate of the scorer was out).
+    GoalDisallowed,
+    /// End of the first half; teams swap sides.
+    HalfTime,
+    /// End of the match.
+    FullTime,
+    /// A robot touched the wall or went fully into the opponents' penalty area: one minute off.
+    OutOfBounds,
+    /// A robot that was off comes back on a neutral spot.
+    BackInPlay,
+    /// The ball did not move for too long: it goes to the nearest free neutral spot.
+    LackOfProgress,
+    /// A robot stopped working (program crashed, or it has not moved for too long).
+    Damaged,
+    /// Two robots of one team in their own penalty area.
+    MultipleDefence,
+    /// Pushing an opponent in a penalty area while at the ball.
+    Pushing,
 }
 
 /// One line a program printed.

@@ -25,6 +25,7 @@ pub mod replay;
 mod robot;
 pub mod schema;
 mod scoring;
+pub mod soccer;
 pub mod telemetry;
 pub mod world;
 

@@ -36,6 +36,16 @@ impl Default for SimParams {
 /// How fast a rolling ball slows down on carpet, as linear damping (1/s).
 const BALL_ROLLING_DAMPING: f32 = 0.35;
 
+/// Collision groups: walls stop everything; a goal's crossbar stops robots but not the ball.
+const WALLS: Group = Group::GROUP_1;
+const ROBOTS: Group = Group::GROUP_2;
+const BALLS: Group = Group::GROUP_3;
+const CROSSBARS: Group = Group::GROUP_4;
+
+fn groups(memberships: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(memberships, filter, InteractionTestMode::And)
+}
+
 /// Pose of a body in field units: centre in cm, angle in radians from +x.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyPose {
@@ -74,19 +84,19 @@ impl Physics {
 
     /// Adds the arena's walls as fixed colliders.
     pub fn add_walls(&mut self, arena: &Arena) {
-        let mut segments: Vec<([f32; 2], [f32; 2], f32)> =
-            arena.walls.iter().map(|w| (w.from, w.to, w.thickness_cm)).collect();
+        let mut segments: Vec<([f32; 2], [f32; 2], f32, bool)> =
+            arena.walls.iter().map(|w| (w.from, w.to, w.thickness_cm, w.ball_passes)).collect();
         if arena.border_walls {
             let t = crate::data::arena::default_wall_thickness_cm();
             let (hw, hh) = (arena.width_cm / 2.0 + t / 2.0, arena.height_cm / 2.0 + t / 2.0);
             segments.extend([
-                ([-hw, -hh], [hw, -hh], t),
-                ([hw, -hh], [hw, hh], t),
-                ([hw, hh], [-hw, hh], t),
-                ([-hw, hh], [-hw, -hh], t),
+                ([-hw, -hh], [hw, -hh], t, false),
+                ([hw, -hh], [hw, hh], t, false),
+                ([hw, hh], [-hw, hh], t, false),
+                ([-hw, hh], [-hw, -hh], t, false),
             ]);
         }
-        for (from, to, thickness_cm) in segments {
+        for (from, to, thickness_cm, ball_passes) in segments {
             let (a, b) = (Vec2::new(from[0], from[1]), Vec2::new(to[0], to[1]));
             let mid = (a + b) * 0.5;
             let half_len = a.distance(b) / 2.0 + thickness_cm / 2.0;
@@ -95,6 +105,7 @@ impl Physics {
                 .rotation((b - a).angle())
                 .friction(0.3)
                 .restitution(0.3)
+                .collision_groups(if ball_passes { groups(CROSSBARS, ROBOTS) } else { groups(WALLS, Group::ALL) })
                 .build();
             self.world.colliders.insert(collider);
         }
@@ -114,7 +125,12 @@ impl Physics {
             }
             BodyShape::Circle { diameter_cm } => ColliderBuilder::ball(diameter_cm / 2.0 / CM_PER_M),
         };
-        let collider = shape.mass(kit.mass_g / 1000.0).friction(0.4).restitution(0.1).build();
+        let collider = shape
+            .mass(kit.mass_g / 1000.0)
+            .friction(0.4)
+            .restitution(0.1)
+            .collision_groups(groups(ROBOTS, Group::ALL))
+            .build();
         self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
         handle
     }
@@ -133,6 +149,7 @@ impl Physics {
             .mass(ball.mass_g / 1000.0)
             .friction(0.2)
             .restitution(0.6)
+            .collision_groups(groups(BALLS, WALLS | ROBOTS | BALLS))
             .build();
         self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
         handle
@@ -160,20 +177,40 @@ impl Physics {
     }
 
     /// Casts a ray from `origin_cm` along `angle_rad`, ignoring `exclude`;
-    /// returns the hit collider's body and the distance in cm.
+    /// returns the hit collider's body and the distance in cm. With `low`, the ray
+    /// passes under goal crossbars (as the ball's IR light does); otherwise it stops at them.
     pub fn cast_ray(
         &self,
         origin_cm: Vec2,
         angle_rad: f32,
         max_cm: f32,
         exclude: RigidBodyHandle,
+        low: bool,
     ) -> Option<(Option<RigidBodyHandle>, f32)> {
         let dir = Vec2::from_angle(angle_rad);
         let ray = Ray::new(Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M), Vector::new(dir.x, dir.y));
-        let filter = QueryFilter::default().exclude_rigid_body(exclude);
+        let seen = if low { groups(Group::ALL, WALLS | ROBOTS | BALLS) } else { groups(Group::ALL, Group::ALL) };
+        let filter = QueryFilter::default().exclude_rigid_body(exclude).groups(seen);
         let (collider, toi_m) = self.world.cast_ray(&ray, max_cm / CM_PER_M, true, filter)?;
         let parent = self.world.colliders.get(collider).and_then(Collider::parent);
         Some((parent, toi_m * CM_PER_M))
+    }
+
+    /// Puts a body at `pose`, at rest (a referee's placement).
+    pub fn place(&mut self, handle: RigidBodyHandle, pose: BodyPose) {
+        if let Some(body) = self.world.bodies.get_mut(handle) {
+            body.set_translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M), true);
+            body.set_rotation(Rotation::from_angle(pose.angle_rad), true);
+            body.set_linvel(Vector::ZERO, true);
+            body.set_angvel(0.0, true);
+        }
+    }
+
+    /// Takes a body out of play (`false`: nothing touches it, sensors do not see it) or back in.
+    pub fn set_in_play(&mut self, handle: RigidBodyHandle, in_play: bool) {
+        if let Some(body) = self.world.bodies.get_mut(handle) {
+            body.set_enabled(in_play);
+        }
     }
 
     /// Steps the world by one tick.

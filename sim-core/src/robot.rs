@@ -35,6 +35,9 @@ pub struct Robot {
     pub api_calls: u64,
     /// Whether the program has stopped (finished or failed); a stopped robot's motors are off.
     pub halted: bool,
+    /// The field heading (compass degrees) that `heading()` reads as 0: north unless a referee calibrates it
+    /// (soccer robots read 0 when facing the goal they attack).
+    pub compass_zero_deg: f32,
 }
 
 impl Robot {

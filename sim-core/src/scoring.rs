@@ -2,10 +2,11 @@
 
 use serde_json::{Value, json};
 
-use crate::data::scenario::Scoring;
+use crate::data::scenario::{Scenario, Scoring};
 use crate::events::{Event, EventKind};
 use crate::floor::FloorMap;
 use crate::geometry::{Vec2, wrap_pi};
+use crate::soccer::Referee;
 
 /// Rounds to one decimal for the score object.
 fn r1(value: f64) -> f64 {
@@ -27,12 +28,24 @@ pub(crate) struct LineTally {
 #[derive(Clone, Debug)]
 pub(crate) enum Scorer {
     Free,
-    LineFollow { within_cm: f32, center: Vec2, tallies: Vec<LineTally> },
+    LineFollow {
+        within_cm: f32,
+        center: Vec2,
+        tallies: Vec<LineTally>,
+    },
+    /// Soccer: the referee keeps the score.
+    Soccer(Box<Referee>),
 }
 
 impl Scorer {
-    pub(crate) fn new(scoring: &Scoring, robot_count: usize) -> Self {
-        match scoring {
+    pub(crate) fn new(scenario: &Scenario, tick_us: u64) -> Self {
+        let robot_count = scenario.robots.len();
+        match &scenario.scoring {
+            Scoring::Soccer { rules, half_secs } => match Referee::new(scenario, *rules, *half_secs, tick_us) {
+                Some(referee) => Self::Soccer(Box::new(referee)),
+                // Loading checks soccer scenarios (field, team slots); an unchecked one just goes unrefereed.
+                None => Self::Free,
+            },
             Scoring::Free => Self::Free,
             Scoring::LineFollow { on_line_within_cm, lap_center } => Self::LineFollow {
                 within_cm: *on_line_within_cm,
@@ -76,6 +89,7 @@ impl Scorer {
     /// The score object, given how many ticks ran.
     pub(crate) fn score(&self, robots: &[Robot], ticks: u64) -> Value {
         match self {
+            Self::Soccer(referee) => referee.score(),
             Self::Free => Value::Object(
                 robots
                     .iter()

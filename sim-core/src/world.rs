@@ -23,6 +23,7 @@ use crate::physics::{BodyPose, Physics, SimParams};
 use crate::replay::FrameRecorder;
 use crate::robot::Robot;
 use crate::scoring::Scorer;
+use crate::soccer::Pitch;
 
 /// Why a world could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -174,6 +175,7 @@ impl World {
                 distance_travelled_cm: 0.0,
                 api_calls: 0,
                 halted: false,
+                compass_zero_deg: 0.0,
             });
             brains.push(brain);
             program_states.push(state);
@@ -186,7 +188,7 @@ impl World {
         // Build the broad phase once so sensors see walls and bodies before the first step.
         physics.world.detect_collisions(&(), &());
         let total_ticks = (f64::from(scenario.duration_secs) * 1e6 / params.tick_us as f64).round() as u64;
-        let scorer = Scorer::new(&scenario.scoring, robots.len());
+        let scorer = Scorer::new(&scenario, params.tick_us);
         let floor = FloorMap::new(scenario.arena.floor.clone());
         let mut world = Self {
             params,
@@ -206,8 +208,28 @@ impl World {
             console: Vec::new(),
             errors: Vec::new(),
         };
+        world.referee(|referee, pitch| referee.start(pitch));
         world.record_frame();
         Ok(world)
+    }
+
+    /// Runs `call` with the soccer referee and the pitch, when the scenario is soccer.
+    fn referee(&mut self, call: impl FnOnce(&mut crate::soccer::Referee, &mut Pitch<'_>)) {
+        let Scorer::Soccer(referee) = &mut self.scorer else { return };
+        let crashed: Vec<bool> = self.program_states.iter().map(|s| *s == ProgramState::Failed).collect();
+        let mut pitch = Pitch {
+            physics: &mut self.physics,
+            robots: &mut self.robots,
+            balls: &self.balls,
+            events: &mut self.events,
+            tick: self.tick,
+            total_ticks: self.total_ticks,
+            tick_secs: self.params.tick_us as f64 / 1e6,
+            tick_us: self.params.tick_us,
+            crashed: &crashed,
+            half_arena_cm: [self.scenario.arena.width_cm / 2.0, self.scenario.arena.height_cm / 2.0],
+        };
+        call(referee, &mut pitch);
     }
 
     /// The scenario being run.
@@ -230,9 +252,9 @@ impl World {
         self.total_ticks
     }
 
-    /// Whether the run has reached its duration.
+    /// Whether the run has reached its duration (or a referee ended the match).
     pub fn is_finished(&self) -> bool {
-        self.tick >= self.total_ticks
+        self.tick >= self.total_ticks || matches!(&self.scorer, Scorer::Soccer(referee) if referee.has_ended())
     }
 
     /// Simulated seconds so far.
@@ -351,6 +373,7 @@ impl World {
             robot.distance_travelled_cm += f64::from(velocity.length() * self.params.dt_secs());
             self.scorer.observe(robot, index, position, &self.floor, t_secs, &mut self.events);
         }
+        self.referee(|referee, pitch| referee.judge(pitch));
     }
 
     fn record_frame(&mut self) {
@@ -526,4 +549,54 @@ fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]
         }
     }
     hit
+}
+
+#[cfg(test)]
+impl World {
+    /// Puts robot `index` at `(x, y)` facing `heading_deg` (compass degrees), at rest.
+    pub(crate) fn place_robot_for_test(&mut self, index: usize, x: f32, y: f32, heading_deg: f32) {
+        let pose = BodyPose { position_cm: Vec2::new(x, y), angle_rad: (heading_deg + 90.0).to_radians() };
+        self.physics.place(self.robots[index].body, pose);
+    }
+
+    /// Puts the first ball at `(x, y)`, at rest.
+    pub(crate) fn place_ball_for_test(&mut self, x: f32, y: f32) {
+        let pose = BodyPose { position_cm: Vec2::new(x, y), angle_rad: 0.0 };
+        self.physics.place(self.balls[0].body, pose);
+    }
+
+    /// Robot `index`'s centre in cm.
+    pub(crate) fn robot_position_for_test(&self, index: usize) -> Vec2 {
+        self.physics.pose(self.robots[index].body).position_cm
+    }
+
+    /// The first ball's centre in cm.
+    pub(crate) fn ball_position_for_test(&self) -> Vec2 {
+        self.physics.pose(self.balls[0].body).position_cm
+    }
+
+    /// The soccer referee, if the scenario has one.
+    pub(crate) fn referee_for_test(&mut self) -> Option<&mut crate::soccer::Referee> {
+        match &mut self.scorer {
+            Scorer::Soccer(referee) => Some(referee),
+            _ => None,
+        }
+    }
+
+    /// Robot `index`'s compass reading now.
+    pub(crate) fn heading_for_test(&mut self, index: usize) -> f64 {
+        let mut events = Vec::new();
+        let mut console = Vec::new();
+        let quiet = crate::data::scenario::SensorNoise::default();
+        let mut api = RobotApi {
+            robot: &mut self.robots[index],
+            physics: &self.physics,
+            floor: &self.floor,
+            balls: &self.balls,
+            noise: &quiet,
+            events: &mut events,
+            console: &mut console,
+        };
+        api.heading().unwrap_or(f64::NAN)
+    }
 }

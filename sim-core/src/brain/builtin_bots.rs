@@ -5,10 +5,18 @@ use super::{Brain, BrainStatus, ProgramFailure};
 use crate::api::{ApiError, RobotApi};
 use crate::events::ErrorCode;
 
+use super::soccer_bots::{Chaser, Goalie, Striker};
+
 /// `(name, description)` of every built-in bot, sorted by name.
 pub const BUILTIN_BOTS: &[(&str, &str)] = &[
+    ("chaser", "soccer: runs straight at the ball and kicks when it is close in front"),
+    ("goalie", "soccer: guards its goal, sliding sideways to stay between ball and goal"),
     ("idle", "does nothing"),
+    ("level1", "soccer ladder, level 1: a slow chaser that never kicks"),
+    ("level2", "soccer ladder, level 2: a fast chaser that kicks"),
+    ("level3", "soccer ladder, level 3: a striker that gets behind the ball before it kicks"),
     ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
+    ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
 ];
 
@@ -16,6 +24,12 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
 pub fn builtin_bot(name: &str) -> Option<Box<dyn Brain>> {
     match name {
         "idle" => Some(Box::new(super::IdleBrain)),
+        "chaser" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true }))),
+        "goalie" => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
+        "striker" => Some(Box::new(LoopBrain(Striker { speed: 70.0 }))),
+        "level1" => Some(Box::new(LoopBrain(Chaser { speed: 35.0, kicks: false }))),
+        "level2" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true }))),
+        "level3" => Some(Box::new(LoopBrain(Striker { speed: 75.0 }))),
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,
@@ -23,7 +37,7 @@ pub fn builtin_bot(name: &str) -> Option<Box<dyn Brain>> {
 }
 
 /// One pass of a bot's main loop.
-trait Controller: Send {
+pub(super) trait Controller: Send {
     fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError>;
 }
 

@@ -5,6 +5,7 @@
 mod builtin_bots;
 mod messages;
 mod python;
+mod soccer_bots;
 
 use serde::{Deserialize, Serialize};
 

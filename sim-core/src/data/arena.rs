@@ -27,6 +27,9 @@ pub struct Arena {
     /// Further walls, each a straight segment.
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Goals, penalty areas and neutral spots, for soccer arenas (derived from a soccer field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soccer: Option<super::field::SoccerMarks>,
 }
 
 /// The floor picture: a base colour with shapes painted on top, later ones over earlier ones.
@@ -172,6 +175,12 @@ pub struct Wall {
     /// Thickness in cm.
     #[serde(default = "default_wall_thickness_cm")]
     pub thickness_cm: f32,
+    /// Its colour (drawn, and seen by cameras); black when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<ColorName>,
+    /// A goal's crossbar: robots stop at it, the ball rolls under it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ball_passes: bool,
 }
 
 /// Default wall thickness in cm.

@@ -3,9 +3,10 @@
 
 use serde::de::DeserializeOwned;
 
+use super::field::SoccerField;
 use super::kit::RobotKit;
 use super::scenario::Scenario;
-use super::validate::{Problem, validate_kit, validate_scenario};
+use super::validate::{Problem, validate_field, validate_kit, validate_scenario};
 
 /// Why a scenario or kit could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -47,6 +48,16 @@ pub enum DataError {
 }
 
 impl DataError {
+    /// The message without the file and path (for errors nested in another document).
+    pub fn message(&self) -> String {
+        match self {
+            Self::Invalid { message, .. } | Self::OutOfRange { message, .. } => message.clone(),
+            Self::UnknownName { what, name, known, .. } => {
+                format!("there is no built-in {what} called '{name}' (built-in: {known})")
+            }
+        }
+    }
+
     pub(crate) fn from_problem(file: &str, problem: Problem) -> Self {
         Self::OutOfRange { file: file.to_owned(), path: problem.path, message: problem.message }
     }
@@ -94,6 +105,15 @@ pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, DataError> {
         return Err(DataError::from_problem(file, problem));
     }
     Ok(scenario)
+}
+
+/// Parses and checks a soccer field. `file` names the source in error messages.
+pub fn parse_field(file: &str, text: &str) -> Result<SoccerField, DataError> {
+    let field: SoccerField = parse_strict(file, text)?;
+    if let Some(problem) = validate_field(&field).into_iter().next() {
+        return Err(DataError::from_problem(file, problem));
+    }
+    Ok(field)
 }
 
 /// Parses and checks a robot kit. `file` names the source in error messages.

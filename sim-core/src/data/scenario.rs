@@ -15,7 +15,10 @@ pub struct Scenario {
     pub name: String,
     /// One line saying what happens in it.
     pub description: String,
-    /// Floor and walls.
+    /// Floor and walls: an arena object, or the name of a built-in soccer field (`assets/fields/NAME.json`),
+    /// whose lines, goals and walls are then derived from the field's numbers.
+    #[serde(deserialize_with = "super::field::arena_or_field_name")]
+    #[schemars(with = "super::field::ArenaOrFieldName")]
     pub arena: Arena,
     /// The robots and where they start.
     pub robots: Vec<RobotPlacement>,
@@ -145,6 +148,36 @@ pub enum Scoring {
         /// Laps are full turns of the robot around this point `[x_cm, y_cm]`.
         lap_center: [f32; 2],
     },
+    /// Soccer with the automatic referee: the score is goals per team (`yellow`, `blue`).
+    /// The arena must be a soccer field; robot slots are `yellow1`, `yellow2`, `blue1`, `blue2`.
+    Soccer {
+        /// Which rules the referee applies.
+        rules: SoccerRuleSet,
+        /// Length of each half in seconds (the rules: 600). The run's `duration_secs` may end the match early.
+        #[serde(default = "default_half_secs")]
+        half_secs: f32,
+    },
+}
+
+/// Rule sets of the soccer referee (`docs/SOCCER.md` lists what each one calls).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum SoccerRuleSet {
+    /// RCJ Soccer Lightweight, 2 v 2, IR ball.
+    #[serde(rename = "lightweight-2v2")]
+    Lightweight2v2,
+    /// RCJ Soccer Open, 2 v 2, orange ball for cameras.
+    #[serde(rename = "open-2v2")]
+    Open2v2,
+    /// RCJ Soccer Entry, 1 v 1: no out of bounds, walls may be touched.
+    #[serde(rename = "entry-1v1")]
+    Entry1v1,
+    /// Like the Soccer Simulation league's automatic referee (rcj-soccersim timings).
+    Simulation,
+}
+
+fn default_half_secs() -> f32 {
+    600.0
 }
 
 fn default_on_line_cm() -> f32 {

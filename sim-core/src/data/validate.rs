@@ -1,6 +1,7 @@
 //! Range checks on parsed data: the shape is right, but are the numbers sensible?
 
 use super::arena::{Arena, FloorShape};
+use super::field::SoccerField;
 use super::kit::{Drive, RobotKit, SensorKind};
 use super::scenario::{KitRef, Scenario};
 
@@ -37,6 +38,24 @@ impl Checker {
 /// Largest arena side in cm (a 5 × 4 m dance stage fits with room to spare).
 const MAX_ARENA_CM: f32 = 2000.0;
 
+pub(crate) fn validate_field(field: &SoccerField) -> Vec<Problem> {
+    let mut check = Checker::default();
+    let [length, width] = field.playing_area_cm;
+    check.range("playing_area_cm[0]", length, 50.0, MAX_ARENA_CM, "cm");
+    check.range("playing_area_cm[1]", width, 50.0, MAX_ARENA_CM, "cm");
+    check.range("outer_area_cm", field.outer_area_cm, field.goal_depth_cm + 2.0, 100.0, "cm");
+    check.range("line_width_cm", field.line_width_cm, 0.5, 10.0, "cm");
+    check.range("goal_width_cm", field.goal_width_cm, 10.0, width * 0.9, "cm");
+    check.range("goal_depth_cm", field.goal_depth_cm, 2.0, 30.0, "cm");
+    let [depth, area_width] = field.penalty_area_cm;
+    check.range("penalty_area_cm[0]", depth, 5.0, length / 2.0 - 10.0, "cm");
+    check.range("penalty_area_cm[1]", area_width, field.goal_width_cm, width, "cm");
+    check.range("penalty_corner_radius_cm", field.penalty_corner_radius_cm, 0.0, depth.min(area_width / 2.0), "cm");
+    check.range("centre_circle_diameter_cm", field.centre_circle_diameter_cm, 10.0, width, "cm");
+    check.range("neutral_spot_from_goal_line_cm", field.neutral_spot_from_goal_line_cm, depth, length / 2.0, "cm");
+    check.problems
+}
+
 pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     let mut check = Checker::default();
     check.range("duration_secs", scenario.duration_secs, 0.01, super::scenario::MAX_DURATION_SECS, "s");
@@ -69,6 +88,23 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
                         ),
                     );
                 }
+            }
+        }
+    }
+    if let super::scenario::Scoring::Soccer { half_secs, .. } = &scenario.scoring {
+        check.range("scoring.half_secs", *half_secs, 1.0, super::scenario::MAX_DURATION_SECS, "s");
+        if scenario.arena.soccer.is_none() {
+            check.fail("arena", "soccer needs a soccer field as its arena, e.g. \"arena\": \"lightweight-2025\"");
+        }
+        if scenario.balls.is_empty() {
+            check.fail("balls", "soccer needs a ball");
+        }
+        for (i, robot) in scenario.robots.iter().enumerate() {
+            if crate::soccer::Team::from_slot(&robot.slot).is_none() {
+                check.fail(
+                    format!("robots[{i}].slot"),
+                    format!("soccer slots name their team: yellow1, yellow2, blue1, blue2 (not '{}')", robot.slot),
+                );
             }
         }
     }

@@ -1,0 +1,263 @@
+//! RoboCupJunior soccer fields described by the numbers of the rules
+//! (`assets/fields/*.json`), and the arena derived from them: green floor with
+//! white lines, goals, walls and the marks the referee needs (goals, penalty
+//! areas, neutral spots).
+//!
+//! The long side of the field runs along `x`: the **yellow goal is west**
+//! (−x) and the **blue goal east** (+x). Team yellow defends the yellow goal in
+//! the first half; teams swap at half time.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::arena::{Arena, ColorName, Floor, FloorShape, Paint, Wall};
+
+/// A soccer field as the rules give it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SoccerField {
+    /// Short machine name, e.g. `lightweight-2025`.
+    pub name: String,
+    /// One line saying which league's field this is.
+    pub description: String,
+    /// Playing area `[length along x, width along y]` in cm, measured to the outside of the white lines.
+    pub playing_area_cm: [f32; 2],
+    /// The outer area between the white line and the walls, in cm.
+    pub outer_area_cm: f32,
+    /// Width of the white lines, in cm.
+    pub line_width_cm: f32,
+    /// Inner width of each goal (along y), in cm.
+    pub goal_width_cm: f32,
+    /// Inner depth of each goal behind the goal line, in cm.
+    pub goal_depth_cm: f32,
+    /// Penalty area `[depth along x, width along y]` in cm.
+    pub penalty_area_cm: [f32; 2],
+    /// Radius of the penalty area's two front corners, in cm.
+    pub penalty_corner_radius_cm: f32,
+    /// Diameter of the centre circle, in cm.
+    pub centre_circle_diameter_cm: f32,
+    /// The four outer neutral spots lie this far from the goal lines (along x), in cm; they are in line with the
+    /// penalty areas' sides (along y). The fifth is the centre spot.
+    pub neutral_spot_from_goal_line_cm: f32,
+}
+
+/// What the referee needs to know about a soccer arena, in field cm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SoccerMarks {
+    /// Half the playing area `[x, y]`: the white lines' outer edges are at `±x` and `±y`.
+    pub half_playing_cm: [f32; 2],
+    /// Goal lines are at `x = ±half_playing_cm[0]`; goals are this wide (along y).
+    pub goal_width_cm: f32,
+    /// And this deep behind the goal line: the back wall is at `±(half_playing_cm[0] + goal_depth_cm)`.
+    pub goal_depth_cm: f32,
+    /// Penalty area `[depth, width]`, in front of each goal line.
+    pub penalty_area_cm: [f32; 2],
+    /// Radius of the penalty area's front corners.
+    pub penalty_corner_radius_cm: f32,
+    /// Radius of the centre circle.
+    pub centre_circle_radius_cm: f32,
+    /// Neutral spots `[x, y]`; the first is the centre spot.
+    pub neutral_spots: Vec<[f32; 2]>,
+}
+
+const WHITE: Paint = Paint { color: ColorName::White, light: None };
+
+/// Height of wall the ball rolls under at a goal mouth: robots stop at the crossbar.
+const CROSSBAR_THICKNESS_CM: f32 = 1.0;
+
+impl SoccerField {
+    /// The arena: floor, lines, goals, walls and the referee's marks.
+    pub fn to_arena(&self) -> Arena {
+        let [length, width] = self.playing_area_cm;
+        let (hx, hy) = (length / 2.0, width / 2.0);
+        let lw = self.line_width_cm;
+        let mut shapes = Vec::new();
+        // The playing area's boundary: the line's outer edge is the boundary.
+        let (bx, by) = (hx - lw / 2.0, hy - lw / 2.0);
+        shapes.push(FloorShape::Line {
+            points: vec![[-bx, -by], [bx, -by], [bx, by], [-bx, by]],
+            width_cm: lw,
+            closed: true,
+            paint: WHITE,
+        });
+        // Halfway line and centre circle.
+        shapes.push(FloorShape::Line {
+            points: vec![[0.0, -by], [0.0, by]],
+            width_cm: lw,
+            closed: false,
+            paint: WHITE,
+        });
+        shapes.push(FloorShape::Arc {
+            center: [0.0, 0.0],
+            radius_cm: self.centre_circle_diameter_cm / 2.0 - lw / 2.0,
+            start_deg: 0.0,
+            sweep_deg: 360.0,
+            width_cm: lw,
+            paint: WHITE,
+        });
+        for side in [-1.0f32, 1.0] {
+            shapes.extend(self.penalty_area_lines(side));
+        }
+        let spot = 1.0;
+        let marks = self.marks();
+        for [x, y] in &marks.neutral_spots {
+            shapes.push(FloorShape::Disc { center: [*x, *y], radius_cm: spot, paint: WHITE });
+        }
+        let mut walls = Vec::new();
+        let (gw, gd) = (self.goal_width_cm / 2.0, self.goal_depth_cm);
+        for (side, color) in [(-1.0f32, ColorName::Yellow), (1.0, ColorName::Blue)] {
+            let back = side * (hx + gd);
+            let mouth = side * hx;
+            let t = super::arena::default_wall_thickness_cm();
+            // Back and side walls of the goal, painted in its colour (cameras see it).
+            walls.push(Wall {
+                from: [back + side * t / 2.0, -gw - t],
+                to: [back + side * t / 2.0, gw + t],
+                thickness_cm: t,
+                color: Some(color),
+                ball_passes: false,
+            });
+            for y in [-gw - t / 2.0, gw + t / 2.0] {
+                walls.push(Wall {
+                    from: [mouth, y],
+                    to: [back, y],
+                    thickness_cm: t,
+                    color: Some(color),
+                    ball_passes: false,
+                });
+            }
+            walls.push(Wall {
+                from: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, -gw],
+                to: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, gw],
+                thickness_cm: CROSSBAR_THICKNESS_CM,
+                color: Some(color),
+                ball_passes: true,
+            });
+        }
+        Arena {
+            width_cm: length + 2.0 * self.outer_area_cm,
+            height_cm: width + 2.0 * self.outer_area_cm,
+            floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes },
+            border_walls: true,
+            walls,
+            soccer: Some(marks),
+        }
+    }
+
+    /// The referee's marks.
+    pub fn marks(&self) -> SoccerMarks {
+        let [length, width] = self.playing_area_cm;
+        let (hx, _) = (length / 2.0, width / 2.0);
+        let sx = hx - self.neutral_spot_from_goal_line_cm;
+        let sy = self.penalty_area_cm[1] / 2.0;
+        SoccerMarks {
+            half_playing_cm: [length / 2.0, width / 2.0],
+            goal_width_cm: self.goal_width_cm,
+            goal_depth_cm: self.goal_depth_cm,
+            penalty_area_cm: self.penalty_area_cm,
+            penalty_corner_radius_cm: self.penalty_corner_radius_cm,
+            centre_circle_radius_cm: self.centre_circle_diameter_cm / 2.0,
+            neutral_spots: vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]],
+        }
+    }
+
+    /// The white outline of the penalty area on `side` (−1 west, +1 east), with rounded front corners.
+    fn penalty_area_lines(&self, side: f32) -> Vec<FloorShape> {
+        let hx = self.playing_area_cm[0] / 2.0;
+        let [depth, width] = self.penalty_area_cm;
+        let lw = self.line_width_cm;
+        let r = self.penalty_corner_radius_cm.min(depth).min(width / 2.0);
+        // Centre lines of the painted strips (the outer edge is the area's boundary).
+        let front = side * (hx - depth + lw / 2.0);
+        let half = width / 2.0 - lw / 2.0;
+        let rc = r - lw / 2.0;
+        let corner_x = front + side * rc;
+        let mut shapes = vec![FloorShape::Line {
+            points: vec![[front, -(half - rc)], [front, half - rc]],
+            width_cm: lw,
+            closed: false,
+            paint: WHITE,
+        }];
+        for sign in [-1.0f32, 1.0] {
+            let corner_y = sign * (half - rc);
+            shapes.push(FloorShape::Line {
+                points: vec![[corner_x, sign * half], [side * hx, sign * half]],
+                width_cm: lw,
+                closed: false,
+                paint: WHITE,
+            });
+            // Quarter circle from the front line round to the side line.
+            let start_deg = match (side > 0.0, sign > 0.0) {
+                (true, true) => 90.0,
+                (true, false) => 180.0,
+                (false, true) => 0.0,
+                (false, false) => 270.0,
+            };
+            shapes.push(FloorShape::Arc {
+                center: [corner_x, corner_y],
+                radius_cm: rc,
+                start_deg,
+                sweep_deg: 90.0,
+                width_cm: lw,
+                paint: WHITE,
+            });
+        }
+        shapes
+    }
+}
+
+impl SoccerMarks {
+    /// Whether `p` is inside the penalty area on `side` (−1 west, +1 east), rounded corners included.
+    pub fn in_penalty_area(&self, side: f32, p: [f32; 2]) -> bool {
+        let hx = self.half_playing_cm[0];
+        let [depth, width] = self.penalty_area_cm;
+        let x_in = side * p[0]; // distance towards this side's goal line
+        let (front, back) = (hx - depth, hx);
+        if x_in < front || x_in > back || p[1].abs() > width / 2.0 {
+            return false;
+        }
+        let r = self.penalty_corner_radius_cm.min(depth).min(width / 2.0);
+        let (cx, cy) = (front + r, width / 2.0 - r);
+        if x_in < cx && p[1].abs() > cy {
+            let (dx, dy) = (cx - x_in, p[1].abs() - cy);
+            return dx * dx + dy * dy <= r * r;
+        }
+        true
+    }
+}
+
+/// How a scenario names its arena: written out, or a built-in soccer field by name.
+#[derive(JsonSchema)]
+#[serde(untagged)]
+#[allow(dead_code, reason = "only describes the JSON for the schema")]
+pub(crate) enum ArenaOrFieldName {
+    /// The name of a built-in soccer field (`assets/fields/NAME.json`), e.g. `lightweight-2025`.
+    FieldName(String),
+    /// An arena written out in the scenario.
+    Arena(Box<Arena>),
+}
+
+/// Deserialises a scenario's `arena`: an object is an arena (parsed strictly, so a
+/// mistake inside names its own field), a string names a built-in soccer field.
+pub(crate) fn arena_or_field_name<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Arena, D::Error> {
+    struct ArenaVisitor;
+
+    impl<'de> serde::de::Visitor<'de> for ArenaVisitor {
+        type Value = Arena;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("an arena object or the name of a soccer field such as \"lightweight-2025\"")
+        }
+
+        fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Arena, E> {
+            crate::builtin::field(name).map(|field| field.to_arena()).map_err(|err| E::custom(err.message()))
+        }
+
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Arena, A::Error> {
+            Arena::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+        }
+    }
+
+    deserializer.deserialize_any(ArenaVisitor)
+}

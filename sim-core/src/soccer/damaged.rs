@@ -1,0 +1,35 @@
+//! Damaged robots: a robot whose program crashed, or that has not moved for a
+//! while, is taken off until the next kick-off and for at least a minute
+//! (a crashed program does not come back).
+
+use crate::events::RefereeRule;
+
+use super::{Off, Pitch, Referee};
+
+pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
+    for i in 0..pitch.robots.len() {
+        if !referee.in_play(i) {
+            continue;
+        }
+        let at = pitch.robot_pos(i);
+        let (anchor, since) = referee.state.robot_anchor[i];
+        if at.distance(anchor) > referee.params.immobile_radius_cm {
+            referee.state.robot_anchor[i] = (at, pitch.tick);
+        }
+        let still_secs = (pitch.tick - since) as f64 * pitch.tick_secs;
+        let why = if pitch.crashed[i] {
+            "its program stopped with an error".to_owned()
+        } else if still_secs >= f64::from(referee.params.immobile_secs) {
+            format!("it has not moved for {:.0} s", referee.params.immobile_secs)
+        } else {
+            continue;
+        };
+        let secs = referee.params.damaged_secs;
+        let text =
+            format!("{} is damaged ({why}): off until the next kick-off, at least {secs:.0} s.", pitch.robots[i].slot);
+        pitch.call(RefereeRule::Damaged, Some(i), Some(referee.teams[i]), at, text);
+        referee.state.off[i] =
+            Some(Off { back_at_tick: pitch.tick + pitch.ticks(secs), until_kickoff: true, out_of_bounds: false });
+        pitch.bench(i);
+    }
+}

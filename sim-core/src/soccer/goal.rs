@@ -1,0 +1,72 @@
+//! Goals: the ball touches the back wall of a goal. The team defending that goal
+//! concedes (an own goal counts for the other team) and kicks off. A goal does
+//! not count while a robot of the scoring team is off for out of bounds. The
+//! match ends when the goal difference reaches the cap.
+
+use crate::data::field::SoccerMarks;
+use crate::events::RefereeRule;
+use crate::geometry::Vec2;
+
+use super::{Pitch, Referee, Team, kickoff};
+
+/// The side (−1 west, +1 east) whose goal's back wall the ball touches, if any.
+pub(super) fn goal_side(marks: &SoccerMarks, ball: Vec2, ball_radius_cm: f32) -> Option<f32> {
+    let back = marks.half_playing_cm[0] + marks.goal_depth_cm;
+    let inside_width = ball.y.abs() <= marks.goal_width_cm / 2.0;
+    (inside_width && ball.x.abs() + ball_radius_cm >= back - 0.5).then(|| ball.x.signum())
+}
+
+/// Returns whether play was stopped this tick.
+pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
+    let Some((ball, r)) = pitch.ball() else { return false };
+    let Some(side) = goal_side(&referee.marks, ball, r) else { return false };
+    let half = referee.state.half;
+    let conceding = if Team::Yellow.defends(half) == side { Team::Yellow } else { Team::Blue };
+    let scoring = conceding.other();
+    let goal_name = if side < 0.0 { "west (yellow)" } else { "east (blue)" };
+    let sent_off = (0..pitch.robots.len())
+        .find(|&i| referee.teams[i] == scoring && referee.state.off[i].is_some_and(|off| off.out_of_bounds));
+    if let Some(i) = sent_off {
+        let text = format!(
+            "No goal: {} was out of bounds when {} scored. The ball goes to a free neutral spot.",
+            pitch.robots[i].slot,
+            scoring.name()
+        );
+        pitch.call(RefereeRule::GoalDisallowed, Some(i), Some(scoring), ball, text);
+        let spot = referee.spot_from(pitch, ball, false);
+        pitch.place_ball(spot);
+        referee.state.ball_anchor = (spot, pitch.tick);
+        return true;
+    }
+    referee.state.goals[scoring.index()] += 1;
+    let toucher = referee.state.last_touch;
+    let own_goal = toucher.is_some_and(|i| referee.teams[i] == conceding);
+    let [y, b] = referee.state.goals;
+    let how = match (toucher, own_goal) {
+        (Some(i), true) => format!("an own goal by {}", pitch.robots[i].slot),
+        (Some(i), false) => format!("scored by {}", pitch.robots[i].slot),
+        (None, _) => "the ball rolled in".to_owned(),
+    };
+    let text = format!(
+        "Goal for {} ({how}): the ball touched the back of the {goal_name} goal. Yellow {y}, blue {b}.",
+        scoring.name()
+    );
+    pitch.call(RefereeRule::Goal, toucher, Some(scoring), ball, text);
+    if y.abs_diff(b) >= referee.params.goal_difference_cap {
+        let text = format!(
+            "Full time: the goal difference reached {}. Yellow {y}, blue {b}.",
+            referee.params.goal_difference_cap
+        );
+        pitch.call(RefereeRule::FullTime, None, None, Vec2::default(), text);
+        referee.state.ended = true;
+        return true;
+    }
+    let text = format!("{} was scored against and kicks off.", capitalised(conceding.name()));
+    kickoff::kick_off(referee, pitch, conceding, &text);
+    true
+}
+
+fn capitalised(word: &str) -> String {
+    let mut chars = word.chars();
+    chars.next().map(|c| c.to_uppercase().chain(chars).collect()).unwrap_or_default()
+}

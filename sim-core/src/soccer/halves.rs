@@ -1,0 +1,29 @@
+//! Half time (teams swap sides, the other team kicks off) and full time (two
+//! halves played, or the run's duration reached).
+
+use crate::events::RefereeRule;
+use crate::geometry::Vec2;
+
+use super::{Pitch, Referee, Team, kickoff};
+
+/// Returns whether play was stopped this tick.
+pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
+    let full_time =
+        pitch.tick >= pitch.total_ticks || (referee.state.half == 2 && pitch.tick >= 2 * referee.half_ticks);
+    if full_time {
+        let [y, b] = referee.state.goals;
+        let text = format!("Full time: yellow {y}, blue {b}.");
+        pitch.call(RefereeRule::FullTime, None, None, Vec2::default(), text);
+        referee.state.ended = true;
+        return true;
+    }
+    if referee.state.half == 1 && pitch.tick >= referee.half_ticks {
+        let [y, b] = referee.state.goals;
+        referee.state.half = 2;
+        let text = format!("Half time: yellow {y}, blue {b}. The teams swap sides.");
+        pitch.call(RefereeRule::HalfTime, None, None, Vec2::default(), text);
+        kickoff::kick_off(referee, pitch, Team::Blue, "Second half: blue kicks off.");
+        return true;
+    }
+    false
+}

@@ -1,0 +1,209 @@
+//! The soccer referee: watches the match every tick and calls what a human RCJ
+//! referee would (`../shared/RCJ.md`, Soccer). One module per rule, each with
+//! its own tests on a constructed situation; [`Referee::judge`] runs them in a
+//! fixed order so the same match always gets the same calls.
+
+mod damaged;
+mod goal;
+mod halves;
+mod kickoff;
+mod lack_of_progress;
+mod multiple_defence;
+mod out_of_bounds;
+mod pitch;
+mod rules;
+#[cfg(test)]
+mod tests;
+
+pub(crate) use pitch::Pitch;
+pub use rules::RuleParams;
+
+use crate::data::field::SoccerMarks;
+use crate::data::scenario::{Scenario, SoccerRuleSet};
+use crate::geometry::Vec2;
+use crate::physics::BodyPose;
+
+/// A soccer team, named after the goal it defends in the first half.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Team {
+    /// Slots `yellow1`, `yellow2`: defends the yellow goal (west) in the first half.
+    Yellow,
+    /// Slots `blue1`, `blue2`: defends the blue goal (east) in the first half.
+    Blue,
+}
+
+impl Team {
+    /// The team a slot plays for, from its name.
+    pub fn from_slot(slot: &str) -> Option<Self> {
+        if slot.starts_with("yellow") {
+            Some(Self::Yellow)
+        } else if slot.starts_with("blue") {
+            Some(Self::Blue)
+        } else {
+            None
+        }
+    }
+
+    /// `yellow` or `blue`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Yellow => "yellow",
+            Self::Blue => "blue",
+        }
+    }
+
+    /// The other team.
+    pub fn other(self) -> Self {
+        match self {
+            Self::Yellow => Self::Blue,
+            Self::Blue => Self::Yellow,
+        }
+    }
+
+    fn index(self) -> usize {
+        match self {
+            Self::Yellow => 0,
+            Self::Blue => 1,
+        }
+    }
+
+    /// The side (−1 west, +1 east) of the goal this team defends in `half` (1 or 2).
+    pub fn defends(self, half: u8) -> f32 {
+        let first = match self {
+            Self::Yellow => -1.0,
+            Self::Blue => 1.0,
+        };
+        if half == 1 { first } else { -first }
+    }
+}
+
+/// Why a robot is off the field, and until when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Off {
+    /// Tick from which it may come back.
+    pub back_at_tick: u64,
+    /// Whether it must also wait for the next kick-off (a damaged robot).
+    pub until_kickoff: bool,
+    /// Whether it was sent off for out of bounds (its team's goals do not count meanwhile).
+    pub out_of_bounds: bool,
+}
+
+/// The match so far.
+#[derive(Clone, Debug)]
+pub(crate) struct MatchState {
+    /// 1 or 2.
+    pub half: u8,
+    /// Goals of yellow and blue.
+    pub goals: [u32; 2],
+    /// Per robot: off the field, or in play.
+    pub off: Vec<Option<Off>>,
+    /// The robot that touched the ball last.
+    pub last_touch: Option<usize>,
+    /// Where the ball was when it last moved clearly, and since which tick.
+    pub ball_anchor: (Vec2, u64),
+    /// Per robot: where it was when it last moved clearly, and since which tick.
+    pub robot_anchor: Vec<(Vec2, u64)>,
+    /// The match is over (full time, or the goal difference reached the cap).
+    pub ended: bool,
+}
+
+/// The automatic referee of one match.
+#[derive(Clone, Debug)]
+pub struct Referee {
+    pub(crate) params: RuleParams,
+    pub(crate) marks: SoccerMarks,
+    pub(crate) half_ticks: u64,
+    pub(crate) teams: Vec<Team>,
+    /// Kick-off pose of each robot in the first half (from the scenario); mirrored in the second.
+    pub(crate) home: Vec<BodyPose>,
+    /// Where the ball starts at a first-half kick-off (the centre spot, or a drill's spot).
+    pub(crate) ball_home: Vec2,
+    pub(crate) state: MatchState,
+}
+
+impl Referee {
+    /// A referee for `scenario`, whose arena must be a soccer field and whose slots name teams
+    /// (checked when the scenario is loaded).
+    pub(crate) fn new(scenario: &Scenario, rules: SoccerRuleSet, half_secs: f32, tick_us: u64) -> Option<Self> {
+        let marks = scenario.arena.soccer.clone()?;
+        let teams: Option<Vec<Team>> = scenario.robots.iter().map(|r| Team::from_slot(&r.slot)).collect();
+        let home = scenario
+            .robots
+            .iter()
+            .map(|r| BodyPose {
+                position_cm: Vec2::new(r.x_cm, r.y_cm),
+                angle_rad: (r.heading_deg + 90.0).to_radians(),
+            })
+            .collect();
+        let n = scenario.robots.len();
+        Some(Self {
+            params: RuleParams::of(rules),
+            marks,
+            half_ticks: (f64::from(half_secs) * 1e6 / tick_us as f64).round() as u64,
+            teams: teams?,
+            home,
+            ball_home: scenario.balls.first().map_or(Vec2::default(), |b| Vec2::new(b.x_cm, b.y_cm)),
+            state: MatchState {
+                half: 1,
+                goals: [0, 0],
+                off: vec![None; n],
+                last_touch: None,
+                ball_anchor: (Vec2::default(), 0),
+                robot_anchor: vec![(Vec2::default(), 0); n],
+                ended: false,
+            },
+        })
+    }
+
+    /// The score object: goals per team.
+    pub(crate) fn score(&self) -> serde_json::Value {
+        serde_json::json!({ "yellow": self.state.goals[0], "blue": self.state.goals[1] })
+    }
+
+    /// Whether the match is over before its time (goal-difference cap).
+    pub(crate) fn has_ended(&self) -> bool {
+        self.state.ended
+    }
+
+    /// The first kick-off, before the first tick.
+    pub(crate) fn start(&mut self, pitch: &mut Pitch<'_>) {
+        kickoff::kick_off(self, pitch, Team::Yellow, "The match starts: yellow kicks off.");
+    }
+
+    /// Looks at the pitch after a physics step and makes every call, in a fixed order.
+    pub(crate) fn judge(&mut self, pitch: &mut Pitch<'_>) {
+        if self.state.ended {
+            return;
+        }
+        if halves::judge(self, pitch) {
+            return;
+        }
+        if goal::judge(self, pitch) {
+            return;
+        }
+        out_of_bounds::bring_back(self, pitch);
+        out_of_bounds::judge(self, pitch);
+        multiple_defence::judge(self, pitch);
+        damaged::judge(self, pitch);
+        lack_of_progress::judge(self, pitch);
+        self.note_touch(pitch);
+    }
+
+    /// The robot touching the ball now, if any, becomes the last to touch it.
+    fn note_touch(&mut self, pitch: &Pitch<'_>) {
+        let Some((ball, ball_r)) = pitch.ball() else { return };
+        let touching = (0..pitch.robots.len())
+            .filter(|&i| self.state.off[i].is_none())
+            .map(|i| (i, pitch.robot_pos(i).distance(ball) - pitch.robot_radius(i) - ball_r))
+            .filter(|(_, gap)| *gap <= 1.0)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, _)) = touching {
+            self.state.last_touch = Some(i);
+        }
+    }
+
+    /// Whether robot `i` is on the field.
+    pub(crate) fn in_play(&self, i: usize) -> bool {
+        self.state.off.get(i).is_some_and(Option::is_none)
+    }
+}
