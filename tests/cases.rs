@@ -158,6 +158,8 @@ fn contains_all(message: &str, parts: &[String]) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
+    // Python's math module computes exactly as in the browser (float-shim/src/lib.rs).
+    arena_float_shim::install();
     let filter: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases");
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)

@@ -34,14 +34,13 @@ fn python(file_name: &str, source: &str) -> Program {
     Program::Python { file_name: file_name.to_owned(), source: source.to_owned() }
 }
 
-/// Runs `scenario` for `secs` with `program` in slot `robot`; returns (wall seconds, sim seconds, API calls).
-fn measure(scenario: &str, program: Option<Program>, secs: f32) -> anyhow::Result<(f64, f64, u64)> {
+/// Runs `scenario` for `secs` with `programs` by slot; returns (wall seconds, sim seconds, API calls).
+fn measure(scenario: &str, programs: &BTreeMap<String, Program>, secs: f32) -> anyhow::Result<(f64, f64, u64)> {
     let Some(scenario) = sim_core::builtin::scenario(scenario) else {
         anyhow::bail!("no built-in scenario {scenario}");
     };
     let mut scenario = scenario?;
     scenario.duration_secs = secs;
-    let programs: BTreeMap<String, Program> = program.into_iter().map(|p| ("robot".to_owned(), p)).collect();
     // The fastest of three runs: the least disturbed by whatever else the machine is doing.
     let mut best = f64::INFINITY;
     let mut sim = 0.0;
@@ -64,31 +63,52 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let wanderer = include_str!("../../examples/wanderer.py");
     // Robot API calls cost 1 ms of robot time each: this loop makes 1000 calls per simulated second.
     let tight_loop = "while True:\n    light(0)\n";
-    let cases: Vec<(&str, &str, Option<Program>, &str)> = vec![
-        ("physics only (no program)", "line-oval", None, "none"),
+    let robot = |program: Program| BTreeMap::from([("robot".to_owned(), program)]);
+    let team = |programs: [(&str, Program); 4]| programs.into_iter().map(|(s, p)| (s.to_owned(), p)).collect();
+    let (striker, goalie, chaser) = (
+        python("striker.py", include_str!("../../examples/soccer/striker.py")),
+        python("goalie.py", include_str!("../../examples/soccer/goalie.py")),
+        python("chaser.py", include_str!("../../examples/soccer/chaser.py")),
+    );
+    let bot = |name: &str| Program::Builtin { name: name.to_owned() };
+    let cases: Vec<(&str, &str, BTreeMap<String, Program>, &str)> = vec![
+        ("physics only (no program)", "line-oval", BTreeMap::new(), "none"),
         (
             "line follower (Python)",
             "line-oval",
-            Some(python("line_follower.py", line_follower)),
+            robot(python("line_follower.py", line_follower)),
             "examples/line_follower.py",
         ),
+        ("line follower (built-in Rust bot)", "line-oval", robot(bot("line-follower")), "bot:line-follower"),
+        ("wanderer (Python)", "sandbox", robot(python("wanderer.py", wanderer)), "examples/wanderer.py"),
         (
-            "line follower (built-in Rust bot)",
-            "line-oval",
-            Some(Program::Builtin { name: "line-follower".to_owned() }),
-            "bot:line-follower",
+            "soccer 2 v 2, four Python brains",
+            "soccer-2v2",
+            team([("yellow1", striker), ("yellow2", goalie.clone()), ("blue1", chaser), ("blue2", goalie)]),
+            "examples/soccer/{striker,goalie,chaser,goalie}.py",
         ),
-        ("wanderer (Python)", "sandbox", Some(python("wanderer.py", wanderer)), "examples/wanderer.py"),
+        (
+            "soccer 2 v 2, four built-in Rust bots",
+            "soccer-2v2",
+            team([
+                ("yellow1", bot("striker")),
+                ("yellow2", bot("goalie")),
+                ("blue1", bot("chaser")),
+                ("blue2", bot("goalie")),
+            ]),
+            "bot:striker, bot:goalie, bot:chaser, bot:goalie",
+        ),
         (
             "tight loop: light() with no wait (Python)",
             "line-oval",
-            Some(python("tight.py", tight_loop)),
+            robot(python("tight.py", tight_loop)),
             "while True: light(0)",
         ),
     ];
     let mut results = Vec::new();
     for (name, scenario, program, label) in cases {
-        let (wall, sim, api_calls) = measure(scenario, program, secs)?;
+        let program: BTreeMap<String, Program> = program;
+        let (wall, sim, api_calls) = measure(scenario, &program, secs)?;
         results.push(Case {
             name: name.to_owned(),
             scenario: scenario.to_owned(),

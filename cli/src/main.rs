@@ -105,6 +105,8 @@ impl std::fmt::Display for InputError {
 impl std::error::Error for InputError {}
 
 fn main() -> ExitCode {
+    // Python's math module computes exactly as in the browser (float-shim/src/lib.rs).
+    arena_float_shim::install();
     #[cfg(not(target_family = "wasm"))]
     arm_memory_limit();
     let cli = Cli::parse();

@@ -88,7 +88,7 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         name: "heading",
         signature: "heading()",
         returns: "degrees, -180 to 180",
-        doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise).",
+        doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise). In soccer, 0 = facing the goal the robot attacks.",
     },
     ApiFunction {
         name: "gyro",

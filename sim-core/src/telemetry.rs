@@ -44,6 +44,8 @@ pub struct RobotView {
     pub sensors: Vec<SensorReading>,
     /// `none`, `running`, `finished` or `error`.
     pub program: &'static str,
+    /// On the field (false while a soccer referee has it off, waiting beside the field).
+    pub in_play: bool,
 }
 
 /// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.

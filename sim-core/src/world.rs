@@ -449,6 +449,7 @@ impl World {
             motor_speeds_cm_per_s: robot.drive.speeds_cm_per_s().to_vec(),
             sensors,
             program: self.program_states[index].as_str(),
+            in_play: self.physics.world.bodies.get(robot.body).is_some_and(|b| b.is_enabled()),
         })
     }
 

@@ -43,7 +43,24 @@ fn run_golden_case(case: &serde_json::Value) -> String {
 }
 
 #[test]
+#[allow(clippy::disallowed_methods, reason = "comparing the platform functions with libm is the point")]
+fn native_math_functions_are_the_ones_wasm_uses() {
+    // Without this, math.sin & co. in a Python program differ in the last bit between the
+    // C library and wasm's libm for a few percent of inputs (float-shim/src/lib.rs).
+    assert!(arena_float_shim::install(), "f64::sin is not libm's: the float shim is not linked");
+    for x in [-19.41165923625647_f64, 0.5, 3.0, 1e-3, 123.456] {
+        assert_eq!(x.sin().to_bits(), libm::sin(x).to_bits());
+        assert_eq!(x.cos().to_bits(), libm::cos(x).to_bits());
+        assert_eq!(x.exp().to_bits(), libm::exp(x).to_bits());
+        assert_eq!(x.abs().ln().to_bits(), libm::log(x.abs()).to_bits());
+        assert_eq!(x.atan2(1.3).to_bits(), libm::atan2(x, 1.3).to_bits());
+        assert_eq!(x.abs().powf(1.7).to_bits(), libm::pow(x.abs(), 1.7).to_bits());
+    }
+}
+
+#[test]
 fn golden_hashes_match() {
+    arena_float_shim::install();
     let path = repo_root().join("tests/wasm/golden.json");
     let golden: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let mut actual = serde_json::Map::new();

@@ -163,14 +163,28 @@ async function main() {
     return `${line}${t('error.' + error.code)}  (${error.message})`;
   }
 
+  // A referee's call in the interface language: English has the referee's own sentence.
+  function refereeText(call) {
+    if (language === 'en') return call.explanation;
+    const team = call.team ? t('score.' + call.team) : '';
+    return t('referee.' + call.kind, { slot: call.slot ?? '', team });
+  }
+
   function showConsole(outcome) {
     const out = $('console');
     out.textContent = '';
-    for (const line of outcome.console) {
+    // Printed lines and referee calls, in time order.
+    const calls = outcome.events.filter((e) => typeof e.explanation === 'string');
+    const lines = [
+      ...outcome.console.map((line) => ({ t: line.t_secs, text: line.text, cls: '' })),
+      ...calls.map((call) => ({ t: call.t_secs, text: '⚑ ' + refereeText(call), cls: 'ref' })),
+    ].sort((a, b) => a.t - b.t);
+    for (const line of lines) {
       const row = document.createElement('div');
+      if (line.cls) row.className = line.cls;
       const time = document.createElement('span');
       time.className = 't';
-      time.textContent = `${line.t_secs.toFixed(3)} s  `;
+      time.textContent = `${line.t.toFixed(3)} s  `;
       row.append(time, line.text);
       out.append(row);
     }
@@ -185,7 +199,7 @@ async function main() {
         diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: explain(error) });
       }
     }
-    if (!outcome.console.length && !outcome.errors.length) out.textContent = t('console.empty');
+    if (!lines.length && !outcome.errors.length) out.textContent = t('console.empty');
     editor.dispatch(setDiagnostics(editor.state, diagnostics));
     out.scrollTop = out.scrollHeight;
   }

@@ -5,6 +5,9 @@
 const UNITS = [['_pct', ' %'], ['_cm', ' cm'], ['_secs', ' s']];
 
 export function describeScore(score, t, has) {
+  // Soccer: "Yellow 2 – 1 Blue".
+  const keys = score && typeof score === 'object' ? Object.keys(score).sort().join(',') : '';
+  if (keys === 'blue,yellow') return `${t('score.yellow')} ${score.yellow} – ${score.blue} ${t('score.blue')}`;
   const lines = [];
   const name = (key) => {
     const [suffix, unit] = UNITS.find(([s]) => key.endsWith(s)) ?? ['', ''];

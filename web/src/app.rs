@@ -80,8 +80,12 @@ pub struct ArenaApp {
     camera: Camera,
     /// Shared with the page: which overlays are on.
     options: Rc<RefCell<ViewOptions>>,
-    /// Plotted series, as `slot · call` labels.
+    /// Plotted series, as `slot · call` titles.
     plotted: BTreeSet<String>,
+    /// The robot whose readings the HUD shows and whose values the plot offers (the first slot until chosen).
+    focus: Option<String>,
+    /// `scenario/slot` the default plot series were last chosen for.
+    defaults_for: String,
     /// Shared with the page: frame CPU times.
     stats: Rc<RefCell<FrameStats>>,
     /// A millisecond clock for [`FrameStats`] (the page's `performance.now`), if any.
@@ -95,8 +99,16 @@ impl ArenaApp {
         options: Rc<RefCell<ViewOptions>>,
         stats: Rc<RefCell<FrameStats>>,
     ) -> Self {
-        let plotted = BTreeSet::from(["robot · light(0)".to_owned(), "robot · motor 0 %".to_owned()]);
-        Self { session, camera: Camera::default(), options, plotted, stats, clock_ms: None }
+        Self {
+            session,
+            camera: Camera::default(),
+            options,
+            plotted: BTreeSet::new(),
+            focus: None,
+            defaults_for: String::new(),
+            stats,
+            clock_ms: None,
+        }
     }
 
     /// Times the simulation steps of each frame with `clock_ms` (milliseconds).
@@ -133,14 +145,46 @@ impl ArenaApp {
         });
     }
 
+    /// The focused robot's slot: the one chosen, if it is still in the scenario, else the first.
+    fn focus_slot(&self, session: &Session) -> String {
+        let slots: Vec<&str> = session.scenario().robots.iter().map(|r| r.slot.as_str()).collect();
+        match &self.focus {
+            Some(slot) if slots.contains(&slot.as_str()) => slot.clone(),
+            _ => slots.first().map_or_else(String::new, |s| (*s).to_owned()),
+        }
+    }
+
     fn plot_ui(&mut self, ui: &mut egui::Ui) {
         let session = self.session.borrow();
         let history = session.history();
+        let focus = self.focus_slot(&session);
+        // For each scenario and robot, start by plotting its first sensor and first motor.
+        let key = format!("{}/{focus}", session.scenario_name());
+        if self.defaults_for != key && !history.channels().is_empty() {
+            self.defaults_for = key;
+            self.plotted.clear();
+            let own = history.channels().iter().filter(|c| c.slot == focus);
+            let first_sensor = own.clone().find(|c| !c.label.starts_with("motor"));
+            let first_motor = own.clone().find(|c| c.label.starts_with("motor"));
+            self.plotted.extend(first_sensor.into_iter().chain(first_motor).map(|c| c.title()));
+        }
         ui.horizontal_wrapped(|ui| {
-            for channel in history.channels() {
+            let slots: Vec<String> = session.scenario().robots.iter().map(|r| r.slot.clone()).collect();
+            if slots.len() > 1 {
+                let mut chosen = focus.clone();
+                egui::ComboBox::from_id_salt("focus-robot").selected_text(chosen.as_str()).show_ui(ui, |ui| {
+                    for slot in &slots {
+                        ui.selectable_value(&mut chosen, slot.clone(), slot.as_str());
+                    }
+                });
+                if chosen != focus {
+                    self.focus = Some(chosen);
+                }
+            }
+            for channel in history.channels().iter().filter(|c| c.slot == focus) {
                 let title = channel.title();
                 let mut on = self.plotted.contains(&title);
-                if ui.toggle_value(&mut on, title.as_str()).changed() {
+                if ui.toggle_value(&mut on, channel.label.as_str()).changed() {
                     if on {
                         self.plotted.insert(title);
                     } else {
@@ -176,17 +220,14 @@ impl ArenaApp {
         if shown != world.tick() {
             text.push_str(&format!(" / {:.2} s", world.sim_secs()));
         }
-        // Sensor readings at the tick on screen, as text (colours by name, not only by hue).
-        let mut current_slot = "";
-        for (slot, call, reading) in session.history().readings_at(shown as usize) {
-            if slot != current_slot {
-                text.push_str(&format!("\n{slot}:"));
-                current_slot = slot;
-            }
+        // The focused robot's sensor readings at the tick on screen, as text (colours by name, not only by hue).
+        let focus = self.focus_slot(&session);
+        text.push_str(&format!("\n{focus}:"));
+        for (_, call, reading) in session.history().readings_at(shown as usize).filter(|(slot, _, _)| *slot == focus) {
             text.push_str(&format!(" {call} {reading}"));
         }
-        // Half the view at most, so the arena stays visible; long readings wrap.
-        ui.set_max_width((ui.available_width() * 0.5).max(260.0));
+        // Long readings wrap within the HUD's half of the view.
+        ui.set_max_width(ui.available_width().max(260.0));
         egui::Frame::new().fill(Color32::from_black_alpha(170)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
             ui.add(egui::Label::new(RichText::new(text).color(Color32::WHITE).monospace()).wrap());
         });
@@ -215,7 +256,11 @@ impl ArenaApp {
             let options = *self.options.borrow();
             let rect = ui.max_rect();
             simulator_ui(ui, &self.session.borrow(), &mut self.camera, options);
-            let mut hud = ui.new_child(egui::UiBuilder::new().max_rect(rect.shrink(8.0)));
+            // Bottom right: soccer robots that are off wait bottom left, and the field's top stays clear.
+            let area = rect.shrink(8.0);
+            let hud_rect = egui::Rect::from_min_max(egui::pos2(area.center().x + 20.0, area.top()), area.max);
+            let mut hud = ui
+                .new_child(egui::UiBuilder::new().max_rect(hud_rect).layout(egui::Layout::bottom_up(egui::Align::Max)));
             self.hud_ui(&mut hud);
         });
         if self.session.borrow().is_playing() {

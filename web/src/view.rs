@@ -8,6 +8,9 @@ use sim_core::telemetry::RobotView;
 
 use crate::session::Session;
 
+/// Height of the strip below a soccer field where robots that are off wait, in cm.
+const BENCH_STRIP_CM: f32 = 45.0;
+
 /// Robot trail colours by slot index (distinct for colour-blind viewers: blue, orange, purple, teal).
 pub const ROBOT_COLOURS: [Color32; 4] = [
     Color32::from_rgb(0, 114, 178),
@@ -86,8 +89,12 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
         *camera = Camera::default();
     }
     let arena = &session.scenario().arena;
-    let fit = ((rect.width() - 20.0) / arena.width_cm).min((rect.height() - 20.0) / arena.height_cm).max(0.1);
-    let t = Transform { centre: rect.center() + camera.pan, scale: fit * camera.zoom };
+    // Soccer robots that are off wait beside the field (below it): keep that strip in view.
+    let bench_cm = if arena.soccer.is_some() { BENCH_STRIP_CM } else { 0.0 };
+    let fit =
+        ((rect.width() - 20.0) / arena.width_cm).min((rect.height() - 20.0) / (arena.height_cm + bench_cm)).max(0.1);
+    let scale = fit * camera.zoom;
+    let t = Transform { centre: rect.center() + camera.pan + EVec2::new(0.0, -bench_cm / 2.0 * scale), scale };
     painter.rect_filled(rect, 0.0, Color32::from_rgb(60, 64, 72));
     draw_floor(&painter, &t, session);
     let poses = session.poses_at_shown_tick();
@@ -98,14 +105,15 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
     let live = session.shown_tick() == session.world().tick();
     for (index, view) in views.iter().enumerate() {
         let Some(&(x, y, angle)) = poses.get(index) else { continue };
-        if options.sensors && live {
+        if options.sensors && live && view.in_play {
             draw_sensors(&painter, &t, view);
         }
         draw_robot(&painter, &t, view, (x, y, angle), ROBOT_COLOURS[index % ROBOT_COLOURS.len()]);
     }
     for (i, (_, diameter)) in session.world().ball_views().iter().enumerate() {
         if let Some(&(x, y, _)) = poses.get(views.len() + i) {
-            painter.circle_filled(t.to_screen(x, y), diameter / 2.0 * t.scale, Color32::from_rgb(255, 120, 0));
+            let r = (diameter / 2.0 * t.scale).max(3.0);
+            painter.circle(t.to_screen(x, y), r, Color32::from_rgb(255, 120, 0), Stroke::new(1.5, Color32::BLACK));
         }
     }
 }
@@ -151,9 +159,12 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
         painter.rect_stroke(floor, 0.0, wall, egui::StrokeKind::Outside);
     }
     for w in &arena.walls {
+        let colour = w.color.map_or(Color32::from_rgb(40, 40, 40), |c| paint_colour(&Paint { color: c, light: None }));
+        // A crossbar is drawn lighter: the ball rolls under it.
+        let colour = if w.ball_passes { colour.gamma_multiply(0.55) } else { colour };
         painter.line_segment(
             [t.to_screen(w.from[0], w.from[1]), t.to_screen(w.to[0], w.to[1])],
-            Stroke::new(w.thickness_cm * t.scale, Color32::from_rgb(40, 40, 40)),
+            Stroke::new((w.thickness_cm * t.scale).max(1.5), colour),
         );
     }
 }
@@ -162,6 +173,8 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
 const TRAIL_TICKS: usize = 3000;
 /// Ticks between trail points (20 per second).
 const TRAIL_STEP_TICKS: usize = 5;
+/// Farther than this between two trail points (a quarter second apart) is a jump, not driving.
+const TRAIL_JUMP_CM: f32 = 40.0;
 /// A trail point closer than this to the previous one is skipped (a robot standing still adds nothing).
 const TRAIL_MIN_STEP_CM: f32 = 0.5;
 
@@ -175,17 +188,24 @@ fn draw_trails(painter: &egui::Painter, t: &Transform, session: &Session) {
         frames.data.get(at..at + 2).map(|xy| (xy[0] as f32 / 100.0, xy[1] as f32 / 100.0))
     };
     for index in 0..session.world().robot_count() {
+        let colour = ROBOT_COLOURS[index % ROBOT_COLOURS.len()].gamma_multiply(0.7);
         let mut pts: Vec<Pos2> = Vec::with_capacity(TRAIL_TICKS / TRAIL_STEP_TICKS + 2);
         let mut last: Option<(f32, f32)> = None;
         let ticks = (first..shown).step_by(TRAIL_STEP_TICKS).chain(std::iter::once(shown));
         for (x, y) in ticks.filter_map(|tick| pose(tick, index)) {
-            let far_enough = last.is_none_or(|(lx, ly)| (x - lx).abs() + (y - ly).abs() >= TRAIL_MIN_STEP_CM);
-            if far_enough {
+            let step = last.map_or(f32::INFINITY, |(lx, ly)| (x - lx).abs() + (y - ly).abs());
+            if step > TRAIL_JUMP_CM && pts.len() > 1 {
+                // Placed by a referee: the path breaks instead of drawing a line across the field.
+                painter.add(Shape::line(std::mem::take(&mut pts), Stroke::new(1.5, colour)));
+            }
+            if step >= TRAIL_MIN_STEP_CM {
+                if step > TRAIL_JUMP_CM {
+                    pts.clear();
+                }
                 pts.push(t.to_screen(x, y));
                 last = Some((x, y));
             }
         }
-        let colour = ROBOT_COLOURS[index % ROBOT_COLOURS.len()].gamma_multiply(0.7);
         painter.add(Shape::line(pts, Stroke::new(1.5, colour)));
     }
 }
@@ -225,7 +245,8 @@ fn draw_robot(painter: &egui::Painter, t: &Transform, view: &RobotView, pose: (f
     let (s, c) = angle.sin_cos();
     let local = |lx: f32, ly: f32| t.to_screen(x + lx * c - ly * s, y + lx * s + ly * c);
     let outline = Stroke::new(1.5, Color32::from_rgb(15, 15, 15));
-    let body_fill = colour.gamma_multiply(0.85);
+    // A robot that is off (soccer) is drawn faded beside the field.
+    let body_fill = if view.in_play { colour.gamma_multiply(0.85) } else { colour.gamma_multiply(0.35) };
     let front_cm = match view.kit.body {
         BodyShape::Box { length_cm, width_cm } => {
             let (hl, hw) = (length_cm / 2.0, width_cm / 2.0);

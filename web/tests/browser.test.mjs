@@ -57,6 +57,27 @@ test('run() in the page gives the same state hash as the native simulator', asyn
   await page.close();
 });
 
+test('a soccer match in the page gives the native hash, a team score and referee calls', async () => {
+  const { page } = await openPage();
+  const golden_case = golden.cases['soccer-2v2-python'];
+  const programs = {};
+  for (const [slot, file] of Object.entries(golden_case.programs)) programs[slot] = await readFile(repo + file, 'utf8');
+  const outcome = await page.evaluate(({ programs, seed, duration }) => {
+    window.juniorArena.load('soccer-2v2');
+    for (const [slot, source] of Object.entries(programs)) window.juniorArena.setProgram(slot, source);
+    return window.juniorArena.run({ seed, duration });
+  }, { programs, seed: golden_case.seed, duration: golden_case.duration_secs });
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  assert.deepEqual(Object.keys(outcome.score).sort(), ['blue', 'yellow']);
+  const kinds = new Set(outcome.events.map((e) => e.kind));
+  assert.ok(kinds.has('kickoff'), [...kinds].join(', '));
+  // The console shows the referee's calls as they happen.
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(0); window.juniorArena.play(); });
+  await page.waitForSelector('#console .ref', { timeout: 30_000 });
+  assert.match(await page.textContent('#score'), /Yellow \d+ – \d+ Blue/);
+  await page.close();
+});
+
 test('a Python error is marked on the line the interpreter reports', async () => {
   const { page } = await openPage();
   await page.evaluate(() => window.juniorArena.setProgram('robot', 'motors(20, 20)\nwait(50)\nmoters(1, 2)\n'));

@@ -1,0 +1,38 @@
+# Chaser: run straight at the ball, kick when it is close in front.
+# The same as the built-in bot:chaser. For the omni-wheel soccer robot (omni-soccer).
+#
+# heading() reads 0 when the robot faces the goal it attacks (the referee
+# calibrates the compass at every kick-off), so turning by -heading() keeps
+# it facing that goal while drive() moves it in any direction.
+
+from math import atan2, cos, degrees, radians, sin, sqrt
+
+SPEED = 60
+WALL = 14   # closer than this (cm) to a wall, move away: touching it is out of bounds
+
+
+def clear_of_walls(direction, speed):
+    # Add up "push" arrows away from any wall the four distance sensors see close by.
+    x = speed * cos(radians(direction))
+    y = speed * sin(radians(direction))
+    for sensor, facing in [(0, 0), (1, 90), (2, 180), (3, -90)]:
+        gap = distance(sensor)
+        if gap < WALL:
+            push = (WALL - gap) / WALL * 100
+            x = x - push * cos(radians(facing))
+            y = y - push * sin(radians(facing))
+    return degrees(atan2(y, x)), min(100, sqrt(x * x + y * y))
+
+
+while True:
+    turn = max(-60, min(60, -heading() * 0.8))
+    seen = ball()
+    if seen is None:
+        direction, speed = clear_of_walls(180, SPEED / 2)   # back off and look around
+    else:
+        ball_direction, strength = seen
+        direction, speed = clear_of_walls(ball_direction, SPEED)
+        if abs(ball_direction) < 15 and strength > 70:
+            kick()
+    drive(direction, speed, turn)
+    wait(20)
