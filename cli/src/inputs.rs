@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use sim_core::data::scenario::KitRef;
 use sim_core::{Program, Scenario};
 
 use crate::InputError;
@@ -52,4 +53,35 @@ pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, Inpu
         }
     }
     Ok(programs)
+}
+
+/// Applies `SLOT=NAME` / `SLOT=FILE.json` kit choices to the scenario's robots.
+pub fn apply_kits(scenario: &mut Scenario, specs: &[String]) -> Result<(), InputError> {
+    for spec in specs {
+        let Some((slot, kit)) = spec.split_once('=') else {
+            return Err(InputError(format!(
+                "--kit {spec}: write it as SLOT=KIT, for example --kit yellow1=omni-soccer"
+            )));
+        };
+        let known = || scenario.robots.iter().map(|r| r.slot.as_str()).collect::<Vec<_>>().join(", ");
+        let Some(index) = scenario.robots.iter().position(|r| r.slot == slot) else {
+            return Err(InputError(format!(
+                "--kit {spec}: scenario '{}' has no robot slot '{slot}' (its slots: {})",
+                scenario.name,
+                known()
+            )));
+        };
+        let kit_ref = if kit.ends_with(".json") {
+            let path = Path::new(kit);
+            let text = read_text(path)?;
+            let parsed = sim_core::data::parse_kit(&path.display().to_string(), &text)
+                .map_err(|err| InputError(err.to_string()))?;
+            KitRef::Inline(Box::new(parsed))
+        } else {
+            sim_core::builtin::kit(kit).map_err(|err| InputError(format!("--kit {spec}: {}", err.message())))?;
+            KitRef::Named(kit.to_owned())
+        };
+        scenario.robots[index].kit = kit_ref;
+    }
+    Ok(())
 }

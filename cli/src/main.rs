@@ -61,6 +61,10 @@ pub struct RunArgs {
     /// A program for a robot slot: `SLOT=FILE.py` or `SLOT=bot:NAME`. Repeat for several robots.
     #[arg(long = "program", value_name = "SLOT=FILE")]
     pub programs: Vec<String>,
+    /// Another robot kit for a slot: `SLOT=NAME` (a built-in kit, see `arena kits`) or `SLOT=FILE.json`.
+    /// Soccer checks it against the rule set's size and weight limits before kick-off.
+    #[arg(long = "kit", value_name = "SLOT=KIT")]
+    pub kits: Vec<String>,
     /// Seed for every random choice (defaults to the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,

@@ -15,6 +15,7 @@ use crate::{InputError, RunArgs};
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let mut scenario = load_scenario(&args.scenario)?;
     scenario.override_run(args.seed, args.duration).map_err(|message| InputError(format!("--{message}")))?;
+    crate::inputs::apply_kits(&mut scenario, &args.kits)?;
     let programs = load_programs(&args.programs)?;
     let mut world = World::new(scenario, programs).map_err(|err| InputError(err.to_string()))?;
     world.run_to_end();

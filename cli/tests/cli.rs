@@ -156,3 +156,41 @@ fn committed_schemas_match_the_rust_types() {
         assert_eq!(String::from_utf8_lossy(&out.stdout), committed, "{file} is out of date: run `cargo xtask schemas`");
     }
 }
+
+#[test]
+fn soccer_run_json_follows_the_contract() {
+    let student = temp("striker.py");
+    std::fs::write(&student, include_str!("../../examples/soccer/striker.py")).unwrap();
+    let out = arena(&[
+        "run",
+        "soccer-2v2",
+        "--program",
+        &format!("yellow1={}", student.display()),
+        "--program",
+        "blue1=bot:chaser",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out);
+    assert_eq!(v["sim_secs"], 1200.0, "two 10-minute halves by default");
+    let score = v["score"].as_object().unwrap();
+    assert_eq!(score.keys().collect::<Vec<_>>(), ["blue", "yellow"]);
+    assert!(score.values().all(serde_json::Value::is_u64));
+    let kinds: std::collections::BTreeSet<&str> =
+        v["events"].as_array().unwrap().iter().filter_map(|e| e["kind"].as_str()).collect();
+    for kind in ["kickoff", "half_time", "full_time"] {
+        assert!(kinds.contains(kind), "no {kind} event among {kinds:?}");
+    }
+    let goals = v["events"].as_array().unwrap().iter().filter(|e| e["kind"] == "goal").count() as u64;
+    assert_eq!(goals, score.values().map(|s| s.as_u64().unwrap()).sum::<u64>(), "every goal is an event");
+}
+
+#[test]
+fn a_kit_too_big_for_the_rules_is_refused_before_kick_off() {
+    let out = arena(&["run", "soccer-2v2", "--kit", "yellow1=fischer-large", "--duration", "5"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("yellow1 fails the inspection") && err.contains("22 cm"), "{err}");
+    let out = arena(&["run", "soccer-2v2", "--kit", "yellow1=omni-soccer", "--duration", "5", "--json"]);
+    assert_eq!(out.status.code(), Some(0));
+}

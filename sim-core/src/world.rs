@@ -41,6 +41,14 @@ pub enum WorldError {
         /// Slots that exist.
         known: String,
     },
+    /// A soccer robot's kit fails the rule set's inspection (size, weight).
+    #[error("{slot} fails the inspection before kick-off: {message}")]
+    Inspection {
+        /// The slot.
+        slot: String,
+        /// What is wrong, with the limit.
+        message: String,
+    },
     /// `bot:NAME` with an unknown name.
     #[error("there is no built-in bot called '{name}' (built-in bots: {known})")]
     UnknownBot {
@@ -142,6 +150,11 @@ impl World {
                 })?,
                 KitRef::Inline(kit) => (**kit).clone(),
             };
+            if let crate::data::scenario::Scoring::Soccer { rules, .. } = &scenario.scoring
+                && let Some(message) = crate::soccer::RuleParams::of(*rules).inspect(&kit)
+            {
+                return Err(WorldError::Inspection { slot: placement.slot.clone(), message });
+            }
             let pose = BodyPose {
                 position_cm: Vec2::new(placement.x_cm, placement.y_cm),
                 angle_rad: (placement.heading_deg + 90.0).to_radians(),
@@ -154,7 +167,7 @@ impl World {
                     ProgramState::Running,
                 ),
                 Some(Program::Builtin { name }) => {
-                    let brain = builtin_bot(name).ok_or_else(|| WorldError::UnknownBot {
+                    let brain = builtin_bot(name, &placement.slot).ok_or_else(|| WorldError::UnknownBot {
                         name: name.clone(),
                         known: crate::brain::BUILTIN_BOTS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
                     })?;

@@ -12,24 +12,27 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
     ("chaser", "soccer: runs straight at the ball and kicks when it is close in front"),
     ("goalie", "soccer: guards its goal, sliding sideways to stay between ball and goal"),
     ("idle", "does nothing"),
-    ("level1", "soccer ladder, level 1: a slow chaser that never kicks"),
-    ("level2", "soccer ladder, level 2: a fast chaser that kicks"),
-    ("level3", "soccer ladder, level 3: a striker that gets behind the ball before it kicks"),
+    ("level1", "soccer ladder, level 1: a slow chaser that never kicks and often touches the wall"),
+    ("level2", "soccer ladder, level 2: a careful striker (gets behind the ball, kicks, keeps off the walls)"),
+    ("level3", "soccer ladder, level 3: a team: the careful striker, and a goalie in slot 2 (yellow2, blue2)"),
     ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
     ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
 ];
 
-/// The built-in bot called `name`.
-pub fn builtin_bot(name: &str) -> Option<Box<dyn Brain>> {
+/// The built-in bot called `name`, for the robot in `slot` (a soccer team bot plays
+/// goalie in slot 2 of its team, e.g. `yellow2`).
+pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
+    let second_of_team = slot.ends_with('2');
     match name {
         "idle" => Some(Box::new(super::IdleBrain)),
-        "chaser" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true }))),
+        "chaser" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true, avoids_walls: true }))),
         "goalie" => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
         "striker" => Some(Box::new(LoopBrain(Striker { speed: 70.0 }))),
-        "level1" => Some(Box::new(LoopBrain(Chaser { speed: 35.0, kicks: false }))),
-        "level2" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true }))),
-        "level3" => Some(Box::new(LoopBrain(Striker { speed: 75.0 }))),
+        "level1" => Some(Box::new(LoopBrain(Chaser { speed: 40.0, kicks: false, avoids_walls: false }))),
+        "level2" => Some(Box::new(LoopBrain(Striker { speed: 50.0 }))),
+        "level3" if second_of_team => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
+        "level3" => Some(Box::new(LoopBrain(Striker { speed: 50.0 }))),
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,

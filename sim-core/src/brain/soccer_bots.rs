@@ -35,6 +35,8 @@ pub(super) struct Chaser {
     pub speed: f64,
     /// Whether it uses the kicker.
     pub kicks: bool,
+    /// Whether it keeps clear of the walls (touching one is out of bounds).
+    pub avoids_walls: bool,
 }
 
 impl Controller for Chaser {
@@ -42,7 +44,11 @@ impl Controller for Chaser {
         let turn = face_attack(api, 0.8)?;
         match api.ball()? {
             Some((direction, strength)) => {
-                drive_clear_of_walls(api, direction, self.speed, turn)?;
+                if self.avoids_walls {
+                    drive_clear_of_walls(api, direction, self.speed, turn)?;
+                } else {
+                    api.drive(direction, self.speed, turn)?;
+                }
                 if self.kicks && direction.abs() < 15.0 && strength > 70 {
                     api.kick()?;
                 }

@@ -11,6 +11,7 @@ mod lack_of_progress;
 mod multiple_defence;
 mod out_of_bounds;
 mod pitch;
+mod pushing;
 mod rules;
 #[cfg(test)]
 mod tests;
@@ -184,6 +185,7 @@ impl Referee {
         out_of_bounds::bring_back(self, pitch);
         out_of_bounds::judge(self, pitch);
         multiple_defence::judge(self, pitch);
+        pushing::judge(self, pitch);
         damaged::judge(self, pitch);
         lack_of_progress::judge(self, pitch);
         self.note_touch(pitch);

@@ -24,6 +24,10 @@ pub struct RuleParams {
     pub multiple_defence: bool,
     /// The match ends when the goal difference reaches this.
     pub goal_difference_cap: u32,
+    /// Largest robot: it must fit a cylinder of this diameter, in cm (`None`: no limit).
+    pub max_diameter_cm: Option<f32>,
+    /// Heaviest robot, in grams (`None`: no limit).
+    pub max_mass_g: Option<f32>,
 }
 
 impl RuleParams {
@@ -39,12 +43,36 @@ impl RuleParams {
             damaged_secs: 60.0,
             multiple_defence: true,
             goal_difference_cap: 10,
+            max_diameter_cm: Some(22.0),
+            max_mass_g: Some(1400.0),
         };
         match rules {
-            SoccerRuleSet::Lightweight2v2 | SoccerRuleSet::Open2v2 => standard,
+            SoccerRuleSet::Lightweight2v2 => standard,
+            SoccerRuleSet::Open2v2 => Self { max_diameter_cm: Some(18.0), max_mass_g: Some(2200.0), ..standard },
+            // The Entry rules' robot limits are not in RCJ.md: Lightweight's are used (unverified).
             SoccerRuleSet::Entry1v1 => Self { out_of_bounds: false, multiple_defence: false, ..standard },
-            // rcj-soccersim respawns robots rather than sending them off for a minute.
-            SoccerRuleSet::Simulation => Self { out_secs: 5.0, damaged_secs: 5.0, ..standard },
+            // rcj-soccersim respawns robots rather than sending them off for a minute, and has no kit limits.
+            SoccerRuleSet::Simulation => {
+                Self { out_secs: 5.0, damaged_secs: 5.0, max_diameter_cm: None, max_mass_g: None, ..standard }
+            }
         }
+    }
+}
+
+impl RuleParams {
+    /// The inspection before kick-off: what is wrong with a kit under these rules, if anything.
+    pub fn inspect(&self, kit: &crate::data::kit::RobotKit) -> Option<String> {
+        let diameter = kit.body.enclosing_diameter_cm();
+        if let Some(max) = self.max_diameter_cm
+            && diameter > max + 1e-3
+        {
+            return Some(format!("kit '{}' needs a {diameter:.1} cm cylinder; these rules allow {max} cm", kit.name));
+        }
+        if let Some(max) = self.max_mass_g
+            && kit.mass_g > max
+        {
+            return Some(format!("kit '{}' weighs {} g; these rules allow {max} g", kit.name, kit.mass_g));
+        }
+        None
     }
 }

@@ -224,6 +224,32 @@ fn multiple_defence_moves_the_defender_further_from_the_ball() {
 }
 
 #[test]
+fn pushing_a_defender_in_its_penalty_area_at_the_ball_sends_the_ball_away() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue2) = (index(&world, "yellow1"), index(&world, "blue2"));
+    // blue2 defends the east goal at (100, 0); yellow1 pushes it from the west with the ball beside them.
+    world.place_robot_for_test(blue2, 100.0, 0.0, WEST);
+    world.place_robot_for_test(yellow1, 100.0 - 21.2, 0.0, EAST);
+    world.place_ball_for_test(100.0 - 10.6, 10.5);
+    world.step();
+    let calls = calls_of(&world, RefereeRule::Pushing);
+    assert_eq!(calls.len(), 1, "{:?}", self::calls(&world));
+    assert_eq!(calls[0].slot.as_deref(), Some("yellow1"));
+    assert!(world.ball_position_for_test().x < 0.0, "the furthest free spot is on the other half");
+}
+
+#[test]
+fn touching_an_opponent_outside_the_penalty_areas_is_no_foul() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue1) = (index(&world, "yellow1"), index(&world, "blue1"));
+    world.place_robot_for_test(blue1, 20.0, 40.0, WEST);
+    world.place_robot_for_test(yellow1, 20.0 - 21.2, 40.0, EAST);
+    world.place_ball_for_test(20.0 - 10.6, 40.0 - 10.5);
+    world.step();
+    assert!(calls_of(&world, RefereeRule::Pushing).is_empty());
+}
+
+#[test]
 fn lack_of_progress_moves_the_ball_to_the_nearest_free_neutral_spot() {
     let mut world = idle_world(scenario("soccer-2v2"), None, None);
     world.place_ball_for_test(50.0, 45.0);
