@@ -7,12 +7,13 @@
 
 use rapier2d::prelude::RigidBodyHandle;
 
+use crate::data::field::SoccerMarks;
 use crate::data::kit::SensorKind;
-use crate::data::scenario::SensorNoise;
+use crate::data::scenario::{BallKind, SensorNoise};
 use crate::events::{ConsoleLine, Event, EventKind};
 use crate::floor::FloorMap;
-use crate::geometry::{Vec2, compass_heading_deg, round1, wrap_180};
-use crate::physics::Physics;
+use crate::geometry::{Vec2, compass_heading_deg, round1, wrap_180, wrap_pi};
+use crate::physics::{Physics, Sight};
 use crate::robot::Robot;
 
 /// Robot time every API call costs, in µs (1 ms), except `wait(ms)` which costs `ms`.
@@ -115,6 +116,18 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen.",
     },
     ApiFunction {
+        name: "camera_ball",
+        signature: "camera_ball()",
+        returns: "(angle_deg, distance_cm) or None",
+        doc: "Camera (Open league robots): where the orange ball is — angle from straight ahead (positive = left) and distance — or None when it is not in view.",
+    },
+    ApiFunction {
+        name: "camera_goal",
+        signature: "camera_goal(color)",
+        returns: "(angle_deg, distance_cm) or None",
+        doc: "Camera: where the \"yellow\" or \"blue\" goal's centre is — angle from straight ahead and distance — or None when it is not in view.",
+    },
+    ApiFunction {
         name: "kick",
         signature: "kick()",
         returns: "nothing",
@@ -200,6 +213,8 @@ pub struct BallInfo {
     pub body: RigidBodyHandle,
     /// Diameter in cm.
     pub diameter_cm: f32,
+    /// Which sensors see it.
+    pub kind: BallKind,
 }
 
 /// What a brain may touch while it runs: one robot, read-only views of the
@@ -210,6 +225,8 @@ pub struct RobotApi<'a> {
     pub(crate) physics: &'a Physics,
     pub(crate) floor: &'a FloorMap,
     pub(crate) balls: &'a [BallInfo],
+    /// The goals, on a soccer field (what `camera_goal` looks for).
+    pub(crate) soccer: Option<&'a SoccerMarks>,
     pub(crate) noise: &'a SensorNoise,
     pub(crate) events: &'a mut Vec<Event>,
     pub(crate) console: &'a mut Vec<ConsoleLine>,
@@ -361,8 +378,10 @@ impl RobotApi<'_> {
         let pose = self.pose();
         let origin = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
         let angle = pose.angle_rad + mount.angle_deg.to_radians();
-        let hit_cm =
-            self.physics.cast_ray(origin, angle, range_cm, self.robot.body, false).map_or(range_cm, |(_, d)| d);
+        let hit_cm = self
+            .physics
+            .cast_ray(origin, angle, range_cm, self.robot.body, Sight::Everything)
+            .map_or(range_cm, |(_, d)| d);
         let reading = self.robot.noise.perturb(hit_cm, self.noise.distance_cm);
         Ok(f64::from(round1(reading.clamp(0.0, range_cm))))
     }
@@ -399,7 +418,7 @@ impl RobotApi<'_> {
         let pressed = [-1.5f32, 0.0, 1.5].iter().any(|side| {
             let local = Vec2::new(mount.x_cm, mount.y_cm)
                 + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
-            self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body, false).is_some()
+            self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body, Sight::Everything).is_some()
         });
         Ok(pressed)
     }
@@ -428,7 +447,7 @@ impl RobotApi<'_> {
         let pose = self.pose();
         let eye = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
         let mut best: Option<(f32, f32)> = None;
-        for ball in self.balls {
+        for ball in self.balls.iter().filter(|b| b.kind == BallKind::Ir) {
             let centre = self.physics.pose(ball.body).position_cm;
             let to_ball = centre - eye;
             let distance = to_ball.length();
@@ -438,7 +457,7 @@ impl RobotApi<'_> {
             // The IR light is blocked by other robots and walls in the way.
             let visible = self
                 .physics
-                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body, true)
+                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body, Sight::UnderCrossbars)
                 .is_none_or(|(hit, _)| hit == Some(ball.body));
             if visible && best.is_none_or(|(d, _)| distance < d) {
                 let direction = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());
@@ -453,6 +472,88 @@ impl RobotApi<'_> {
             let strength = 100.0 * (1.0 - distance / range_cm) / (1.0 + falloff * falloff);
             (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
         }))
+    }
+
+    /// `camera_ball()`: angle (degrees, 0 = straight ahead of the robot, positive = left) and distance (cm)
+    /// of the nearest orange ball the camera sees, or `None`.
+    pub fn camera_ball(&mut self) -> Result<Option<(f64, f64)>, ApiError> {
+        self.charge();
+        let Some((eye, look, fov, range)) = self.camera("camera_ball")? else { return Ok(None) };
+        let mut best: Option<(f32, f32)> = None;
+        for ball in self.balls.iter().filter(|b| b.kind == BallKind::Orange) {
+            let centre = self.physics.pose(ball.body).position_cm;
+            let Some(angle) = self.in_view(eye, look, fov, range, centre, Some(ball.body), 0.0) else { continue };
+            let distance = (centre - eye).length();
+            if best.is_none_or(|(d, _)| distance < d) {
+                best = Some((distance, angle));
+            }
+        }
+        Ok(best.map(|(distance, angle)| self.camera_reading(angle, distance)))
+    }
+
+    /// `camera_goal(color)`: angle and distance of the `yellow` or `blue` goal's centre, or `None` when it is
+    /// out of view (or this is not a soccer field).
+    pub fn camera_goal(&mut self, color: &str) -> Result<Option<(f64, f64)>, ApiError> {
+        self.charge();
+        let side = match color {
+            "yellow" => -1.0,
+            "blue" => 1.0,
+            other => {
+                return Err(ApiError::BadValue {
+                    function: "camera_goal",
+                    message: format!("the goals are \"yellow\" and \"blue\", not \"{other}\""),
+                });
+            }
+        };
+        let Some((eye, look, fov, range)) = self.camera("camera_goal")? else { return Ok(None) };
+        let Some(marks) = self.soccer else { return Ok(None) };
+        let goal = Vec2::new(side * (marks.half_playing_cm[0] + marks.goal_depth_cm / 2.0), 0.0);
+        // The goal itself stops the sight line: it counts as seen when nothing else is closer than its mouth.
+        let slack = marks.goal_depth_cm / 2.0 + 2.0;
+        let Some(angle) = self.in_view(eye, look, fov, range, goal, None, slack) else { return Ok(None) };
+        Ok(Some(self.camera_reading(angle, (goal - eye).length())))
+    }
+
+    /// The camera's eye, look direction (rad), field of view (rad) and range, if the kit has a camera.
+    fn camera(&self, function: &'static str) -> Result<Option<(Vec2, f32, f32, f32)>, ApiError> {
+        let index = self.mount(function, 0, "camera", |k| matches!(k, SensorKind::Camera { .. }))?;
+        let mount = &self.robot.kit.sensors[index];
+        let SensorKind::Camera { fov_deg, range_cm } = mount.kind else { return Ok(None) };
+        let pose = self.pose();
+        let eye = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        Ok(Some((eye, pose.angle_rad + mount.angle_deg.to_radians(), fov_deg.to_radians(), range_cm)))
+    }
+
+    /// The angle (degrees from the robot's front) of `target` if the camera sees it: in range, inside the field
+    /// of view and not hidden; a sight line may end up to `slack_cm` short of the target (a goal's own walls).
+    #[allow(clippy::too_many_arguments)]
+    fn in_view(
+        &self,
+        eye: Vec2,
+        look_rad: f32,
+        fov_rad: f32,
+        range_cm: f32,
+        target: Vec2,
+        target_body: Option<RigidBodyHandle>,
+        slack_cm: f32,
+    ) -> Option<f32> {
+        let to = target - eye;
+        let distance = to.length();
+        if distance > range_cm || wrap_pi(to.angle() - look_rad).abs() > fov_rad / 2.0 + 1e-4 {
+            return None;
+        }
+        let sight = if target_body.is_some() { Sight::UnderCrossbars } else { Sight::OverBalls };
+        let hit = self.physics.cast_ray(eye, to.angle(), distance + 1.0, self.robot.body, sight);
+        let visible =
+            hit.is_none_or(|(body, d)| (target_body.is_some() && body == target_body) || d >= distance - slack_cm);
+        visible.then(|| wrap_180((to.angle() - self.pose().angle_rad).to_degrees()))
+    }
+
+    /// A camera reading with the scenario's noise: `(angle_deg, distance_cm)`, one decimal.
+    fn camera_reading(&mut self, angle_deg: f32, distance_cm: f32) -> (f64, f64) {
+        let angle = wrap_180(self.robot.noise.perturb(angle_deg, self.noise.ball_direction_deg));
+        let distance = self.robot.noise.perturb(distance_cm, self.noise.distance_cm).max(0.0);
+        (f64::from(round1(angle)), f64::from(round1(distance)))
     }
 
     /// `kick()`: fires the kicker at the next physics step.

@@ -10,6 +10,11 @@ use crate::data::{DataError, parse_field, parse_kit, parse_scenario};
 pub const KITS: &[(&str, &str, &str)] = &[
     ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../assets/robots/fischer-large.json")),
     ("lego-small", "assets/robots/lego-small.json", include_str!("../../assets/robots/lego-small.json")),
+    (
+        "omni-open-camera",
+        "assets/robots/omni-open-camera.json",
+        include_str!("../../assets/robots/omni-open-camera.json"),
+    ),
     ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../assets/robots/omni-soccer.json")),
 ];
 
@@ -39,6 +44,11 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "soccer-friendship",
         "assets/scenarios/soccer-friendship.json",
         include_str!("../../assets/scenarios/soccer-friendship.json"),
+    ),
+    (
+        "soccer-open-2v2",
+        "assets/scenarios/soccer-open-2v2.json",
+        include_str!("../../assets/scenarios/soccer-open-2v2.json"),
     ),
     (
         "soccer-penalty",

@@ -46,6 +46,17 @@ fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
 }
 
+/// What stops a sensor's sight line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sight {
+    /// Walls, crossbars, robots and balls (distance and touch sensors).
+    Everything,
+    /// Everything but goal crossbars: low, like the ball's IR light.
+    UnderCrossbars,
+    /// Everything but balls: high, like a camera looking at a goal over the ball.
+    OverBalls,
+}
+
 /// Pose of a body in field units: centre in cm, angle in radians from +x.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyPose {
@@ -177,19 +188,23 @@ impl Physics {
     }
 
     /// Casts a ray from `origin_cm` along `angle_rad`, ignoring `exclude`;
-    /// returns the hit collider's body and the distance in cm. With `low`, the ray
-    /// passes under goal crossbars (as the ball's IR light does); otherwise it stops at them.
+    /// returns the hit collider's body and the distance in cm. `sight` says what stops it.
     pub fn cast_ray(
         &self,
         origin_cm: Vec2,
         angle_rad: f32,
         max_cm: f32,
         exclude: RigidBodyHandle,
-        low: bool,
+        sight: Sight,
     ) -> Option<(Option<RigidBodyHandle>, f32)> {
         let dir = Vec2::from_angle(angle_rad);
         let ray = Ray::new(Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M), Vector::new(dir.x, dir.y));
-        let seen = if low { groups(Group::ALL, WALLS | ROBOTS | BALLS) } else { groups(Group::ALL, Group::ALL) };
+        let stops = match sight {
+            Sight::Everything => Group::ALL,
+            Sight::UnderCrossbars => WALLS | ROBOTS | BALLS,
+            Sight::OverBalls => WALLS | ROBOTS | CROSSBARS,
+        };
+        let seen = groups(Group::ALL, stops);
         let filter = QueryFilter::default().exclude_rigid_body(exclude).groups(seen);
         let (collider, toi_m) = self.world.cast_ray(&ray, max_cm / CM_PER_M, true, filter)?;
         let parent = self.world.colliders.get(collider).and_then(Collider::parent);

@@ -50,7 +50,7 @@ pub struct RobotView {
 
 /// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.
 pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: BodyPose) -> Vec<SensorReading> {
-    let mut counts = [0i64; 6];
+    let mut counts = [0i64; 7];
     let mut out = Vec::with_capacity(mounts.len() + 2);
     for mount in mounts {
         let slot = match mount.kind {
@@ -60,6 +60,7 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Compass => 3,
             SensorKind::Gyro => 4,
             SensorKind::IrSeeker { .. } => 5,
+            SensorKind::Camera { .. } => 6,
         };
         let i = counts[slot];
         counts[slot] += 1;
@@ -98,6 +99,16 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
                 }
                 None => push("ball()".to_owned(), "None".to_owned(), None),
             },
+            SensorKind::Camera { .. } => {
+                let text =
+                    |seen: Option<(f64, f64)>| seen.map_or("None".to_owned(), |(a, d)| format!("({a:.1}, {d:.1})"));
+                let ball = api.camera_ball().unwrap_or_default();
+                push("camera_ball()".to_owned(), text(ball), ball.map(|(angle, _)| angle));
+                for color in ["yellow", "blue"] {
+                    let goal = api.camera_goal(color).unwrap_or_default();
+                    push(format!("camera_goal(\"{color}\")"), text(goal), goal.map(|(angle, _)| angle));
+                }
+            }
         }
     }
     out

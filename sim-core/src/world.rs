@@ -196,7 +196,7 @@ impl World {
         let balls = scenario
             .balls
             .iter()
-            .map(|ball| BallInfo { body: physics.add_ball(ball), diameter_cm: ball.diameter_cm })
+            .map(|ball| BallInfo { body: physics.add_ball(ball), diameter_cm: ball.diameter_cm, kind: ball.kind })
             .collect();
         // Build the broad phase once so sensors see walls and bodies before the first step.
         physics.world.detect_collisions(&(), &());
@@ -306,6 +306,7 @@ impl World {
                 physics: &self.physics,
                 floor: &self.floor,
                 balls: &self.balls,
+                soccer: self.scenario.arena.soccer.as_ref(),
                 noise: &self.scenario.sensor_noise,
                 events: &mut self.events,
                 console: &mut self.console,
@@ -448,6 +449,7 @@ impl World {
             physics: &self.physics,
             floor: &self.floor,
             balls: &self.balls,
+            soccer: self.scenario.arena.soccer.as_ref(),
             noise: &quiet,
             events: &mut events,
             console: &mut console,
@@ -607,6 +609,7 @@ impl World {
             physics: &self.physics,
             floor: &self.floor,
             balls: &self.balls,
+            soccer: self.scenario.arena.soccer.as_ref(),
             noise: &quiet,
             events: &mut events,
             console: &mut console,

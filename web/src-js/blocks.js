@@ -34,6 +34,10 @@ const BLOCKS = [
   { type: 'robot_ball_seen', message0: '%{BKY_ROBOT_BALL_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'ball() is not None' },
   { type: 'robot_ball_direction', message0: '%{BKY_ROBOT_BALL_DIRECTION}', output: 'Number', colour: SENSING, tooltip: 'ball()[0]' },
   { type: 'robot_ball_strength', message0: '%{BKY_ROBOT_BALL_STRENGTH}', output: 'Number', colour: SENSING, tooltip: 'ball()[1]' },
+  { type: 'robot_camera_ball_seen', message0: '%{BKY_ROBOT_CAMERA_BALL_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'camera_ball() is not None' },
+  { type: 'robot_camera_ball', message0: '%{BKY_ROBOT_CAMERA_BALL}', args0: [{ type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_ball()' },
+  { type: 'robot_camera_goal_seen', message0: '%{BKY_ROBOT_CAMERA_GOAL_SEEN}', args0: [{ type: 'field_dropdown', name: 'GOAL', options: [['yellow', 'yellow'], ['blue', 'blue']] }], output: 'Boolean', colour: SENSING, tooltip: 'camera_goal(color) is not None' },
+  { type: 'robot_camera_goal', message0: '%{BKY_ROBOT_CAMERA_GOAL}', args0: [{ type: 'field_dropdown', name: 'GOAL', options: [['yellow', 'yellow'], ['blue', 'blue']] }, { type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_goal(color)' },
   { type: 'robot_led', message0: '%{BKY_ROBOT_LED}', args0: [{ type: 'field_dropdown', name: 'COLOR', options: LED_COLOURS.map((c) => [c, c]) }], previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'led(color)' },
   { type: 'robot_sound', message0: '%{BKY_ROBOT_SOUND}', args0: [num('FREQ'), num('MS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'sound(freq_hz, ms)' },
 ];
@@ -59,6 +63,10 @@ const GENERATORS = {
   robot_ball_seen: () => ['ball() is not None', Order.RELATIONAL],
   robot_ball_direction: () => ['(ball() or (0, 0))[0]', Order.MEMBER],
   robot_ball_strength: () => ['(ball() or (0, 0))[1]', Order.MEMBER],
+  robot_camera_ball_seen: () => ['camera_ball() is not None', Order.RELATIONAL],
+  robot_camera_ball: (block) => [`(camera_ball() or (0, 0))[${block.getFieldValue('PART')}]`, Order.MEMBER],
+  robot_camera_goal_seen: (block) => [`camera_goal("${block.getFieldValue('GOAL')}") is not None`, Order.RELATIONAL],
+  robot_camera_goal: (block) => [`(camera_goal("${block.getFieldValue('GOAL')}") or (0, 0))[${block.getFieldValue('PART')}]`, Order.MEMBER],
   robot_led: (block) => `led("${block.getFieldValue('COLOR')}")\n`,
   robot_sound: (block) => `sound(${value(block, 'FREQ', '440')}, ${value(block, 'MS', '200')})\n`,
 };
@@ -77,7 +85,8 @@ const TOOLBOX = (t) => ({
     ] },
     { kind: 'category', name: t('blocks.category.sensing'), colour: SENSING, contents: [
       'robot_light', 'robot_color_is', 'robot_color', 'robot_distance', 'robot_touch', 'robot_heading', 'robot_gyro',
-      'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_time',
+      'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_camera_ball_seen',
+      'robot_camera_ball', 'robot_camera_goal_seen', 'robot_camera_goal', 'robot_time',
     ].map((type) => ({ kind: 'block', type })) },
     { kind: 'category', name: t('blocks.category.show'), colour: SHOW, contents: [
       { kind: 'block', type: 'robot_led' },
@@ -102,6 +111,9 @@ const TOOLBOX = (t) => ({
   ],
 });
 
+/** Names of the robot-API functions the blocks call (from their tooltips), for the coverage test. */
+export const BLOCK_FUNCTIONS = [...new Set(BLOCKS.map((b) => /^(\w+)\(/.exec(b.tooltip)?.[1]).filter(Boolean))];
+
 Blockly.common.defineBlocksWithJsonArray(BLOCKS);
 Object.assign(pythonGenerator.forBlock, GENERATORS);
 
@@ -118,6 +130,8 @@ const BLOCK_MESSAGE_KEYS = {
   ROBOT_DISTANCE: 'blocks.distance', ROBOT_HEADING: 'blocks.heading', ROBOT_GYRO: 'blocks.gyro', ROBOT_TOUCH: 'blocks.touch',
   ROBOT_ENCODER: 'blocks.encoder', ROBOT_BALL_SEEN: 'blocks.ball_seen', ROBOT_BALL_DIRECTION: 'blocks.ball_direction',
   ROBOT_BALL_STRENGTH: 'blocks.ball_strength', ROBOT_LED: 'blocks.led', ROBOT_SOUND: 'blocks.sound',
+  ROBOT_CAMERA_BALL_SEEN: 'blocks.camera_ball_seen', ROBOT_CAMERA_BALL: 'blocks.camera_ball',
+  ROBOT_CAMERA_GOAL_SEEN: 'blocks.camera_goal_seen', ROBOT_CAMERA_GOAL: 'blocks.camera_goal',
 };
 
 /** The block editor in `container`; `onChange(python)` runs after every edit. */

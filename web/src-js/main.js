@@ -6,7 +6,7 @@ import { autocompletion } from '@codemirror/autocomplete';
 import { hoverTooltip, keymap } from '@codemirror/view';
 import { setDiagnostics } from '@codemirror/lint';
 import init, { WebHandle } from '../dist/pkg/arena_web.js';
-import { BlocksEditor } from './blocks.js';
+import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
@@ -312,6 +312,7 @@ async function main() {
   // The JS API, for automation and tests.
   window.juniorArena = {
     scenarios: () => JSON.parse(handle.scenarios()),
+    apiFunctions: () => api.map((f) => f.name),
     load: (name) => { $('scenario').value = name; loadScenario(name); },
     setProgram: (slot, source) => {
       if (slot === slotOf()) {
@@ -324,6 +325,7 @@ async function main() {
       add: (json) => { showTab('blocks'); blocks.appendBlock(json); },
       python: () => blocks.python(),
       clear: () => { showTab('blocks'); blocks.load({}); },
+      functions: () => BLOCK_FUNCTIONS,
     },
     runFromEditor: () => run(),
     run: ({ seed, duration } = {}) => JSON.parse(handle.runHeadless(seed ?? undefined, duration ?? undefined)),

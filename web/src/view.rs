@@ -228,6 +228,24 @@ fn draw_sensors(painter: &egui::Painter, t: &Transform, view: &RobotView) {
                     Stroke::new(1.0, Color32::from_rgba_unmultiplied(0, 160, 255, 160)),
                 );
             }
+            SensorKind::Camera { fov_deg, .. } if sensor.call == "camera_ball()" => {
+                // The field of view as a translucent cone (a ring for a 360° camera), 40 cm long.
+                let reach = 40.0;
+                let fill = Color32::from_rgba_unmultiplied(255, 255, 255, 28);
+                let edge = Stroke::new(1.0, Color32::from_rgba_unmultiplied(255, 255, 255, 120));
+                if *fov_deg >= 359.0 {
+                    painter.circle(at, reach * t.scale, fill, edge);
+                } else {
+                    let half = fov_deg.to_radians() / 2.0;
+                    let mut pts = vec![at];
+                    for k in 0..=16 {
+                        let a = sensor.angle_rad - half + 2.0 * half * k as f32 / 16.0;
+                        let p = sensor.position_cm + sim_core::geometry::Vec2::from_angle(a) * reach;
+                        pts.push(t.to_screen(p.x, p.y));
+                    }
+                    painter.add(Shape::convex_polygon(pts, fill, edge));
+                }
+            }
             SensorKind::IrSeeker { .. } => {
                 if let Some(direction_deg) = sensor.value {
                     let a = view.angle_rad + (direction_deg as f32).to_radians();

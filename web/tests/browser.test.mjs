@@ -78,6 +78,15 @@ test('a soccer match in the page gives the native hash, a team score and referee
   await page.close();
 });
 
+test('the blocks cover every robot-API function', async () => {
+  const { page } = await openPage();
+  const [api, covered] = await page.evaluate(() => [window.juniorArena.apiFunctions(), window.juniorArena.blocks.functions()]);
+  // print() is Blockly's own text_print block.
+  const missing = api.filter((name) => !covered.includes(name) && name !== 'print');
+  assert.deepEqual(missing, [], 'robot functions without a block');
+  await page.close();
+});
+
 test('a Python error is marked on the line the interpreter reports', async () => {
   const { page } = await openPage();
   await page.evaluate(() => window.juniorArena.setProgram('robot', 'motors(20, 20)\nwait(50)\nmoters(1, 2)\n'));

@@ -563,6 +563,14 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
                 None => none(),
             }
         }
+        "camera_ball" => {
+            a.check_count(&[], 0)?;
+            pair_or_none(api.camera_ball()?)
+        }
+        "camera_goal" => {
+            a.check_count(&["color"], 1)?;
+            pair_or_none(api.camera_goal(&a.text(0, "color")?)?)
+        }
         "kick" => {
             a.check_count(&[], 0)?;
             api.kick()?;
@@ -586,4 +594,9 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
         }
     };
     Ok(value)
+}
+
+/// `(a, b)` as a Python tuple of floats, or `None`.
+fn pair_or_none(pair: Option<(f64, f64)>) -> MontyObject {
+    pair.map_or_else(none, |(a, b)| MontyObject::tuple([MontyObject::float(a), MontyObject::float(b)]))
 }

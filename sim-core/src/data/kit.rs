@@ -205,6 +205,27 @@ pub enum SensorSpec {
         #[serde(default = "default_ir_range_cm")]
         range_cm: f32,
     },
+    /// Camera: `camera_ball()` and `camera_goal(color)` (Open league robots).
+    Camera {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Direction it looks, in degrees (0 = forward, 90 = left).
+        #[serde(default)]
+        angle_deg: f32,
+        /// Field of view, in degrees (360 for an omnidirectional camera with a mirror).
+        fov_deg: f32,
+        /// Distance beyond which it sees nothing, in cm.
+        #[serde(default = "default_camera_range_cm")]
+        range_cm: f32,
+    },
+}
+
+fn default_camera_range_cm() -> f32 {
+    250.0
 }
 
 impl From<SensorSpec> for SensorMount {
@@ -220,6 +241,9 @@ impl From<SensorSpec> for SensorMount {
             SensorSpec::Compass => (SensorKind::Compass, 0.0, 0.0, 0.0),
             SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
             SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),
+            SensorSpec::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm } => {
+                (SensorKind::Camera { fov_deg, range_cm }, x_cm, y_cm, angle_deg)
+            }
         };
         Self { kind, x_cm, y_cm, angle_deg }
     }
@@ -235,6 +259,7 @@ impl From<SensorMount> for SensorSpec {
             SensorKind::Compass => Self::Compass,
             SensorKind::Gyro => Self::Gyro,
             SensorKind::IrSeeker { range_cm } => Self::IrSeeker { x_cm, y_cm, range_cm },
+            SensorKind::Camera { fov_deg, range_cm } => Self::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm },
         }
     }
 }
@@ -266,6 +291,13 @@ pub enum SensorKind {
         /// Distance beyond which the ball is not seen, in cm.
         range_cm: f32,
     },
+    /// Camera that finds the orange ball and the goals by colour.
+    Camera {
+        /// Field of view, in degrees (360 for an omnidirectional camera with a mirror).
+        fov_deg: f32,
+        /// Distance beyond which it sees nothing, in cm.
+        range_cm: f32,
+    },
 }
 
 impl SensorKind {
@@ -278,6 +310,7 @@ impl SensorKind {
             Self::Compass => "compass",
             Self::Gyro => "gyro",
             Self::IrSeeker { .. } => "IR ball seeker",
+            Self::Camera { .. } => "camera",
         }
     }
 }

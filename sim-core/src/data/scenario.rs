@@ -108,6 +108,21 @@ pub struct BallPlacement {
     /// Mass in grams.
     #[serde(default = "default_ball_mass_g")]
     pub mass_g: f32,
+    /// What sensors see it: the Lightweight IR ball (`ir`, IR seekers) or the Open league's orange ball
+    /// (`orange`, cameras).
+    #[serde(default)]
+    pub kind: BallKind,
+}
+
+/// Which sensors see a ball.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BallKind {
+    /// The pulsed infrared ball (7.4 cm): `ball()` finds it.
+    #[default]
+    Ir,
+    /// The orange golf ball of the Open league (4.2 cm): `camera_ball()` finds it.
+    Orange,
 }
 
 fn default_ball_diameter_cm() -> f32 {

@@ -209,6 +209,10 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
             SensorKind::Touch { reach_cm } => {
                 check.range(format!("{at}.reach_cm"), reach_cm, 0.1, 10.0, "cm");
             }
+            SensorKind::Camera { fov_deg, range_cm } => {
+                check.range(format!("{at}.fov_deg"), fov_deg, 1.0, 360.0, "°");
+                check.range(format!("{at}.range_cm"), range_cm, 1.0, 2000.0, "cm");
+            }
             SensorKind::Compass | SensorKind::Gyro => {}
         }
     }
