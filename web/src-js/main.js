@@ -192,9 +192,12 @@ async function main() {
     for (const error of outcome.errors) {
       const row = document.createElement('div');
       row.className = 'err';
-      row.textContent = `${error.t_secs.toFixed(3)} s  ${explain(error)}`;
+      // In a match, say whose program it was; only the editor's own robot gets the marker in the editor.
+      const own = error.slot === slotOf();
+      const who = scenarios.find((s) => s.name === scenario).slots.length > 1 ? `${error.slot}: ` : '';
+      row.textContent = `${error.t_secs.toFixed(3)} s  ${who}${explain(error)}`;
       out.append(row);
-      if (error.line && error.line <= editor.state.doc.lines) {
+      if (own && error.line && error.line <= editor.state.doc.lines) {
         const line = editor.state.doc.line(error.line);
         diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: explain(error) });
       }

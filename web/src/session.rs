@@ -62,11 +62,12 @@ impl Session {
         Ok(session)
     }
 
-    /// Switches to another built-in scenario (programs are kept per slot where the slot exists).
+    /// Switches to another built-in scenario. Programs are forgotten: each scenario's robots start with
+    /// their own defaults until the page (or the JS API) gives them programs.
     pub fn load(&mut self, scenario_name: &str) -> Result<(), String> {
         let scenario = load_builtin(scenario_name)?;
         self.scenario_name = scenario_name.to_owned();
-        self.programs.retain(|slot, _| scenario.robots.iter().any(|r| &r.slot == slot));
+        self.programs.clear();
         self.scenario = scenario;
         self.reset()
     }
@@ -377,6 +378,17 @@ mod tests {
         assert_eq!(other.shown_tick(), 0);
         assert_eq!(other.world().tick(), 300);
         assert!(other.load_replay("bad.json", "{}").unwrap_err().contains("not a Junior Arena replay"));
+    }
+
+    #[test]
+    fn loading_another_scenario_forgets_the_programs() {
+        let mut session = Session::new("soccer-2v2").unwrap();
+        session.set_program("yellow2", "ball()").unwrap();
+        session.load("soccer-open-2v2").unwrap();
+        session.reset().unwrap();
+        session.play();
+        session.advance(0.5, 0);
+        assert!(session.world().errors().is_empty(), "yellow2's IR program did not follow it to the camera robots");
     }
 
     #[test]
