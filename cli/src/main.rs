@@ -9,6 +9,7 @@ mod bench;
 mod inputs;
 mod report;
 mod svg;
+mod tournament;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,6 +44,8 @@ enum Command {
         #[command(subcommand)]
         command: ReplayCommand,
     },
+    /// Play a class or league tournament offline: standings, a bracket, a report and a replay per match.
+    Tournament(tournament::TournamentArgs),
     /// Measure simulation speed (simulated seconds per wall second, one core).
     Bench(bench::BenchArgs),
     /// Print the JSON Schema of a data format.
@@ -137,13 +140,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Scenarios => {
             for (name, file, text) in sim_core::builtin::SCENARIOS {
                 let scenario = sim_core::data::parse_scenario(file, text)?;
-                println!("{name:<12} {}", scenario.description);
+                println!("{name:<18} {}", scenario.description);
             }
         }
         Command::Kits => {
             for (name, file, text) in sim_core::builtin::KITS {
                 let kit = sim_core::data::parse_kit(file, text)?;
-                println!("{name:<14} {}", kit.description);
+                println!("{name:<17} {}", kit.description);
             }
         }
         Command::Bots => {
@@ -156,6 +159,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             ReplayCommand::Verify { file } => return report::replay_verify(&file),
             ReplayCommand::Show { file } => return report::replay_show(&file),
         },
+        Command::Tournament(args) => return tournament::run(&args),
         Command::Bench(args) => bench::run(&args)?,
         Command::Schema { format } => {
             let text =

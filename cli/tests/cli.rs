@@ -194,3 +194,79 @@ fn a_kit_too_big_for_the_rules_is_refused_before_kick_off() {
     let out = arena(&["run", "soccer-2v2", "--kit", "yellow1=omni-soccer", "--duration", "5", "--json"]);
     assert_eq!(out.status.code(), Some(0));
 }
+
+/// A folder of four teams: a team.json team, a bot team, a single-file team and one whose program crashes.
+fn tournament_teams() -> PathBuf {
+    let dir = temp("teams");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("rockets")).unwrap();
+    std::fs::create_dir_all(dir.join("ladder")).unwrap();
+    std::fs::write(dir.join("rockets/striker.py"), include_str!("../../examples/soccer/striker.py")).unwrap();
+    std::fs::write(dir.join("rockets/goalie.py"), include_str!("../../examples/soccer/goalie.py")).unwrap();
+    std::fs::write(dir.join("rockets/team.json"), r#"{"name": "Rockets", "programs": ["striker.py", "goalie.py"]}"#)
+        .unwrap();
+    std::fs::write(dir.join("ladder/team.json"), r#"{"name": "Ladder", "programs": ["bot:level3"]}"#).unwrap();
+    std::fs::write(dir.join("chasers.py"), include_str!("../../examples/soccer/chaser.py")).unwrap();
+    std::fs::write(dir.join("crashers.py"), "while True:\n    drive(0, 50, 0)\n    x = 1 / 0\n").unwrap();
+    dir
+}
+
+#[test]
+fn a_round_robin_gives_standings_files_and_replays_whatever_the_jobs() {
+    let teams = tournament_teams();
+    let run = |jobs: &str, out: &Path| {
+        let args = ["tournament", "--teams", &teams.to_string_lossy(), "--duration", "20", "--jobs", jobs, "--json"];
+        let output = arena(&[&args[..], &["--out", &out.to_string_lossy()]].concat());
+        assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+        output.stdout
+    };
+    let (one, two) = (temp("t-jobs1"), temp("t-jobs2"));
+    let (a, b) = (run("1", &one), run("2", &two));
+    assert_eq!(a, b, "--jobs must not change the results");
+    let v: serde_json::Value = serde_json::from_slice(&a).unwrap();
+    let standings = v["standings"].as_array().unwrap();
+    assert_eq!(standings.len(), 4);
+    assert_eq!(v["matches"].as_array().unwrap().len(), 12, "6 pairings × 1 seed × both sides");
+    for row in standings {
+        assert_eq!(row["played"], 6);
+        assert_eq!(row["points"].as_u64(), Some(3 * row["won"].as_u64().unwrap() + row["drawn"].as_u64().unwrap()));
+    }
+    let crashes: Vec<&serde_json::Value> =
+        v["matches"].as_array().unwrap().iter().flat_map(|m| m["crashes"].as_array().unwrap()).collect();
+    assert!(crashes.iter().all(|c| c["team"] == "crashers") && !crashes.is_empty(), "the crash is in the report");
+    for file in ["results.json", "standings.csv", "matches.csv", "report.html"] {
+        assert!(one.join(file).is_file(), "{file} written");
+    }
+    let replay = v["matches"][0]["replay"].as_str().unwrap();
+    let verify = arena(&["replay", "verify", &one.join(replay).to_string_lossy()]);
+    assert_eq!(verify.status.code(), Some(0), "{}", String::from_utf8_lossy(&verify.stdout));
+    assert!(std::fs::read_to_string(one.join("report.html")).unwrap().contains("Rockets"));
+}
+
+#[test]
+fn a_knockout_has_a_bracket_and_a_champion() {
+    let teams = tournament_teams();
+    let out = temp("t-ko");
+    let args =
+        ["tournament", "--teams", &teams.to_string_lossy(), "--duration", "20", "--format", "knockout", "--json"];
+    let output = arena(&[&args[..], &["--out", &out.to_string_lossy()]].concat());
+    assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let rounds: Vec<&str> = v["bracket"].as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(rounds, ["semi-final", "final"]);
+    let final_tie = &v["bracket"][1]["ties"][0];
+    assert_eq!(v["champion"], final_tie["winner"]);
+}
+
+#[test]
+fn a_bad_team_json_names_the_file_and_field() {
+    let dir = temp("bad-teams");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("oops")).unwrap();
+    std::fs::write(dir.join("oops/team.json"), r#"{"name": "Oops", "program": ["a.py"]}"#).unwrap();
+    std::fs::write(dir.join("other.py"), "stop()").unwrap();
+    let output = arena(&["tournament", "--teams", &dir.to_string_lossy(), "--out", &temp("t-bad").to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("team.json") && err.contains("program"), "{err}");
+}

@@ -162,6 +162,13 @@ impl Replay {
         })
     }
 
+    /// The same replay without its frames: a few kilobytes instead of megabytes for a full match.
+    /// Opening it re-simulates the run (the result is the same everywhere), and `verify` checks its hash.
+    pub fn without_frames(mut self) -> Self {
+        self.frames.data = Vec::new();
+        self
+    }
+
     /// Re-simulates the replay and compares hash and frames.
     pub fn verify(&self, file: &str) -> Result<Verification, ReplayError> {
         let mut world = World::new(self.scenario.clone(), self.programs.clone())
@@ -172,11 +179,15 @@ impl Replay {
         let recorded = &self.frames.data;
         let replayed = &world.recorder().data;
         let per_frame = 3 * self.frames.bodies.max(1) as usize;
-        let first_differing_frame = recorded
-            .chunks(per_frame)
-            .zip(replayed.chunks(per_frame))
-            .position(|(a, b)| a != b)
-            .or_else(|| (recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len()) / per_frame));
+        // A compact replay (no frames, see `without_frames`) is checked by its hash alone.
+        let first_differing_frame =
+            if recorded.is_empty() {
+                None
+            } else {
+                recorded.chunks(per_frame).zip(replayed.chunks(per_frame)).position(|(a, b)| a != b).or_else(|| {
+                    (recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len()) / per_frame)
+                })
+            };
         Ok(Verification {
             expected_hash: self.state_hash.clone(),
             actual_hash: world.state_hash(),

@@ -1,0 +1,86 @@
+//! Standings: 3 points for a win, 1 for a draw; ties broken by goal difference,
+//! goals for, then the points between the tied teams, then the name.
+
+use serde::Serialize;
+
+use super::play::Played;
+
+/// One team's line in a table.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Row {
+    /// Place, from 1.
+    pub rank: usize,
+    /// Team name.
+    pub team: String,
+    /// Matches played.
+    pub played: u32,
+    /// Won, drawn, lost.
+    pub won: u32,
+    /// Drawn.
+    pub drawn: u32,
+    /// Lost.
+    pub lost: u32,
+    /// Goals for.
+    pub goals_for: u32,
+    /// Goals against.
+    pub goals_against: u32,
+    /// Goals for minus goals against.
+    pub goal_difference: i64,
+    /// 3 per win, 1 per draw.
+    pub points: u32,
+    #[serde(skip)]
+    pub(super) index: usize,
+}
+
+/// The table of `members` (team indices) from `matches` between them.
+pub fn table(members: &[usize], names: &[String], matches: &[Played]) -> Vec<Row> {
+    let mut rows: Vec<Row> =
+        members.iter().map(|&i| Row { team: names[i].clone(), index: i, ..Row::default() }).collect();
+    let among = |m: &&Played| members.contains(&m.yellow_index) && members.contains(&m.blue_index);
+    for m in matches.iter().filter(among) {
+        for (team, scored, conceded) in
+            [(m.yellow_index, m.yellow_goals, m.blue_goals), (m.blue_index, m.blue_goals, m.yellow_goals)]
+        {
+            let Some(row) = rows.iter_mut().find(|r| r.index == team) else { continue };
+            row.played += 1;
+            row.goals_for += scored;
+            row.goals_against += conceded;
+            match scored.cmp(&conceded) {
+                std::cmp::Ordering::Greater => row.won += 1,
+                std::cmp::Ordering::Equal => row.drawn += 1,
+                std::cmp::Ordering::Less => row.lost += 1,
+            }
+        }
+    }
+    for row in &mut rows {
+        row.points = 3 * row.won + row.drawn;
+        row.goal_difference = i64::from(row.goals_for) - i64::from(row.goals_against);
+    }
+    let head_to_head = |a: usize, b: usize| -> i64 {
+        matches
+            .iter()
+            .filter(|m| (m.yellow_index == a && m.blue_index == b) || (m.yellow_index == b && m.blue_index == a))
+            .map(|m| {
+                let (mine, theirs) =
+                    if m.yellow_index == a { (m.yellow_goals, m.blue_goals) } else { (m.blue_goals, m.yellow_goals) };
+                match mine.cmp(&theirs) {
+                    std::cmp::Ordering::Greater => 3,
+                    std::cmp::Ordering::Equal => 1,
+                    std::cmp::Ordering::Less => 0,
+                }
+            })
+            .sum()
+    };
+    rows.sort_by(|a, b| {
+        b.points
+            .cmp(&a.points)
+            .then(b.goal_difference.cmp(&a.goal_difference))
+            .then(b.goals_for.cmp(&a.goals_for))
+            .then(head_to_head(b.index, a.index).cmp(&head_to_head(a.index, b.index)))
+            .then(a.team.cmp(&b.team))
+    });
+    for (place, row) in rows.iter_mut().enumerate() {
+        row.rank = place + 1;
+    }
+    rows
+}
