@@ -151,7 +151,7 @@ async function main() {
     $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
     const state = JSON.parse(handle.state());
     showConsole(state.outcome);
-    showScore(state.outcome.score);
+    showScore(state.outcome.score, state);
     setStatus('status.ready');
   }
 
@@ -208,9 +208,22 @@ async function main() {
   }
 
   let lastScore = null;
-  function showScore(score) {
+  let lastClock = '';
+  // The score, and for soccer the half and the match clock (mm:ss) as the referee keeps it.
+  function showScore(score, state) {
     if (score !== undefined) lastScore = score;
-    $('score').textContent = lastScore ? describeScore(lastScore, t, has) : '';
+    if (state && 'yellow' in (state.outcome?.score ?? {})) {
+      const secs = state.shown_tick / 100;
+      // When scrubbing back, the score then: the goals called up to that moment.
+      const goals = (team) => state.outcome.events.filter((e) => e.kind === 'goal' && e.team === team && e.t_secs <= secs).length;
+      lastScore = { yellow: goals('yellow'), blue: goals('blue') };
+      const second = state.outcome.events.some((e) => e.kind === 'half_time' && e.t_secs <= secs);
+      const clock = `${String(Math.floor(secs / 60)).padStart(2, '0')}:${String(Math.floor(secs % 60)).padStart(2, '0')}`;
+      lastClock = ` · ${t(second ? 'score.second_half' : 'score.first_half')} ${clock}`;
+    } else if (state) {
+      lastClock = '';
+    }
+    $('score').textContent = lastScore ? describeScore(lastScore, t, has) + lastClock : '';
   }
 
   function run() {
@@ -227,12 +240,14 @@ async function main() {
 
   // Console and status follow the simulation.
   let lastTick = -1;
+  let lastShown = -1;
   setInterval(() => {
     const state = JSON.parse(handle.state());
-    if (state.tick === lastTick) return;
+    if (state.tick === lastTick && state.shown_tick === lastShown) return;
     lastTick = state.tick;
+    lastShown = state.shown_tick;
     showConsole(state.outcome);
-    showScore(state.outcome.score);
+    showScore(state.outcome.score, state);
     if (state.outcome.errors.length) setStatus('status.error');
     else if (state.finished) setStatus('status.finished');
     else if (state.playing) setStatus('status.running');
