@@ -441,20 +441,7 @@ impl World {
         let robot = self.robots.get(index)?;
         let pose = self.physics.pose(robot.body);
         let mut probe = robot.clone();
-        let quiet = crate::data::scenario::SensorNoise::default();
-        let mut events = Vec::new();
-        let mut console = Vec::new();
-        let mut api = RobotApi {
-            robot: &mut probe,
-            physics: &self.physics,
-            floor: &self.floor,
-            balls: &self.balls,
-            soccer: self.scenario.arena.soccer.as_ref(),
-            noise: &quiet,
-            events: &mut events,
-            console: &mut console,
-        };
-        let sensors = crate::telemetry::read_all(&mut api, &robot.kit.sensors, pose);
+        let sensors = self.quiet_api(&mut probe, |api| crate::telemetry::read_all(api, &robot.kit.sensors, pose));
         Some(crate::telemetry::RobotView {
             slot: robot.slot.clone(),
             kit: robot.kit.clone(),
@@ -466,6 +453,24 @@ impl World {
             program: self.program_states[index].as_str(),
             in_play: self.physics.world.bodies.get(robot.body).is_some_and(|b| b.is_enabled()),
         })
+    }
+
+    /// Runs `read` with an API over `robot` that sees the world without sensor noise and writes into throwaway
+    /// logs: what viewers and tests use, leaving the run itself untouched.
+    fn quiet_api<R>(&self, robot: &mut Robot, read: impl FnOnce(&mut RobotApi<'_>) -> R) -> R {
+        let quiet = crate::data::scenario::SensorNoise::default();
+        let (mut events, mut console) = (Vec::new(), Vec::new());
+        let mut api = RobotApi {
+            robot,
+            physics: &self.physics,
+            floor: &self.floor,
+            balls: &self.balls,
+            soccer: self.scenario.arena.soccer.as_ref(),
+            noise: &quiet,
+            events: &mut events,
+            console: &mut console,
+        };
+        read(&mut api)
     }
 
     /// The score so far (what [`World::outcome`] reports, without copying the logs).
@@ -600,20 +605,8 @@ impl World {
     }
 
     /// Robot `index`'s compass reading now.
-    pub(crate) fn heading_for_test(&mut self, index: usize) -> f64 {
-        let mut events = Vec::new();
-        let mut console = Vec::new();
-        let quiet = crate::data::scenario::SensorNoise::default();
-        let mut api = RobotApi {
-            robot: &mut self.robots[index],
-            physics: &self.physics,
-            floor: &self.floor,
-            balls: &self.balls,
-            soccer: self.scenario.arena.soccer.as_ref(),
-            noise: &quiet,
-            events: &mut events,
-            console: &mut console,
-        };
-        api.heading().unwrap_or(f64::NAN)
+    pub(crate) fn heading_for_test(&self, index: usize) -> f64 {
+        let mut probe = self.robots[index].clone();
+        self.quiet_api(&mut probe, |api| api.heading().unwrap_or(f64::NAN))
     }
 }

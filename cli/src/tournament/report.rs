@@ -40,20 +40,8 @@ fn standings_csv(results: &Results) -> String {
     let mut csv = "group,rank,team,played,won,drawn,lost,goals_for,goals_against,goal_difference,points\n".to_owned();
     for (group, rows) in tables(results) {
         for r in rows {
-            let _ = writeln!(
-                csv,
-                "{group},{},{},{},{},{},{},{},{},{},{}",
-                r.rank,
-                csv_field(&r.team),
-                r.played,
-                r.won,
-                r.drawn,
-                r.lost,
-                r.goals_for,
-                r.goals_against,
-                r.goal_difference,
-                r.points
-            );
+            let figures: Vec<String> = r.figures().iter().map(i64::to_string).collect();
+            let _ = writeln!(csv, "{group},{},{},{}", r.rank, csv_field(&r.team), figures.join(","));
         }
     }
     csv
@@ -110,19 +98,13 @@ fn html(results: &Results) -> String {
              <th>GA</th><th>GD</th><th>Pts</th></tr>"
         );
         for r in rows {
+            let [p, w, d, l, gf, ga, gd, pts] = r.figures();
             let _ = write!(
                 h,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:+}</td><td><strong>{}</strong></td></tr>",
+                "<tr><td>{}</td><td>{}</td><td>{p}</td><td>{w}</td><td>{d}</td><td>{l}</td><td>{gf}</td><td>{ga}</td>\
+                 <td>{gd:+}</td><td><strong>{pts}</strong></td></tr>",
                 r.rank,
                 esc(&r.team),
-                r.played,
-                r.won,
-                r.drawn,
-                r.lost,
-                r.goals_for,
-                r.goals_against,
-                r.goal_difference,
-                r.points
             );
         }
         h.push_str("</table>");

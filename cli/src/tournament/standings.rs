@@ -32,6 +32,23 @@ pub struct Row {
     pub(super) index: usize,
 }
 
+impl Row {
+    /// Played, won, drawn, lost, goals for, goals against, goal difference, points: the columns every
+    /// table shows after the rank and the name.
+    pub fn figures(&self) -> [i64; 8] {
+        [
+            i64::from(self.played),
+            i64::from(self.won),
+            i64::from(self.drawn),
+            i64::from(self.lost),
+            i64::from(self.goals_for),
+            i64::from(self.goals_against),
+            self.goal_difference,
+            i64::from(self.points),
+        ]
+    }
+}
+
 /// The table of `members` (team indices) from `matches` between them.
 pub fn table(members: &[usize], names: &[String], matches: &[Played]) -> Vec<Row> {
     let mut rows: Vec<Row> =

@@ -55,7 +55,7 @@ const WEST: f32 = 90.0;
 
 #[test]
 fn kickoff_places_everyone_and_calibrates_compasses_to_the_attacked_goal() {
-    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let world = idle_world(scenario("soccer-2v2"), None, None);
     let kickoffs = calls_of(&world, RefereeRule::Kickoff);
     assert_eq!(kickoffs.len(), 1);
     assert_eq!(kickoffs[0].team.as_deref(), Some("yellow"));
