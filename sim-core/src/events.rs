@@ -108,6 +108,8 @@ pub enum RefereeRule {
     MultipleDefence,
     /// Pushing an opponent in a penalty area while at the ball.
     Pushing,
+    /// Too long in a penalty area (Simulation rules): moved to a neutral spot.
+    PenaltyAreaStay,
 }
 
 /// One line a program printed.

@@ -10,6 +10,7 @@ mod kickoff;
 mod lack_of_progress;
 mod multiple_defence;
 mod out_of_bounds;
+mod penalty_stay;
 mod pitch;
 mod pushing;
 mod rules;
@@ -104,6 +105,8 @@ pub(crate) struct MatchState {
     pub ball_anchor: (Vec2, u64),
     /// Per robot: where it was when it last moved clearly, and since which tick.
     pub robot_anchor: Vec<(Vec2, u64)>,
+    /// Per robot: since which tick it has been (partly) inside a penalty area.
+    pub in_area_since: Vec<Option<u64>>,
     /// The match is over (full time, or the goal difference reached the cap).
     pub ended: bool,
 }
@@ -151,6 +154,7 @@ impl Referee {
                 last_touch: None,
                 ball_anchor: (Vec2::default(), 0),
                 robot_anchor: vec![(Vec2::default(), 0); n],
+                in_area_since: vec![None; n],
                 ended: false,
             },
         })
@@ -186,6 +190,7 @@ impl Referee {
         out_of_bounds::judge(self, pitch);
         multiple_defence::judge(self, pitch);
         pushing::judge(self, pitch);
+        penalty_stay::judge(self, pitch);
         damaged::judge(self, pitch);
         lack_of_progress::judge(self, pitch);
         self.note_touch(pitch);

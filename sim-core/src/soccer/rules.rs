@@ -28,6 +28,9 @@ pub struct RuleParams {
     pub max_diameter_cm: Option<f32>,
     /// Heaviest robot, in grams (`None`: no limit).
     pub max_mass_g: Option<f32>,
+    /// Longest a robot may stay (partly) in a penalty area, in seconds (the Simulation league's 15 s; `None`: no
+    /// limit).
+    pub penalty_area_max_secs: Option<f32>,
 }
 
 impl RuleParams {
@@ -45,16 +48,23 @@ impl RuleParams {
             goal_difference_cap: 10,
             max_diameter_cm: Some(22.0),
             max_mass_g: Some(1400.0),
+            penalty_area_max_secs: None,
         };
         match rules {
             SoccerRuleSet::Lightweight2v2 => standard,
             SoccerRuleSet::Open2v2 => Self { max_diameter_cm: Some(18.0), max_mass_g: Some(2200.0), ..standard },
             // The Entry rules' robot limits are not in RCJ.md: Lightweight's are used (unverified).
             SoccerRuleSet::Entry1v1 => Self { out_of_bounds: false, multiple_defence: false, ..standard },
-            // rcj-soccersim respawns robots rather than sending them off for a minute, and has no kit limits.
-            SoccerRuleSet::Simulation => {
-                Self { out_secs: 5.0, damaged_secs: 5.0, max_diameter_cm: None, max_mass_g: None, ..standard }
-            }
+            // rcj-soccersim respawns robots rather than sending them off for a minute, limits the time in a
+            // penalty area, and has no kit limits.
+            SoccerRuleSet::Simulation => Self {
+                out_secs: 5.0,
+                damaged_secs: 5.0,
+                max_diameter_cm: None,
+                max_mass_g: None,
+                penalty_area_max_secs: Some(15.0),
+                ..standard
+            },
         }
     }
 }

@@ -250,6 +250,23 @@ fn touching_an_opponent_outside_the_penalty_areas_is_no_foul() {
 }
 
 #[test]
+fn simulation_rules_move_a_robot_that_stays_in_a_penalty_area_for_15_s() {
+    let mut world = idle_world(scenario("soccer-2v2"), Some(SoccerRuleSet::Simulation), None);
+    let blue2 = index(&world, "blue2");
+    world.place_robot_for_test(blue2, 100.0, 0.0, WEST); // in its own penalty area
+    for _ in 0..1499 {
+        world.step();
+    }
+    assert!(calls_of(&world, RefereeRule::PenaltyAreaStay).is_empty(), "not before 15 s");
+    world.step();
+    world.step();
+    let calls = calls_of(&world, RefereeRule::PenaltyAreaStay);
+    assert_eq!(calls.first().and_then(|c| c.slot.as_deref()), Some("blue2"), "{calls:?}");
+    let lightweight = idle_world(scenario("soccer-2v2"), None, None);
+    assert!(calls_of(&lightweight, RefereeRule::PenaltyAreaStay).is_empty());
+}
+
+#[test]
 fn lack_of_progress_moves_the_ball_to_the_nearest_free_neutral_spot() {
     let mut world = idle_world(scenario("soccer-2v2"), None, None);
     world.place_ball_for_test(50.0, 45.0);

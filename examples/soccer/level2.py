@@ -1,0 +1,42 @@
+# Level 2 (the same as bot:level2): the careful striker — examples/soccer/striker.py
+# at speed 50 instead of 70. Faster is not always better: at 70 it overtakes the
+# ball more often and pushes it the wrong way. Measured: level 2 beats level 1 in
+# 20 of 20 matches (docs/SOCCER.md).
+
+from math import atan2, cos, degrees, radians, sin, sqrt
+
+SPEED = 50
+WALL = 14
+
+
+def clear_of_walls(direction, speed):
+    x = speed * cos(radians(direction))
+    y = speed * sin(radians(direction))
+    for sensor, facing in [(0, 0), (1, 90), (2, 180), (3, -90)]:
+        gap = distance(sensor)
+        if gap < WALL:
+            push = (WALL - gap) / WALL * 100
+            x = x - push * cos(radians(facing))
+            y = y - push * sin(radians(facing))
+    return degrees(atan2(y, x)), min(100, sqrt(x * x + y * y))
+
+
+while True:
+    turn = max(-60, min(60, -heading() * 0.8))
+    seen = ball()
+    if seen is None:
+        direction, speed = clear_of_walls(180, SPEED / 2)
+    else:
+        ball_direction, strength = seen
+        closeness = min(1, strength / 100)
+        if abs(ball_direction) < 20:
+            detour = ball_direction * 0.5
+        elif ball_direction > 0:
+            detour = 60 * closeness
+        else:
+            detour = -60 * closeness
+        direction, speed = clear_of_walls(ball_direction + detour, SPEED)
+        if abs(ball_direction) < 12 and strength > 65:
+            kick()
+    drive(direction, speed, turn)
+    wait(20)
