@@ -228,6 +228,11 @@ impl Physics {
         }
     }
 
+    /// Whether a body is on the field (see [`Physics::set_in_play`]).
+    pub fn is_in_play(&self, handle: RigidBodyHandle) -> bool {
+        self.world.bodies.get(handle).is_some_and(RigidBody::is_enabled)
+    }
+
     /// Steps the world by one tick.
     pub fn step(&mut self) {
         self.world.step();

@@ -384,7 +384,10 @@ impl World {
         for (index, robot) in self.robots.iter_mut().enumerate() {
             let position = self.physics.pose(robot.body).position_cm;
             let (velocity, _) = self.physics.velocity(robot.body);
-            robot.distance_travelled_cm += f64::from(velocity.length() * self.params.dt_secs());
+            // A robot waiting off the field (soccer) keeps its wheels turning but goes nowhere.
+            if self.physics.is_in_play(robot.body) {
+                robot.distance_travelled_cm += f64::from(velocity.length() * self.params.dt_secs());
+            }
             self.scorer.observe(robot, index, position, &self.floor, t_secs, &mut self.events);
         }
         self.referee(|referee, pitch| referee.judge(pitch));
@@ -451,7 +454,7 @@ impl World {
             motor_speeds_cm_per_s: robot.drive.speeds_cm_per_s().to_vec(),
             sensors,
             program: self.program_states[index].as_str(),
-            in_play: self.physics.world.bodies.get(robot.body).is_some_and(|b| b.is_enabled()),
+            in_play: self.physics.is_in_play(robot.body),
         })
     }
 
