@@ -59,9 +59,10 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
     for robot in &outcome.robots {
         let _ = writeln!(
             out,
-            "  {:<10} {:<14} at ({:.1}, {:.1}) cm, heading {:.1}°, travelled {:.1} cm, program {}",
+            "  {:<10} {:<16} {} ({:.1}, {:.1}) cm, heading {:.1}°, travelled {:.1} cm, program {}",
             robot.slot,
             robot.kit,
+            if robot.on_field { "at" } else { "off the field, waiting at" },
             robot.x_cm,
             robot.y_cm,
             robot.heading_deg,

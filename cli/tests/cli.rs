@@ -38,7 +38,7 @@ fn run_json_has_the_documented_fields() {
     assert_eq!(v["ticks"], 3000);
     assert!(v["state_hash"].as_str().unwrap().chars().all(|c| c.is_ascii_hexdigit()));
     let robot = &v["robots"][0];
-    for field in ["slot", "x_cm", "y_cm", "heading_deg", "distance_travelled_cm"] {
+    for field in ["slot", "x_cm", "y_cm", "heading_deg", "distance_travelled_cm", "program", "on_field"] {
         assert!(robot.get(field).is_some(), "robots[0] missing {field}");
     }
     assert!(v["score"]["robot"]["on_line_pct"].as_f64().unwrap() > 95.0, "{}", v["score"]);

@@ -46,6 +46,8 @@ pub struct RobotSummary {
     pub distance_travelled_cm: f32,
     /// What its program did: `running`, `finished`, `error` or `none`.
     pub program: String,
+    /// On the field at the end (false while a soccer referee has it off, waiting beside the field).
+    pub on_field: bool,
 }
 
 /// The score as short readable lines (`robot: on line 100.0 %, laps 1`), with units read off the key names.

@@ -532,6 +532,7 @@ impl World {
                     heading_deg: round1(compass_heading_deg(pose.angle_rad)),
                     distance_travelled_cm: round1(robot.distance_travelled_cm as f32),
                     program: state.as_str().to_owned(),
+                    on_field: self.physics.is_in_play(robot.body),
                 }
             })
             .collect();
