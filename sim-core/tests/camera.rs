@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 
 use sim_core::{Program, Scenario, World};
 
-/// The console of a short `soccer-open-2v2` run with yellow1 running `source`, after `setup`.
-fn run(source: &str, setup: impl FnOnce(&mut Scenario)) -> Vec<String> {
-    let mut scenario = sim_core::builtin::scenario("soccer-open-2v2").unwrap().unwrap();
+/// The outcome of a short run of `scenario_name` with yellow1 running `source`, after `setup`.
+fn outcome(scenario_name: &str, source: &str, setup: impl FnOnce(&mut Scenario)) -> sim_core::Outcome {
+    let mut scenario = sim_core::builtin::scenario(scenario_name).unwrap().unwrap();
     scenario.duration_secs = 0.05;
     setup(&mut scenario);
     let programs = BTreeMap::from([(
@@ -18,7 +18,12 @@ fn run(source: &str, setup: impl FnOnce(&mut Scenario)) -> Vec<String> {
     )]);
     let mut world = World::new(scenario, programs).unwrap();
     world.run_to_end();
-    let outcome = world.outcome();
+    world.outcome()
+}
+
+/// The console of a short `soccer-open-2v2` run with yellow1 running `source`, after `setup`.
+fn run(source: &str, setup: impl FnOnce(&mut Scenario)) -> Vec<String> {
+    let outcome = outcome("soccer-open-2v2", source, setup);
     assert!(outcome.errors.is_empty(), "{:?}", outcome.errors);
     outcome.console.iter().map(|l| l.text.clone()).collect()
 }
@@ -85,29 +90,15 @@ fn a_robot_in_between_hides_the_ball() {
 
 #[test]
 fn the_ir_seeker_does_not_see_the_orange_ball_and_a_camera_needs_a_camera() {
-    let mut scenario = sim_core::builtin::scenario("soccer-2v2").unwrap().unwrap();
-    scenario.duration_secs = 0.05;
-    let programs = BTreeMap::from([(
-        "yellow1".to_owned(),
-        Program::Python { file_name: "camera.py".to_owned(), source: "print(camera_ball())".to_owned() },
-    )]);
-    let mut world = World::new(scenario, programs).unwrap();
-    world.run_to_end();
-    let error = &world.outcome().errors[0];
+    let outcome = outcome("soccer-2v2", "print(camera_ball())", |_| {});
+    let error = &outcome.errors[0];
     assert!(error.message.contains("camera"), "{}", error.message);
 }
 
 #[test]
 fn an_unknown_goal_colour_is_explained() {
-    let mut scenario = sim_core::builtin::scenario("soccer-open-2v2").unwrap().unwrap();
-    scenario.duration_secs = 0.05;
-    let programs = BTreeMap::from([(
-        "yellow1".to_owned(),
-        Program::Python { file_name: "camera.py".to_owned(), source: "camera_goal('red')".to_owned() },
-    )]);
-    let mut world = World::new(scenario, programs).unwrap();
-    world.run_to_end();
-    let error = &world.outcome().errors[0];
+    let outcome = outcome("soccer-open-2v2", "camera_goal('red')", |_| {});
+    let error = &outcome.errors[0];
     assert!(error.message.contains("\"yellow\" and \"blue\""), "{}", error.message);
     assert_eq!(error.line, Some(1));
 }
