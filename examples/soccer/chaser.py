@@ -24,11 +24,21 @@ def clear_of_walls(direction, speed):
     return degrees(atan2(y, x)), min(100, sqrt(x * x + y * y))
 
 
+def look_for_ball(speed):
+    # The ball is out of sight (far, or hidden behind a robot): back off towards our
+    # goal, then sweep from side to side until it shows up. (A robot that stands still
+    # for 15 s is called damaged.)
+    if distance(2) > 45:
+        return clear_of_walls(180, speed)
+    sweep = 90 if (time() // 2000) % 2 == 0 else -90
+    return clear_of_walls(sweep, speed)
+
+
 while True:
     turn = max(-60, min(60, -heading() * 0.8))
     seen = ball()
     if seen is None:
-        direction, speed = clear_of_walls(180, SPEED / 2)   # back off and look around
+        direction, speed = look_for_ball(SPEED / 2)
     else:
         ball_direction, strength = seen
         direction, speed = clear_of_walls(ball_direction, SPEED)

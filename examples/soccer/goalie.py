@@ -10,6 +10,11 @@ from math import atan2, degrees, radians, sin, sqrt
 KEEP_BACK = 14   # cm between the back sensor and the wall behind
 SIDE_LIMIT = 55  # stop sliding when a side sensor sees the wall closer than this
 
+def blocked(sideways, left, right):
+    # Sliding that way would take us too close to a side wall.
+    return (sideways > 0 and left < SIDE_LIMIT) or (sideways < 0 and right < SIDE_LIMIT)
+
+
 while True:
     turn = max(-60, min(60, -heading() * 0.8))
     back = distance(2)
@@ -29,7 +34,8 @@ while True:
         towards = max(-60, min(60, sin(radians(seen[0])) * 70))
         if abs(towards) >= 8:
             sideways = towards
-    if (sideways > 0 and left < SIDE_LIMIT) or (sideways < 0 and right < SIDE_LIMIT):
-        sideways = 0
+    if blocked(sideways, left, right):
+        # Not into the side wall: patrol back towards the middle instead.
+        sideways = -patrol if blocked(patrol, left, right) else patrol
     drive(degrees(atan2(sideways, forward)), min(80, sqrt(forward * forward + sideways * sideways)), turn)
     wait(20)

@@ -116,6 +116,12 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen.",
     },
     ApiFunction {
+        name: "ball_pulses",
+        signature: "ball_pulses()",
+        returns: "0, 8, 12, 16 or 20 (int)",
+        doc: "IR receiver: how many of the ball's 20 light pulses per cycle arrive — the ball flashes in steps of falling brightness, so the nearer it is, the more you count (20 close, 8 far, 0 not seen).",
+    },
+    ApiFunction {
         name: "camera_ball",
         signature: "camera_ball()",
         returns: "(angle_deg, distance_cm) or None",
@@ -215,6 +221,16 @@ pub struct BallInfo {
     pub diameter_cm: f32,
     /// Which sensors see it.
     pub kind: BallKind,
+}
+
+/// An IR ball the seeker sees.
+#[derive(Clone, Copy, Debug)]
+struct IrSighting {
+    distance_cm: f32,
+    /// 0 = ahead of the robot, positive = left.
+    direction_deg: f32,
+    /// The seeker's range.
+    range_cm: f32,
 }
 
 /// What a brain may touch while it runs: one robot, read-only views of the
@@ -438,15 +454,40 @@ impl RobotApi<'_> {
 
     /// `ball()`: `(direction_deg, strength)` of the nearest visible ball.
     pub fn ball(&mut self) -> Result<Option<(f64, i64)>, ApiError> {
+        Ok(self.nearest_ir_ball("ball")?.map(|seen| {
+            let direction = wrap_180(self.robot.noise.perturb(seen.direction_deg, self.noise.ball_direction_deg));
+            // The seeker measures the light's amplitude, which falls off roughly with the square of the distance,
+            // reaching 0 at the range: 100 touching, about 50 at 40 cm, about 13 at 1 m.
+            let falloff = seen.distance_cm / 50.0;
+            let strength = 100.0 * (1.0 - seen.distance_cm / seen.range_cm) / (1.0 + falloff * falloff);
+            (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
+        }))
+    }
+
+    /// `ball_pulses()`: how many of the ball's 20 carrier pulses per cycle reach the sensor (0, 8, 12, 16 or 20).
+    ///
+    /// The RCJ pulsed ball's stepped waveform: 8 pulses at full intensity, then 4 each at 1/4, 1/16 and 1/64.
+    /// Light falls with the square of the distance, so a step 4 times weaker reaches half as far: within the
+    /// seeker's range the 8 full pulses arrive, within half of it 12, a quarter 16, an eighth all 20. This is
+    /// what a simple IR receiver (TSOP) sees: a stepped, rough distance.
+    pub fn ball_pulses(&mut self) -> Result<i64, ApiError> {
+        Ok(self.nearest_ir_ball("ball_pulses")?.map_or(0, |seen| {
+            let reach = seen.distance_cm / seen.range_cm;
+            [(0.125, 20), (0.25, 16), (0.5, 12), (1.0, 8)].into_iter().find(|(r, _)| reach <= *r).map_or(0, |(_, n)| n)
+        }))
+    }
+
+    /// The nearest IR ball the seeker sees (in range, not hidden by a robot or a wall).
+    fn nearest_ir_ball(&mut self, function: &'static str) -> Result<Option<IrSighting>, ApiError> {
         self.charge();
-        let index = self.mount("ball", 0, "IR ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?;
+        let index = self.mount(function, 0, "IR ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?;
         let mount = &self.robot.kit.sensors[index];
         let SensorKind::IrSeeker { range_cm } = mount.kind else {
             return Ok(None);
         };
         let pose = self.pose();
         let eye = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
-        let mut best: Option<(f32, f32)> = None;
+        let mut best: Option<IrSighting> = None;
         for ball in self.balls.iter().filter(|b| b.kind == BallKind::Ir) {
             let centre = self.physics.pose(ball.body).position_cm;
             let to_ball = centre - eye;
@@ -459,19 +500,12 @@ impl RobotApi<'_> {
                 .physics
                 .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body, Sight::UnderCrossbars)
                 .is_none_or(|(hit, _)| hit == Some(ball.body));
-            if visible && best.is_none_or(|(d, _)| distance < d) {
-                let direction = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());
-                best = Some((distance, direction));
+            if visible && best.is_none_or(|b| distance < b.distance_cm) {
+                let direction_deg = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());
+                best = Some(IrSighting { distance_cm: distance, direction_deg, range_cm });
             }
         }
-        Ok(best.map(|(distance, direction)| {
-            let direction = wrap_180(self.robot.noise.perturb(direction, self.noise.ball_direction_deg));
-            // Strength falls off roughly with the square of the distance, reaching 0 at the range:
-            // 100 touching, about 50 at 40 cm, about 13 at 1 m.
-            let falloff = distance / 50.0;
-            let strength = 100.0 * (1.0 - distance / range_cm) / (1.0 + falloff * falloff);
-            (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
-        }))
+        Ok(best)
     }
 
     /// `camera_ball()`: angle (degrees, 0 = straight ahead of the robot, positive = left) and distance (cm)

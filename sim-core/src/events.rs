@@ -110,6 +110,8 @@ pub enum RefereeRule {
     Pushing,
     /// Too long in a penalty area (Simulation rules): moved to a neutral spot.
     PenaltyAreaStay,
+    /// The ball left the field (flew over a wall): the robot that moved it is damaged.
+    BallOut,
 }
 
 /// One line a program printed.

@@ -221,6 +221,13 @@ impl Physics {
         }
     }
 
+    /// Sets a body's linear velocity, in cm/s (field frame).
+    pub fn set_velocity(&mut self, handle: RigidBodyHandle, velocity_cm: Vec2) {
+        if let Some(body) = self.world.bodies.get_mut(handle) {
+            body.set_linvel(Vector::new(velocity_cm.x / CM_PER_M, velocity_cm.y / CM_PER_M), true);
+        }
+    }
+
     /// Takes a body out of play (`false`: nothing touches it, sensors do not see it) or back in.
     pub fn set_in_play(&mut self, handle: RigidBodyHandle, in_play: bool) {
         if let Some(body) = self.world.bodies.get_mut(handle) {

@@ -41,7 +41,7 @@ impl Scorer {
     pub(crate) fn new(scenario: &Scenario, tick_us: u64) -> Self {
         let robot_count = scenario.robots.len();
         match &scenario.scoring {
-            Scoring::Soccer { rules, half_secs } => match Referee::new(scenario, *rules, *half_secs, tick_us) {
+            Scoring::Soccer { rules, half_secs, .. } => match Referee::new(scenario, *rules, *half_secs, tick_us) {
                 Some(referee) => Self::Soccer(Box::new(referee)),
                 // Loading checks soccer scenarios (field, team slots); an unchecked one just goes unrefereed.
                 None => Self::Free,

@@ -93,12 +93,16 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
                 let g = api.gyro().unwrap_or_default();
                 push("gyro()".to_owned(), format!("{g:.1}"), Some(g));
             }
-            SensorKind::IrSeeker { .. } => match api.ball().unwrap_or_default() {
-                Some((direction, strength)) => {
-                    push("ball()".to_owned(), format!("({direction:.1}, {strength})"), Some(direction))
+            SensorKind::IrSeeker { .. } => {
+                match api.ball().unwrap_or_default() {
+                    Some((direction, strength)) => {
+                        push("ball()".to_owned(), format!("({direction:.1}, {strength})"), Some(direction))
+                    }
+                    None => push("ball()".to_owned(), "None".to_owned(), None),
                 }
-                None => push("ball()".to_owned(), "None".to_owned(), None),
-            },
+                let pulses = api.ball_pulses().unwrap_or_default();
+                push("ball_pulses()".to_owned(), pulses.to_string(), Some(pulses as f64));
+            }
             SensorKind::Camera { .. } => {
                 let text =
                     |seen: Option<(f64, f64)>| seen.map_or("None".to_owned(), |(a, d)| format!("({a:.1}, {d:.1})"));

@@ -560,6 +560,8 @@ fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]
         crate::data::kit::BodyShape::Box { length_cm, .. } => length_cm / 2.0,
         crate::data::kit::BodyShape::Circle { diameter_cm } => diameter_cm / 2.0,
     };
+    // The kicker pushes the ball at its speed relative to the robot, so a robot driving forward kicks harder.
+    let (robot_velocity_cm, _) = physics.velocity(robot.body);
     let mut hit = false;
     for ball in balls {
         let centre = physics.pose(ball.body).position_cm;
@@ -567,9 +569,11 @@ fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]
         let radius = ball.diameter_cm / 2.0;
         let in_reach =
             local.x > 0.0 && local.x - radius - front_cm <= kicker.reach_cm && local.y.abs() <= radius.max(4.0);
-        if in_reach && let Some(body) = physics.world.bodies.get_mut(ball.body) {
-            let dir = Vec2::from_angle(pose.angle_rad) * (kicker.ball_speed_cm_per_s / CM_PER_M);
-            body.set_linvel(rapier2d::prelude::Vector::new(dir.x, dir.y), true);
+        if in_reach {
+            physics.set_velocity(
+                ball.body,
+                Vec2::from_angle(pose.angle_rad) * kicker.ball_speed_cm_per_s + robot_velocity_cm,
+            );
             hit = true;
         }
     }
@@ -588,6 +592,16 @@ impl World {
     pub(crate) fn place_ball_for_test(&mut self, x: f32, y: f32) {
         let pose = BodyPose { position_cm: Vec2::new(x, y), angle_rad: 0.0 };
         self.physics.place(self.balls[0].body, pose);
+    }
+
+    /// Sets the first ball's velocity, in cm/s.
+    pub(crate) fn push_ball_for_test(&mut self, vx: f32, vy: f32) {
+        self.physics.set_velocity(self.balls[0].body, Vec2::new(vx, vy));
+    }
+
+    /// Whether robot `index` is on the field.
+    pub(crate) fn robot_in_play_for_test(&self, index: usize) -> bool {
+        self.physics.is_in_play(self.robots[index].body)
     }
 
     /// Robot `index`'s centre in cm.

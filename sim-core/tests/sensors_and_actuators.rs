@@ -110,6 +110,18 @@ fn the_ir_seeker_points_at_the_ball() {
 }
 
 #[test]
+fn the_ir_receiver_counts_fewer_of_the_balls_stepped_pulses_the_further_it_is() {
+    // Seeker range 300 cm: all 20 pulses within 37.5 cm, 16 within 75, 12 within 150, the 8 bright ones beyond.
+    for (robot_x, ball_x, pulses) in [(0.0, -30.0, 20), (0.0, -60.0, 16), (0.0, -90.0, 12), (80.0, -90.0, 8)] {
+        let mut s = soccer_sandbox();
+        s.robots[0].x_cm = robot_x;
+        s.balls[0].x_cm = ball_x;
+        let outcome = run(s, python("print(ball_pulses())\n"));
+        assert_eq!(printed(&outcome)[0], pulses.to_string(), "ball {} cm away", robot_x - ball_x);
+    }
+}
+
+#[test]
 fn omni_robots_drive_sideways_and_kick() {
     let mut s = soccer_sandbox();
     s.balls[0].x_cm = -16.0; // just left of the robot (radius 10.5 cm)

@@ -46,11 +46,13 @@ fn tally(stronger: &str, weaker: &str) -> (u32, u32, u32) {
 #[test]
 fn level2_beats_level1_in_most_matches() {
     let (wins, draws, losses) = tally("level2", "level1");
+    println!("level2 vs level1: {wins}-{draws}-{losses}");
     assert!(wins > 10, "level2 vs level1: {wins} wins, {draws} draws, {losses} losses");
 }
 
 #[test]
 fn level3_beats_level2_in_most_matches() {
     let (wins, draws, losses) = tally("level3", "level2");
+    println!("level3 vs level2: {wins}-{draws}-{losses}");
     assert!(wins > 10, "level3 vs level2: {wins} wins, {draws} draws, {losses} losses");
 }

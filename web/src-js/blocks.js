@@ -34,6 +34,7 @@ const BLOCKS = [
   { type: 'robot_ball_seen', message0: '%{BKY_ROBOT_BALL_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'ball() is not None' },
   { type: 'robot_ball_direction', message0: '%{BKY_ROBOT_BALL_DIRECTION}', output: 'Number', colour: SENSING, tooltip: 'ball()[0]' },
   { type: 'robot_ball_strength', message0: '%{BKY_ROBOT_BALL_STRENGTH}', output: 'Number', colour: SENSING, tooltip: 'ball()[1]' },
+  { type: 'robot_ball_pulses', message0: '%{BKY_ROBOT_BALL_PULSES}', output: 'Number', colour: SENSING, tooltip: 'ball_pulses()' },
   { type: 'robot_camera_ball_seen', message0: '%{BKY_ROBOT_CAMERA_BALL_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'camera_ball() is not None' },
   { type: 'robot_camera_ball', message0: '%{BKY_ROBOT_CAMERA_BALL}', args0: [{ type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_ball()' },
   { type: 'robot_camera_goal_seen', message0: '%{BKY_ROBOT_CAMERA_GOAL_SEEN}', args0: [{ type: 'field_dropdown', name: 'GOAL', options: [['yellow', 'yellow'], ['blue', 'blue']] }], output: 'Boolean', colour: SENSING, tooltip: 'camera_goal(color) is not None' },
@@ -61,6 +62,7 @@ const GENERATORS = {
   robot_touch: (block) => call(`touch(${block.getFieldValue('I')})`),
   robot_encoder: (block) => call(`encoder(${block.getFieldValue('I')})`),
   robot_ball_seen: () => ['ball() is not None', Order.RELATIONAL],
+  robot_ball_pulses: () => call('ball_pulses()'),
   robot_ball_direction: () => ['(ball() or (0, 0))[0]', Order.MEMBER],
   robot_ball_strength: () => ['(ball() or (0, 0))[1]', Order.MEMBER],
   robot_camera_ball_seen: () => ['camera_ball() is not None', Order.RELATIONAL],
@@ -85,8 +87,8 @@ const TOOLBOX = (t) => ({
     ] },
     { kind: 'category', name: t('blocks.category.sensing'), colour: SENSING, contents: [
       'robot_light', 'robot_color_is', 'robot_color', 'robot_distance', 'robot_touch', 'robot_heading', 'robot_gyro',
-      'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_camera_ball_seen',
-      'robot_camera_ball', 'robot_camera_goal_seen', 'robot_camera_goal', 'robot_time',
+      'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_ball_pulses',
+      'robot_camera_ball_seen', 'robot_camera_ball', 'robot_camera_goal_seen', 'robot_camera_goal', 'robot_time',
     ].map((type) => ({ kind: 'block', type })) },
     { kind: 'category', name: t('blocks.category.show'), colour: SHOW, contents: [
       { kind: 'block', type: 'robot_led' },
@@ -130,7 +132,7 @@ const BLOCK_MESSAGE_KEYS = {
   ROBOT_DISTANCE: 'blocks.distance', ROBOT_HEADING: 'blocks.heading', ROBOT_GYRO: 'blocks.gyro', ROBOT_TOUCH: 'blocks.touch',
   ROBOT_ENCODER: 'blocks.encoder', ROBOT_BALL_SEEN: 'blocks.ball_seen', ROBOT_BALL_DIRECTION: 'blocks.ball_direction',
   ROBOT_BALL_STRENGTH: 'blocks.ball_strength', ROBOT_LED: 'blocks.led', ROBOT_SOUND: 'blocks.sound',
-  ROBOT_CAMERA_BALL_SEEN: 'blocks.camera_ball_seen', ROBOT_CAMERA_BALL: 'blocks.camera_ball',
+  ROBOT_BALL_PULSES: 'blocks.ball_pulses', ROBOT_CAMERA_BALL_SEEN: 'blocks.camera_ball_seen', ROBOT_CAMERA_BALL: 'blocks.camera_ball',
   ROBOT_CAMERA_GOAL_SEEN: 'blocks.camera_goal_seen', ROBOT_CAMERA_GOAL: 'blocks.camera_goal',
 };
 

@@ -167,7 +167,10 @@ async function main() {
   function refereeText(call) {
     if (language === 'en') return call.explanation;
     const team = call.team ? t('score.' + call.team) : '';
-    return t('referee.' + call.kind, { slot: call.slot ?? '', team });
+    // A call that may or may not name a robot (a ball out nobody touched) has a `_nobody` sentence.
+    const nobody = `referee.${call.kind}_nobody`;
+    const key = !call.slot && nobody in en ? nobody : 'referee.' + call.kind;
+    return t(key, { slot: call.slot ?? '', team });
   }
 
   function showConsole(outcome) {

@@ -563,6 +563,10 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
                 None => none(),
             }
         }
+        "ball_pulses" => {
+            a.check_count(&[], 0)?;
+            MontyObject::int(api.ball_pulses()?)
+        }
         "camera_ball" => {
             a.check_count(&[], 0)?;
             pair_or_none(api.camera_ball()?)

@@ -29,6 +29,16 @@ fn drive_clear_of_walls(api: &mut RobotApi<'_>, direction_deg: f64, speed: f64, 
     api.drive(libm::atan2(y, x).to_degrees(), libm::hypot(x, y).min(100.0), turn)
 }
 
+/// With the ball out of sight (too far, or hidden behind a robot): back off towards the own goal, then sweep from
+/// side to side until it shows up again. (A robot that stands still for 15 s is called damaged.)
+fn look_for_ball(api: &mut RobotApi<'_>, speed: f64, turn: f64) -> Result<(), ApiError> {
+    if api.distance(2)? > 45.0 {
+        return drive_clear_of_walls(api, 180.0, speed, turn);
+    }
+    let sweep = if (api.time_ms() / 2000) % 2 == 0 { 90.0 } else { -90.0 };
+    drive_clear_of_walls(api, sweep, speed, turn)
+}
+
 /// Runs straight at the ball and kicks when it is close in front.
 pub(super) struct Chaser {
     /// Drive speed in percent.
@@ -53,7 +63,8 @@ impl Controller for Chaser {
                     api.kick()?;
                 }
             }
-            None => drive_clear_of_walls(api, 180.0, self.speed * 0.5, turn)?,
+            None if self.avoids_walls => look_for_ball(api, self.speed * 0.5, turn)?,
+            None => api.drive(180.0, self.speed * 0.5, turn)?,
         }
         api.wait(20.0)
     }
@@ -79,7 +90,7 @@ impl Controller for Striker {
                     api.kick()?;
                 }
             }
-            None => drive_clear_of_walls(api, 180.0, self.speed * 0.5, turn)?,
+            None => look_for_ball(api, self.speed * 0.5, turn)?,
         }
         api.wait(20.0)
     }
@@ -114,8 +125,10 @@ impl Controller for Goalie {
             let towards = (libm::sin(direction.to_radians()) * 70.0).clamp(-60.0, 60.0);
             if towards.abs() < 8.0 { patrol } else { towards }
         });
-        if (sideways > 0.0 && left < 55.0) || (sideways < 0.0 && right < 55.0) {
-            sideways = 0.0;
+        // Not into the side walls: patrol back towards the middle instead.
+        let blocked = |sideways: f64| (sideways > 0.0 && left < 55.0) || (sideways < 0.0 && right < 55.0);
+        if blocked(sideways) {
+            sideways = if blocked(patrol) { -patrol } else { patrol };
         }
         let speed = libm::hypot(forward, sideways);
         let direction = libm::atan2(sideways, forward).to_degrees();

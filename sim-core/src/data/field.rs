@@ -39,6 +39,10 @@ pub struct SoccerField {
     /// The four outer neutral spots lie this far from the goal lines (along x), in cm; they are in line with the
     /// penalty areas' sides (along y). The fifth is the centre spot.
     pub neutral_spot_from_goal_line_cm: f32,
+    /// A ball that hits a wall faster than this (its speed towards the wall, in cm/s) would jump the wall in a real
+    /// match (the wedge at the wall lifts it): the referee calls "ball out". Leave out for walls the ball never clears.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_clears_wall_cm_per_s: Option<f32>,
 }
 
 /// What the referee needs to know about a soccer arena, in field cm.
@@ -59,6 +63,9 @@ pub struct SoccerMarks {
     pub centre_circle_radius_cm: f32,
     /// Neutral spots `[x, y]`; the first is the centre spot.
     pub neutral_spots: Vec<[f32; 2]>,
+    /// A ball hitting a wall faster than this (towards the wall, cm/s) leaves the field; `None`: never.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_clears_wall_cm_per_s: Option<f32>,
 }
 
 const WHITE: Paint = Paint { color: ColorName::White, light: None };
@@ -159,6 +166,7 @@ impl SoccerField {
             penalty_corner_radius_cm: self.penalty_corner_radius_cm,
             centre_circle_radius_cm: self.centre_circle_diameter_cm / 2.0,
             neutral_spots: vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]],
+            ball_clears_wall_cm_per_s: self.ball_clears_wall_cm_per_s,
         }
     }
 

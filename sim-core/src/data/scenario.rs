@@ -171,6 +171,11 @@ pub enum Scoring {
         /// Length of each half in seconds (the rules: 600). The run's `duration_secs` may end the match early.
         #[serde(default = "default_half_secs")]
         half_secs: f32,
+        /// A practice drill (a penalty kick, an empty goal): robots and ball start where the drill needs them.
+        /// A match (`false`, the default) must start from a legal kick-off: the ball on the centre spot, every robot
+        /// on its own half and outside the centre circle, which the loader checks.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        drill: bool,
     },
 }
 

@@ -1,6 +1,7 @@
 //! Damaged robots: a robot whose program crashed, or that has not moved for a
 //! while, is taken off until the next kick-off and for at least a minute
-//! (a crashed program does not come back).
+//! (a crashed program does not come back). Other rules send robots off as
+//! damaged too ([`send_off`]).
 
 use crate::events::RefereeRule;
 
@@ -24,12 +25,18 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
         } else {
             continue;
         };
-        let secs = referee.params.damaged_secs;
-        let text =
-            format!("{} is damaged ({why}): off until the next kick-off, at least {secs:.0} s.", pitch.robots[i].slot);
-        pitch.call(RefereeRule::Damaged, Some(i), Some(referee.teams[i]), at, text);
-        referee.state.off[i] =
-            Some(Off { back_at_tick: pitch.tick + pitch.ticks(secs), until_kickoff: true, out_of_bounds: false });
-        pitch.bench(i);
+        send_off(referee, pitch, i, &why);
     }
+}
+
+/// Calls robot `i` damaged because of `why` and takes it off until the next kick-off, for at least a minute.
+pub(super) fn send_off(referee: &mut Referee, pitch: &mut Pitch<'_>, i: usize, why: &str) {
+    let secs = referee.params.damaged_secs;
+    let text =
+        format!("{} is damaged ({why}): off until the next kick-off, at least {secs:.0} s.", pitch.robots[i].slot);
+    let at = pitch.robot_pos(i);
+    pitch.call(RefereeRule::Damaged, Some(i), Some(referee.teams[i]), at, text);
+    referee.state.off[i] =
+        Some(Off { back_at_tick: pitch.tick + pitch.ticks(secs), until_kickoff: true, out_of_bounds: false });
+    pitch.bench(i);
 }

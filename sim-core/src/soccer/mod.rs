@@ -3,6 +3,7 @@
 //! its own tests on a constructed situation; [`Referee::judge`] runs them in a
 //! fixed order so the same match always gets the same calls.
 
+mod ball_out;
 mod damaged;
 mod goal;
 mod halves;
@@ -107,6 +108,8 @@ pub(crate) struct MatchState {
     pub robot_anchor: Vec<(Vec2, u64)>,
     /// Per robot: since which tick it has been (partly) inside a penalty area.
     pub in_area_since: Vec<Option<u64>>,
+    /// The ball's velocity after the last tick, in cm/s (how fast it hit a wall).
+    pub ball_velocity: Vec2,
     /// The match is over (full time, or the goal difference reached the cap).
     pub ended: bool,
 }
@@ -155,6 +158,7 @@ impl Referee {
                 ball_anchor: (Vec2::default(), 0),
                 robot_anchor: vec![(Vec2::default(), 0); n],
                 in_area_since: vec![None; n],
+                ball_velocity: Vec2::default(),
                 ended: false,
             },
         })
@@ -186,6 +190,7 @@ impl Referee {
         if goal::judge(self, pitch) {
             return;
         }
+        ball_out::judge(self, pitch);
         out_of_bounds::bring_back(self, pitch);
         out_of_bounds::judge(self, pitch);
         multiple_defence::judge(self, pitch);

@@ -43,6 +43,11 @@ impl Pitch<'_> {
         self.balls.first().map(|b| (self.physics.pose(b.body).position_cm, b.diameter_cm / 2.0))
     }
 
+    /// The (first) ball's velocity in cm/s.
+    pub fn ball_velocity(&self) -> Vec2 {
+        self.balls.first().map_or(Vec2::default(), |b| self.physics.velocity(b.body).0)
+    }
+
     /// Simulated seconds at this tick, computed like [`crate::World::sim_secs`].
     pub fn seconds(&self) -> f64 {
         self.tick as f64 * self.tick_us as f64 / 1e6

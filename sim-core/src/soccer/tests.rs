@@ -16,7 +16,7 @@ fn scenario(name: &str) -> Scenario {
 
 /// `name` with every robot idle, optionally with other rules or a shorter half.
 fn idle_world(mut scenario: Scenario, rules: Option<SoccerRuleSet>, half_secs: Option<f32>) -> World {
-    if let Scoring::Soccer { rules: r, half_secs: h } = &mut scenario.scoring {
+    if let Scoring::Soccer { rules: r, half_secs: h, .. } = &mut scenario.scoring {
         *r = rules.unwrap_or(*r);
         *h = half_secs.unwrap_or(*h);
     }
@@ -284,7 +284,7 @@ fn lack_of_progress_moves_the_ball_to_the_nearest_free_neutral_spot() {
 #[test]
 fn a_crashed_program_makes_its_robot_damaged() {
     let mut scenario = scenario("soccer-2v2");
-    scenario.scoring = Scoring::Soccer { rules: SoccerRuleSet::Lightweight2v2, half_secs: 600.0 };
+    scenario.scoring = Scoring::Soccer { rules: SoccerRuleSet::Lightweight2v2, half_secs: 600.0, drill: false };
     let mut programs: BTreeMap<String, Program> = BTreeMap::new();
     programs.insert(
         "yellow1".to_owned(),
@@ -332,4 +332,40 @@ fn calls_are_events_with_the_rule_as_their_kind() {
     assert_eq!(goal["team"], "yellow");
     assert!(goal["t_secs"].as_f64().unwrap() > 0.0);
     assert!(goal["at_cm"].is_array() && goal["explanation"].is_string());
+}
+
+#[test]
+fn a_ball_that_hits_the_wall_too_hard_leaves_the_field_and_its_kicker_is_damaged() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let yellow1 = index(&world, "yellow1");
+    world.referee_for_test().unwrap().state.last_touch = Some(yellow1);
+    // North wall at y = 79 + 12 = 91; the ball (r 3.7) 10 cm from it, flying at it at 400 cm/s.
+    world.place_ball_for_test(10.0, 77.3);
+    world.push_ball_for_test(0.0, 400.0);
+    for _ in 0..5 {
+        world.step();
+    }
+    let out = calls_of(&world, RefereeRule::BallOut);
+    assert_eq!(out.len(), 1, "{:?}", calls(&world));
+    assert_eq!(out[0].slot.as_deref(), Some("yellow1"));
+    assert!(out[0].explanation.contains("flew over it"), "{}", out[0].explanation);
+    let damaged = calls_of(&world, RefereeRule::Damaged);
+    assert_eq!(damaged.len(), 1);
+    assert_eq!(damaged[0].slot.as_deref(), Some("yellow1"));
+    assert!(!world.robot_in_play_for_test(yellow1));
+    // The free neutral spot nearest to where it left (about (10, 87)): (64.5, 40), 72 cm away (the centre is 87).
+    let ball = world.ball_position_for_test();
+    assert!((ball.x - 64.5).abs() < 0.5 && (ball.y - 40.0).abs() < 0.5, "{ball:?}");
+}
+
+#[test]
+fn a_ball_that_bounces_off_the_wall_gently_stays_in_play() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    world.place_ball_for_test(10.0, 77.3);
+    world.push_ball_for_test(0.0, 200.0);
+    for _ in 0..20 {
+        world.step();
+    }
+    assert!(calls_of(&world, RefereeRule::BallOut).is_empty(), "{:?}", calls(&world));
+    assert!(world.ball_position_for_test().y < 87.3, "it bounced back");
 }

@@ -1,5 +1,7 @@
 //! Range checks on parsed data: the shape is right, but are the numbers sensible?
 
+mod soccer;
+
 use super::arena::{Arena, FloorShape};
 use super::field::SoccerField;
 use super::kit::{Drive, RobotKit, SensorKind};
@@ -91,22 +93,8 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
             }
         }
     }
-    if let super::scenario::Scoring::Soccer { half_secs, .. } = &scenario.scoring {
-        check.range("scoring.half_secs", *half_secs, 1.0, super::scenario::MAX_DURATION_SECS, "s");
-        if scenario.arena.soccer.is_none() {
-            check.fail("arena", "soccer needs a soccer field as its arena, e.g. \"arena\": \"lightweight-2025\"");
-        }
-        if scenario.balls.is_empty() {
-            check.fail("balls", "soccer needs a ball");
-        }
-        for (i, robot) in scenario.robots.iter().enumerate() {
-            if crate::soccer::Team::from_slot(&robot.slot).is_none() {
-                check.fail(
-                    format!("robots[{i}].slot"),
-                    format!("soccer slots name their team: yellow1, yellow2, blue1, blue2 (not '{}')", robot.slot),
-                );
-            }
-        }
+    if let super::scenario::Scoring::Soccer { half_secs, drill, .. } = &scenario.scoring {
+        soccer::validate(&mut check, scenario, *half_secs, *drill);
     }
     for (i, ball) in scenario.balls.iter().enumerate() {
         let at = format!("balls[{i}]");
