@@ -22,6 +22,7 @@ mod noise;
 pub mod outcome;
 pub mod physics;
 pub mod replay;
+pub mod rescue;
 mod robot;
 pub mod schema;
 mod scoring;

@@ -1,0 +1,90 @@
+//! The official CMS's map format, path finder and 2025 score, checked against
+//! the worked example in `assets/courses/cms-example-6x5.json` (a map in the
+//! CMS map editor's export format, its path checked with the CMS's own
+//! `pathFinder.js`) and a fully scored run on it whose official score the CMS's
+//! `scoreCalculatorRules/2025.js` gives as raw 155 × 2.744 = 425.
+
+#![allow(clippy::unwrap_used, clippy::float_cmp)]
+
+use sim_core::rescue::cms::{CmsMap, Side};
+use sim_core::rescue::official_score::{CmsRun, score_2025};
+use sim_core::rescue::path;
+
+const EXAMPLE_MAP: &str = include_str!("../../assets/courses/cms-example-6x5.json");
+const EXAMPLE_RUN: &str = include_str!("data/cms-example-run-max.json");
+
+fn example_map() -> CmsMap {
+    serde_json::from_str(EXAMPLE_MAP).unwrap()
+}
+
+#[test]
+fn the_path_through_the_example_map_is_the_one_the_cms_computed() {
+    let stored = example_map();
+    let mut map = stored.clone();
+    for tile in map.tiles.iter_mut() {
+        tile.index.clear();
+        tile.next.clear();
+        tile.next_dir.clear();
+        tile.evac_entrance = None;
+        tile.evac_exit = None;
+    }
+    let found = path::annotate(&mut map).unwrap();
+    assert_eq!(found.steps.len(), 9, "start, 5 tiles to the zone, 2 after it and the exit");
+    for (ours, theirs) in map.tiles.iter().zip(stored.tiles.iter()) {
+        assert_eq!(ours.index, theirs.index, "index of tile {}", ours.coord().key());
+        assert_eq!(ours.next, theirs.next, "next of tile {}", ours.coord().key());
+        assert_eq!(ours.next_dir, theirs.next_dir, "next_dir of tile {}", ours.coord().key());
+        assert_eq!(ours.evac_entrance, theirs.evac_entrance, "evacEntrance of tile {}", ours.coord().key());
+        assert_eq!(ours.evac_exit, theirs.evac_exit, "evacExit of tile {}", ours.coord().key());
+    }
+    assert_eq!(found.evacuation_lop_index, Some(1), "one checkpoint before the zone");
+    assert_eq!(found.steps[4].exit, Some(Side::Bottom));
+}
+
+#[test]
+fn a_map_survives_reading_and_writing_unchanged() {
+    let map = example_map();
+    let written = serde_json::to_string_pretty(&map).unwrap();
+    let again: CmsMap = serde_json::from_str(&written).unwrap();
+    assert_eq!(map, again);
+    let original: serde_json::Value = serde_json::from_str(EXAMPLE_MAP).unwrap();
+    let ours: serde_json::Value = serde_json::from_str(&written).unwrap();
+    assert_eq!(original, ours, "every field the CMS wrote is written back");
+}
+
+#[test]
+fn the_example_run_scores_what_the_official_cms_gives() {
+    let run: CmsRun = serde_json::from_str(EXAMPLE_RUN).unwrap();
+    let expected: serde_json::Value =
+        serde_json::from_str::<serde_json::Value>(EXAMPLE_RUN).unwrap()["expected_2025"].clone();
+    let lop_index = path::find(&example_map()).unwrap().evacuation_lop_index.unwrap();
+    let score = score_2025(&run, 2, lop_index);
+    assert_eq!(u64::from(score.raw_score), expected["raw_score"].as_u64().unwrap());
+    assert_eq!(u64::from(score.score), expected["score"].as_u64().unwrap());
+    assert!((score.multiplier - expected["multiplier"].as_f64().unwrap()).abs() < 1e-9);
+}
+
+#[test]
+fn lack_of_progress_lowers_tile_points_exit_bonus_and_victim_multipliers() {
+    let mut run: CmsRun = serde_json::from_str(EXAMPLE_RUN).unwrap();
+    // One LoP before the checkpoint, two in the zone's section.
+    run.lops = vec![1, 2];
+    let score = score_2025(&run, 2, 1);
+    // Checkpoint: 2 tiles × (5 − 2) = 6; items 50; exit: 60 − 15 = 45 and 6 tiles × max(5 − 4, 0) = 6; show-up 5.
+    assert_eq!(score.raw_score, 6 + 50 + 45 + 6 + 5);
+    // Each victim: max(1.40 − 0.10, 1.25) = 1.30.
+    assert!((score.multiplier - 1.3 * 1.3 * 1.3).abs() < 1e-9);
+}
+
+#[test]
+fn a_dead_victim_counts_only_after_every_live_one_and_wrong_zones_do_not_count() {
+    let mut run: CmsRun = serde_json::from_str(EXAMPLE_RUN).unwrap();
+    run.rescue_order.rotate_right(1); // dead first, then the two live ones
+    assert!((score_2025(&run, 2, 1).multiplier - 1.4 * 1.4).abs() < 1e-9, "the early dead victim is not counted");
+    run.rescue_order.rotate_left(1);
+    run.rescue_order[0].zone_type = sim_core::rescue::official_score::ZoneType::Red; // a live victim in the red zone
+    assert!(
+        (score_2025(&run, 2, 1).multiplier - 1.4).abs() < 1e-9,
+        "only the second live one counts; the dead one waits"
+    );
+}
