@@ -1,7 +1,10 @@
 //! The floor map that floor sensors sample: which paint is at a point.
 
-use crate::data::arena::{ColorName, Floor, FloorShape, Paint};
+use std::sync::Arc;
+
+use crate::data::arena::{ColorName, Floor, FloorShape, FloorTile, Paint};
 use crate::geometry::{Vec2, distance_to_segment, wrap_pi};
+use crate::tiles::TileImage;
 
 /// A floor ready for sampling (positions in cm).
 #[derive(Clone, Debug)]
@@ -9,6 +12,8 @@ pub struct FloorMap {
     floor: Floor,
     /// Bounding box of each shape (grown by its half width): points outside it cannot be on it.
     bounds: Vec<Bounds>,
+    /// The decoded picture of each tile (`None` for a picture that does not exist: validation reports it).
+    tile_images: Vec<Option<Arc<TileImage>>>,
 }
 
 /// An axis-aligned box `[min_x, min_y, max_x, max_y]` in cm.
@@ -52,7 +57,8 @@ impl FloorMap {
     /// Prepares the floor for sampling.
     pub fn new(floor: Floor) -> Self {
         let bounds = floor.shapes.iter().map(bounds_of).collect();
-        Self { floor, bounds }
+        let tile_images = floor.tiles.iter().map(|t| crate::tiles::image(&t.image).ok()).collect();
+        Self { floor, bounds, tile_images }
     }
 
     /// The floor description.
@@ -60,15 +66,25 @@ impl FloorMap {
         &self.floor
     }
 
-    /// The topmost paint at `p_cm`.
+    /// The topmost paint at `p_cm`: a shape, else a tile's picture, else the bare floor.
     pub fn paint_at(&self, p_cm: Vec2) -> &Paint {
-        self.floor
+        let shape = self
+            .floor
             .shapes
             .iter()
             .zip(&self.bounds)
             .rev()
-            .find(|(shape, bounds)| bounds.contains(p_cm) && contains(shape, p_cm))
-            .map_or(&self.floor.base, |(shape, _)| shape_paint(shape))
+            .find(|(shape, bounds)| bounds.contains(p_cm) && contains(shape, p_cm));
+        if let Some((shape, _)) = shape {
+            return shape_paint(shape);
+        }
+        self.floor
+            .tiles
+            .iter()
+            .zip(&self.tile_images)
+            .rev()
+            .find_map(|(tile, image)| tile_paint(tile, image.as_deref()?, p_cm))
+            .unwrap_or(&self.floor.base)
     }
 
     /// Distance from `p_cm` to the nearest black line or arc centre-line edge, in cm
@@ -86,6 +102,24 @@ impl FloorMap {
             })
             .fold(f32::INFINITY, f32::min)
     }
+}
+
+/// What `tile`'s picture shows at `p`, if `p` is on the tile.
+fn tile_paint<'a>(tile: &FloorTile, image: &'a TileImage, p: Vec2) -> Option<&'a Paint> {
+    let half = tile.size_cm / 2.0;
+    let d = p - to_vec(tile.center);
+    if d.x.abs() > half || d.y.abs() > half {
+        return None;
+    }
+    // Undo the clockwise turns (y points up, so a clockwise turn is a negative angle): quarter turns are exact.
+    let local = match tile.quarter_turns % 4 {
+        0 => d,
+        1 => Vec2::new(-d.y, d.x),
+        2 => Vec2::new(-d.x, -d.y),
+        _ => Vec2::new(d.y, -d.x),
+    };
+    // Picture rows run downward.
+    Some(image.paint_at((local.x + half) / tile.size_cm, (half - local.y) / tile.size_cm))
 }
 
 fn shape_paint(shape: &FloorShape) -> &Paint {
@@ -186,6 +220,7 @@ mod tests {
                     paint: black(),
                 },
             ],
+            tiles: Vec::new(),
         })
     }
 
@@ -210,5 +245,50 @@ mod tests {
         let map = map();
         assert!(map.distance_to_black_line(Vec2::new(0.0, 0.5)) < 1e-6);
         assert!((map.distance_to_black_line(Vec2::new(-20.0, 10.0)) - 9.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_turned_tile_shows_its_picture_turned() {
+        // tile-0: a straight line across the middle.
+        let tile = |quarter_turns| {
+            let floor = Floor {
+                base: Paint { color: ColorName::Green, light: None },
+                shapes: Vec::new(),
+                tiles: vec![FloorTile {
+                    image: "tile-0.png".to_owned(),
+                    center: [15.0, 15.0],
+                    size_cm: 30.0,
+                    quarter_turns,
+                }],
+            };
+            FloorMap::new(floor)
+        };
+        // Unturned, the straight line runs across (y = 15); turned a quarter, it runs up and down (x = 15).
+        assert_eq!(tile(0).paint_at(Vec2::new(5.0, 15.0)).color, ColorName::Black);
+        assert_eq!(tile(0).paint_at(Vec2::new(15.0, 5.0)).color, ColorName::White);
+        assert_eq!(tile(1).paint_at(Vec2::new(15.0, 5.0)).color, ColorName::Black);
+        assert_eq!(tile(1).paint_at(Vec2::new(5.0, 15.0)).color, ColorName::White);
+        // Off the tile: the bare floor.
+        assert_eq!(tile(0).paint_at(Vec2::new(-5.0, 15.0)).color, ColorName::Green);
+    }
+
+    #[test]
+    fn a_green_marker_turns_with_its_tile() {
+        // tile-31's markers sit above the line, left of the crossing (picture u 0.42, v 0.38 → tile x 12.6, y 18.6
+        // with y up). Turned clockwise once, that spot moves to x 18.6, y 17.4.
+        let floor = |quarter_turns| {
+            FloorMap::new(Floor {
+                base: Paint { color: ColorName::White, light: None },
+                shapes: Vec::new(),
+                tiles: vec![FloorTile {
+                    image: "tile-31.png".to_owned(),
+                    center: [15.0, 15.0],
+                    size_cm: 30.0,
+                    quarter_turns,
+                }],
+            })
+        };
+        assert_eq!(floor(0).paint_at(Vec2::new(12.6, 18.6)).color, ColorName::Green);
+        assert_eq!(floor(1).paint_at(Vec2::new(18.6, 17.4)).color, ColorName::Green);
     }
 }

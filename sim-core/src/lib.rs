@@ -28,6 +28,7 @@ pub mod schema;
 mod scoring;
 pub mod soccer;
 pub mod telemetry;
+pub mod tiles;
 pub mod world;
 
 pub use brain::Program;

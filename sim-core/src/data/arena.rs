@@ -38,9 +38,32 @@ pub struct Arena {
 pub struct Floor {
     /// Colour of the bare floor.
     pub base: Paint,
-    /// Painted shapes, drawn in order.
+    /// Painted shapes, drawn in order over the tiles.
     #[serde(default)]
     pub shapes: Vec<FloorShape>,
+    /// Square tiles with a picture (Rescue Line), laid on the bare floor under the shapes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tiles: Vec<FloorTile>,
+}
+
+/// A square floor tile showing a picture, e.g. one of the official Rescue Line tiles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FloorTile {
+    /// The picture: a file in `assets/tiles/cms/`, e.g. `tile-0.png` (a straight line).
+    pub image: String,
+    /// Centre of the tile `[x, y]` in cm.
+    pub center: [f32; 2],
+    /// Side of the tile in cm (Rescue Line: 30).
+    #[serde(default = "default_tile_cm")]
+    pub size_cm: f32,
+    /// Clockwise quarter turns of the picture as seen from above (the CMS's `rot` / 90).
+    #[serde(default)]
+    pub quarter_turns: u8,
+}
+
+fn default_tile_cm() -> f32 {
+    30.0
 }
 
 /// A colour on the floor and the light a floor sensor reads from it.

@@ -145,7 +145,7 @@ impl SoccerField {
         Arena {
             width_cm: length + 2.0 * self.outer_area_cm,
             height_cm: width + 2.0 * self.outer_area_cm,
-            floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes },
+            floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes, tiles: Vec::new() },
             border_walls: true,
             walls,
             soccer: Some(marks),

@@ -141,6 +141,16 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
             }
         }
     }
+    for (i, tile) in arena.floor.tiles.iter().enumerate() {
+        let at = format!("arena.floor.tiles[{i}]");
+        check.range(format!("{at}.size_cm"), tile.size_cm, 1.0, MAX_ARENA_CM, "cm");
+        if tile.quarter_turns > 3 {
+            check.fail(format!("{at}.quarter_turns"), format!("{} is not 0, 1, 2 or 3", tile.quarter_turns));
+        }
+        if let Err(error) = crate::tiles::image(&tile.image) {
+            check.fail(format!("{at}.image"), error.to_string());
+        }
+    }
     for (i, wall) in arena.walls.iter().enumerate() {
         let at = format!("arena.walls[{i}]");
         check.range(format!("{at}.thickness_cm"), wall.thickness_cm, 0.1, 50.0, "cm");
