@@ -2,6 +2,8 @@
 
 use std::fmt::Write as _;
 
+use base64::prelude::{BASE64_STANDARD, Engine as _};
+
 use sim_core::Scenario;
 use sim_core::data::arena::{ColorName, FloorShape, Paint};
 use sim_core::replay::FrameRecorder;
@@ -50,6 +52,23 @@ pub fn render(scenario: &Scenario, frames: &FrameRecorder) -> String {
         arena.height_cm,
         fill(&arena.floor.base)
     );
+    for tile in &arena.floor.tiles {
+        let Some(png) = sim_core::tiles::png_bytes(&tile.image) else { continue };
+        let half = tile.size_cm / 2.0;
+        // The picture is drawn upright (rows downward), so undo the flip, then turn it clockwise.
+        let _ = writeln!(
+            svg,
+            r#"<image href="data:image/png;base64,{}" x="{}" y="{}" width="{}" height="{}" transform="translate({} {}) scale(1,-1) rotate({})" preserveAspectRatio="none"/>"#,
+            BASE64_STANDARD.encode(png),
+            -half,
+            -half,
+            tile.size_cm,
+            tile.size_cm,
+            tile.center[0],
+            tile.center[1],
+            u32::from(tile.quarter_turns) * 90,
+        );
+    }
     for shape in &arena.floor.shapes {
         match shape {
             FloorShape::Line { points, width_cm, closed, paint } => {

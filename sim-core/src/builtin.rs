@@ -1,10 +1,11 @@
 //! The built-in kits and scenarios, embedded from `assets/` at build time so the
 //! simulator needs no files at run time (the browser has none).
 
+use crate::data::course::Course;
 use crate::data::field::SoccerField;
 use crate::data::kit::RobotKit;
 use crate::data::scenario::Scenario;
-use crate::data::{DataError, parse_field, parse_kit, parse_scenario};
+use crate::data::{DataError, parse_course, parse_field, parse_kit, parse_scenario};
 
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
@@ -28,9 +29,21 @@ pub const FIELDS: &[(&str, &str, &str)] = &[
     ),
 ];
 
+/// `(name, file, JSON text)` of every built-in Rescue Line course, sorted by name.
+pub const COURSES: &[(&str, &str, &str)] = &[(
+    "rescue-first-line",
+    "assets/courses/rescue-first-line.json",
+    include_str!("../../assets/courses/rescue-first-line.json"),
+)];
+
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
+    (
+        "rescue-first-line",
+        "assets/scenarios/rescue-first-line.json",
+        include_str!("../../assets/scenarios/rescue-first-line.json"),
+    ),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),
     ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../assets/scenarios/soccer-1v1.json")),
@@ -104,6 +117,25 @@ pub fn field(name: &str) -> Result<SoccerField, DataError> {
     parse_field(file, text)
 }
 
+/// Names of the built-in Rescue Line courses, comma-separated (for messages).
+pub fn course_names() -> String {
+    names(COURSES)
+}
+
+/// The built-in Rescue Line course called `name`, parsed and checked.
+pub fn course(name: &str) -> Result<Course, DataError> {
+    let Some((_, file, text)) = COURSES.iter().find(|(n, _, _)| *n == name) else {
+        return Err(DataError::UnknownName {
+            file: "(built-in)".to_owned(),
+            path: "arena".to_owned(),
+            what: "soccer field or course",
+            name: name.to_owned(),
+            known: format!("{}, {}", field_names(), course_names()),
+        });
+    };
+    parse_course(file, text)
+}
+
 /// The built-in scenario called `name`, parsed and checked.
 pub fn scenario(name: &str) -> Option<Result<Scenario, DataError>> {
     SCENARIOS.iter().find(|(n, _, _)| *n == name).map(|(_, file, text)| parse_scenario(file, text))
@@ -122,6 +154,10 @@ mod tests {
         for (name, _, _) in FIELDS {
             let field = field(name).expect("built-in field parses");
             assert_eq!(&field.name, name);
+        }
+        for (name, _, _) in COURSES {
+            let course = course(name).expect("built-in course parses");
+            assert_eq!(&course.name, name);
         }
         for (name, _, _) in SCENARIOS {
             let scenario = scenario(name).expect("exists").expect("built-in scenario parses");

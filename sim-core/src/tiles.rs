@@ -84,34 +84,46 @@ fn classify(r: u8, g: u8, b: u8) -> u8 {
     u8::try_from(lum * u32::from(GRAYS - 1) / 255).unwrap_or(GRAYS - 1)
 }
 
+/// Decodes PNG bytes into `(width, height, RGBA pixels over a white tile)`.
+fn decode_rgba(name: &str, bytes: &[u8]) -> Result<(u32, u32, Vec<[u8; 4]>), TileError> {
+    let unreadable = |e: &dyn std::fmt::Display| TileError::Unreadable(name.to_owned(), e.to_string());
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder.read_info().map_err(|e| unreadable(&e))?;
+    let mut buffer = vec![0; reader.output_buffer_size().ok_or_else(|| unreadable(&"image too large"))?];
+    let frame = reader.next_frame(&mut buffer).map_err(|e| unreadable(&e))?;
+    let channels = frame.color_type.samples();
+    let pixels = buffer[..frame.buffer_size()]
+        .chunks_exact(channels)
+        .map(|p| {
+            let (rgb, alpha) = match channels {
+                1 => ([p[0]; 3], 255),
+                2 => ([p[0]; 3], p[1]),
+                3 => ([p[0], p[1], p[2]], 255),
+                _ => ([p[0], p[1], p[2]], p[3]),
+            };
+            let over_white = |c: u8| {
+                let (c, a) = (u32::from(c), u32::from(alpha));
+                u8::try_from((c * a + 255 * (255 - a)) / 255).unwrap_or(255)
+            };
+            [over_white(rgb[0]), over_white(rgb[1]), over_white(rgb[2]), 255]
+        })
+        .collect();
+    Ok((frame.width, frame.height, pixels))
+}
+
+/// A built-in tile picture as `(width, height, RGBA bytes)`, transparent parts white (the browser draws it).
+pub fn rgba(name: &str) -> Option<(u32, u32, Vec<u8>)> {
+    let (width, height, pixels) = decode_rgba(name, png_bytes(name)?).ok()?;
+    Some((width, height, pixels.into_iter().flatten().collect()))
+}
+
 impl TileImage {
     /// Decodes PNG bytes; transparent parts read as white tile.
     fn decode(name: &str, bytes: &[u8]) -> Result<Self, TileError> {
-        let unreadable = |e: &dyn std::fmt::Display| TileError::Unreadable(name.to_owned(), e.to_string());
-        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-        let mut reader = decoder.read_info().map_err(|e| unreadable(&e))?;
-        let mut buffer = vec![0; reader.output_buffer_size().ok_or_else(|| unreadable(&"image too large"))?];
-        let frame = reader.next_frame(&mut buffer).map_err(|e| unreadable(&e))?;
-        let channels = frame.color_type.samples();
-        let pixels = buffer[..frame.buffer_size()].chunks_exact(channels);
-        let indices = pixels
-            .map(|p| {
-                let (rgb, alpha) = match channels {
-                    1 => ([p[0]; 3], 255),
-                    2 => ([p[0]; 3], p[1]),
-                    3 => ([p[0], p[1], p[2]], 255),
-                    _ => ([p[0], p[1], p[2]], p[3]),
-                };
-                // Over a white tile.
-                let over_white = |c: u8| {
-                    let (c, a) = (u32::from(c), u32::from(alpha));
-                    u8::try_from((c * a + 255 * (255 - a)) / 255).unwrap_or(255)
-                };
-                classify(over_white(rgb[0]), over_white(rgb[1]), over_white(rgb[2]))
-            })
-            .collect();
-        Ok(Self { width: frame.width, height: frame.height, indices, palette: palette() })
+        let (width, height, pixels) = decode_rgba(name, bytes)?;
+        let indices = pixels.into_iter().map(|[r, g, b, _]| classify(r, g, b)).collect();
+        Ok(Self { width, height, indices, palette: palette() })
     }
 
     /// What the floor reads at `(u, v)`, both 0–1 across and down the picture (clamped to its edges).

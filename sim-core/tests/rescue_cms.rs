@@ -88,3 +88,48 @@ fn a_dead_victim_counts_only_after_every_live_one_and_wrong_zones_do_not_count()
         "only the second live one counts; the dead one waits"
     );
 }
+
+#[test]
+fn a_cms_map_becomes_a_course_and_back_with_the_same_path() {
+    use sim_core::rescue::convert::{course_from_cms, course_to_cms};
+    let stored = example_map();
+    let course = course_from_cms(&stored, "example").unwrap();
+    assert_eq!(course.tiles.len(), 21);
+    assert_eq!(course.start, [0, 0]);
+    assert_eq!(course.after_zone, Some([0, 3]));
+    // The zone is entered at (4, 2) from above and left at (1, 3) to the west, as the CMS found.
+    let entrance = course.tile_at([4, 2]).unwrap();
+    assert_eq!(entrance.zone_entrance, Some(Side::Top));
+    assert_eq!(course.tile_at([1, 3]).unwrap().zone_exit, Some(Side::Left));
+    let back = course_to_cms(&course).unwrap();
+    for theirs in stored.tiles.iter() {
+        let ours = back.tiles.iter().find(|t| t.coord() == theirs.coord()).unwrap();
+        assert_eq!(ours.tile_type.id(), theirs.tile_type.id());
+        assert_eq!((ours.rot, ours.check_point, ours.items), (theirs.rot, theirs.check_point, theirs.items));
+        assert_eq!((&ours.index, &ours.next, &ours.next_dir), (&theirs.index, &theirs.next, &theirs.next_dir));
+        assert_eq!((ours.evac_entrance, ours.evac_exit), (theirs.evac_entrance, theirs.evac_exit));
+    }
+}
+
+#[test]
+fn the_first_built_in_course_runs_from_its_start_to_the_exit() {
+    let course = sim_core::builtin::course("rescue-first-line").unwrap();
+    let path = sim_core::rescue::convert::course_path(&course).unwrap();
+    assert_eq!(path.steps.len(), 9);
+    let last = path.steps.last().unwrap().coord;
+    assert_eq!(course.tile_at([last.x, last.y]).unwrap().tile, "exit");
+}
+
+#[test]
+fn a_course_with_a_broken_path_is_refused_with_the_tile_named() {
+    let text = include_str!("../../assets/courses/rescue-first-line.json")
+        .replace(r#""tile": "tile-12" }"#, r#""tile": "tile-12", "turns": 2 }"#);
+    let error = sim_core::data::parse_course("my-course.json", &text).unwrap_err().to_string();
+    assert!(
+        error.contains("my-course.json: at `tiles[3]`") && error.contains("the line from the start ends at [3, 0]"),
+        "{error}"
+    );
+    let text = include_str!("../../assets/courses/rescue-first-line.json").replace("tile-70", "tile-700");
+    let error = sim_core::data::parse_course("my-course.json", &text).unwrap_err().to_string();
+    assert!(error.contains("tiles[6].tile") && error.contains("tile-700"), "{error}");
+}

@@ -2,7 +2,7 @@
 //! visualisation and path trails, with zoom (scroll) and pan (drag).
 
 use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2 as EVec2};
-use sim_core::data::arena::{ColorName, FloorShape, Paint};
+use sim_core::data::arena::{ColorName, FloorShape, FloorTile, Paint};
 use sim_core::data::kit::{BodyShape, SensorKind};
 use sim_core::telemetry::RobotView;
 
@@ -123,6 +123,9 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
     let (hw, hh) = (arena.width_cm / 2.0, arena.height_cm / 2.0);
     let floor = Rect::from_two_pos(t.to_screen(-hw, hh), t.to_screen(hw, -hh));
     painter.rect_filled(floor, 0.0, paint_colour(&arena.floor.base));
+    for tile in &arena.floor.tiles {
+        draw_tile(painter, t, tile);
+    }
     for shape in &arena.floor.shapes {
         match shape {
             FloorShape::Line { points, width_cm, closed, paint } => {
@@ -167,6 +170,32 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
             Stroke::new((w.thickness_cm * t.scale).max(1.5), colour),
         );
     }
+}
+
+/// A tile's picture, turned by its quarter turns (textures are made once per picture and kept).
+fn draw_tile(painter: &egui::Painter, t: &Transform, tile: &FloorTile) {
+    let ctx = painter.ctx();
+    let id = egui::Id::unique(("tile-texture", tile.image.as_str()));
+    let texture = ctx.data(|d| d.get_temp::<egui::TextureHandle>(id)).or_else(|| {
+        let (width, height, rgba) = sim_core::tiles::rgba(&tile.image)?;
+        let image = egui::ColorImage::from_rgba_unmultiplied([width as usize, height as usize], &rgba);
+        let handle = ctx.load_texture(tile.image.clone(), image, egui::TextureOptions::LINEAR);
+        ctx.data_mut(|d| d.insert_temp(id, handle.clone()));
+        Some(handle)
+    });
+    let Some(texture) = texture else { return };
+    let [cx, cy] = tile.center;
+    let h = tile.size_cm / 2.0;
+    // Corners clockwise from the top left; a clockwise quarter turn moves each picture corner one place on.
+    let corners = [(-h, h), (h, h), (h, -h), (-h, -h)];
+    let uvs = [Pos2::new(0.0, 0.0), Pos2::new(1.0, 0.0), Pos2::new(1.0, 1.0), Pos2::new(0.0, 1.0)];
+    let mut mesh = egui::Mesh::with_texture(texture.id());
+    for (i, (dx, dy)) in corners.iter().enumerate() {
+        let uv = uvs[(i + 4 - usize::from(tile.quarter_turns % 4)) % 4];
+        mesh.vertices.push(egui::epaint::Vertex { pos: t.to_screen(cx + dx, cy + dy), uv, color: Color32::WHITE });
+    }
+    mesh.indices.extend([0, 1, 2, 0, 2, 3]);
+    painter.add(Shape::mesh(mesh));
 }
 
 /// How much path the trail shows: the last this many ticks before the tick on screen.

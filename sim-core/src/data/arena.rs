@@ -30,6 +30,9 @@ pub struct Arena {
     /// Goals, penalty areas and neutral spots, for soccer arenas (derived from a soccer field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub soccer: Option<super::field::SoccerMarks>,
+    /// The Rescue Line course the arena was laid from (its tiles, path and checkpoints, for the scorer).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rescue: Option<Box<super::course::Course>>,
 }
 
 /// The floor picture: a base colour with shapes painted on top, later ones over earlier ones.

@@ -149,6 +149,7 @@ impl SoccerField {
             border_walls: true,
             walls,
             soccer: Some(marks),
+            rescue: None,
         }
     }
 
@@ -235,12 +236,13 @@ impl SoccerMarks {
     }
 }
 
-/// How a scenario names its arena: written out, or a built-in soccer field by name.
+/// How a scenario names its arena: written out, or a built-in soccer field or Rescue Line course by name.
 #[derive(JsonSchema)]
 #[serde(untagged)]
 #[allow(dead_code, reason = "only describes the JSON for the schema")]
 pub(crate) enum ArenaOrFieldName {
-    /// The name of a built-in soccer field (`assets/fields/NAME.json`), e.g. `lightweight-2025`.
+    /// The name of a built-in soccer field (`assets/fields/NAME.json`), e.g. `lightweight-2025`, or Rescue Line
+    /// course (`assets/courses/NAME.json`), e.g. `rescue-first-line`.
     FieldName(String),
     /// An arena written out in the scenario.
     Arena(Box<Arena>),
@@ -255,11 +257,16 @@ pub(crate) fn arena_or_field_name<'de, D: serde::Deserializer<'de>>(deserializer
         type Value = Arena;
 
         fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("an arena object or the name of a soccer field such as \"lightweight-2025\"")
+            f.write_str("an arena object, or the name of a soccer field such as \"lightweight-2025\" or of a Rescue Line course such as \"rescue-first-line\"")
         }
 
         fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Arena, E> {
-            crate::builtin::field(name).map(|field| field.to_arena()).map_err(|err| E::custom(err.message()))
+            if crate::builtin::FIELDS.iter().any(|(n, _, _)| *n == name) {
+                return crate::builtin::field(name)
+                    .map(|field| field.to_arena())
+                    .map_err(|err| E::custom(err.message()));
+            }
+            crate::builtin::course(name).map(|course| course.to_arena()).map_err(|err| E::custom(err.message()))
         }
 
         fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Arena, A::Error> {

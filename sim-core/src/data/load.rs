@@ -3,10 +3,11 @@
 
 use serde::de::DeserializeOwned;
 
+use super::course::Course;
 use super::field::SoccerField;
 use super::kit::RobotKit;
 use super::scenario::Scenario;
-use super::validate::{Problem, validate_field, validate_kit, validate_scenario};
+use super::validate::{Problem, validate_course, validate_field, validate_kit, validate_scenario};
 
 /// Why a scenario or kit could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -123,4 +124,19 @@ pub fn parse_kit(file: &str, text: &str) -> Result<RobotKit, DataError> {
         return Err(DataError::from_problem(file, problem));
     }
     Ok(kit)
+}
+
+/// Parses and checks a Rescue Line course, and finds the evacuation zone's way in and out along its path.
+/// `file` names the source in error messages.
+pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {
+    let mut course: Course = parse_strict(file, text)?;
+    if let Some(problem) = validate_course(&course).into_iter().next() {
+        return Err(DataError::from_problem(file, problem));
+    }
+    crate::rescue::convert::mark_zone_sides(&mut course).map_err(|e| DataError::OutOfRange {
+        file: file.to_owned(),
+        path: "tiles".to_owned(),
+        message: e.to_string(),
+    })?;
+    Ok(course)
 }

@@ -2,10 +2,11 @@
 //! names the file and field of any mistake, and range checks.
 
 pub mod arena;
+pub mod course;
 pub mod field;
 pub mod kit;
 mod load;
 pub mod scenario;
 mod validate;
 
-pub use load::{DataError, parse_field, parse_kit, parse_scenario};
+pub use load::{DataError, parse_course, parse_field, parse_kit, parse_scenario};

@@ -16,7 +16,8 @@ pub struct Scenario {
     /// One line saying what happens in it.
     pub description: String,
     /// Floor and walls: an arena object, or the name of a built-in soccer field (`assets/fields/NAME.json`),
-    /// whose lines, goals and walls are then derived from the field's numbers.
+    /// whose lines, goals and walls are then derived from the field's numbers, or of a Rescue Line course
+    /// (`assets/courses/NAME.json`), whose tiles are laid on the floor.
     #[serde(deserialize_with = "super::field::arena_or_field_name")]
     #[schemars(with = "super::field::ArenaOrFieldName")]
     pub arena: Arena,

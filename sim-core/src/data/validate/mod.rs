@@ -1,6 +1,9 @@
 //! Range checks on parsed data: the shape is right, but are the numbers sensible?
 
+mod course;
 mod soccer;
+
+pub(crate) use course::validate_course;
 
 use super::arena::{Arena, FloorShape};
 use super::field::SoccerField;

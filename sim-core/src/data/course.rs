@@ -1,0 +1,206 @@
+//! Rescue Line courses (`assets/courses/*.json`): a grid of 30 cm tiles, each
+//! one of the official tile pictures turned by quarter turns, with
+//! checkpoints, scoring items, the start tile and the evacuation zone; and the
+//! arena a course becomes (tile pictures on the floor, the zone's walls and
+//! tapes).
+//!
+//! Grid positions are `[column, row]` with rows counting **downward**, as in
+//! the official CMS (`rescue::cms`), so a course reads like its map; the arena
+//! has north (+y) at the top, so row 0 is the northernmost.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::arena::{Arena, ColorName, Floor, FloorShape, FloorTile, Paint, Wall};
+
+/// Side of a tile in cm.
+pub const TILE_CM: f32 = 30.0;
+
+/// Free floor around the course inside the arena's border, in cm.
+const MARGIN_CM: f32 = 15.0;
+
+/// A Rescue Line course.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Course {
+    /// Short machine name, e.g. `rescue-first-line`.
+    pub name: String,
+    /// One or two sentences for the course list.
+    pub description: String,
+    /// Time for a run, in seconds (the rules: 8 minutes).
+    #[serde(default = "default_time_limit")]
+    pub time_limit_secs: f32,
+    /// The tiles.
+    pub tiles: Vec<CourseTile>,
+    /// The start tile `[column, row]`; it is also the first checkpoint.
+    pub start: [i32; 2],
+    /// The first tile after the evacuation zone, where the line goes on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after_zone: Option<[i32; 2]>,
+    /// Victims in the evacuation zone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub victims: Option<VictimCount>,
+}
+
+fn default_time_limit() -> f32 {
+    480.0
+}
+
+/// How many victims the evacuation zone holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VictimCount {
+    /// Silver balls (alive), taken to the green corner.
+    pub live: u32,
+    /// Black balls (dead), taken to the red corner after every live one.
+    pub dead: u32,
+}
+
+/// One tile of a course.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CourseTile {
+    /// Position `[column, row]`; rows count downward.
+    pub at: [i32; 2],
+    /// The tile: the name of an official tile picture without `.png`, e.g. `tile-0` (straight), `tile-31`
+    /// (a cross with green markers), `exit`, or `ev1`/`ev2`/`ev3` for the evacuation zone's floor, edge and corner.
+    pub tile: String,
+    /// Clockwise quarter turns, 0–3.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub turns: u8,
+    /// A checkpoint: after a lack of progress the robot restarts on the last one it reached.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub checkpoint: bool,
+    /// Obstacles (bricks) placed on the tile.
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub obstacles: u32,
+    /// Speed bumps on the tile.
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub speed_bumps: u32,
+    /// The tile is a scoring ramp.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ramp: bool,
+    /// The side (`top`, `right`, `bottom`, `left`, in the map) the evacuation zone is entered by — on the zone
+    /// tile there; written by the path finder when the course is loaded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_entrance: Option<crate::rescue::Side>,
+    /// The side the zone is left by, on the zone tile there (also found by the path finder).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone_exit: Option<crate::rescue::Side>,
+}
+
+fn is_zero(n: &u8) -> bool {
+    *n == 0
+}
+
+fn is_zero_u32(n: &u32) -> bool {
+    *n == 0
+}
+
+impl CourseTile {
+    /// Whether the tile belongs to the evacuation zone.
+    pub fn is_zone(&self) -> bool {
+        matches!(self.tile.as_str(), "ev1" | "ev2" | "ev3")
+    }
+
+    /// The tile's picture file.
+    pub fn image(&self) -> String {
+        format!("{}.png", self.tile)
+    }
+}
+
+/// Where a tile side points in the arena (y is north, up the map).
+fn outward(side: crate::rescue::Side) -> [f32; 2] {
+    match side {
+        crate::rescue::Side::Top => [0.0, 1.0],
+        crate::rescue::Side::Right => [1.0, 0.0],
+        crate::rescue::Side::Bottom => [0.0, -1.0],
+        crate::rescue::Side::Left => [-1.0, 0.0],
+    }
+}
+
+impl Course {
+    /// Columns and rows spanned: `(first column, first row, columns, rows)`.
+    pub fn extent(&self) -> (i32, i32, i32, i32) {
+        let columns = self.tiles.iter().map(|t| t.at[0]);
+        let rows = self.tiles.iter().map(|t| t.at[1]);
+        let (c0, c1) = (columns.clone().min().unwrap_or(0), columns.max().unwrap_or(0));
+        let (r0, r1) = (rows.clone().min().unwrap_or(0), rows.max().unwrap_or(0));
+        (c0, r0, c1 - c0 + 1, r1 - r0 + 1)
+    }
+
+    /// The arena centre of the tile at `[column, row]`, in cm.
+    pub fn cell_center(&self, at: [i32; 2]) -> [f32; 2] {
+        let (c0, r0, columns, rows) = self.extent();
+        let x = ((at[0] - c0) as f32 + 0.5) * TILE_CM - columns as f32 * TILE_CM / 2.0;
+        let y = rows as f32 * TILE_CM / 2.0 - ((at[1] - r0) as f32 + 0.5) * TILE_CM;
+        [x, y]
+    }
+
+    /// The tile at `[column, row]`.
+    pub fn tile_at(&self, at: [i32; 2]) -> Option<&CourseTile> {
+        self.tiles.iter().find(|t| t.at == at)
+    }
+
+    /// The arena: tile pictures on a grey table, the evacuation zone's white floor, walls and tapes.
+    pub fn to_arena(&self) -> Arena {
+        let (_, _, columns, rows) = self.extent();
+        let mut floor_tiles = Vec::new();
+        let mut shapes = Vec::new();
+        let mut walls = Vec::new();
+        let half = TILE_CM / 2.0;
+        for tile in &self.tiles {
+            let center = self.cell_center(tile.at);
+            if !tile.is_zone() {
+                floor_tiles.push(FloorTile {
+                    image: tile.image(),
+                    center,
+                    size_cm: TILE_CM,
+                    quarter_turns: tile.turns % 4,
+                });
+                continue;
+            }
+            let white = Paint { color: ColorName::White, light: None };
+            shapes.push(FloorShape::Rect { center, size_cm: [TILE_CM, TILE_CM], paint: white });
+            // The zone's walls: the top side of an edge tile, top and right of a corner tile (before turning).
+            let walled: &[crate::rescue::Side] = match tile.tile.as_str() {
+                "ev2" => &[crate::rescue::Side::Top],
+                "ev3" => &[crate::rescue::Side::Top, crate::rescue::Side::Right],
+                _ => &[],
+            };
+            for side in walled.iter().map(|s| s.turned(i32::from(tile.turns))) {
+                if Some(side) == tile.zone_entrance || Some(side) == tile.zone_exit {
+                    continue; // the way in or out
+                }
+                let [ox, oy] = outward(side);
+                let mid = [center[0] + ox * half, center[1] + oy * half];
+                let (ax, ay) = (oy * half, -ox * half);
+                walls.push(Wall {
+                    from: [mid[0] - ax, mid[1] - ay],
+                    to: [mid[0] + ax, mid[1] + ay],
+                    thickness_cm: 2.0,
+                    color: None,
+                    ball_passes: false,
+                });
+            }
+            // Tapes across the way in (silver, 25 × 250 mm) and the way out (black), inside the zone.
+            for (side, color) in [(tile.zone_entrance, ColorName::Silver), (tile.zone_exit, ColorName::Black)] {
+                let Some(side) = side else { continue };
+                let [ox, oy] = outward(side);
+                let depth = 2.5;
+                let strip = [center[0] + ox * (half - depth / 2.0), center[1] + oy * (half - depth / 2.0)];
+                let size = if ox == 0.0 { [25.0, depth] } else { [depth, 25.0] };
+                shapes.push(FloorShape::Rect { center: strip, size_cm: size, paint: Paint { color, light: None } });
+            }
+        }
+        Arena {
+            width_cm: columns as f32 * TILE_CM + 2.0 * MARGIN_CM,
+            height_cm: rows as f32 * TILE_CM + 2.0 * MARGIN_CM,
+            floor: Floor { base: Paint { color: ColorName::Other, light: Some(50.0) }, shapes, tiles: floor_tiles },
+            border_walls: true,
+            walls,
+            soccer: None,
+            rescue: Some(Box::new(self.clone())),
+        }
+    }
+}

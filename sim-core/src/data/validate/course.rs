@@ -1,0 +1,71 @@
+//! Checks on Rescue Line courses: known tiles, sensible turns and places, a
+//! start tile, and a path that can be followed from it.
+
+use crate::data::course::Course;
+use crate::rescue::cms::tile_types;
+
+use super::{Checker, Problem};
+
+pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
+    let mut check = Checker::default();
+    check.range("time_limit_secs", course.time_limit_secs, 1.0, crate::data::scenario::MAX_DURATION_SECS, "s");
+    if course.tiles.is_empty() {
+        check.fail("tiles", "a course needs at least one tile");
+    }
+    for (i, tile) in course.tiles.iter().enumerate() {
+        let at = format!("tiles[{i}]");
+        if !tile_types().iter().any(|t| t.image == tile.image()) {
+            check.fail(
+                format!("{at}.tile"),
+                format!(
+                    "there is no tile '{}': use a picture name from assets/tiles/cms/ without .png, e.g. tile-0",
+                    tile.tile
+                ),
+            );
+        }
+        if tile.turns > 3 {
+            check.fail(format!("{at}.turns"), format!("{} quarter turns: use 0, 1, 2 or 3", tile.turns));
+        }
+        if tile.at[0] < 0 || tile.at[1] < 0 || tile.at[0] > 60 || tile.at[1] > 60 {
+            check.fail(format!("{at}.at"), format!("{:?}: columns and rows go from 0 to 60", tile.at));
+        }
+        if course.tiles[..i].iter().any(|other| other.at == tile.at) {
+            check.fail(format!("{at}.at"), format!("two tiles at {:?}: keep one", tile.at));
+        }
+    }
+    match course.tile_at(course.start) {
+        None => check.fail("start", format!("there is no tile at {:?} to start on", course.start)),
+        Some(tile) if tile.is_zone() => check.fail("start", "the start tile cannot be in the evacuation zone"),
+        Some(_) => {}
+    }
+    if let Some(after) = course.after_zone
+        && course.tile_at(after).is_none()
+    {
+        check.fail("after_zone", format!("there is no tile at {after:?}"));
+    }
+    if check.problems.is_empty() {
+        match crate::rescue::convert::course_path(course) {
+            Err(error) => check.fail("tiles", error.to_string()),
+            Ok(path) => {
+                let Some(last) = path.steps.last() else { return check.problems };
+                let at = [last.coord.x, last.coord.y];
+                let ends_on_exit = course.tile_at(at).is_some_and(|t| t.tile == "exit");
+                let ends_in_zone = path.evacuation_entrance.is_some() && course.after_zone.is_none();
+                if !ends_on_exit && !ends_in_zone {
+                    let index = course.tiles.iter().position(|t| t.at == at).unwrap_or(0);
+                    let how = last.exit.map_or("has no line coming in from the tile before".to_owned(), |side| {
+                        format!("leads out of its {} side, where no tile goes on", side.name())
+                    });
+                    check.fail(
+                        format!("tiles[{index}]"),
+                        format!(
+                            "the line from the start ends at {at:?}: this tile {how}; check the turns of the tiles \
+                             around it (the path must reach an exit tile)"
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    check.problems
+}
