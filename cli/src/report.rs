@@ -99,13 +99,20 @@ pub fn summary(outcome: &Outcome, no_programs: bool) -> String {
 fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
     const SHOWN: usize = 30;
     const SHOWN_CALLS: usize = 60;
-    let (calls, others): (Vec<_>, Vec<_>) =
-        events.iter().partition(|event| matches!(event.kind, EventKind::Referee(_)));
+    let call_text = |kind: &EventKind| match kind {
+        EventKind::Referee(call) => Some(call.explanation.clone()),
+        EventKind::Rescue(call) => {
+            let points = if call.points == 0 { String::new() } else { format!(" [{:+}]", call.points) };
+            Some(format!("{}{points}", call.explanation))
+        }
+        _ => None,
+    };
+    let (calls, others): (Vec<_>, Vec<_>) = events.iter().partition(|event| call_text(&event.kind).is_some());
     if !calls.is_empty() {
         let _ = writeln!(out, "Referee ({} calls):", calls.len());
         for event in calls.iter().take(SHOWN_CALLS) {
-            if let EventKind::Referee(call) = &event.kind {
-                let _ = writeln!(out, "  {:>8.3} s  {}", event.t_secs, call.explanation);
+            if let Some(text) = call_text(&event.kind) {
+                let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
             }
         }
         if calls.len() > SHOWN_CALLS {
@@ -128,7 +135,7 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
                 format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
             }
             EventKind::Lap { slot, laps } => format!("{slot}: lap {laps} completed"),
-            EventKind::Referee(call) => call.explanation.clone(),
+            EventKind::Referee(_) | EventKind::Rescue(_) => String::new(),
         };
         let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
     }

@@ -63,6 +63,58 @@ pub enum EventKind {
     /// Soccer: the referee's call (kick-off, goal, out of bounds, …).
     #[serde(untagged)]
     Referee(RefereeCall),
+    /// Rescue Line: points earned or lost on a tile, and why (checkpoint, gap, lack of progress, …).
+    #[serde(untagged)]
+    Rescue(RescueCall),
+}
+
+/// A Rescue Line scoring call: what, on which tile, how many points, and a sentence a student can read.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RescueCall {
+    /// What happened, e.g. `checkpoint` or `lack_of_progress` (the event's `kind`).
+    pub kind: RescueRule,
+    /// The robot.
+    pub slot: String,
+    /// The tile `[column, row]` of the course (rows count downward).
+    pub tile: [i32; 2],
+    /// Points earned now (0 when the points come later, e.g. a tile's at the next checkpoint).
+    pub points: i32,
+    /// Where the robot was `[x_cm, y_cm]`.
+    pub at_cm: [f32; 2],
+    /// What the referee says, in English; the page translates by `kind`.
+    pub explanation: String,
+}
+
+/// What a Rescue Line call is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RescueRule {
+    /// The robot reached the next tile along the path (its points come at the next checkpoint).
+    Tile,
+    /// The robot reached a checkpoint: the tiles since the last one score.
+    Checkpoint,
+    /// The robot crossed a gap in the line.
+    Gap,
+    /// The robot took an intersection or dead end the right way.
+    Intersection,
+    /// The robot got round an obstacle.
+    Obstacle,
+    /// The robot crossed a speed bump.
+    SpeedBump,
+    /// The robot climbed a ramp.
+    Ramp,
+    /// The robot crossed a seesaw.
+    Seesaw,
+    /// The robot lost the line or took a wrong turn: it restarts at the last checkpoint.
+    LackOfProgress,
+    /// After three lacks of progress in a section the robot skips to the next checkpoint.
+    Skip,
+    /// A victim was put on an evacuation point.
+    VictimRescued,
+    /// The robot reached the exit: the exit bonus and the last tiles score, the run ends.
+    Exit,
+    /// The time limit is over.
+    TimeUp,
 }
 
 /// A soccer referee's call: which rule, who, where, and a sentence a student can read.

@@ -18,6 +18,7 @@ pub mod events;
 pub mod floor;
 pub mod geometry;
 mod hash;
+mod judge;
 mod noise;
 pub mod outcome;
 pub mod physics;

@@ -64,7 +64,8 @@ fn describe_into(lines: &mut Vec<String>, prefix: &str, value: &serde_json::Valu
     };
     let leaves: Vec<String> = map
         .iter()
-        .filter(|(_, v)| !v.is_object())
+        // Lists (a score breakdown) are told by the referee's calls instead.
+        .filter(|(_, v)| !v.is_object() && !v.is_array())
         .map(|(key, v)| {
             let (name, unit) = [("_pct", " %"), ("_cm", " cm"), ("_secs", " s")]
                 .iter()

@@ -6,6 +6,7 @@ use crate::data::scenario::{Scenario, Scoring};
 use crate::events::{Event, EventKind};
 use crate::floor::FloorMap;
 use crate::geometry::{Vec2, wrap_pi};
+use crate::rescue::judge::RescueJudge;
 use crate::soccer::Referee;
 
 /// Rounds to one decimal for the score object.
@@ -35,6 +36,8 @@ pub(crate) enum Scorer {
     },
     /// Soccer: the referee keeps the score.
     Soccer(Box<Referee>),
+    /// Rescue Line: the referee follows the robot along the course.
+    Rescue(Box<RescueJudge>),
 }
 
 impl Scorer {
@@ -46,6 +49,15 @@ impl Scorer {
                 // Loading checks soccer scenarios (field, team slots); an unchecked one just goes unrefereed.
                 None => Self::Free,
             },
+            Scoring::RescueLine { no_progress_secs, skip_after_three } => {
+                let judge = scenario
+                    .arena
+                    .rescue
+                    .as_deref()
+                    .and_then(|course| RescueJudge::new(course, *no_progress_secs, *skip_after_three, tick_us));
+                // Loading checks that the arena is a course with a path; an unchecked one goes unscored.
+                judge.map_or(Self::Free, |judge| Self::Rescue(Box::new(judge)))
+            }
             Scoring::Free => Self::Free,
             Scoring::LineFollow { on_line_within_cm, lap_center } => Self::LineFollow {
                 within_cm: *on_line_within_cm,
@@ -90,6 +102,7 @@ impl Scorer {
     pub(crate) fn score(&self, robots: &[Robot], ticks: u64) -> Value {
         match self {
             Self::Soccer(referee) => referee.score(),
+            Self::Rescue(judge) => judge.score(),
             Self::Free => Value::Object(
                 robots
                     .iter()

@@ -17,13 +17,13 @@ use crate::events::{ConsoleLine, Event, EventKind, ProgramError};
 use crate::floor::FloorMap;
 use crate::geometry::{CM_PER_M, Vec2, compass_heading_deg, round1};
 use crate::hash::StateHasher;
+use crate::judge::Pitch;
 use crate::noise::NoiseSource;
 use crate::outcome::{Outcome, RobotSummary};
 use crate::physics::{BodyPose, Physics, SimParams};
 use crate::replay::FrameRecorder;
 use crate::robot::Robot;
 use crate::scoring::Scorer;
-use crate::soccer::Pitch;
 
 /// Why a world could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -221,14 +221,17 @@ impl World {
             console: Vec::new(),
             errors: Vec::new(),
         };
-        world.referee(|referee, pitch| referee.start(pitch));
+        world.judge(true);
         world.record_frame();
         Ok(world)
     }
 
-    /// Runs `call` with the soccer referee and the pitch, when the scenario is soccer.
-    fn referee(&mut self, call: impl FnOnce(&mut crate::soccer::Referee, &mut Pitch<'_>)) {
-        let Scorer::Soccer(referee) = &mut self.scorer else { return };
+    /// Runs the challenge's judge (soccer referee, Rescue Line scorer) on the pitch: `start` before the first
+    /// tick, else after a physics step.
+    fn judge(&mut self, start: bool) {
+        if !matches!(self.scorer, Scorer::Soccer(_) | Scorer::Rescue(_)) {
+            return;
+        }
         let crashed: Vec<bool> = self.program_states.iter().map(|s| *s == ProgramState::Failed).collect();
         let mut pitch = Pitch {
             physics: &mut self.physics,
@@ -242,7 +245,12 @@ impl World {
             crashed: &crashed,
             half_arena_cm: [self.scenario.arena.width_cm / 2.0, self.scenario.arena.height_cm / 2.0],
         };
-        call(referee, &mut pitch);
+        match &mut self.scorer {
+            Scorer::Soccer(referee) if start => referee.start(&mut pitch),
+            Scorer::Soccer(referee) => referee.judge(&mut pitch),
+            Scorer::Rescue(judge) if !start => judge.judge(&mut pitch),
+            _ => {}
+        }
     }
 
     /// The scenario being run.
@@ -267,7 +275,12 @@ impl World {
 
     /// Whether the run has reached its duration (or a referee ended the match).
     pub fn is_finished(&self) -> bool {
-        self.tick >= self.total_ticks || matches!(&self.scorer, Scorer::Soccer(referee) if referee.has_ended())
+        self.tick >= self.total_ticks
+            || match &self.scorer {
+                Scorer::Soccer(referee) => referee.has_ended(),
+                Scorer::Rescue(judge) => judge.has_ended(),
+                _ => false,
+            }
     }
 
     /// Simulated seconds so far.
@@ -390,7 +403,7 @@ impl World {
             }
             self.scorer.observe(robot, index, position, &self.floor, t_secs, &mut self.events);
         }
-        self.referee(|referee, pitch| referee.judge(pitch));
+        self.judge(false);
     }
 
     fn record_frame(&mut self) {

@@ -166,6 +166,10 @@ async function main() {
   // A referee's call in the interface language: English has the referee's own sentence.
   function refereeText(call) {
     if (language === 'en') return call.explanation;
+    // Rescue Line calls name a tile and the points earned.
+    if (Array.isArray(call.tile)) {
+      return t('rescue.' + call.kind, { tile: `(${call.tile[0]}, ${call.tile[1]})`, points: call.points });
+    }
     const team = call.team ? t('score.' + call.team) : '';
     // A call that may or may not name a robot (a ball out nobody touched) has a `_nobody` sentence.
     const nobody = `referee.${call.kind}_nobody`;

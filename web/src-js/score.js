@@ -8,6 +8,16 @@ export function describeScore(score, t, has) {
   // Soccer: "Yellow 2 – 1 Blue".
   const keys = score && typeof score === 'object' ? Object.keys(score).sort().join(',') : '';
   if (keys === 'blue,yellow') return `${t('score.yellow')} ${score.yellow} – ${score.blue} ${t('score.blue')}`;
+  // Rescue Line: "Score 105 · tiles 8/9 · lack of progress 0 · exit reached".
+  if (score && typeof score === 'object' && Array.isArray(score.breakdown)) {
+    const parts = [
+      `${t('score.rescue_total')} ${score.total}`,
+      `${t('score.tiles')} ${score.tiles_reached}/${score.path_tiles - 1}`,
+      `${t('score.lack_of_progress')} ${score.lack_of_progress}`,
+    ];
+    if (score.exit) parts.push(t('score.exit'));
+    return parts.join(' · ');
+  }
   const lines = [];
   const name = (key) => {
     const [suffix, unit] = UNITS.find(([s]) => key.endsWith(s)) ?? ['', ''];

@@ -137,6 +137,18 @@ impl Course {
         [x, y]
     }
 
+    /// The tile under the arena point `p` (cm), if there is one.
+    pub fn cell_at(&self, p: crate::geometry::Vec2) -> Option<[i32; 2]> {
+        let (c0, r0, columns, rows) = self.extent();
+        let fx = (p.x + columns as f32 * TILE_CM / 2.0) / TILE_CM;
+        let fy = (rows as f32 * TILE_CM / 2.0 - p.y) / TILE_CM;
+        if fx < 0.0 || fy < 0.0 || fx >= columns as f32 || fy >= rows as f32 {
+            return None;
+        }
+        let at = [c0 + fx as i32, r0 + fy as i32];
+        self.tile_at(at).map(|_| at)
+    }
+
     /// The tile at `[column, row]`.
     pub fn tile_at(&self, at: [i32; 2]) -> Option<&CourseTile> {
         self.tiles.iter().find(|t| t.at == at)

@@ -178,6 +178,24 @@ pub enum Scoring {
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         drill: bool,
     },
+    /// Rescue Line with the official 2025 scoring: the arena must be a course (`"arena": "rescue-first-line"`);
+    /// the first robot runs it. The run ends at the exit or at the course's time limit.
+    RescueLine {
+        /// Seconds without reaching a new tile before the referee calls a lack of progress.
+        #[serde(default = "default_no_progress_secs")]
+        no_progress_secs: f32,
+        /// After three lacks of progress in a section, skip to the next checkpoint (the rules let a team ask).
+        #[serde(default = "yes")]
+        skip_after_three: bool,
+    },
+}
+
+fn default_no_progress_secs() -> f32 {
+    60.0
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Rule sets of the soccer referee (`docs/SOCCER.md` lists what each one calls).

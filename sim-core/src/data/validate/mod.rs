@@ -96,6 +96,12 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
             }
         }
     }
+    if matches!(scenario.scoring, super::scenario::Scoring::RescueLine { .. }) && scenario.arena.rescue.is_none() {
+        check.fail("arena", "Rescue Line scoring needs a course as its arena, e.g. \"arena\": \"rescue-first-line\"");
+    }
+    if let super::scenario::Scoring::RescueLine { no_progress_secs, .. } = &scenario.scoring {
+        check.range("scoring.no_progress_secs", *no_progress_secs, 1.0, 600.0, "s");
+    }
     if let super::scenario::Scoring::Soccer { half_secs, drill, .. } = &scenario.scoring {
         soccer::validate(&mut check, scenario, *half_secs, *drill);
     }

@@ -1,0 +1,357 @@
+//! The Rescue Line referee and scorer: watches the robot tile by tile along
+//! the course's path and writes every point earned or lost as an event with
+//! its tile and reason (the score trace). Scoring is the official 2025 one
+//! ([`super::official_score`]) applied to a run record kept in the CMS's own
+//! shape, so a run here scores what the CMS would give for it.
+//!
+//! - A tile is **reached** when the robot's centre is on it (for a round robot, more than half of it), in path
+//!   order. Its items (gap, intersection, obstacle, speed bump, ramp, seesaw) score when the robot goes on to
+//!   the next tile; the tiles themselves score at the next checkpoint, 5 each less 2 per lack of progress.
+//! - **Lack of progress**: the robot's centre on a tile that is not the current, previous or next one (a wrong
+//!   turn) for a second, off the course for two seconds, or no new tile for `no_progress_secs`. The robot is put
+//!   back on the last checkpoint, facing along the line; after three in one section it may skip to the next.
+//! - The run ends on the exit tile (exit bonus and the last tiles score) or at the course's time limit.
+
+use serde_json::{Value, json};
+
+use super::cms::{Side, tile_types};
+use super::convert::course_path;
+use super::official_score::{CmsRun, RunTile, ScoredItem, score_2025};
+use super::path::CoursePath;
+use crate::data::course::Course;
+use crate::events::{Event, EventKind, RescueCall, RescueRule};
+use crate::geometry::Vec2;
+use crate::judge::Pitch;
+use crate::physics::BodyPose;
+
+/// A wrong tile for this long is a wrong turn, not a robot brushing a corner.
+const WRONG_TILE_SECS: f64 = 1.0;
+/// Off the course for this long is a lost line.
+const OFF_COURSE_SECS: f64 = 2.0;
+
+/// One line of the score breakdown.
+#[derive(Clone, Debug, PartialEq)]
+struct Award {
+    item: &'static str,
+    tile: [i32; 2],
+    points: i32,
+}
+
+/// The referee of one Rescue Line run.
+#[derive(Clone, Debug)]
+pub(crate) struct RescueJudge {
+    course: Course,
+    path: CoursePath,
+    /// The run as the CMS records it: items per path position, lack of progress per section, exit.
+    run: CmsRun,
+    /// Path positions of the checkpoints after the start, in order.
+    checkpoints: Vec<usize>,
+    no_progress_secs: f32,
+    skip_after_three: bool,
+    /// The last path position reached.
+    position: usize,
+    /// The path position of the last checkpoint reached (0: the start).
+    restart: usize,
+    /// Checkpoint section the robot is in (0 before the first checkpoint).
+    section: usize,
+    /// Since which tick the robot has been somewhere it should not be.
+    astray_since: Option<u64>,
+    last_progress_tick: u64,
+    time_limit_ticks: u64,
+    awards: Vec<Award>,
+    ended: bool,
+}
+
+fn item(name: &str, count: u32) -> ScoredItem {
+    ScoredItem { item: name.to_owned(), scored: false, count }
+}
+
+impl RescueJudge {
+    /// A judge for the course of the scenario's arena, if it has one with a path.
+    pub(crate) fn new(course: &Course, no_progress_secs: f32, skip_after_three: bool, tick_us: u64) -> Option<Self> {
+        let path = course_path(course).ok()?;
+        let mut checkpoints = Vec::new();
+        let tiles = path
+            .steps
+            .iter()
+            .enumerate()
+            .map(|(i, step)| {
+                let Some(tile) = course.tile_at([step.coord.x, step.coord.y]) else { return RunTile::default() };
+                let kind = tile_types().iter().find(|t| t.image == tile.image());
+                let mut items = Vec::new();
+                if let Some(kind) = kind {
+                    for (name, count) in
+                        [("gap", kind.gaps), ("intersection", kind.intersections), ("seesaw", kind.seesaw)]
+                    {
+                        if count > 0 {
+                            items.push(item(name, count));
+                        }
+                    }
+                }
+                if tile.obstacles > 0 {
+                    items.push(item("obstacle", tile.obstacles));
+                }
+                if tile.speed_bumps > 0 {
+                    items.push(item("speedbump", tile.speed_bumps));
+                }
+                if tile.ramp {
+                    items.push(item("ramp", 1));
+                }
+                if tile.checkpoint && i > 0 {
+                    items.push(item("checkpoint", 1));
+                    checkpoints.push(i);
+                }
+                RunTile { scored_items: items }
+            })
+            .collect();
+        let run = CmsRun {
+            tiles,
+            lops: vec![0; checkpoints.len() + 1],
+            exit_bonus: false,
+            showed_up: true,
+            rescue_order: Vec::new(),
+        };
+        let time_limit_ticks = (f64::from(course.time_limit_secs) * 1e6 / tick_us as f64).round() as u64;
+        Some(Self {
+            course: course.clone(),
+            path,
+            run,
+            checkpoints,
+            no_progress_secs,
+            skip_after_three,
+            position: 0,
+            restart: 0,
+            section: 0,
+            astray_since: None,
+            last_progress_tick: 0,
+            time_limit_ticks,
+            awards: vec![Award { item: "start", tile: course.start, points: 5 }],
+            ended: false,
+        })
+    }
+
+    /// Whether the run is over (exit reached or time up).
+    pub(crate) fn has_ended(&self) -> bool {
+        self.ended
+    }
+
+    fn tile(&self, position: usize) -> [i32; 2] {
+        let c = self.path.steps[position].coord;
+        [c.x, c.y]
+    }
+
+    fn call(&self, pitch: &mut Pitch<'_>, kind: RescueRule, position: usize, points: i32, explanation: String) {
+        let at = pitch.robot_pos(0);
+        let call = RescueCall {
+            kind,
+            slot: pitch.robots[0].slot.clone(),
+            tile: self.tile(position),
+            points,
+            at_cm: [at.x, at.y],
+            explanation,
+        };
+        pitch.events.push(Event { t_secs: pitch.seconds(), kind: EventKind::Rescue(call) });
+    }
+
+    fn award(
+        &mut self,
+        pitch: &mut Pitch<'_>,
+        kind: RescueRule,
+        item: &'static str,
+        position: usize,
+        points: i32,
+        text: String,
+    ) {
+        self.awards.push(Award { item, tile: self.tile(position), points });
+        self.call(pitch, kind, position, points, text);
+    }
+
+    /// Looks at the robot after a physics step.
+    pub(crate) fn judge(&mut self, pitch: &mut Pitch<'_>) {
+        if self.ended || pitch.robots.is_empty() {
+            return;
+        }
+        let here = self.course.cell_at(pitch.robot_pos(0));
+        let next = self.position + 1;
+        if next < self.path.steps.len() && here == Some(self.tile(next)) {
+            self.reach(pitch, next);
+        } else {
+            self.watch_for_lack_of_progress(pitch, here);
+        }
+        let limit_ticks = self.time_limit_ticks.min(pitch.total_ticks.saturating_sub(1));
+        if !self.ended && pitch.tick >= limit_ticks {
+            let limit = limit_ticks as f64 * pitch.tick_secs;
+            let text = format!("Time is up ({limit:.0} s): the run ends here.");
+            self.call(pitch, RescueRule::TimeUp, self.position, 0, text);
+            self.ended = true;
+        }
+    }
+
+    fn reach(&mut self, pitch: &mut Pitch<'_>, position: usize) {
+        // The tile just left is done: its items score.
+        let done = position - 1;
+        let mut earned = Vec::new();
+        for scored in &mut self.run.tiles[done].scored_items {
+            let (kind, label, points) = match scored.item.as_str() {
+                "gap" => (RescueRule::Gap, "gap", 10),
+                "speedbump" => (RescueRule::SpeedBump, "speed_bump", 10),
+                "intersection" => (RescueRule::Intersection, "intersection", 10 * scored.count as i32),
+                "ramp" => (RescueRule::Ramp, "ramp", 10 * scored.count as i32),
+                "obstacle" => (RescueRule::Obstacle, "obstacle", 20 * scored.count as i32),
+                "seesaw" => (RescueRule::Seesaw, "seesaw", 20 * scored.count as i32),
+                _ => continue,
+            };
+            if !scored.scored {
+                scored.scored = true;
+                earned.push((kind, label, points));
+            }
+        }
+        for (kind, label, points) in earned {
+            let text = format!("{} on tile {:?}: +{points} points.", explain_item(label), self.tile(done));
+            self.award(pitch, kind, label, done, points, text);
+        }
+        self.position = position;
+        self.last_progress_tick = pitch.tick;
+        self.astray_since = None;
+        let each = (5 - 2 * self.run.lops[self.section] as i32).max(0);
+        let last = position + 1 == self.path.steps.len();
+        let is_exit = self.course.tile_at(self.tile(position)).is_some_and(|t| t.tile == "exit");
+        if let Some(checkpoint) =
+            self.run.tiles[position].scored_items.iter_mut().find(|s| s.item == "checkpoint" && !s.scored)
+        {
+            checkpoint.scored = true;
+            let tiles = (position - self.restart) as i32;
+            let points = tiles * each;
+            let text = format!("Checkpoint {:?}: {tiles} tiles × {each} points = {points}.", self.tile(position));
+            self.award(pitch, RescueRule::Checkpoint, "checkpoint", position, points, text);
+            self.restart = position;
+            self.section += 1;
+        } else if last && is_exit {
+            self.run.exit_bonus = true;
+            let all_lops: i32 = self.run.lops.iter().map(|l| *l as i32).sum();
+            let bonus = (60 - 5 * all_lops).max(0);
+            let tiles = (position - self.restart) as i32;
+            let text = format!(
+                "Exit reached! Exit bonus 60 − 5 × {all_lops} lack of progress = {bonus}, and the last {tiles} tiles \
+                 × {each} = {}. The run ends.",
+                tiles * each
+            );
+            self.award(pitch, RescueRule::Exit, "exit", position, bonus, text);
+            self.awards.push(Award { item: "tiles", tile: self.tile(position), points: tiles * each });
+            self.ended = true;
+        } else {
+            let text =
+                format!("Tile {:?} reached: worth {} at the next checkpoint.", self.tile(position), points(each));
+            self.call(pitch, RescueRule::Tile, position, 0, text);
+        }
+    }
+
+    fn watch_for_lack_of_progress(&mut self, pitch: &mut Pitch<'_>, here: Option<[i32; 2]>) {
+        let near = |offset: isize| {
+            self.position.checked_add_signed(offset).filter(|p| *p < self.path.steps.len()).map(|p| self.tile(p))
+        };
+        let (previous, current, following) = (near(-1), near(0), near(1));
+        let in_zone = here.and_then(|at| self.course.tile_at(at)).is_some_and(crate::data::course::CourseTile::is_zone);
+        let expected = here.is_some_and(|at| [previous, current].contains(&Some(at))) || in_zone;
+        let reason = if expected {
+            self.astray_since = None;
+            None
+        } else {
+            let since = *self.astray_since.get_or_insert(pitch.tick);
+            let astray_secs = (pitch.tick - since) as f64 * pitch.tick_secs;
+            match here {
+                None if astray_secs >= OFF_COURSE_SECS => Some("the robot left the course".to_owned()),
+                Some(at) if astray_secs >= WRONG_TILE_SECS => Some(format!(
+                    "the robot went to tile {at:?}, but the line goes on to tile {:?}",
+                    following.or(current).unwrap_or_default()
+                )),
+                _ => None,
+            }
+        };
+        let stuck_secs = (pitch.tick - self.last_progress_tick) as f64 * pitch.tick_secs;
+        let reason = reason.or_else(|| {
+            (stuck_secs >= f64::from(self.no_progress_secs))
+                .then(|| format!("no new tile for {:.0} s", self.no_progress_secs))
+        });
+        if let Some(reason) = reason {
+            self.lack_of_progress(pitch, &reason);
+        }
+    }
+
+    fn lack_of_progress(&mut self, pitch: &mut Pitch<'_>, reason: &str) {
+        self.run.lops[self.section] += 1;
+        let count = self.run.lops[self.section];
+        let each = (5 - 2 * count as i32).max(0);
+        let next_checkpoint = self.checkpoints.iter().copied().find(|c| *c > self.restart);
+        let text = format!(
+            "Lack of progress ({count} in this section): {reason}. Back to the last checkpoint; the tiles of this \
+             section are now worth {} each, the exit bonus 5 less.",
+            points(each)
+        );
+        self.call(pitch, RescueRule::LackOfProgress, self.position, 0, text);
+        if count >= 3
+            && self.skip_after_three
+            && let Some(skip_to) = next_checkpoint
+        {
+            let text =
+                format!("Third lack of progress: the robot skips to the next checkpoint {:?}.", self.tile(skip_to));
+            self.restart = skip_to;
+            self.section += 1;
+            self.call(pitch, RescueRule::Skip, skip_to, 0, text);
+        }
+        self.position = self.restart;
+        self.place_on(pitch, self.restart);
+        self.last_progress_tick = pitch.tick;
+        self.astray_since = None;
+    }
+
+    /// Puts the robot on the tile of path position `position`, facing the way the line leaves it.
+    fn place_on(&self, pitch: &mut Pitch<'_>, position: usize) {
+        let step = self.path.steps[position];
+        let [x, y] = self.course.cell_center(self.tile(position));
+        let facing = step.exit.or(step.entry.map(Side::opposite)).unwrap_or(Side::Right);
+        let angle_rad = match facing {
+            Side::Right => 0.0,
+            Side::Top => core::f32::consts::FRAC_PI_2,
+            Side::Left => core::f32::consts::PI,
+            Side::Bottom => -core::f32::consts::FRAC_PI_2,
+        };
+        pitch.place_robot(0, BodyPose { position_cm: Vec2::new(x, y), angle_rad });
+    }
+
+    /// The score object: the official total, its breakdown, lacks of progress and victims.
+    pub(crate) fn score(&self) -> Value {
+        let live = self.course.victims.map_or(0, |v| v.live);
+        let official = score_2025(&self.run, live, self.path.evacuation_lop_index.unwrap_or(0));
+        let breakdown: Vec<Value> =
+            self.awards.iter().map(|a| json!({ "item": a.item, "tile": a.tile, "points": a.points })).collect();
+        json!({
+            "total": official.score,
+            "raw": official.raw_score,
+            "multiplier": official.multiplier,
+            "breakdown": breakdown,
+            "lack_of_progress": self.run.lops.iter().sum::<u32>(),
+            "victims": { "rescued": self.run.rescue_order.len(), "live": live, "dead": self.course.victims.map_or(0, |v| v.dead) },
+            "tiles_reached": self.position,
+            "path_tiles": self.path.steps.len(),
+            "exit": self.run.exit_bonus,
+        })
+    }
+}
+
+/// "1 point", "3 points".
+fn points(n: i32) -> String {
+    if n == 1 { "1 point".to_owned() } else { format!("{n} points") }
+}
+
+fn explain_item(label: &str) -> &'static str {
+    match label {
+        "gap" => "Gap crossed",
+        "speed_bump" => "Speed bump crossed",
+        "intersection" => "Intersection taken the right way",
+        "ramp" => "Ramp climbed",
+        "obstacle" => "Obstacle passed",
+        "seesaw" => "Seesaw crossed",
+        _ => "Item",
+    }
+}

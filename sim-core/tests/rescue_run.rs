@@ -1,0 +1,87 @@
+//! Rescue Line runs scored by the referee: a line follower on the first course
+//! earns every tile, the checkpoint and the exit; a robot that drives in
+//! circles gets lacks of progress, restarts on the checkpoint and skips after
+//! three. Every point is an event naming its tile, and the breakdown adds up to
+//! the official raw score.
+
+#![allow(clippy::unwrap_used)]
+
+use std::collections::BTreeMap;
+
+use sim_core::events::{EventKind, RescueCall, RescueRule};
+use sim_core::{Program, World};
+
+fn run(program: Program, duration_secs: Option<f32>) -> (sim_core::Outcome, Vec<RescueCall>) {
+    let mut scenario = sim_core::builtin::scenario("rescue-first-line").unwrap().unwrap();
+    scenario.override_run(None, duration_secs).unwrap();
+    let mut world = World::new(scenario, BTreeMap::from([("robot".to_owned(), program)])).unwrap();
+    world.run_to_end();
+    let outcome = world.outcome();
+    let calls = outcome
+        .events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Rescue(call) => Some(call.clone()),
+            _ => None,
+        })
+        .collect();
+    (outcome, calls)
+}
+
+fn breakdown_sum(score: &serde_json::Value) -> i64 {
+    score["breakdown"].as_array().unwrap().iter().map(|a| a["points"].as_i64().unwrap()).sum()
+}
+
+#[test]
+fn a_line_follower_reaches_the_exit_and_earns_every_point() {
+    let (outcome, calls) = run(Program::Builtin { name: "line-follower".to_owned() }, None);
+    let score = &outcome.score;
+    // 9 path tiles: start, 3, checkpoint, 3, exit. 5 for starting, 4 × 5 at the checkpoint, 60 exit bonus and
+    // the 4 tiles after the checkpoint × 5.
+    assert_eq!(score["total"], 105, "{score}");
+    assert_eq!(score["raw"], 105);
+    assert_eq!(score["lack_of_progress"], 0);
+    assert_eq!(score["exit"], true);
+    assert_eq!(breakdown_sum(score), 105);
+    let kinds: Vec<RescueRule> = calls.iter().map(|c| c.kind).collect();
+    assert_eq!(kinds.iter().filter(|k| **k == RescueRule::Tile).count(), 6);
+    let checkpoint = calls.iter().find(|c| c.kind == RescueRule::Checkpoint).unwrap();
+    assert_eq!((checkpoint.tile, checkpoint.points), ([3, 1], 20));
+    assert!(checkpoint.explanation.contains("4 tiles × 5 points = 20"), "{}", checkpoint.explanation);
+    assert_eq!(kinds.last(), Some(&RescueRule::Exit));
+    assert!(outcome.sim_secs < 60.0, "the run ends at the exit, not at the time limit: {}", outcome.sim_secs);
+}
+
+#[test]
+fn a_robot_that_circles_gets_lacks_of_progress_restarts_and_skips_after_three() {
+    let circle = Program::Python {
+        file_name: "circle.py".to_owned(),
+        source: "motors(60, 35)\nwhile True:\n    wait(100)\n".to_owned(),
+    };
+    let (outcome, calls) = run(circle, Some(40.0));
+    let lops: Vec<&RescueCall> = calls.iter().filter(|c| c.kind == RescueRule::LackOfProgress).collect();
+    assert!(lops.len() >= 3, "{calls:#?}");
+    assert!(lops[0].explanation.contains("left the course") || lops[0].explanation.contains("went to tile"));
+    // Three in the first section: it skips to the checkpoint at (3, 1), whose tiles then score nothing.
+    let skip = calls.iter().find(|c| c.kind == RescueRule::Skip).unwrap();
+    assert_eq!(skip.tile, [3, 1]);
+    assert!(!calls.iter().any(|c| c.kind == RescueRule::Checkpoint && c.points > 0));
+    let score = &outcome.score;
+    assert_eq!(score["exit"], false);
+    assert_eq!(breakdown_sum(score), score["raw"].as_i64().unwrap());
+    assert!(score["total"].as_i64().unwrap() < 105);
+    assert_eq!(score["lack_of_progress"].as_u64().unwrap() as usize, lops.len());
+    assert_eq!(calls.last().unwrap().kind, RescueRule::TimeUp);
+}
+
+#[test]
+fn rescue_events_read_as_the_contract_says() {
+    let (outcome, _) = run(Program::Builtin { name: "line-follower".to_owned() }, None);
+    let json = serde_json::to_value(&outcome.events).unwrap();
+    let checkpoint = json.as_array().unwrap().iter().find(|e| e["kind"] == "checkpoint").unwrap();
+    assert_eq!(checkpoint["tile"], serde_json::json!([3, 1]));
+    assert_eq!(checkpoint["points"], 20);
+    assert!(checkpoint["explanation"].is_string() && checkpoint["t_secs"].as_f64().unwrap() > 0.0);
+    let breakdown = outcome.score["breakdown"].as_array().unwrap();
+    assert_eq!(breakdown[0], serde_json::json!({ "item": "start", "tile": [0, 0], "points": 5 }));
+}
