@@ -6,6 +6,7 @@
 #![forbid(unsafe_code)]
 
 mod bench;
+mod course;
 mod inputs;
 mod report;
 mod svg;
@@ -44,14 +45,19 @@ enum Command {
         #[command(subcommand)]
         command: ReplayCommand,
     },
+    /// Rescue Line courses: check, draw, and convert to and from the official CMS's map format.
+    Course {
+        #[command(subcommand)]
+        command: course::CourseCommand,
+    },
     /// Play a class or league tournament offline: standings, a bracket, a report and a replay per match.
     Tournament(tournament::TournamentArgs),
     /// Measure simulation speed (simulated seconds per wall second, one core).
     Bench(bench::BenchArgs),
     /// Print the JSON Schema of a data format.
     Schema {
-        /// `scenario` or `kit`.
-        #[arg(value_parser = ["scenario", "kit"])]
+        /// `scenario`, `kit` or `course`.
+        #[arg(value_parser = ["scenario", "kit", "course"])]
         format: String,
     },
 }
@@ -159,11 +165,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             ReplayCommand::Verify { file } => return report::replay_verify(&file),
             ReplayCommand::Show { file } => return report::replay_show(&file),
         },
+        Command::Course { command } => return course::run(&command),
         Command::Tournament(args) => return tournament::run(&args),
         Command::Bench(args) => bench::run(&args)?,
         Command::Schema { format } => {
-            let text =
-                if format == "kit" { sim_core::schema::kit_schema() } else { sim_core::schema::scenario_schema() };
+            let text = match format.as_str() {
+                "kit" => sim_core::schema::kit_schema(),
+                "course" => sim_core::schema::course_schema(),
+                _ => sim_core::schema::scenario_schema(),
+            };
             print!("{text}");
         }
     }

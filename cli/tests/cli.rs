@@ -148,9 +148,11 @@ fn listing_commands_name_the_builtins() {
 
 #[test]
 fn committed_schemas_match_the_rust_types() {
-    for (format, file) in
-        [("scenario", "assets/schema/scenario.schema.json"), ("kit", "assets/schema/robot-kit.schema.json")]
-    {
+    for (format, file) in [
+        ("scenario", "assets/schema/scenario.schema.json"),
+        ("kit", "assets/schema/robot-kit.schema.json"),
+        ("course", "assets/schema/course.schema.json"),
+    ] {
         let out = arena(&["schema", format]);
         let committed = std::fs::read_to_string(repo().join(file)).unwrap_or_default();
         assert_eq!(String::from_utf8_lossy(&out.stdout), committed, "{file} is out of date: run `cargo xtask schemas`");
@@ -269,4 +271,63 @@ fn a_bad_team_json_names_the_file_and_field() {
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("team.json") && err.contains("program"), "{err}");
+}
+
+#[test]
+fn rescue_run_json_follows_the_contract() {
+    let out = arena(&["run", "rescue-first-line", "--program", "robot=bot:line-follower", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let outcome = json(&out);
+    let score = &outcome["score"];
+    assert_eq!(score["total"], 105);
+    assert!(score["breakdown"].as_array().unwrap().iter().all(|a| a["item"].is_string() && a["tile"].is_array()));
+    assert_eq!(score["lack_of_progress"], 0);
+    assert!(score["victims"].is_object());
+    let kinds: Vec<&str> = outcome["events"].as_array().unwrap().iter().filter_map(|e| e["kind"].as_str()).collect();
+    for kind in ["tile", "checkpoint", "exit"] {
+        assert!(kinds.contains(&kind), "{kind} in {kinds:?}");
+    }
+}
+
+#[test]
+fn course_check_lists_every_problem_with_its_tile_and_exits_2() {
+    let bad = temp("bad-course.json");
+    std::fs::write(
+        &bad,
+        r#"{"name":"x","description":"d","start":[0,0],"tiles":[{"at":[0,0],"tile":"tile-0"},
+           {"at":[1,0],"tile":"tile-3","turns":5},{"at":[1,0],"tile":"tile-99"}]}"#,
+    )
+    .unwrap();
+    let out = arena(&["course", "check", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&out.stderr);
+    for expected in ["tiles[1].turns", "tiles[2].tile", "'tile-99'", "two tiles at [1, 0]", "3 problems"] {
+        assert!(text.contains(expected), "{expected} in {text}");
+    }
+    let good = arena(&["course", "check", "rescue-first-line"]);
+    assert!(good.status.success());
+    assert!(String::from_utf8_lossy(&good.stdout).contains("a path of 9 tiles"));
+}
+
+#[test]
+fn a_cms_map_imports_as_a_course_exports_back_and_renders() {
+    let course = temp("imported.json");
+    let out = arena(&["course", "import", "assets/courses/cms-example-6x5.json", "--out", course.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(arena(&["course", "check", course.to_str().unwrap()]).status.success());
+    let exported = arena(&["course", "export", course.to_str().unwrap()]);
+    let map = json(&exported);
+    let original: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo().join("assets/courses/cms-example-6x5.json")).unwrap())
+            .unwrap();
+    for key in ["0,0,0", "4,1,0", "1,3,0", "0,1,0"] {
+        assert_eq!(map["tiles"][key]["index"], original["tiles"][key]["index"], "tile {key}");
+        assert_eq!(map["tiles"][key]["tileType"]["_id"], original["tiles"][key]["tileType"]["_id"], "tile {key}");
+    }
+    assert_eq!(map["tiles"]["1,3,0"]["evacExit"], 270);
+    let picture = temp("course.png");
+    let out = arena(&["course", "render", course.to_str().unwrap(), "--out", picture.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let png = std::fs::read(&picture).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
 }

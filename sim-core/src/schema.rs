@@ -9,6 +9,11 @@ pub fn scenario_schema() -> String {
     pretty(&schemars::schema_for!(Scenario))
 }
 
+/// JSON Schema of a Rescue Line course file.
+pub fn course_schema() -> String {
+    pretty(&schemars::schema_for!(crate::data::course::Course))
+}
+
 /// JSON Schema of a robot kit file.
 pub fn kit_schema() -> String {
     pretty(&schemars::schema_for!(RobotKit))

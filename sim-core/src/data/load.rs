@@ -140,3 +140,12 @@ pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {
     })?;
     Ok(course)
 }
+
+/// Every problem with a Rescue Line course (for `arena course check`), each naming the file and field; empty when
+/// the course is fine.
+pub fn course_problems(file: &str, text: &str) -> Vec<DataError> {
+    match parse_strict::<Course>(file, text) {
+        Err(error) => vec![error],
+        Ok(course) => validate_course(&course).into_iter().map(|p| DataError::from_problem(file, p)).collect(),
+    }
+}

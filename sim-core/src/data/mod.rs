@@ -9,4 +9,4 @@ mod load;
 pub mod scenario;
 mod validate;
 
-pub use load::{DataError, parse_course, parse_field, parse_kit, parse_scenario};
+pub use load::{DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario};
