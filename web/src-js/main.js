@@ -278,6 +278,8 @@ async function main() {
     applyLanguage();
     blocks.setLanguage(language);
     showScore();
+    // The referee's calls of the run so far, in the new language.
+    showConsole(JSON.parse(handle.state()).outcome);
   });
   $('tab-blocks').addEventListener('click', () => showTab('blocks'));
   $('tab-python').addEventListener('click', () => showTab('python'));

@@ -256,7 +256,8 @@ impl ArenaApp {
             let options = *self.options.borrow();
             let rect = ui.max_rect();
             simulator_ui(ui, &self.session.borrow(), &mut self.camera, options);
-            // Bottom right: soccer robots that are off wait bottom left, and the field's top stays clear.
+            // Bottom right, in the strip the view keeps free under the arena (soccer robots that are off wait
+            // bottom left).
             let area = rect.shrink(8.0);
             let hud_rect = egui::Rect::from_min_max(egui::pos2(area.center().x + 20.0, area.top()), area.max);
             let mut hud = ui

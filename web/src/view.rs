@@ -8,6 +8,9 @@ use sim_core::telemetry::RobotView;
 
 use crate::session::Session;
 
+/// Height of the strip kept free at the bottom of the view for the readings box (app.rs), in points.
+const HUD_STRIP_PX: f32 = 60.0;
+
 /// Height of the strip below a soccer field where robots that are off wait, in cm.
 const BENCH_STRIP_CM: f32 = 45.0;
 
@@ -91,10 +94,13 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
     let arena = &session.scenario().arena;
     // Soccer robots that are off wait beside the field (below it): keep that strip in view.
     let bench_cm = if arena.soccer.is_some() { BENCH_STRIP_CM } else { 0.0 };
-    let fit =
-        ((rect.width() - 20.0) / arena.width_cm).min((rect.height() - 20.0) / (arena.height_cm + bench_cm)).max(0.1);
+    // The readings box sits in a strip under the arena, so it never hides the field.
+    let fit = ((rect.width() - 20.0) / arena.width_cm)
+        .min((rect.height() - 20.0 - HUD_STRIP_PX) / (arena.height_cm + bench_cm))
+        .max(0.1);
     let scale = fit * camera.zoom;
-    let t = Transform { centre: rect.center() + camera.pan + EVec2::new(0.0, -bench_cm / 2.0 * scale), scale };
+    let shift = EVec2::new(0.0, -bench_cm / 2.0 * scale - HUD_STRIP_PX / 2.0);
+    let t = Transform { centre: rect.center() + camera.pan + shift, scale };
     painter.rect_filled(rect, 0.0, Color32::from_rgb(60, 64, 72));
     draw_floor(&painter, &t, session);
     let poses = session.poses_at_shown_tick();

@@ -129,6 +129,32 @@ test('work survives a reload', async () => {
   await page.close();
 });
 
+test('a Rescue Line course draws its tiles, scores like the native simulator and explains each point', async () => {
+  const { page, problems } = await openPage();
+  const golden_case = golden.cases['rescue-first-line-python'];
+  const outcome = await page.evaluate((src) => {
+    window.juniorArena.load('rescue-first-line');
+    window.juniorArena.setProgram('robot', src);
+    return window.juniorArena.run({ seed: 1, duration: 60 });
+  }, follower);
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  assert.equal(outcome.score.total, 105);
+  assert.ok(outcome.events.some((e) => e.kind === 'checkpoint' && e.points === 20));
+  // Live: the score bar counts tiles and the console explains each call, in Japanese too.
+  await page.evaluate((src) => { window.juniorArena.load('rescue-first-line'); window.juniorArena.setProgram('robot', src); }, follower);
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(0); window.juniorArena.play(); });
+  await page.waitForFunction(() => /exit reached/.test(document.querySelector('#score').textContent), null, { timeout: 30_000 });
+  assert.match(await page.textContent('#score'), /Score 105 · tiles 8\/8/);
+  assert.match(await page.textContent('#console'), /Checkpoint \[3, 1\]: 4 tiles × 5 points = 20/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/rescue.png' });
+  // Switching language re-tells the calls already made.
+  await page.selectOption('#language', 'ja');
+  await page.waitForFunction(() => document.querySelector('#console').textContent.includes('チェックポイント'));
+  await page.selectOption('#language', 'en');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);
