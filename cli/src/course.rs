@@ -134,7 +134,7 @@ fn write_json(out: Option<&Path>, value: &impl serde::Serialize, what: &str) -> 
             std::fs::write(path, text).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
             eprintln!("{what} written to {}", path.display());
         }
-        None => print!("{text}"),
+        None => crate::emit(&text),
     }
     Ok(())
 }

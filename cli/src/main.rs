@@ -105,6 +105,20 @@ enum ReplayCommand {
     },
 }
 
+/// Prints `text` to standard output. When the reader has gone (`arena run … | head`), the program ends quietly
+/// instead of panicking on the broken pipe.
+pub fn emit(text: &str) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    if let Err(error) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if error.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write the output: {error}");
+        std::process::exit(1);
+    }
+}
+
 /// An error the user can fix, reported as `error: …` with exit code 2.
 #[derive(Debug)]
 pub struct InputError(pub String);

@@ -30,9 +30,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         std::fs::write(path, picture).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&outcome)?);
+        crate::emit(&(serde_json::to_string_pretty(&outcome)? + "\n"));
     } else {
-        print!("{}", summary(&outcome, world.programs().is_empty()));
+        crate::emit(&summary(&outcome, world.programs().is_empty()));
         if let Some(path) = &args.replay {
             println!("Replay written to {}", path.display());
         }
@@ -202,6 +202,6 @@ pub fn replay_show(path: &Path) -> anyhow::Result<ExitCode> {
     if replay.events.is_empty() {
         out.push_str("No events.\n");
     }
-    print!("{out}");
+    crate::emit(&out);
     Ok(ExitCode::SUCCESS)
 }

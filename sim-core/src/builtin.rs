@@ -30,11 +30,18 @@ pub const FIELDS: &[(&str, &str, &str)] = &[
 ];
 
 /// `(name, file, JSON text)` of every built-in Rescue Line course, sorted by name.
-pub const COURSES: &[(&str, &str, &str)] = &[(
-    "rescue-first-line",
-    "assets/courses/rescue-first-line.json",
-    include_str!("../../assets/courses/rescue-first-line.json"),
-)];
+pub const COURSES: &[(&str, &str, &str)] = &[
+    (
+        "rescue-first-line",
+        "assets/courses/rescue-first-line.json",
+        include_str!("../../assets/courses/rescue-first-line.json"),
+    ),
+    (
+        "rescue-gaps-and-turns",
+        "assets/courses/rescue-gaps-and-turns.json",
+        include_str!("../../assets/courses/rescue-gaps-and-turns.json"),
+    ),
+];
 
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
@@ -43,6 +50,11 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "rescue-first-line",
         "assets/scenarios/rescue-first-line.json",
         include_str!("../../assets/scenarios/rescue-first-line.json"),
+    ),
+    (
+        "rescue-gaps-and-turns",
+        "assets/scenarios/rescue-gaps-and-turns.json",
+        include_str!("../../assets/scenarios/rescue-gaps-and-turns.json"),
     ),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),

@@ -1,8 +1,8 @@
 //! Rescue Line runs scored by the referee: a line follower on the first course
 //! earns every tile, the checkpoint and the exit; a robot that drives in
 //! circles gets lacks of progress, restarts on the checkpoint and skips after
-//! three. Every point is an event naming its tile, and the breakdown adds up to
-//! the official raw score.
+//! three; the reference bot finishes every built-in course. Every point is an
+//! event naming its tile, and the breakdown adds up to the official raw score.
 
 #![allow(clippy::unwrap_used)]
 
@@ -84,4 +84,23 @@ fn rescue_events_read_as_the_contract_says() {
     assert!(checkpoint["explanation"].is_string() && checkpoint["t_secs"].as_f64().unwrap() > 0.0);
     let breakdown = outcome.score["breakdown"].as_array().unwrap();
     assert_eq!(breakdown[0], serde_json::json!({ "item": "start", "tile": [0, 0], "points": 5 }));
+}
+
+#[test]
+fn the_reference_bot_and_its_python_version_complete_every_built_in_course() {
+    let python = Program::Python {
+        file_name: "line_basic.py".to_owned(),
+        source: include_str!("../../examples/rescue/line_basic.py").to_owned(),
+    };
+    for (course, _, _) in sim_core::builtin::COURSES {
+        for program in [Program::Builtin { name: "line-basic".to_owned() }, python.clone()] {
+            // Each built-in course has a scenario of the same name.
+            let scenario = sim_core::builtin::scenario(course).unwrap().unwrap();
+            let mut world = World::new(scenario, BTreeMap::from([("robot".to_owned(), program)])).unwrap();
+            world.run_to_end();
+            let score = world.score();
+            assert_eq!(score["exit"], true, "{course}: {score}");
+            assert_eq!(score["lack_of_progress"], 0, "{course}: {score}");
+        }
+    }
 }

@@ -164,9 +164,9 @@ pub fn run(args: &TournamentArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     report::write(&args.out, &results)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&results)?);
+        crate::emit(&(serde_json::to_string_pretty(&results)? + "\n"));
     } else {
-        print!("{}", report::summary(&results, &args.out));
+        crate::emit(&report::summary(&results, &args.out));
     }
     Ok(std::process::ExitCode::SUCCESS)
 }

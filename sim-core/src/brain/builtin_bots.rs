@@ -15,6 +15,10 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
     ("level1", "soccer ladder, level 1: a slow chaser that never kicks and often touches the wall"),
     ("level2", "soccer ladder, level 2: a careful striker (gets behind the ball, kicks, keeps off the walls)"),
     ("level3", "soccer ladder, level 3: a team: a faster striker, and a goalie in slot 2 (yellow2, blue2)"),
+    (
+        "line-basic",
+        "Rescue Line: two floor sensors either side of the line, steers to the darker side, straight on over gaps",
+    ),
     ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
     ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
@@ -34,6 +38,7 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
         "level3" if second_of_team => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
         "level3" => Some(Box::new(LoopBrain(Striker { speed: 60.0 }))),
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
+        "line-basic" => Some(Box::new(LoopBrain(LineBasic))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,
     }
@@ -79,6 +84,21 @@ impl Controller for LineFollower {
     fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
         let error = api.light(0)? as f64 - 48.0;
         api.motors(30.0 + 0.6 * error, 30.0 - 0.6 * error)?;
+        api.wait(10.0)
+    }
+}
+
+/// Rescue Line's first reference bot: two floor sensors either side of the line. The darker side is where the line
+/// went, so it steers that way, harder the bigger the difference; with white under both it drives straight on, which
+/// carries it across gaps and straight over crossing lines. (`examples/rescue/line_basic.py` is the same in Python.)
+struct LineBasic;
+
+impl Controller for LineBasic {
+    fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
+        // Sensor 0 is left of the line, sensor 1 right of it.
+        let (left, right) = (api.light(0)? as f64, api.light(1)? as f64);
+        let turn = (right - left) * 0.45;
+        api.motors(28.0 - turn, 28.0 + turn)?;
         api.wait(10.0)
     }
 }
