@@ -163,6 +163,9 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
             }
         }
     }
+    if let Some(course) = &arena.rescue {
+        draw_course_marks(painter, t, session.scenario_name(), course);
+    }
     let wall = Stroke::new((2.0 * t.scale).max(2.0), Color32::from_rgb(40, 40, 40));
     if arena.border_walls {
         painter.rect_stroke(floor, 0.0, wall, egui::StrokeKind::Outside);
@@ -175,6 +178,67 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
             [t.to_screen(w.from[0], w.from[1]), t.to_screen(w.to[0], w.to[1])],
             Stroke::new((w.thickness_cm * t.scale).max(1.5), colour),
         );
+    }
+}
+
+/// What the view marks on a Rescue Line course: each tile's places along the path, the start and the checkpoints.
+#[derive(Clone, Debug, Default)]
+struct CourseMarks {
+    /// Tile centre and its path positions (1-based; a tile crossed twice has two).
+    order: Vec<([f32; 2], String)>,
+    start: [f32; 2],
+    checkpoints: Vec<[f32; 2]>,
+}
+
+impl CourseMarks {
+    fn of(course: &sim_core::data::course::Course) -> Self {
+        let mut order: Vec<([f32; 2], String)> = Vec::new();
+        if let Ok(path) = sim_core::rescue::convert::course_path(course) {
+            for (i, step) in path.steps.iter().enumerate() {
+                let centre = course.cell_center([step.coord.x, step.coord.y]);
+                match order.iter_mut().find(|(c, _)| *c == centre) {
+                    Some((_, label)) => label.push_str(&format!(",{}", i + 1)),
+                    None => order.push((centre, (i + 1).to_string())),
+                }
+            }
+        }
+        let checkpoints = course.tiles.iter().filter(|t| t.checkpoint).map(|t| course.cell_center(t.at)).collect();
+        Self { order, start: course.cell_center(course.start), checkpoints }
+    }
+}
+
+/// Path order numbers in each tile's corner, a blue frame round the start and orange ones round checkpoints
+/// (worked out once per scenario, kept in egui memory).
+fn draw_course_marks(painter: &egui::Painter, t: &Transform, scenario: &str, course: &sim_core::data::course::Course) {
+    let ctx = painter.ctx();
+    let id = egui::Id::unique(("course-marks", scenario));
+    let marks = ctx.data(|d| d.get_temp::<std::sync::Arc<CourseMarks>>(id)).unwrap_or_else(|| {
+        let marks = std::sync::Arc::new(CourseMarks::of(course));
+        ctx.data_mut(|d| d.insert_temp(id, std::sync::Arc::clone(&marks)));
+        marks
+    });
+    let half = sim_core::data::course::TILE_CM / 2.0;
+    let frame = |centre: [f32; 2], colour: Color32| {
+        let r = Rect::from_two_pos(
+            t.to_screen(centre[0] - half, centre[1] + half),
+            t.to_screen(centre[0] + half, centre[1] - half),
+        );
+        painter.rect_stroke(r.shrink(1.5), 0.0, Stroke::new(2.5, colour), egui::StrokeKind::Inside);
+    };
+    frame(marks.start, Color32::from_rgb(30, 100, 220));
+    for checkpoint in &marks.checkpoints {
+        frame(*checkpoint, Color32::from_rgb(240, 140, 20));
+    }
+    if t.scale < 1.2 {
+        return; // too small to read
+    }
+    for (centre, label) in &marks.order {
+        let corner = t.to_screen(centre[0] - half + 1.5, centre[1] + half - 1.5);
+        let galley =
+            painter.layout_no_wrap(label.clone(), egui::FontId::monospace(10.0), Color32::from_rgb(70, 70, 70));
+        let pill = Rect::from_min_size(corner, galley.size()).expand(2.0);
+        painter.rect_filled(pill, 3.0, Color32::from_white_alpha(210));
+        painter.galley(corner, galley, Color32::from_rgb(70, 70, 70));
     }
 }
 
