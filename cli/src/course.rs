@@ -156,13 +156,11 @@ fn render_png(course: &Course, tile_px: u32) -> anyhow::Result<Vec<u8>> {
         for py in 0..tile_px {
             for px in 0..tile_px {
                 // Picture coordinates of this pixel, undoing the tile's clockwise quarter turns.
-                let (u, v) = ((px as f32 + 0.5) / tile_px as f32, (py as f32 + 0.5) / tile_px as f32);
-                let (u, v) = match tile.turns % 4 {
-                    0 => (u, v),
-                    1 => (v, 1.0 - u),
-                    2 => (1.0 - u, 1.0 - v),
-                    _ => (1.0 - v, u),
-                };
+                let (u, v) = sim_core::tiles::picture_uv(
+                    tile.turns,
+                    (px as f32 + 0.5) / tile_px as f32,
+                    (py as f32 + 0.5) / tile_px as f32,
+                );
                 let rgb = match &picture {
                     Some((w, h, rgba)) => {
                         let (sx, sy) = (((u * *w as f32) as u32).min(w - 1), ((v * *h as f32) as u32).min(h - 1));

@@ -111,15 +111,9 @@ fn tile_paint<'a>(tile: &FloorTile, image: &'a TileImage, p: Vec2) -> Option<&'a
     if d.x.abs() > half || d.y.abs() > half {
         return None;
     }
-    // Undo the clockwise turns (y points up, so a clockwise turn is a negative angle): quarter turns are exact.
-    let local = match tile.quarter_turns % 4 {
-        0 => d,
-        1 => Vec2::new(-d.y, d.x),
-        2 => Vec2::new(-d.x, -d.y),
-        _ => Vec2::new(d.y, -d.x),
-    };
-    // Picture rows run downward.
-    Some(image.paint_at((local.x + half) / tile.size_cm, (half - local.y) / tile.size_cm))
+    // Across and down the tile as it lies (y points up, picture rows run down), then into the turned picture.
+    let (u, v) = crate::tiles::picture_uv(tile.quarter_turns, (d.x + half) / tile.size_cm, (half - d.y) / tile.size_cm);
+    Some(image.paint_at(u, v))
 }
 
 fn shape_paint(shape: &FloorShape) -> &Paint {

@@ -135,6 +135,17 @@ impl TileImage {
     }
 }
 
+/// Where in a tile's picture a point of the laid tile falls: `(u, v)` across and down the tile as it lies on the
+/// floor (north up), for a picture turned `quarter_turns` clockwise, gives the picture's own `(u, v)`.
+pub fn picture_uv(quarter_turns: u8, u: f32, v: f32) -> (f32, f32) {
+    match quarter_turns % 4 {
+        0 => (u, v),
+        1 => (v, 1.0 - u),
+        2 => (1.0 - u, 1.0 - v),
+        _ => (1.0 - v, u),
+    }
+}
+
 /// The names of the built-in tile pictures, sorted.
 pub fn names() -> Vec<&'static str> {
     let mut names: Vec<&str> =

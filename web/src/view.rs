@@ -256,13 +256,13 @@ fn draw_tile(painter: &egui::Painter, t: &Transform, tile: &FloorTile) {
     let Some(texture) = texture else { return };
     let [cx, cy] = tile.center;
     let h = tile.size_cm / 2.0;
-    // Corners clockwise from the top left; a clockwise quarter turn moves each picture corner one place on.
-    let corners = [(-h, h), (h, h), (h, -h), (-h, -h)];
-    let uvs = [Pos2::new(0.0, 0.0), Pos2::new(1.0, 0.0), Pos2::new(1.0, 1.0), Pos2::new(0.0, 1.0)];
+    // Corners clockwise from the top left, as `(u, v)` across and down the laid tile; each shows the picture's
+    // point `picture_uv` finds for it.
     let mut mesh = egui::Mesh::with_texture(texture.id());
-    for (i, (dx, dy)) in corners.iter().enumerate() {
-        let uv = uvs[(i + 4 - usize::from(tile.quarter_turns % 4)) % 4];
-        mesh.vertices.push(egui::epaint::Vertex { pos: t.to_screen(cx + dx, cy + dy), uv, color: Color32::WHITE });
+    for (u, v) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+        let (pu, pv) = sim_core::tiles::picture_uv(tile.quarter_turns, u, v);
+        let pos = t.to_screen(cx - h + 2.0 * h * u, cy + h - 2.0 * h * v);
+        mesh.vertices.push(egui::epaint::Vertex { pos, uv: Pos2::new(pu, pv), color: Color32::WHITE });
     }
     mesh.indices.extend([0, 1, 2, 0, 2, 3]);
     painter.add(Shape::mesh(mesh));
