@@ -96,17 +96,28 @@ pub fn scenario_names() -> String {
     names(SCENARIOS)
 }
 
+/// The `(file, text)` of `name` in `table`, or the error naming what is built in (`known`, worked out only then).
+fn find(
+    table: &'static [(&'static str, &'static str, &'static str)],
+    name: &str,
+    path: &str,
+    what: &'static str,
+    known: impl FnOnce() -> String,
+) -> Result<(&'static str, &'static str), DataError> {
+    table.iter().find(|(n, _, _)| *n == name).map(|(_, file, text)| (*file, *text)).ok_or_else(|| {
+        DataError::UnknownName {
+            file: "(built-in)".to_owned(),
+            path: path.to_owned(),
+            what,
+            name: name.to_owned(),
+            known: known(),
+        }
+    })
+}
+
 /// The built-in kit called `name`, parsed and checked.
 pub fn kit(name: &str) -> Result<RobotKit, DataError> {
-    let Some((_, file, text)) = KITS.iter().find(|(n, _, _)| *n == name) else {
-        return Err(DataError::UnknownName {
-            file: "(built-in)".to_owned(),
-            path: "kit".to_owned(),
-            what: "robot kit",
-            name: name.to_owned(),
-            known: kit_names(),
-        });
-    };
+    let (file, text) = find(KITS, name, "kit", "robot kit", kit_names)?;
     parse_kit(file, text)
 }
 
@@ -117,15 +128,7 @@ pub fn field_names() -> String {
 
 /// The built-in soccer field called `name`, parsed and checked.
 pub fn field(name: &str) -> Result<SoccerField, DataError> {
-    let Some((_, file, text)) = FIELDS.iter().find(|(n, _, _)| *n == name) else {
-        return Err(DataError::UnknownName {
-            file: "(built-in)".to_owned(),
-            path: "arena".to_owned(),
-            what: "soccer field",
-            name: name.to_owned(),
-            known: field_names(),
-        });
-    };
+    let (file, text) = find(FIELDS, name, "arena", "soccer field", field_names)?;
     parse_field(file, text)
 }
 
@@ -136,15 +139,8 @@ pub fn course_names() -> String {
 
 /// The built-in Rescue Line course called `name`, parsed and checked.
 pub fn course(name: &str) -> Result<Course, DataError> {
-    let Some((_, file, text)) = COURSES.iter().find(|(n, _, _)| *n == name) else {
-        return Err(DataError::UnknownName {
-            file: "(built-in)".to_owned(),
-            path: "arena".to_owned(),
-            what: "soccer field or course",
-            name: name.to_owned(),
-            known: format!("{}, {}", field_names(), course_names()),
-        });
-    };
+    let (file, text) =
+        find(COURSES, name, "arena", "soccer field or course", || format!("{}, {}", field_names(), course_names()))?;
     parse_course(file, text)
 }
 
