@@ -241,22 +241,19 @@ mod tests {
         assert!((map.distance_to_black_line(Vec2::new(-20.0, 10.0)) - 9.0).abs() < 1e-4);
     }
 
+    /// A floor of `base` with one 30 cm tile of `image` centred at (15, 15), turned `quarter_turns` clockwise.
+    fn one_tile(base: ColorName, image: &str, quarter_turns: u8) -> FloorMap {
+        FloorMap::new(Floor {
+            base: Paint { color: base, light: None },
+            shapes: Vec::new(),
+            tiles: vec![FloorTile { image: image.to_owned(), center: [15.0, 15.0], size_cm: 30.0, quarter_turns }],
+        })
+    }
+
     #[test]
     fn a_turned_tile_shows_its_picture_turned() {
         // tile-0: a straight line across the middle.
-        let tile = |quarter_turns| {
-            let floor = Floor {
-                base: Paint { color: ColorName::Green, light: None },
-                shapes: Vec::new(),
-                tiles: vec![FloorTile {
-                    image: "tile-0.png".to_owned(),
-                    center: [15.0, 15.0],
-                    size_cm: 30.0,
-                    quarter_turns,
-                }],
-            };
-            FloorMap::new(floor)
-        };
+        let tile = |quarter_turns| one_tile(ColorName::Green, "tile-0.png", quarter_turns);
         // Unturned, the straight line runs across (y = 15); turned a quarter, it runs up and down (x = 15).
         assert_eq!(tile(0).paint_at(Vec2::new(5.0, 15.0)).color, ColorName::Black);
         assert_eq!(tile(0).paint_at(Vec2::new(15.0, 5.0)).color, ColorName::White);
@@ -270,18 +267,7 @@ mod tests {
     fn a_green_marker_turns_with_its_tile() {
         // tile-31's markers sit above the line, left of the crossing (picture u 0.42, v 0.38 → tile x 12.6, y 18.6
         // with y up). Turned clockwise once, that spot moves to x 18.6, y 17.4.
-        let floor = |quarter_turns| {
-            FloorMap::new(Floor {
-                base: Paint { color: ColorName::White, light: None },
-                shapes: Vec::new(),
-                tiles: vec![FloorTile {
-                    image: "tile-31.png".to_owned(),
-                    center: [15.0, 15.0],
-                    size_cm: 30.0,
-                    quarter_turns,
-                }],
-            })
-        };
+        let floor = |quarter_turns| one_tile(ColorName::White, "tile-31.png", quarter_turns);
         assert_eq!(floor(0).paint_at(Vec2::new(12.6, 18.6)).color, ColorName::Green);
         assert_eq!(floor(1).paint_at(Vec2::new(18.6, 17.4)).color, ColorName::Green);
     }
