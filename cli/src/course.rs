@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use sim_core::data::arena::InclineKind;
 use sim_core::data::course::{Course, TILE_CM};
 use sim_core::rescue::cms::CmsMap;
 
@@ -96,7 +97,19 @@ fn load(name_or_file: &str) -> Result<Course, InputError> {
             sim_core::builtin::course_names()
         )));
     }
-    sim_core::data::parse_course(&path.display().to_string(), &read_text(path)?).map_err(|e| InputError(e.to_string()))
+    let text = read_text(path)?;
+    if looks_like_cms_map(&text) {
+        let map: CmsMap = serde_json::from_str(&text)
+            .map_err(|e| InputError(format!("{}: not a CMS map export ({e})", path.display())))?;
+        return sim_core::rescue::convert::course_from_cms(&map, &file_stem(path))
+            .map_err(|e| InputError(format!("{}: {e}", path.display())));
+    }
+    sim_core::data::parse_course(&path.display().to_string(), &text).map_err(|e| InputError(e.to_string()))
+}
+
+/// Whether `text` is a map exported from the CMS (it has `startTile`) rather than a course.
+fn looks_like_cms_map(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("startTile").is_some())
 }
 
 fn check(name_or_file: &str) -> anyhow::Result<ExitCode> {
@@ -176,6 +189,8 @@ fn render_png(course: &Course, tile_px: u32) -> anyhow::Result<Vec<u8>> {
                         match floor.paint_at(p).color {
                             sim_core::data::arena::ColorName::Silver => [180, 188, 196],
                             sim_core::data::arena::ColorName::Black => [20, 20, 20],
+                            sim_core::data::arena::ColorName::Green => [0, 160, 80],
+                            sim_core::data::arena::ColorName::Red => [210, 30, 30],
                             _ => [255, 255, 255],
                         }
                     }
@@ -191,8 +206,35 @@ fn render_png(course: &Course, tile_px: u32) -> anyhow::Result<Vec<u8>> {
             }
         }
     }
+    let to_px = |p: [f32; 2]| ((p[0] - left) * px_per_cm, (top - p[1]) * px_per_cm);
+    let mut blend = |(x0, y0): (f32, f32), (x1, y1): (f32, f32), rgb: [u8; 3], alpha: f32| {
+        for y in (y0.min(y1).max(0.0) as u32)..(y0.max(y1).min(height as f32) as u32) {
+            for x in (x0.min(x1).max(0.0) as u32)..(x0.max(x1).min(width as f32) as u32) {
+                let i = ((y * width + x) * 4) as usize;
+                for (c, value) in canvas[i..i + 3].iter_mut().zip(rgb) {
+                    *c = (f32::from(*c) * (1.0 - alpha) + f32::from(value) * alpha) as u8;
+                }
+            }
+        }
+    };
+    // Ramps blue, speed bumps yellow, seesaws orange; obstacle bricks red (axis-aligned bounds).
+    for incline in &arena.inclines {
+        let ([cx, cy], [hw, hh]) = (incline.center, [incline.size_cm[0] / 2.0, incline.size_cm[1] / 2.0]);
+        let rgb = match incline.kind {
+            InclineKind::Ramp => [40, 110, 220],
+            InclineKind::SpeedBump => [230, 170, 20],
+            InclineKind::Seesaw => [230, 110, 20],
+        };
+        blend(to_px([cx - hw, cy + hh]), to_px([cx + hw, cy - hh]), rgb, 0.35);
+    }
+    for block in &arena.blocks {
+        let corners = block.corners();
+        let (xs, ys) = (corners.map(|c| c[0]), corners.map(|c| c[1]));
+        let min = [xs.iter().copied().fold(f32::MAX, f32::min), ys.iter().copied().fold(f32::MAX, f32::min)];
+        let max = [xs.iter().copied().fold(f32::MIN, f32::max), ys.iter().copied().fold(f32::MIN, f32::max)];
+        blend(to_px([min[0], max[1]]), to_px([max[0], min[1]]), [178, 64, 46], 1.0);
+    }
     for wall in &arena.walls {
-        let to_px = |p: [f32; 2]| ((p[0] - left) * px_per_cm, (top - p[1]) * px_per_cm);
         let ((ax, ay), (bx, by)) = (to_px(wall.from), to_px(wall.to));
         let steps = ((bx - ax).abs().max((by - ay).abs()) as u32).max(1);
         let thick = (wall.thickness_cm * px_per_cm / 2.0).max(1.0) as i32;

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use base64::prelude::{BASE64_STANDARD, Engine as _};
 
 use sim_core::Scenario;
-use sim_core::data::arena::{ColorName, FloorShape, Paint};
+use sim_core::data::arena::{ColorName, FloorShape, InclineKind, Paint};
 use sim_core::replay::FrameRecorder;
 
 /// Colours of robot paths, in slot order.
@@ -107,6 +107,10 @@ pub fn render(scenario: &Scenario, frames: &FrameRecorder) -> String {
                     fill(paint)
                 );
             }
+            FloorShape::Polygon { points, paint } => {
+                let pts: Vec<String> = points.iter().map(|p| format!("{},{}", p[0], p[1])).collect();
+                let _ = writeln!(svg, r#"<polygon points="{}" fill="{}"/>"#, pts.join(" "), fill(paint));
+            }
             FloorShape::Disc { center, radius_cm, paint } => {
                 let _ = writeln!(
                     svg,
@@ -117,6 +121,25 @@ pub fn render(scenario: &Scenario, frames: &FrameRecorder) -> String {
                 );
             }
         }
+    }
+    for incline in &arena.inclines {
+        let colour = match incline.kind {
+            InclineKind::Ramp => "#286edc",
+            InclineKind::SpeedBump => "#e6aa14",
+            InclineKind::Seesaw => "#e66e14",
+        };
+        let _ = writeln!(
+            svg,
+            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="{colour}" fill-opacity="0.35"/>"#,
+            incline.center[0] - incline.size_cm[0] / 2.0,
+            incline.center[1] - incline.size_cm[1] / 2.0,
+            incline.size_cm[0],
+            incline.size_cm[1],
+        );
+    }
+    for block in &arena.blocks {
+        let points: Vec<String> = block.corners().iter().map(|c| format!("{},{}", c[0], c[1])).collect();
+        let _ = writeln!(svg, r##"<polygon points="{}" fill="#b2402e" stroke="#46140c"/>"##, points.join(" "));
     }
     for wall in &arena.walls {
         let _ = writeln!(

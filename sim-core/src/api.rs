@@ -98,6 +98,12 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "How fast the robot is turning; positive = turning left.",
     },
     ApiFunction {
+        name: "tilt",
+        signature: "tilt()",
+        returns: "degrees, positive = nose up",
+        doc: "Tilt sensor (accelerometer): how steeply the robot points up (positive) or down (negative), e.g. on a ramp, a speed bump or a seesaw; 0 on level floor.",
+    },
+    ApiFunction {
         name: "touch",
         signature: "touch(i=0)",
         returns: "True or False",
@@ -134,10 +140,40 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "Camera: where the \"yellow\" or \"blue\" goal's centre is — angle from straight ahead and distance — or None when it is not in view.",
     },
     ApiFunction {
+        name: "camera_victim",
+        signature: "camera_victim()",
+        returns: "(angle_deg, distance_cm, \"live\" or \"dead\") or None",
+        doc: "Camera: the nearest victim ball in view in a Rescue Line evacuation zone (silver = live, black = dead); None when none is in view.",
+    },
+    ApiFunction {
+        name: "camera_corner",
+        signature: "camera_corner(color)",
+        returns: "(angle_deg, distance_cm) or None",
+        doc: "Camera: the \"green\" (live victims) or \"red\" (dead victims) evacuation point in a corner of the zone; None when out of view.",
+    },
+    ApiFunction {
         name: "kick",
         signature: "kick()",
         returns: "nothing",
         doc: "Fires the kicker; a ball just in front of the robot flies forward. Needs a second to recharge.",
+    },
+    ApiFunction {
+        name: "grab",
+        signature: "grab()",
+        returns: "True if it caught a victim",
+        doc: "Gripper: closes on the nearest victim ball just in front of the robot and holds it. The robot holds one at a time.",
+    },
+    ApiFunction {
+        name: "release",
+        signature: "release()",
+        returns: "True if it held one",
+        doc: "Gripper: opens; the victim drops in front of the robot. Drop it on the matching evacuation point to rescue it.",
+    },
+    ApiFunction {
+        name: "holding",
+        signature: "holding()",
+        returns: "\"live\", \"dead\" or None",
+        doc: "Gripper: which victim it holds, None when empty.",
     },
     ApiFunction {
         name: "led",
@@ -192,6 +228,12 @@ pub enum ApiError {
         /// Kit name.
         kit: String,
     },
+    /// A gripper command without a gripper.
+    #[error("grab() / release(): the '{kit}' robot has no gripper. The 'lego-rescue' kit has one.")]
+    NoGripper {
+        /// Kit name.
+        kit: String,
+    },
     /// A number outside what a function accepts.
     #[error("{function}(): {message}")]
     BadValue {
@@ -243,6 +285,10 @@ pub struct RobotApi<'a> {
     pub(crate) balls: &'a [BallInfo],
     /// The goals, on a soccer field (what `camera_goal` looks for).
     pub(crate) soccer: Option<&'a SoccerMarks>,
+    /// Ramps, speed bumps and seesaws (what `tilt()` feels).
+    pub(crate) inclines: &'a [crate::data::arena::Incline],
+    /// The evacuation points of a Rescue Line course (what `camera_corner` looks for).
+    pub(crate) evacuation: &'a [crate::rescue::zone::EvacuationTriangle],
     pub(crate) noise: &'a SensorNoise,
     pub(crate) events: &'a mut Vec<Event>,
     pub(crate) console: &'a mut Vec<ConsoleLine>,
@@ -420,6 +466,17 @@ impl RobotApi<'_> {
         Ok(f64::from(round1(reading)))
     }
 
+    /// `tilt()`: how steeply the robot points up (+) or down (−), in degrees, one decimal.
+    pub fn tilt(&mut self) -> Result<f64, ApiError> {
+        self.charge();
+        self.mount("tilt", 0, "tilt sensor", |k| matches!(k, SensorKind::Tilt))?;
+        let pose = self.pose();
+        let pitch =
+            crate::incline::slope_at(self.inclines, pose.position_cm).map_or(0.0, |s| s.pitch_deg(pose.angle_rad));
+        let noisy = self.robot.noise.perturb(pitch, self.noise.heading_deg);
+        Ok(f64::from(round1(noisy)))
+    }
+
     /// `touch(i)`: whether touch sensor `i` is pressed.
     pub fn touch(&mut self, i: i64) -> Result<bool, ApiError> {
         self.charge();
@@ -548,6 +605,53 @@ impl RobotApi<'_> {
         Ok(Some(self.camera_reading(angle, (goal - eye).length())))
     }
 
+    /// `camera_victim()`: angle, distance and kind (`"live"` or `"dead"`) of the nearest victim ball in view, or
+    /// `None` when no victim is in view.
+    pub fn camera_victim(&mut self) -> Result<Option<(f64, f64, &'static str)>, ApiError> {
+        self.charge();
+        let Some((eye, look, fov, range)) = self.camera("camera_victim")? else { return Ok(None) };
+        let mut best: Option<(f32, f32, &'static str)> = None;
+        for ball in self.balls.iter().filter(|b| self.physics.is_in_play(b.body)) {
+            let kind = match ball.kind {
+                BallKind::Live => "live",
+                BallKind::Dead => "dead",
+                BallKind::Ir | BallKind::Orange => continue,
+            };
+            let centre = self.physics.pose(ball.body).position_cm;
+            let Some(angle) = self.in_view(eye, look, fov, range, centre, Some(ball.body), 0.0) else { continue };
+            let distance = (centre - eye).length();
+            if best.is_none_or(|(d, _, _)| distance < d) {
+                best = Some((distance, angle, kind));
+            }
+        }
+        Ok(best.map(|(distance, angle, kind)| {
+            let (angle, distance) = self.camera_reading(angle, distance);
+            (angle, distance, kind)
+        }))
+    }
+
+    /// `camera_corner(color)`: angle and distance of the `green` or `red` evacuation point's centre, or `None`
+    /// when it is out of view (or the course has no evacuation zone).
+    pub fn camera_corner(&mut self, color: &str) -> Result<Option<(f64, f64)>, ApiError> {
+        self.charge();
+        let wanted = match color {
+            "green" => crate::data::course::EvacuationPoint::Green,
+            "red" => crate::data::course::EvacuationPoint::Red,
+            other => {
+                return Err(ApiError::BadValue {
+                    function: "camera_corner",
+                    message: format!("the evacuation points are \"green\" and \"red\", not \"{other}\""),
+                });
+            }
+        };
+        let Some((eye, look, fov, range)) = self.camera("camera_corner")? else { return Ok(None) };
+        let Some(point) = self.evacuation.iter().find(|p| p.colour == wanted) else { return Ok(None) };
+        let centre = point.centre();
+        // The point lies on the floor in a corner: seen when no wall or robot is nearer than its middle.
+        let Some(angle) = self.in_view(eye, look, fov, range, centre, None, 8.0) else { return Ok(None) };
+        Ok(Some(self.camera_reading(angle, (centre - eye).length())))
+    }
+
     /// The camera's eye, look direction (rad), field of view (rad) and range, if the kit has a camera.
     fn camera(&self, function: &'static str) -> Result<Option<(Vec2, f32, f32, f32)>, ApiError> {
         let index = self.mount(function, 0, "camera", |k| matches!(k, SensorKind::Camera { .. }))?;
@@ -603,6 +707,57 @@ impl RobotApi<'_> {
             self.robot.last_kick_us = Some(self.robot.clock_us);
         }
         Ok(())
+    }
+
+    /// `grab()`: closes the gripper on the nearest victim ball in front of the robot (caught at the next physics
+    /// step); returns whether there was one in reach. A robot holds one ball at a time.
+    pub fn grab(&mut self) -> Result<bool, ApiError> {
+        self.charge();
+        let Some(gripper) = &self.robot.kit.gripper else {
+            return Err(ApiError::NoGripper { kit: self.robot.kit.name.clone() });
+        };
+        if self.robot.holding.is_some() {
+            return Ok(false);
+        }
+        let (pose, front) = (self.pose(), self.robot.kit.body.front_cm());
+        let reach = gripper.reach_cm;
+        let caught = self
+            .balls
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| matches!(b.kind, BallKind::Live | BallKind::Dead) && self.physics.is_in_play(b.body))
+            .filter_map(|(i, b)| {
+                let local = pose.to_local(self.physics.pose(b.body).position_cm);
+                let gap = local.x - b.diameter_cm / 2.0 - front;
+                (local.x > 0.0 && gap <= reach && local.y.abs() <= 4.0).then_some((i, gap))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+        if caught.is_some() {
+            self.robot.grip_request = Some(caught);
+        }
+        Ok(caught.is_some())
+    }
+
+    /// `release()`: opens the gripper; the ball it held drops in front of the robot. Returns whether it held one.
+    pub fn release(&mut self) -> Result<bool, ApiError> {
+        self.charge();
+        if self.robot.kit.gripper.is_none() {
+            return Err(ApiError::NoGripper { kit: self.robot.kit.name.clone() });
+        }
+        let held = self.robot.holding.is_some() || matches!(self.robot.grip_request, Some(Some(_)));
+        self.robot.grip_request = Some(None);
+        Ok(held)
+    }
+
+    /// `holding()`: `"live"` or `"dead"` for the victim the gripper holds, `None` when empty.
+    pub fn holding(&mut self) -> Result<Option<&'static str>, ApiError> {
+        self.charge();
+        let held = match self.robot.grip_request {
+            Some(request) => request,
+            None => self.robot.holding,
+        };
+        Ok(held.and_then(|i| self.balls.get(i)).map(|b| if b.kind == BallKind::Live { "live" } else { "dead" }))
     }
 
     /// `led(color)`: sets the LED; `"off"` switches it off.

@@ -10,6 +10,7 @@ use crate::data::{DataError, parse_course, parse_field, parse_kit, parse_scenari
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
     ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../assets/robots/fischer-large.json")),
+    ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../assets/robots/lego-rescue.json")),
     ("lego-small", "assets/robots/lego-small.json", include_str!("../../assets/robots/lego-small.json")),
     (
         "omni-open-camera",
@@ -32,6 +33,11 @@ pub const FIELDS: &[(&str, &str, &str)] = &[
 /// `(name, file, JSON text)` of every built-in Rescue Line course, sorted by name.
 pub const COURSES: &[(&str, &str, &str)] = &[
     (
+        "rescue-championship",
+        "assets/courses/rescue-championship.json",
+        include_str!("../../assets/courses/rescue-championship.json"),
+    ),
+    (
         "rescue-first-line",
         "assets/courses/rescue-first-line.json",
         include_str!("../../assets/courses/rescue-first-line.json"),
@@ -41,11 +47,27 @@ pub const COURSES: &[(&str, &str, &str)] = &[
         "assets/courses/rescue-gaps-and-turns.json",
         include_str!("../../assets/courses/rescue-gaps-and-turns.json"),
     ),
+    (
+        "rescue-intersections",
+        "assets/courses/rescue-intersections.json",
+        include_str!("../../assets/courses/rescue-intersections.json"),
+    ),
+    (
+        "rescue-obstacles-and-ramps",
+        "assets/courses/rescue-obstacles-and-ramps.json",
+        include_str!("../../assets/courses/rescue-obstacles-and-ramps.json"),
+    ),
+    ("rescue-zone", "assets/courses/rescue-zone.json", include_str!("../../assets/courses/rescue-zone.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
+    (
+        "rescue-championship",
+        "assets/scenarios/rescue-championship.json",
+        include_str!("../../assets/scenarios/rescue-championship.json"),
+    ),
     (
         "rescue-first-line",
         "assets/scenarios/rescue-first-line.json",
@@ -56,6 +78,17 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "assets/scenarios/rescue-gaps-and-turns.json",
         include_str!("../../assets/scenarios/rescue-gaps-and-turns.json"),
     ),
+    (
+        "rescue-intersections",
+        "assets/scenarios/rescue-intersections.json",
+        include_str!("../../assets/scenarios/rescue-intersections.json"),
+    ),
+    (
+        "rescue-obstacles-and-ramps",
+        "assets/scenarios/rescue-obstacles-and-ramps.json",
+        include_str!("../../assets/scenarios/rescue-obstacles-and-ramps.json"),
+    ),
+    ("rescue-zone", "assets/scenarios/rescue-zone.json", include_str!("../../assets/scenarios/rescue-zone.json")),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),
     ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../assets/scenarios/soccer-1v1.json")),

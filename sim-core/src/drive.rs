@@ -6,7 +6,7 @@ use crate::data::kit::{Drive, RobotKit};
 use crate::geometry::Vec2;
 
 /// Standard gravity in m/s², for the traction limit.
-const GRAVITY_M_PER_S2: f32 = 9.81;
+pub(crate) const GRAVITY_M_PER_S2: f32 = 9.81;
 
 /// One wheel: where it is and which way it pushes (robot frame, cm).
 #[derive(Clone, Debug)]

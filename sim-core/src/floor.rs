@@ -46,6 +46,7 @@ fn bounds_of(shape: &FloorShape) -> Bounds {
             let half = Vec2::new(size_cm[0] / 2.0, size_cm[1] / 2.0);
             Bounds::around([to_vec(*center) - half, to_vec(*center) + half].into_iter(), 0.0)
         }
+        FloorShape::Polygon { points, .. } => Bounds::around(points.iter().map(|p| to_vec(*p)), 0.0),
         FloorShape::Disc { center, radius_cm, .. } => {
             let r = Vec2::new(*radius_cm, *radius_cm);
             Bounds::around([to_vec(*center) - r, to_vec(*center) + r].into_iter(), 0.0)
@@ -98,7 +99,7 @@ impl FloorMap {
                 FloorShape::Line { .. } | FloorShape::Arc { .. } => {
                     Some((centre_line_distance(shape, p_cm) - half_width(shape)).max(0.0))
                 }
-                FloorShape::Rect { .. } | FloorShape::Disc { .. } => None,
+                FloorShape::Rect { .. } | FloorShape::Polygon { .. } | FloorShape::Disc { .. } => None,
             })
             .fold(f32::INFINITY, f32::min)
     }
@@ -121,6 +122,7 @@ fn shape_paint(shape: &FloorShape) -> &Paint {
         FloorShape::Line { paint, .. }
         | FloorShape::Arc { paint, .. }
         | FloorShape::Rect { paint, .. }
+        | FloorShape::Polygon { paint, .. }
         | FloorShape::Disc { paint, .. } => paint,
     }
 }
@@ -128,7 +130,7 @@ fn shape_paint(shape: &FloorShape) -> &Paint {
 fn half_width(shape: &FloorShape) -> f32 {
     match shape {
         FloorShape::Line { width_cm, .. } | FloorShape::Arc { width_cm, .. } => width_cm / 2.0,
-        FloorShape::Rect { .. } | FloorShape::Disc { .. } => 0.0,
+        FloorShape::Rect { .. } | FloorShape::Polygon { .. } | FloorShape::Disc { .. } => 0.0,
     }
 }
 
@@ -158,7 +160,7 @@ fn centre_line_distance(shape: &FloorShape, p: Vec2) -> f32 {
                 p.distance(a).min(p.distance(b))
             }
         }
-        FloorShape::Rect { .. } | FloorShape::Disc { .. } => f32::INFINITY,
+        FloorShape::Rect { .. } | FloorShape::Polygon { .. } | FloorShape::Disc { .. } => f32::INFINITY,
     }
 }
 
@@ -183,6 +185,7 @@ fn contains(shape: &FloorShape, p: Vec2) -> bool {
         FloorShape::Rect { center, size_cm, .. } => {
             (p.x - center[0]).abs() <= size_cm[0] / 2.0 && (p.y - center[1]).abs() <= size_cm[1] / 2.0
         }
+        FloorShape::Polygon { points, .. } => crate::geometry::polygon_contains(points, p),
         FloorShape::Disc { center, radius_cm, .. } => p.distance(to_vec(*center)) <= *radius_cm,
     }
 }

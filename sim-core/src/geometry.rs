@@ -103,6 +103,20 @@ pub fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     p.distance(a + ab * t)
 }
 
+/// Whether `p` lies inside the polygon with corners `points` (`[x, y]`, in order; even–odd rule).
+pub fn polygon_contains(points: &[[f32; 2]], p: Vec2) -> bool {
+    let mut inside = false;
+    let mut previous = points.last().copied().unwrap_or_default();
+    for &corner in points {
+        let ([ax, ay], [bx, by]) = (previous, corner);
+        if (ay > p.y) != (by > p.y) && p.x < ax + (p.y - ay) / (by - ay) * (bx - ax) {
+            inside = !inside;
+        }
+        previous = corner;
+    }
+    inside
+}
+
 /// Rounds to one decimal place (the precision sensors report).
 pub fn round1(value: f32) -> f32 {
     libm::roundf(value * 10.0) / 10.0

@@ -18,6 +18,7 @@ pub mod events;
 pub mod floor;
 pub mod geometry;
 mod hash;
+pub mod incline;
 mod judge;
 mod noise;
 pub mod outcome;

@@ -93,7 +93,7 @@ impl Physics {
         Self { world }
     }
 
-    /// Adds the arena's walls as fixed colliders.
+    /// Adds the arena's walls and blocks as fixed colliders.
     pub fn add_walls(&mut self, arena: &Arena) {
         let mut segments: Vec<([f32; 2], [f32; 2], f32, bool)> =
             arena.walls.iter().map(|w| (w.from, w.to, w.thickness_cm, w.ball_passes)).collect();
@@ -118,6 +118,17 @@ impl Physics {
                 .restitution(0.3)
                 .collision_groups(if ball_passes { groups(CROSSBARS, ROBOTS) } else { groups(WALLS, Group::ALL) })
                 .build();
+            self.world.colliders.insert(collider);
+        }
+        for block in &arena.blocks {
+            let collider =
+                ColliderBuilder::cuboid(block.size_cm[0] / 2.0 / CM_PER_M, block.size_cm[1] / 2.0 / CM_PER_M)
+                    .translation(Vector::new(block.center[0] / CM_PER_M, block.center[1] / CM_PER_M))
+                    .rotation(block.angle_deg.to_radians())
+                    .friction(0.5)
+                    .restitution(0.1)
+                    .collision_groups(groups(WALLS, Group::ALL))
+                    .build();
             self.world.colliders.insert(collider);
         }
     }

@@ -29,6 +29,10 @@ pub struct Robot {
     pub kick_requested: bool,
     /// Robot time of the last kick, in µs.
     pub last_kick_us: Option<u64>,
+    /// What the gripper was told since the last physics step: catch ball number `n`, or let go (`None`).
+    pub grip_request: Option<Option<usize>>,
+    /// The ball (index) the gripper holds.
+    pub holding: Option<usize>,
     /// Path length so far, in cm.
     pub distance_travelled_cm: f64,
     /// Robot API calls made so far (for benchmarks and statistics).

@@ -50,7 +50,7 @@ pub struct RobotView {
 
 /// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.
 pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: BodyPose) -> Vec<SensorReading> {
-    let mut counts = [0i64; 7];
+    let mut counts = [0i64; 8];
     let mut out = Vec::with_capacity(mounts.len() + 2);
     for mount in mounts {
         let slot = match mount.kind {
@@ -61,6 +61,7 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Gyro => 4,
             SensorKind::IrSeeker { .. } => 5,
             SensorKind::Camera { .. } => 6,
+            SensorKind::Tilt => 7,
         };
         let i = counts[slot];
         counts[slot] += 1;
@@ -92,6 +93,10 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Gyro => {
                 let g = api.gyro().unwrap_or_default();
                 push("gyro()".to_owned(), format!("{g:.1}"), Some(g));
+            }
+            SensorKind::Tilt => {
+                let tilt = api.tilt().unwrap_or_default();
+                push("tilt()".to_owned(), format!("{tilt:.1}"), Some(tilt));
             }
             SensorKind::IrSeeker { .. } => {
                 match api.ball().unwrap_or_default() {

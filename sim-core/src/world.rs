@@ -17,6 +17,7 @@ use crate::events::{ConsoleLine, Event, EventKind, ProgramError};
 use crate::floor::FloorMap;
 use crate::geometry::{CM_PER_M, Vec2, compass_heading_deg, round1};
 use crate::hash::StateHasher;
+use crate::incline;
 use crate::judge::Pitch;
 use crate::noise::NoiseSource;
 use crate::outcome::{Outcome, RobotSummary};
@@ -91,6 +92,8 @@ pub struct World {
     brains: Vec<Box<dyn Brain>>,
     program_states: Vec<ProgramState>,
     balls: Vec<BallInfo>,
+    /// The evacuation points of a Rescue Line course with a zone.
+    evacuation: Vec<crate::rescue::zone::EvacuationTriangle>,
     scorer: Scorer,
     tick: u64,
     total_ticks: u64,
@@ -130,6 +133,15 @@ impl World {
             }
         }
 
+        let mut scenario = scenario;
+        let mut evacuation = Vec::new();
+        if let Some(course) = scenario.arena.rescue.as_deref() {
+            // Victims start where the seed puts them, unless the scenario places balls itself.
+            if scenario.balls.is_empty() {
+                scenario.balls = crate::rescue::zone::victim_placements(course, scenario.seed);
+            }
+            evacuation = crate::rescue::zone::evacuation_points(course);
+        }
         let mut physics = Physics::new(params);
         physics.add_walls(&scenario.arena);
         let mut robots = Vec::new();
@@ -184,6 +196,8 @@ impl World {
                 noise: NoiseSource::new(scenario.seed, index),
                 led: None,
                 kick_requested: false,
+                grip_request: None,
+                holding: None,
                 last_kick_us: None,
                 distance_travelled_cm: 0.0,
                 api_calls: 0,
@@ -214,6 +228,7 @@ impl World {
             brains,
             program_states,
             balls,
+            evacuation,
             scorer,
             tick: 0,
             total_ticks,
@@ -297,6 +312,7 @@ impl World {
         self.run_brains(tick_end_us);
         self.actuate();
         self.physics.step();
+        self.carry_held_balls();
         self.tick += 1;
         self.observe();
         self.record_frame();
@@ -320,6 +336,8 @@ impl World {
                 floor: &self.floor,
                 balls: &self.balls,
                 soccer: self.scenario.arena.soccer.as_ref(),
+                inclines: &self.scenario.arena.inclines,
+                evacuation: &self.evacuation,
                 noise: &self.scenario.sensor_noise,
                 events: &mut self.events,
                 console: &mut self.console,
@@ -369,11 +387,17 @@ impl World {
         for robot in &mut self.robots {
             let (local_cm_per_s, omega_target) = robot.drive.update(dt);
             let pose = self.physics.pose(robot.body);
-            let target = local_cm_per_s.rotated(pose.angle_rad) * (1.0 / CM_PER_M);
-            let grip = traction_dv_m_per_s(robot.kit.traction, dt);
+            let mut target = local_cm_per_s.rotated(pose.angle_rad) * (1.0 / CM_PER_M);
+            let mut grip = traction_dv_m_per_s(robot.kit.traction, dt);
+            let mut pull = Vec2::default();
+            if let Some(slope) = incline::slope_at(&self.scenario.arena.inclines, pose.position_cm) {
+                target = incline::loaded_velocity(target, &slope);
+                grip *= incline::grip_share(&slope);
+                pull = incline::gravity_dv_m_per_s(&slope, dt);
+            }
             let radius_m = robot.kit.body.enclosing_diameter_cm() / 2.0 / CM_PER_M;
             if let Some(body) = self.physics.world.bodies.get_mut(robot.body) {
-                let v = body.linvel();
+                let v = body.linvel() + rapier2d::prelude::Vector::new(pull.x, pull.y);
                 let dv = Vec2::new(target.x - v.x, target.y - v.y);
                 let len = dv.length();
                 let dv = if len > grip { dv * (grip / len) } else { dv };
@@ -382,6 +406,9 @@ impl World {
                 let max_dw = grip / radius_m.max(0.01) * 2.0;
                 body.set_angvel(w + (omega_target - w).clamp(-max_dw, max_dw), true);
             }
+            if let Some(request) = robot.grip_request.take() {
+                use_gripper(&mut self.physics, robot, pose, &self.balls, request);
+            }
             if std::mem::take(&mut robot.kick_requested) {
                 let hit_ball = kick(&mut self.physics, robot, pose, &self.balls);
                 self.events.push(Event {
@@ -389,6 +416,17 @@ impl World {
                     kind: EventKind::Kick { slot: robot.slot.clone(), hit_ball },
                 });
             }
+        }
+    }
+
+    /// A ball in a gripper goes where the robot goes, just in front of it (out of play: nothing else touches it).
+    fn carry_held_balls(&mut self) {
+        for robot in &self.robots {
+            let Some(ball) = robot.holding.and_then(|i| self.balls.get(i)) else { continue };
+            let pose = self.physics.pose(robot.body);
+            let ahead = robot.kit.body.front_cm() + ball.diameter_cm / 2.0;
+            let position_cm = pose.to_world(Vec2::new(ahead, 0.0));
+            self.physics.place(ball.body, BodyPose { position_cm, angle_rad: 0.0 });
         }
     }
 
@@ -482,6 +520,8 @@ impl World {
             floor: &self.floor,
             balls: &self.balls,
             soccer: self.scenario.arena.soccer.as_ref(),
+            inclines: &self.scenario.arena.inclines,
+            evacuation: &self.evacuation,
             noise: &quiet,
             events: &mut events,
             console: &mut console,
@@ -502,6 +542,11 @@ impl World {
     /// Ball centres in cm and diameters.
     pub fn ball_views(&self) -> Vec<(Vec2, f32)> {
         self.balls.iter().map(|b| (self.physics.pose(b.body).position_cm, b.diameter_cm)).collect()
+    }
+
+    /// What each ball is (an IR or orange soccer ball, a live or dead victim), in [`World::ball_views`] order.
+    pub fn ball_kinds(&self) -> Vec<crate::data::scenario::BallKind> {
+        self.balls.iter().map(|b| b.kind).collect()
     }
 
     /// Program errors so far.
@@ -564,15 +609,32 @@ impl World {
     }
 }
 
+/// Carries out a gripper command: catch ball `Some(i)` (it leaves play while held) or let go (`None`: the ball
+/// drops just in front of the robot, at rest).
+fn use_gripper(physics: &mut Physics, robot: &mut Robot, pose: BodyPose, balls: &[BallInfo], request: Option<usize>) {
+    match request {
+        Some(i) if robot.holding.is_none() => {
+            if let Some(ball) = balls.get(i).filter(|b| physics.is_in_play(b.body)) {
+                physics.set_in_play(ball.body, false);
+                robot.holding = Some(i);
+            }
+        }
+        Some(_) => {}
+        None => {
+            let Some(ball) = robot.holding.take().and_then(|i| balls.get(i)) else { return };
+            let ahead = robot.kit.body.front_cm() + ball.diameter_cm / 2.0 + 0.5;
+            physics.place(ball.body, BodyPose { position_cm: pose.to_world(Vec2::new(ahead, 0.0)), angle_rad: 0.0 });
+            physics.set_in_play(ball.body, true);
+        }
+    }
+}
+
 /// Fires `robot`'s kicker at the balls in reach; returns whether one was hit.
 fn kick(physics: &mut Physics, robot: &Robot, pose: BodyPose, balls: &[BallInfo]) -> bool {
     let Some(kicker) = &robot.kit.kicker else {
         return false;
     };
-    let front_cm = match robot.kit.body {
-        crate::data::kit::BodyShape::Box { length_cm, .. } => length_cm / 2.0,
-        crate::data::kit::BodyShape::Circle { diameter_cm } => diameter_cm / 2.0,
-    };
+    let front_cm = robot.kit.body.front_cm();
     // The kicker pushes the ball at its speed relative to the robot, so a robot driving forward kicks harder.
     let (robot_velocity_cm, _) = physics.velocity(robot.body);
     let mut hit = false;

@@ -39,6 +39,13 @@ const BLOCKS = [
   { type: 'robot_camera_ball', message0: '%{BKY_ROBOT_CAMERA_BALL}', args0: [{ type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_ball()' },
   { type: 'robot_camera_goal_seen', message0: '%{BKY_ROBOT_CAMERA_GOAL_SEEN}', args0: [{ type: 'field_dropdown', name: 'GOAL', options: [['yellow', 'yellow'], ['blue', 'blue']] }], output: 'Boolean', colour: SENSING, tooltip: 'camera_goal(color) is not None' },
   { type: 'robot_camera_goal', message0: '%{BKY_ROBOT_CAMERA_GOAL}', args0: [{ type: 'field_dropdown', name: 'GOAL', options: [['yellow', 'yellow'], ['blue', 'blue']] }, { type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_goal(color)' },
+  { type: 'robot_tilt', message0: '%{BKY_ROBOT_TILT}', output: 'Number', colour: SENSING, tooltip: 'tilt()' },
+  { type: 'robot_camera_victim_seen', message0: '%{BKY_ROBOT_CAMERA_VICTIM_SEEN}', output: 'Boolean', colour: SENSING, tooltip: 'camera_victim() is not None' },
+  { type: 'robot_camera_victim', message0: '%{BKY_ROBOT_CAMERA_VICTIM}', args0: [{ type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_victim()' },
+  { type: 'robot_camera_corner', message0: '%{BKY_ROBOT_CAMERA_CORNER}', args0: [{ type: 'field_dropdown', name: 'CORNER', options: [['green', 'green'], ['red', 'red']] }, { type: 'field_dropdown', name: 'PART', options: [['angle', '0'], ['distance', '1']] }], output: 'Number', colour: SENSING, tooltip: 'camera_corner(color)' },
+  { type: 'robot_grab', message0: '%{BKY_ROBOT_GRAB}', previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'grab()' },
+  { type: 'robot_release', message0: '%{BKY_ROBOT_RELEASE}', previousStatement: null, nextStatement: null, colour: MOTION, tooltip: 'release()' },
+  { type: 'robot_holding', message0: '%{BKY_ROBOT_HOLDING}', output: 'Boolean', colour: SENSING, tooltip: 'holding() is not None' },
   { type: 'robot_led', message0: '%{BKY_ROBOT_LED}', args0: [{ type: 'field_dropdown', name: 'COLOR', options: LED_COLOURS.map((c) => [c, c]) }], previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'led(color)' },
   { type: 'robot_sound', message0: '%{BKY_ROBOT_SOUND}', args0: [num('FREQ'), num('MS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'sound(freq_hz, ms)' },
 ];
@@ -69,6 +76,13 @@ const GENERATORS = {
   robot_camera_ball: (block) => [`(camera_ball() or (0, 0))[${block.getFieldValue('PART')}]`, Order.MEMBER],
   robot_camera_goal_seen: (block) => [`camera_goal("${block.getFieldValue('GOAL')}") is not None`, Order.RELATIONAL],
   robot_camera_goal: (block) => [`(camera_goal("${block.getFieldValue('GOAL')}") or (0, 0))[${block.getFieldValue('PART')}]`, Order.MEMBER],
+  robot_tilt: () => call('tilt()'),
+  robot_camera_victim_seen: () => ['camera_victim() is not None', Order.RELATIONAL],
+  robot_camera_victim: (block) => [`(camera_victim() or (0, 0, ""))[${block.getFieldValue('PART')}]`, Order.MEMBER],
+  robot_camera_corner: (block) => [`(camera_corner("${block.getFieldValue('CORNER')}") or (0, 0))[${block.getFieldValue('PART')}]`, Order.MEMBER],
+  robot_grab: () => 'grab()\n',
+  robot_release: () => 'release()\n',
+  robot_holding: () => ['holding() is not None', Order.RELATIONAL],
   robot_led: (block) => `led("${block.getFieldValue('COLOR')}")\n`,
   robot_sound: (block) => `sound(${value(block, 'FREQ', '440')}, ${value(block, 'MS', '200')})\n`,
 };
@@ -84,11 +98,14 @@ const TOOLBOX = (t) => ({
       { kind: 'block', type: 'robot_stop' },
       { kind: 'block', type: 'robot_wait', inputs: { MS: shadowNumber(10) } },
       { kind: 'block', type: 'robot_kick' },
+      { kind: 'block', type: 'robot_grab' },
+      { kind: 'block', type: 'robot_release' },
     ] },
     { kind: 'category', name: t('blocks.category.sensing'), colour: SENSING, contents: [
       'robot_light', 'robot_color_is', 'robot_color', 'robot_distance', 'robot_touch', 'robot_heading', 'robot_gyro',
       'robot_encoder', 'robot_ball_seen', 'robot_ball_direction', 'robot_ball_strength', 'robot_ball_pulses',
-      'robot_camera_ball_seen', 'robot_camera_ball', 'robot_camera_goal_seen', 'robot_camera_goal', 'robot_time',
+      'robot_camera_ball_seen', 'robot_camera_ball', 'robot_camera_goal_seen', 'robot_camera_goal', 'robot_tilt',
+      'robot_camera_victim_seen', 'robot_camera_victim', 'robot_camera_corner', 'robot_holding', 'robot_time',
     ].map((type) => ({ kind: 'block', type })) },
     { kind: 'category', name: t('blocks.category.show'), colour: SHOW, contents: [
       { kind: 'block', type: 'robot_led' },
@@ -134,6 +151,9 @@ const BLOCK_MESSAGE_KEYS = {
   ROBOT_BALL_STRENGTH: 'blocks.ball_strength', ROBOT_LED: 'blocks.led', ROBOT_SOUND: 'blocks.sound',
   ROBOT_BALL_PULSES: 'blocks.ball_pulses', ROBOT_CAMERA_BALL_SEEN: 'blocks.camera_ball_seen', ROBOT_CAMERA_BALL: 'blocks.camera_ball',
   ROBOT_CAMERA_GOAL_SEEN: 'blocks.camera_goal_seen', ROBOT_CAMERA_GOAL: 'blocks.camera_goal',
+  ROBOT_TILT: 'blocks.tilt', ROBOT_CAMERA_VICTIM_SEEN: 'blocks.camera_victim_seen', ROBOT_CAMERA_VICTIM: 'blocks.camera_victim',
+  ROBOT_CAMERA_CORNER: 'blocks.camera_corner', ROBOT_GRAB: 'blocks.grab', ROBOT_RELEASE: 'blocks.release',
+  ROBOT_HOLDING: 'blocks.holding',
 };
 
 /** The block editor in `container`; `onChange(python)` runs after every edit. */

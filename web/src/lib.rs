@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 
 pub mod app;
+mod elements;
 pub mod history;
 pub mod session;
 pub mod view;

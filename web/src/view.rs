@@ -4,6 +4,7 @@
 use egui::{Color32, Pos2, Rect, Sense, Shape, Stroke, Vec2 as EVec2};
 use sim_core::data::arena::{ColorName, FloorShape, FloorTile, Paint};
 use sim_core::data::kit::{BodyShape, SensorKind};
+use sim_core::data::scenario::BallKind;
 use sim_core::telemetry::RobotView;
 
 use crate::session::Session;
@@ -116,10 +117,17 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
         }
         draw_robot(&painter, &t, view, (x, y, angle), ROBOT_COLOURS[index % ROBOT_COLOURS.len()]);
     }
+    let kinds = session.world().ball_kinds();
     for (i, (_, diameter)) in session.world().ball_views().iter().enumerate() {
         if let Some(&(x, y, _)) = poses.get(views.len() + i) {
             let r = (diameter / 2.0 * t.scale).max(3.0);
-            painter.circle(t.to_screen(x, y), r, Color32::from_rgb(255, 120, 0), Stroke::new(1.5, Color32::BLACK));
+            // Soccer balls orange; victims silver (live) or black (dead) with a light rim so they show on the line.
+            let (fill, rim) = match kinds.get(i) {
+                Some(BallKind::Live) => (Color32::from_rgb(200, 206, 214), Color32::from_rgb(60, 60, 70)),
+                Some(BallKind::Dead) => (Color32::from_rgb(20, 20, 20), Color32::from_rgb(200, 200, 200)),
+                _ => (Color32::from_rgb(255, 120, 0), Color32::BLACK),
+            };
+            painter.circle(t.to_screen(x, y), r, fill, Stroke::new(1.5, rim));
         }
     }
 }
@@ -158,6 +166,10 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
                 );
                 painter.rect_filled(r, 0.0, paint_colour(paint));
             }
+            FloorShape::Polygon { points, paint } => {
+                let pts: Vec<Pos2> = points.iter().map(|p| t.to_screen(p[0], p[1])).collect();
+                painter.add(Shape::convex_polygon(pts, paint_colour(paint), Stroke::NONE));
+            }
             FloorShape::Disc { center, radius_cm, paint } => {
                 painter.circle_filled(t.to_screen(center[0], center[1]), radius_cm * t.scale, paint_colour(paint));
             }
@@ -166,6 +178,9 @@ fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
     if let Some(course) = &arena.rescue {
         draw_course_marks(painter, t, session.scenario_name(), course);
     }
+    let to_screen = |x: f32, y: f32| t.to_screen(x, y);
+    crate::elements::draw_inclines(painter, &to_screen, &arena.inclines);
+    crate::elements::draw_blocks(painter, &to_screen, &arena.blocks);
     let wall = Stroke::new((2.0 * t.scale).max(2.0), Color32::from_rgb(40, 40, 40));
     if arena.border_walls {
         painter.rect_stroke(floor, 0.0, wall, egui::StrokeKind::Outside);

@@ -462,9 +462,10 @@ fn answer_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Answer {
                 ApiError::BadValue { .. } => {
                     return Answer::Raise(MontyException::new(ExcType::ValueError, Some(err.to_string())));
                 }
-                ApiError::MissingSensor { .. } | ApiError::NeedsOmni { .. } | ApiError::NoKicker { .. } => {
-                    ErrorCode::MissingHardware
-                }
+                ApiError::MissingSensor { .. }
+                | ApiError::NeedsOmni { .. }
+                | ApiError::NoKicker { .. }
+                | ApiError::NoGripper { .. } => ErrorCode::MissingHardware,
             };
             Answer::Abort(MontyException::new(ExcType::RuntimeError, Some(err.to_string())), code)
         }
@@ -546,6 +547,10 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
             a.check_count(&[], 0)?;
             MontyObject::float(api.gyro()?)
         }
+        "tilt" => {
+            a.check_count(&[], 0)?;
+            MontyObject::float(api.tilt()?)
+        }
         "touch" => {
             a.check_count(&["i"], 0)?;
             MontyObject::bool(api.touch(a.index("i", Some(0))?)?)
@@ -575,10 +580,32 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
             a.check_count(&["color"], 1)?;
             pair_or_none(api.camera_goal(&a.text(0, "color")?)?)
         }
+        "camera_victim" => {
+            a.check_count(&[], 0)?;
+            api.camera_victim()?.map_or_else(none, |(angle, distance, kind)| {
+                MontyObject::tuple([MontyObject::float(angle), MontyObject::float(distance), MontyObject::string(kind)])
+            })
+        }
+        "camera_corner" => {
+            a.check_count(&["color"], 1)?;
+            pair_or_none(api.camera_corner(&a.text(0, "color")?)?)
+        }
         "kick" => {
             a.check_count(&[], 0)?;
             api.kick()?;
             none()
+        }
+        "grab" => {
+            a.check_count(&[], 0)?;
+            MontyObject::bool(api.grab()?)
+        }
+        "release" => {
+            a.check_count(&[], 0)?;
+            MontyObject::bool(api.release()?)
+        }
+        "holding" => {
+            a.check_count(&[], 0)?;
+            api.holding()?.map_or_else(none, MontyObject::string)
         }
         "led" => {
             a.check_count(&["color"], 1)?;

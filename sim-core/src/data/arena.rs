@@ -27,6 +27,12 @@ pub struct Arena {
     /// Further walls, each a straight segment.
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Fixed blocks on the floor (Rescue Line obstacles).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub blocks: Vec<Block>,
+    /// Ramps, speed bumps and seesaws.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inclines: Vec<Incline>,
     /// Goals, penalty areas and neutral spots, for soccer arenas (derived from a soccer field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub soccer: Option<super::field::SoccerMarks>,
@@ -179,6 +185,13 @@ pub enum FloorShape {
         /// Paint of the rectangle.
         paint: Paint,
     },
+    /// A filled polygon (an evacuation point's triangle).
+    Polygon {
+        /// Corners `[x_cm, y_cm]` in order.
+        points: Vec<[f32; 2]>,
+        /// Paint of the polygon.
+        paint: Paint,
+    },
     /// A filled disc.
     Disc {
         /// Centre `[x_cm, y_cm]`.
@@ -212,4 +225,62 @@ pub struct Wall {
 /// Default wall thickness in cm.
 pub fn default_wall_thickness_cm() -> f32 {
     2.0
+}
+
+/// A fixed block standing on the floor that robots must drive around (a Rescue Line obstacle, a brick).
+/// Distance sensors and cameras see it; nothing moves it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Block {
+    /// Centre `[x, y]` in cm.
+    pub center: [f32; 2],
+    /// Size `[along x, along y]` in cm (before turning).
+    pub size_cm: [f32; 2],
+    /// Turn counter-clockwise, in degrees.
+    #[serde(default, skip_serializing_if = "is_zero_f32")]
+    pub angle_deg: f32,
+}
+
+impl Block {
+    /// The block's four corners `[x, y]` in cm, counter-clockwise.
+    pub fn corners(&self) -> [[f32; 2]; 4] {
+        let (sin, cos) = (libm::sinf(self.angle_deg.to_radians()), libm::cosf(self.angle_deg.to_radians()));
+        let (hx, hy) = (self.size_cm[0] / 2.0, self.size_cm[1] / 2.0);
+        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+            .map(|(x, y)| [self.center[0] + x * cos - y * sin, self.center[1] + x * sin + y * cos])
+    }
+}
+
+fn is_zero_f32(value: &f32) -> bool {
+    *value == 0.0
+}
+
+/// A part of the floor that is not level: a ramp, a speed bump or a seesaw (see `incline.rs` for what each
+/// does to a robot in a world seen from above).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Incline {
+    /// What it is.
+    pub kind: InclineKind,
+    /// Centre `[x, y]` of the axis-aligned area it covers, in cm.
+    pub center: [f32; 2],
+    /// Size `[width, height]` in cm.
+    pub size_cm: [f32; 2],
+    /// The direction the floor rises (a ramp) or runs across the ridge (a speed bump, a seesaw), in degrees
+    /// counter-clockwise from east (+x): 0, 90, 180 or 270.
+    pub uphill_deg: f32,
+    /// Steepness in degrees (the rules allow ramps up to 25°).
+    pub slope_deg: f32,
+}
+
+/// Kinds of [`Incline`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum InclineKind {
+    /// A plane rising toward `uphill_deg`.
+    Ramp,
+    /// A low ridge across the way (≤ 1 cm high): up, then down.
+    SpeedBump,
+    /// A board on a pivot: it slopes up toward the pivot until the robot's centre passes it, then down.
+    Seesaw,
 }

@@ -11,7 +11,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::arena::{Arena, ColorName, Floor, FloorShape, FloorTile, Paint, Wall};
+use super::arena::{Arena, Block, ColorName, Floor, FloorShape, FloorTile, Incline, InclineKind, Paint, Wall};
 
 /// Side of a tile in cm.
 pub const TILE_CM: f32 = 30.0;
@@ -87,6 +87,20 @@ pub struct CourseTile {
     /// The side the zone is left by, on the zone tile there (also found by the path finder).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub zone_exit: Option<crate::rescue::Side>,
+    /// On a zone corner tile (`ev3`): the evacuation point in its corner. When no tile names one, the first two
+    /// corners away from the entrance and exit get the green and the red point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evacuation_point: Option<EvacuationPoint>,
+}
+
+/// The two evacuation points, 30 × 30 cm triangles in corners of the zone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum EvacuationPoint {
+    /// Where live (silver) victims go.
+    Green,
+    /// Where dead (black) victims go.
+    Red,
 }
 
 fn is_zero(n: &u8) -> bool {
@@ -160,7 +174,10 @@ impl Course {
         let mut floor_tiles = Vec::new();
         let mut shapes = Vec::new();
         let mut walls = Vec::new();
+        let mut blocks = Vec::new();
+        let mut inclines = Vec::new();
         let half = TILE_CM / 2.0;
+        let travel = self.travel_directions();
         for tile in &self.tiles {
             let center = self.cell_center(tile.at);
             if !tile.is_zone() {
@@ -170,6 +187,8 @@ impl Course {
                     size_cm: TILE_CM,
                     quarter_turns: tile.turns % 4,
                 });
+                let along = travel.get(&tile.at).copied().unwrap_or_else(|| tile_axis(tile.turns));
+                tile_elements(tile, center, along, &mut blocks, &mut inclines);
                 continue;
             }
             let white = Paint { color: ColorName::White, light: None };
@@ -205,14 +224,93 @@ impl Course {
                 shapes.push(FloorShape::Rect { center: strip, size_cm: size, paint: Paint { color, light: None } });
             }
         }
+        for point in crate::rescue::zone::evacuation_points(self) {
+            let color = match point.colour {
+                EvacuationPoint::Green => ColorName::Green,
+                EvacuationPoint::Red => ColorName::Red,
+            };
+            shapes.push(FloorShape::Polygon { points: point.corners.to_vec(), paint: Paint { color, light: None } });
+        }
         Arena {
             width_cm: columns as f32 * TILE_CM + 2.0 * MARGIN_CM,
             height_cm: rows as f32 * TILE_CM + 2.0 * MARGIN_CM,
             floor: Floor { base: Paint { color: ColorName::Other, light: Some(50.0) }, shapes, tiles: floor_tiles },
             border_walls: true,
             walls,
+            blocks,
+            inclines,
             soccer: None,
             rescue: Some(Box::new(self.clone())),
         }
+    }
+
+    /// The direction (degrees counter-clockwise from east) the path first leaves each tile by; tiles off the
+    /// path, or every tile when the path cannot be found, are left out.
+    fn travel_directions(&self) -> std::collections::BTreeMap<[i32; 2], f32> {
+        let mut directions = std::collections::BTreeMap::new();
+        let Ok(path) = crate::rescue::convert::course_path(self) else { return directions };
+        for step in &path.steps {
+            let side = step.exit.or(step.entry.map(crate::rescue::Side::opposite));
+            if let Some(side) = side {
+                let [ox, oy] = outward(side);
+                directions.entry([step.coord.x, step.coord.y]).or_insert(libm::atan2f(oy, ox).to_degrees());
+            }
+        }
+        directions
+    }
+}
+
+/// Depth of a speed bump across the way, in cm, and its slope (≤ 1 cm high: up and down over 6 cm each).
+const BUMP_DEPTH_CM: f32 = 12.0;
+const BUMP_SLOPE_DEG: f32 = 10.0;
+/// A scoring ramp's slope (the rules allow up to 25°).
+const RAMP_SLOPE_DEG: f32 = 20.0;
+/// A seesaw board's tilt either side of its pivot.
+const SEESAW_SLOPE_DEG: f32 = 12.0;
+/// Side of an obstacle brick in cm.
+const OBSTACLE_CM: f32 = 10.0;
+
+/// The axis a tile's picture runs along before the path is known: left–right, turned with the tile.
+fn tile_axis(turns: u8) -> f32 {
+    if turns.is_multiple_of(2) { 0.0 } else { 90.0 }
+}
+
+/// The physical things on a line tile: obstacle bricks on the line, speed bumps across it, the ramp or the
+/// seesaw under it. `along_deg` is the direction of travel across the tile.
+fn tile_elements(
+    tile: &CourseTile,
+    center: [f32; 2],
+    along_deg: f32,
+    blocks: &mut Vec<Block>,
+    inclines: &mut Vec<Incline>,
+) {
+    let along = crate::geometry::Vec2::from_angle(along_deg.to_radians());
+    // Obstacles stand on the line, spread along the way when there are several.
+    for i in 0..tile.obstacles {
+        let offset = (i as f32 + 0.5) / tile.obstacles as f32 - 0.5;
+        let at = [center[0] + along.x * offset * TILE_CM * 0.6, center[1] + along.y * offset * TILE_CM * 0.6];
+        blocks.push(Block { center: at, size_cm: [OBSTACLE_CM, OBSTACLE_CM], angle_deg: 0.0 });
+    }
+    // Speed bumps cross the way, spread along it.
+    let across_x = along.x.abs() > 0.5;
+    for i in 0..tile.speed_bumps {
+        let offset = (i as f32 + 0.5) / tile.speed_bumps as f32 - 0.5;
+        let at = [center[0] + along.x * offset * TILE_CM * 0.7, center[1] + along.y * offset * TILE_CM * 0.7];
+        let size_cm = if across_x { [BUMP_DEPTH_CM, TILE_CM] } else { [TILE_CM, BUMP_DEPTH_CM] };
+        inclines.push(Incline {
+            kind: InclineKind::SpeedBump,
+            center: at,
+            size_cm,
+            uphill_deg: along_deg,
+            slope_deg: BUMP_SLOPE_DEG,
+        });
+    }
+    let whole =
+        |kind, slope_deg| Incline { kind, center, size_cm: [TILE_CM, TILE_CM], uphill_deg: along_deg, slope_deg };
+    if tile.ramp {
+        inclines.push(whole(InclineKind::Ramp, RAMP_SLOPE_DEG));
+    }
+    if tile.tile == "seesaw" {
+        inclines.push(whole(InclineKind::Seesaw, SEESAW_SLOPE_DEG));
     }
 }

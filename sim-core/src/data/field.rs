@@ -148,6 +148,8 @@ impl SoccerField {
             floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes, tiles: Vec::new() },
             border_walls: true,
             walls,
+            blocks: Vec::new(),
+            inclines: Vec::new(),
             soccer: Some(marks),
             rescue: None,
         }

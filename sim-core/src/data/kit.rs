@@ -27,6 +27,9 @@ pub struct RobotKit {
     /// An optional solenoid kicker at the front of the robot.
     #[serde(default)]
     pub kicker: Option<Kicker>,
+    /// An optional gripper at the front that picks up a victim ball (`grab()`, `release()`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gripper: Option<Gripper>,
     /// The sensors, in the order the robot API numbers them per kind.
     #[serde(default)]
     pub sensors: Vec<SensorMount>,
@@ -60,6 +63,14 @@ impl BodyShape {
         match *self {
             Self::Box { length_cm, width_cm } => libm::hypotf(length_cm, width_cm),
             Self::Circle { diameter_cm } => diameter_cm,
+        }
+    }
+
+    /// How far the body reaches forward of the robot origin, in cm.
+    pub fn front_cm(&self) -> f32 {
+        match *self {
+            Self::Box { length_cm, .. } => length_cm / 2.0,
+            Self::Circle { diameter_cm } => diameter_cm / 2.0,
         }
     }
 }
@@ -130,6 +141,14 @@ pub struct Kicker {
     pub reload_ms: u32,
 }
 
+/// A gripper that holds one ball in front of the robot (Rescue Line victims).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Gripper {
+    /// How far in front of the body a ball may be and still be caught, in cm.
+    pub reach_cm: f32,
+}
+
 /// A sensor and where it is mounted on the robot (read and written as a [`SensorSpec`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(from = "SensorSpec", into = "SensorSpec")]
@@ -193,6 +212,8 @@ pub enum SensorSpec {
     Compass,
     /// Gyroscope: `gyro()`.
     Gyro,
+    /// Tilt sensor (an accelerometer): `tilt()`, how steeply the robot points up or down a ramp.
+    Tilt,
     /// Infrared ball seeker: `ball()`.
     IrSeeker {
         /// Position forward of the robot centre, in cm.
@@ -240,6 +261,7 @@ impl From<SensorSpec> for SensorMount {
             }
             SensorSpec::Compass => (SensorKind::Compass, 0.0, 0.0, 0.0),
             SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
+            SensorSpec::Tilt => (SensorKind::Tilt, 0.0, 0.0, 0.0),
             SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),
             SensorSpec::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm } => {
                 (SensorKind::Camera { fov_deg, range_cm }, x_cm, y_cm, angle_deg)
@@ -258,6 +280,7 @@ impl From<SensorMount> for SensorSpec {
             SensorKind::Touch { reach_cm } => Self::Touch { x_cm, y_cm, angle_deg, reach_cm },
             SensorKind::Compass => Self::Compass,
             SensorKind::Gyro => Self::Gyro,
+            SensorKind::Tilt => Self::Tilt,
             SensorKind::IrSeeker { range_cm } => Self::IrSeeker { x_cm, y_cm, range_cm },
             SensorKind::Camera { fov_deg, range_cm } => Self::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm },
         }
@@ -286,6 +309,8 @@ pub enum SensorKind {
     Compass,
     /// Gyroscope.
     Gyro,
+    /// Tilt sensor (accelerometer).
+    Tilt,
     /// Infrared ball seeker.
     IrSeeker {
         /// Distance beyond which the ball is not seen, in cm.
@@ -309,6 +334,7 @@ impl SensorKind {
             Self::Touch { .. } => "touch sensor",
             Self::Compass => "compass",
             Self::Gyro => "gyro",
+            Self::Tilt => "tilt sensor",
             Self::IrSeeker { .. } => "IR ball seeker",
             Self::Camera { .. } => "camera",
         }

@@ -124,6 +124,10 @@ pub enum BallKind {
     Ir,
     /// The orange golf ball of the Open league (4.2 cm): `camera_ball()` finds it.
     Orange,
+    /// A live victim in a Rescue Line evacuation zone: a silver ball (4–5 cm); `camera_victim()` finds it.
+    Live,
+    /// A dead victim: a black ball; `camera_victim()` finds it.
+    Dead,
 }
 
 fn default_ball_diameter_cm() -> f32 {

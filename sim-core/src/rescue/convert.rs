@@ -56,6 +56,7 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
             ramp: tile.items.ramp_points,
             zone_entrance: None,
             zone_exit: None,
+            evacuation_point: None,
         });
     }
     tiles.sort_by_key(|t| (t.at[1], t.at[0]));

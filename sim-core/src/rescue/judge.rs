@@ -10,15 +10,22 @@
 //! - **Lack of progress**: the robot's centre on a tile that is not the current, previous or next one (a wrong
 //!   turn) for a second, off the course for two seconds, or no new tile for `no_progress_secs`. The robot is put
 //!   back on the last checkpoint, facing along the line; after three in one section it may skip to the next.
+//! - **Victims**: a victim ball lying (not held) on an evacuation point is rescued and leaves play; the order goes
+//!   into the run record, so the multiplier follows the live-before-dead rule. After a lack of progress the
+//!   victims not yet rescued go back to where they started. Next to an obstacle a robot may leave its tile for a
+//!   few seconds to drive round it.
 //! - The run ends on the exit tile (exit bonus and the last tiles score) or at the course's time limit.
 
 use serde_json::{Value, json};
 
 use super::cms::{Side, tile_types};
 use super::convert::course_path;
-use super::official_score::{CmsRun, RunTile, ScoredItem, score_2025};
+use super::official_score::{CmsRun, Rescue, RunTile, ScoredItem, VictimType, ZoneType, score_2025};
 use super::path::CoursePath;
+use super::zone::EvacuationTriangle;
 use crate::data::course::Course;
+use crate::data::course::EvacuationPoint;
+use crate::data::scenario::BallKind;
 use crate::events::{Event, EventKind, RescueCall, RescueRule};
 use crate::geometry::Vec2;
 use crate::judge::Pitch;
@@ -28,6 +35,8 @@ use crate::physics::BodyPose;
 const WRONG_TILE_SECS: f64 = 1.0;
 /// Off the course for this long is a lost line.
 const OFF_COURSE_SECS: f64 = 2.0;
+/// Next to an obstacle a robot may leave its tile this long to drive around it.
+const OBSTACLE_DETOUR_SECS: f64 = 6.0;
 
 /// One line of the score breakdown.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,6 +69,11 @@ pub(crate) struct RescueJudge {
     time_limit_ticks: u64,
     awards: Vec<Award>,
     ended: bool,
+    /// The evacuation points.
+    evacuation: Vec<EvacuationTriangle>,
+    /// Per ball: where it started (taken at the start of the run; victims go back there after a lack of
+    /// progress) and whether it has been rescued.
+    victims: Vec<(Vec2, bool)>,
 }
 
 fn item(name: &str, count: u32) -> ScoredItem {
@@ -127,6 +141,8 @@ impl RescueJudge {
             time_limit_ticks,
             awards: vec![Award { item: "start", tile: course.start, points: 5 }],
             ended: false,
+            evacuation: super::zone::evacuation_points(course),
+            victims: Vec::new(),
         })
     }
 
@@ -171,6 +187,10 @@ impl RescueJudge {
         if self.ended || pitch.robots.is_empty() {
             return;
         }
+        if self.victims.is_empty() {
+            self.victims = pitch.balls.iter().map(|b| (pitch.physics.pose(b.body).position_cm, false)).collect();
+        }
+        self.watch_victims(pitch);
         let here = self.course.cell_at(pitch.robot_pos(0));
         let next = self.position + 1;
         if next < self.path.steps.len() && here == Some(self.tile(next)) {
@@ -253,6 +273,15 @@ impl RescueJudge {
         let (previous, current, following) = (near(-1), near(0), near(1));
         let in_zone = here.and_then(|at| self.course.tile_at(at)).is_some_and(crate::data::course::CourseTile::is_zone);
         let expected = here.is_some_and(|at| [previous, current].contains(&Some(at))) || in_zone;
+        let near_obstacle = [previous, current, following]
+            .iter()
+            .flatten()
+            .any(|at| self.course.tile_at(*at).is_some_and(|t| t.obstacles > 0));
+        let (wrong_tile_secs, off_course_secs) = if near_obstacle {
+            (OBSTACLE_DETOUR_SECS, OBSTACLE_DETOUR_SECS)
+        } else {
+            (WRONG_TILE_SECS, OFF_COURSE_SECS)
+        };
         let reason = if expected {
             self.astray_since = None;
             None
@@ -260,8 +289,8 @@ impl RescueJudge {
             let since = *self.astray_since.get_or_insert(pitch.tick);
             let astray_secs = (pitch.tick - since) as f64 * pitch.tick_secs;
             match here {
-                None if astray_secs >= OFF_COURSE_SECS => Some("the robot left the course".to_owned()),
-                Some(at) if astray_secs >= WRONG_TILE_SECS => Some(format!(
+                None if astray_secs >= off_course_secs => Some("the robot left the course".to_owned()),
+                Some(at) if astray_secs >= wrong_tile_secs => Some(format!(
                     "the robot went to tile {at:?}, but the line goes on to tile {:?}",
                     following.or(current).unwrap_or_default()
                 )),
@@ -301,8 +330,73 @@ impl RescueJudge {
         }
         self.position = self.restart;
         self.place_on(pitch, self.restart);
+        self.put_victims_back(pitch);
         self.last_progress_tick = pitch.tick;
         self.astray_since = None;
+    }
+
+    /// A victim lying (not held) on an evacuation point is rescued: it goes into the rescue order and out of play.
+    fn watch_victims(&mut self, pitch: &mut Pitch<'_>) {
+        for (i, ball) in pitch.balls.iter().enumerate() {
+            let victim_type = match ball.kind {
+                BallKind::Live => VictimType::Live,
+                BallKind::Dead => VictimType::Dead,
+                BallKind::Ir | BallKind::Orange => continue,
+            };
+            if self.victims.get(i).is_none_or(|v| v.1) || !pitch.physics.is_in_play(ball.body) {
+                continue;
+            }
+            let centre = pitch.physics.pose(ball.body).position_cm;
+            let Some(point) = self.evacuation.iter().find(|t| t.contains(centre)) else { continue };
+            let zone_type = match point.colour {
+                EvacuationPoint::Green => ZoneType::Green,
+                EvacuationPoint::Red => ZoneType::Red,
+            };
+            let live_total = self.course.victims.map_or(0, |v| v.live);
+            let live_before = self.run.rescue_order.iter().filter(|r| r.victim_type == VictimType::Live).count();
+            let each = (1400 - 50 * i64::from(self.zone_lops())).max(1250) as f64 / 1000.0;
+            let text = match (victim_type, zone_type) {
+                (VictimType::Live, ZoneType::Green) => {
+                    format!("Live victim on the green evacuation point: the score is multiplied by {each:.2}.")
+                }
+                (VictimType::Dead, ZoneType::Red) if live_before as u32 >= live_total => {
+                    format!("Dead victim on the red evacuation point: the score is multiplied by {each:.2}.")
+                }
+                (VictimType::Dead, ZoneType::Red) => "Dead victim on the red evacuation point, but before every live \
+                     victim was rescued: it does not count (rescue the silver balls first)."
+                    .to_owned(),
+                (VictimType::Live, _) => "Live victim on the red point: it belongs on the green one, so it does not \
+                     count."
+                    .to_owned(),
+                (VictimType::Dead, _) => "Dead victim on the green point: it belongs on the red one, so it does not \
+                     count."
+                    .to_owned(),
+            };
+            self.run.rescue_order.push(Rescue { victim_type, zone_type });
+            self.victims[i].1 = true;
+            pitch.physics.set_in_play(ball.body, false);
+            self.last_progress_tick = pitch.tick;
+            self.call(pitch, RescueRule::VictimRescued, self.position, 0, text);
+        }
+    }
+
+    /// Lacks of progress in the checkpoint section of the evacuation zone (they lower the victim multiplier).
+    fn zone_lops(&self) -> u32 {
+        self.run.lops.get(self.path.evacuation_lop_index.unwrap_or(0)).copied().unwrap_or(0)
+    }
+
+    /// After a lack of progress, victims not yet rescued go back to where they started (the gripper lets go).
+    fn put_victims_back(&mut self, pitch: &mut Pitch<'_>) {
+        for robot in pitch.robots.iter_mut() {
+            robot.holding = None;
+            robot.grip_request = None;
+        }
+        for (ball, (start, rescued)) in pitch.balls.iter().zip(&self.victims) {
+            if !rescued && matches!(ball.kind, BallKind::Live | BallKind::Dead) {
+                pitch.physics.place(ball.body, BodyPose { position_cm: *start, angle_rad: 0.0 });
+                pitch.physics.set_in_play(ball.body, true);
+            }
+        }
     }
 
     /// Puts the robot on the tile of path position `position`, facing the way the line leaves it.

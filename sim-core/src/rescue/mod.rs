@@ -9,6 +9,7 @@ pub mod convert;
 pub(crate) mod judge;
 pub mod official_score;
 pub mod path;
+pub mod zone;
 
 pub use cms::{CmsMap, Side};
 pub use path::{CoursePath, PathError};

@@ -145,6 +145,11 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
                 check.range(format!("{at}.size_cm[0]"), size_cm[0], 0.0, MAX_ARENA_CM, "cm");
                 check.range(format!("{at}.size_cm[1]"), size_cm[1], 0.0, MAX_ARENA_CM, "cm");
             }
+            FloorShape::Polygon { points, .. } => {
+                if points.len() < 3 {
+                    check.fail(format!("{at}.points"), "a polygon needs at least three corners");
+                }
+            }
             FloorShape::Disc { radius_cm, .. } => {
                 check.range(format!("{at}.radius_cm"), *radius_cm, 0.0, MAX_ARENA_CM, "cm");
             }
@@ -220,7 +225,7 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
                 check.range(format!("{at}.fov_deg"), fov_deg, 1.0, 360.0, "°");
                 check.range(format!("{at}.range_cm"), range_cm, 1.0, 2000.0, "cm");
             }
-            SensorKind::Compass | SensorKind::Gyro => {}
+            SensorKind::Compass | SensorKind::Gyro | SensorKind::Tilt => {}
         }
     }
     check.problems

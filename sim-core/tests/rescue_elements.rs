@@ -1,0 +1,119 @@
+//! The physical things on a Rescue Line course, each in a constructed
+//! situation: a ramp reads on the tilt sensor and slows a climb, an obstacle
+//! brick stops a robot, victims start where the seed puts them, and a victim
+//! carried in the gripper and dropped on the green evacuation point is rescued
+//! and multiplies the score.
+
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{printed, python, run};
+use sim_core::Scenario;
+use sim_core::data::scenario::{BallKind, BallPlacement};
+use sim_core::events::{EventKind, RescueRule};
+
+/// A built-in Rescue Line scenario with its robot moved to `(x, y)` facing `heading_deg`, for `secs` seconds.
+fn placed(name: &str, x: f32, y: f32, heading_deg: f32, secs: f32) -> Scenario {
+    let mut scenario = common::scenario(name, secs);
+    let robot = &mut scenario.robots[0];
+    (robot.x_cm, robot.y_cm, robot.heading_deg) = (x, y, heading_deg);
+    scenario
+}
+
+// The ramp of `rescue-obstacles-and-ramps` is tile (4, 1): centre (60, 0), rising toward the south (the line
+// runs down the map there).
+
+#[test]
+fn the_tilt_sensor_reads_a_ramp_by_the_way_the_robot_faces() {
+    let program = "print(tilt())\n";
+    let up = run(placed("rescue-obstacles-and-ramps", 60.0, 0.0, 180.0, 0.5), python(program));
+    let down = run(placed("rescue-obstacles-and-ramps", 60.0, 0.0, 0.0, 0.5), python(program));
+    let level = run(placed("rescue-obstacles-and-ramps", -60.0, 30.0, 0.0, 0.5), python(program));
+    assert_eq!(printed(&up), ["20.0"], "facing up the 20° ramp");
+    assert_eq!(printed(&down), ["-20.0"]);
+    assert_eq!(printed(&level), ["0.0"], "the start tile is level");
+}
+
+#[test]
+fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
+    let program = "motors(50, 50)\nwait(600)\nstop()\n";
+    // Both start 10 cm before the middle of a tile and drive 0.6 s along the line.
+    let climb = run(placed("rescue-obstacles-and-ramps", 60.0, 10.0, 180.0, 1.0), python(program));
+    let flat = run(placed("rescue-obstacles-and-ramps", -70.0, 30.0, -90.0, 1.0), python(program));
+    let climbed = 10.0 - climb.robots[0].y_cm;
+    let driven = flat.robots[0].x_cm + 70.0;
+    assert!(driven > 9.0, "on the level it drives about 11 cm: {driven}");
+    assert!(climbed < driven * 0.9 && climbed > driven * 0.6, "uphill {climbed} cm vs level {driven} cm");
+}
+
+#[test]
+fn an_obstacle_brick_stops_a_robot_that_drives_into_it() {
+    // The brick of tile (2, 0) stands on the line at (0, 30); the robot starts 20 cm before it.
+    let outcome = run(
+        placed("rescue-obstacles-and-ramps", -20.0, 30.0, -90.0, 3.0),
+        python("motors(60, 60)\nwait(2500)\nprint(touch(0), distance(0))\n"),
+    );
+    let robot = &outcome.robots[0];
+    assert!(robot.x_cm < -5.0 + 1.0, "the 18 cm robot stops at the 10 cm brick's face: x = {}", robot.x_cm);
+    let text = printed(&outcome).join("");
+    assert!(text.starts_with("True"), "the bumper feels the brick: {text}");
+}
+
+#[test]
+fn victims_start_in_the_zone_where_the_seed_puts_them() {
+    let course = sim_core::builtin::course("rescue-zone").unwrap();
+    let one = sim_core::rescue::zone::victim_placements(&course, 1);
+    let world = sim_core::World::new(common::scenario("rescue-zone", 1.0), python("stop()\n")).unwrap();
+    let balls = world.ball_views();
+    assert_eq!(balls.len(), 3, "two live and one dead victim");
+    for (ball, placement) in balls.iter().zip(&one) {
+        assert_eq!((ball.0.x, ball.0.y), (placement.x_cm, placement.y_cm));
+    }
+    let mut other_seed = common::scenario("rescue-zone", 1.0);
+    other_seed.seed = 7;
+    let other = sim_core::World::new(other_seed, python("stop()\n")).unwrap();
+    assert_ne!(other.ball_views()[0].0.x, balls[0].0.x);
+}
+
+/// `rescue-zone` with one live victim right in front of the robot, which stands in the zone below the green
+/// evacuation point (the triangle in the north-west corner, corner (-45, 30)).
+fn victim_in_front(program: &str) -> sim_core::Outcome {
+    let mut scenario = placed("rescue-zone", -25.0, -5.0, 0.0, 3.0);
+    scenario.balls =
+        vec![BallPlacement { x_cm: -25.0, y_cm: 7.0, diameter_cm: 4.5, mass_g: 60.0, kind: BallKind::Live }];
+    run(scenario, python(program))
+}
+
+#[test]
+fn a_victim_carried_to_the_green_point_and_released_is_rescued() {
+    let outcome = victim_in_front(
+        "print(grab())\nwait(50)\nprint(holding())\nmotors(50, 50)\nwait(800)\nstop()\nwait(200)\nprint(release())\n\
+         wait(200)\nprint(holding())\n",
+    );
+    assert_eq!(printed(&outcome), ["True", "live", "True", "None"], "{:?}", outcome.errors);
+    let rescued: Vec<_> = outcome
+        .events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Rescue(call) if call.kind == RescueRule::VictimRescued => Some(call.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(rescued.len(), 1, "{:#?}", outcome.events);
+    assert!(rescued[0].explanation.contains("green evacuation point"), "{}", rescued[0].explanation);
+    assert_eq!(outcome.score["victims"]["rescued"], 1);
+    assert_eq!(outcome.score["multiplier"], 1.4);
+}
+
+#[test]
+fn a_victim_pushed_nowhere_near_a_point_is_not_rescued_and_grab_needs_a_gripper() {
+    let pushed = victim_in_front("motors(30, 30)\nwait(300)\nstop()\n");
+    assert_eq!(pushed.score["victims"]["rescued"], 0);
+    // lego-small has no gripper: a clear message, the run goes on without the program.
+    let mut scenario = common::scenario("rescue-first-line", 1.0);
+    scenario.robots[0].kit = sim_core::data::scenario::KitRef::Named("lego-small".to_owned());
+    let outcome = run(scenario, python("grab()\n"));
+    let error = outcome.errors.first().unwrap();
+    assert!(error.message.contains("no gripper"), "{}", error.message);
+}
