@@ -38,6 +38,22 @@ pub enum CourseCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Make a random course: a connected path with elements where the rules allow them (the same seed gives the
+    /// same course).
+    Generate {
+        /// Seed of every random choice.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Tiles along the path, start and exit included (4–60).
+        #[arg(long, default_value_t = 12)]
+        tiles: u32,
+        /// 1 = straights and gentle curves … 5 = gaps, bricks, junctions, ramps and seesaws everywhere.
+        #[arg(long, default_value_t = 3)]
+        difficulty: u8,
+        /// Write the course here (default: print it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Draw a course from above as a PNG picture (tiles, evacuation zone, checkpoints in orange, start in blue).
     Render {
         /// A course JSON file, or the name of a built-in course.
@@ -69,6 +85,12 @@ pub fn run(command: &CourseCommand) -> anyhow::Result<ExitCode> {
             let course = load(course)?;
             let map = sim_core::rescue::convert::course_to_cms(&course).map_err(|e| InputError(e.to_string()))?;
             write_json(out.as_deref(), &map, "CMS map")?;
+            Ok(ExitCode::SUCCESS)
+        }
+        CourseCommand::Generate { seed, tiles, difficulty, out } => {
+            let request = sim_core::rescue::generate::Request { seed: *seed, tiles: *tiles, difficulty: *difficulty };
+            let course = sim_core::rescue::generate::generate(request).map_err(|e| InputError(e.to_string()))?;
+            write_json(out.as_deref(), &course, "course")?;
             Ok(ExitCode::SUCCESS)
         }
         CourseCommand::Render { course, out, tile_px } => {

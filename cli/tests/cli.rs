@@ -310,6 +310,32 @@ fn course_check_lists_every_problem_with_its_tile_and_exits_2() {
 }
 
 #[test]
+fn course_generate_writes_a_valid_course_the_same_for_the_same_seed_and_rescue_random_takes_the_seed() {
+    let course = temp("generated.json");
+    let args = ["course", "generate", "--seed", "9", "--tiles", "14", "--difficulty", "4", "--out"];
+    let out = arena(&[&args[..], &[course.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let check = arena(&["course", "check", course.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&check.stdout).contains("a path of 14 tiles"), "{check:?}");
+    let again = arena(&["course", "generate", "--seed", "9", "--tiles", "14", "--difficulty", "4"]);
+    assert_eq!(
+        json(&again),
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&course).unwrap()).unwrap()
+    );
+    let bad = arena(&["course", "generate", "--difficulty", "7"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("1 (easy) to 5 (hard)"));
+    // rescue-random: another seed, another course (and the robot on its start tile).
+    let runs: Vec<serde_json::Value> = ["1", "2"]
+        .iter()
+        .map(|seed| json(&arena(&["run", "rescue-random", "--seed", seed, "--duration", "2", "--json"])))
+        .collect();
+    assert_ne!(runs[0]["state_hash"], runs[1]["state_hash"]);
+    assert_eq!(runs[0]["score"]["path_tiles"], 12);
+    assert_eq!(runs[0]["score"]["lack_of_progress"], 0, "the robot starts on the course: {}", runs[0]["score"]);
+}
+
+#[test]
 fn a_cms_map_imports_as_a_course_exports_back_and_renders() {
     let course = temp("imported.json");
     let out = arena(&["course", "import", "assets/courses/cms-example-6x5.json", "--out", course.to_str().unwrap()]);

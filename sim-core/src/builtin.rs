@@ -88,6 +88,7 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "assets/scenarios/rescue-obstacles-and-ramps.json",
         include_str!("../../assets/scenarios/rescue-obstacles-and-ramps.json"),
     ),
+    ("rescue-random", "assets/scenarios/rescue-random.json", include_str!("../../assets/scenarios/rescue-random.json")),
     ("rescue-zone", "assets/scenarios/rescue-zone.json", include_str!("../../assets/scenarios/rescue-zone.json")),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),

@@ -40,6 +40,19 @@ pub struct Course {
     /// Victims in the evacuation zone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub victims: Option<VictimCount>,
+    /// The built-in `rescue-random` course: a scenario with it makes a new course from the scenario's seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomCourse>,
+}
+
+/// What the course generator is asked for when a scenario's seed makes a `rescue-random` course.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RandomCourse {
+    /// Tiles along the path (4–60).
+    pub tiles: u32,
+    /// 1 (easy) to 5 (hard).
+    pub difficulty: u8,
 }
 
 fn default_time_limit() -> f32 {
@@ -124,7 +137,7 @@ impl CourseTile {
 }
 
 /// Where a tile side points in the arena (y is north, up the map).
-fn outward(side: crate::rescue::Side) -> [f32; 2] {
+pub(crate) fn outward(side: crate::rescue::Side) -> [f32; 2] {
     match side {
         crate::rescue::Side::Top => [0.0, 1.0],
         crate::rescue::Side::Right => [1.0, 0.0],

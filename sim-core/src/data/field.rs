@@ -268,6 +268,12 @@ pub(crate) fn arena_or_field_name<'de, D: serde::Deserializer<'de>>(deserializer
                     .map(|field| field.to_arena())
                     .map_err(|err| E::custom(err.message()));
             }
+            if name == "rescue-random" {
+                // Made again from the scenario's seed once it is known (`Scenario::remake_random_course`).
+                return crate::rescue::generate::builtin_random(1, None)
+                    .map(|course| course.to_arena())
+                    .map_err(|err| E::custom(err.to_string()));
+            }
             crate::builtin::course(name).map(|course| course.to_arena()).map_err(|err| E::custom(err.message()))
         }
 

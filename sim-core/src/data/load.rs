@@ -101,7 +101,10 @@ fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataEr
 
 /// Parses and checks a scenario. `file` names the source in error messages.
 pub fn parse_scenario(file: &str, text: &str) -> Result<Scenario, DataError> {
-    let scenario: Scenario = parse_strict(file, text)?;
+    let mut scenario: Scenario = parse_strict(file, text)?;
+    scenario.remake_random_course().map_err(|message| {
+        DataError::from_problem(file, super::validate::Problem { path: "arena".to_owned(), message })
+    })?;
     if let Some(problem) = validate_scenario(&scenario).into_iter().next() {
         return Err(DataError::from_problem(file, problem));
     }

@@ -69,6 +69,7 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
         start: [map.start_tile.x, map.start_tile.y],
         after_zone,
         victims: Some(VictimCount { live: map.victims.live, dead: map.victims.dead }),
+        random: None,
     };
     mark_zone_sides(&mut course)?;
     Ok(course)

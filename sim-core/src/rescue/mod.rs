@@ -6,6 +6,7 @@
 
 pub mod cms;
 pub mod convert;
+pub mod generate;
 pub(crate) mod judge;
 pub mod official_score;
 pub mod path;

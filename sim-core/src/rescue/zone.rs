@@ -42,12 +42,8 @@ impl EvacuationTriangle {
 
 /// Where a side of a tile points in the arena (north, +y, is up the map).
 fn outward(side: Side) -> Vec2 {
-    match side {
-        Side::Top => Vec2::new(0.0, 1.0),
-        Side::Right => Vec2::new(1.0, 0.0),
-        Side::Bottom => Vec2::new(0.0, -1.0),
-        Side::Left => Vec2::new(-1.0, 0.0),
-    }
+    let [x, y] = crate::data::course::outward(side);
+    Vec2::new(x, y)
 }
 
 /// The two walled sides of a zone corner tile (`ev3`: top and right before turning).
