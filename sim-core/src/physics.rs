@@ -216,7 +216,12 @@ impl Physics {
             Sight::OverBalls => WALLS | ROBOTS | CROSSBARS,
         };
         let seen = groups(Group::ALL, stops);
-        let filter = QueryFilter::default().exclude_rigid_body(exclude).groups(seen);
+        // A body out of play (a robot waiting beside the field, a victim in a gripper) stops no sight line.
+        let bodies = &self.world.bodies;
+        let in_play = |_: ColliderHandle, collider: &Collider| {
+            collider.parent().is_none_or(|body| bodies.get(body).is_some_and(RigidBody::is_enabled))
+        };
+        let filter = QueryFilter::default().exclude_rigid_body(exclude).groups(seen).predicate(&in_play);
         let (collider, toi_m) = self.world.cast_ray(&ray, max_cm / CM_PER_M, true, filter)?;
         let parent = self.world.colliders.get(collider).and_then(Collider::parent);
         Some((parent, toi_m * CM_PER_M))

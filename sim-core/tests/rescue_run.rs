@@ -93,7 +93,7 @@ fn the_basic_bot_and_its_python_version_complete_the_two_plain_line_courses() {
         source: include_str!("../../examples/rescue/line_basic.py").to_owned(),
     };
     // The other courses have intersections, bricks and the evacuation zone, which a two-sensor follower cannot
-    // handle: that is `bot:line-pro`'s job.
+    // handle: that is `bot:line-pro`'s job (below).
     for course in ["rescue-first-line", "rescue-gaps-and-turns"] {
         for program in [Program::Builtin { name: "line-basic".to_owned() }, python.clone()] {
             // Each built-in course has a scenario of the same name.
@@ -103,6 +103,32 @@ fn the_basic_bot_and_its_python_version_complete_the_two_plain_line_courses() {
             let score = world.score();
             assert_eq!(score["exit"], true, "{course}: {score}");
             assert_eq!(score["lack_of_progress"], 0, "{course}: {score}");
+        }
+    }
+}
+
+#[test]
+fn the_pro_bot_completes_every_built_in_course_and_rescues_every_victim() {
+    for (course, _, _) in sim_core::builtin::COURSES {
+        let mut scenario = sim_core::builtin::scenario(course).unwrap().unwrap();
+        // The two first courses are for the small two-sensor kit; the pro bot needs five floor sensors.
+        scenario.robots[0].kit = sim_core::data::scenario::KitRef::Named("lego-rescue".to_owned());
+        let program = Program::Builtin { name: "line-pro".to_owned() };
+        let mut world = World::new(scenario, BTreeMap::from([("robot".to_owned(), program)])).unwrap();
+        world.run_to_end();
+        let score = world.score();
+        assert_eq!(score["exit"], true, "{course}: {score}");
+        // On the championship course it loses the line once, at the green-marker junction after the seesaw.
+        let allowed = if *course == "rescue-championship" { 1 } else { 0 };
+        assert!(score["lack_of_progress"].as_u64().unwrap() <= allowed, "{course}: {score}");
+        let victims = &score["victims"];
+        assert_eq!(
+            victims["rescued"],
+            victims["live"].as_u64().unwrap() + victims["dead"].as_u64().unwrap(),
+            "{course}"
+        );
+        if victims["rescued"] == 3 {
+            assert!(score["multiplier"].as_f64().unwrap() > 2.0, "{course}: every victim rescued correctly: {score}");
         }
     }
 }

@@ -20,6 +20,7 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
         "Rescue Line: two floor sensors either side of the line, steers to the darker side, straight on over gaps",
     ),
     ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
+    ("line-pro", "Rescue Line (lego-rescue kit): five floor sensors; sharp corners, green markers, bricks and ramps"),
     ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
 ];
@@ -39,6 +40,7 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
         "level3" => Some(Box::new(LoopBrain(Striker { speed: 60.0 }))),
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "line-basic" => Some(Box::new(LoopBrain(LineBasic))),
+        "line-pro" => Some(Box::new(LoopBrain(super::rescue_bots::LinePro::new()))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,
     }

@@ -5,7 +5,9 @@
 mod builtin_bots;
 mod messages;
 mod python;
+mod rescue_bots;
 mod soccer_bots;
+mod zone_rescue;
 
 use serde::{Deserialize, Serialize};
 
