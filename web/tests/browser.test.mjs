@@ -155,6 +155,25 @@ test('a Rescue Line course draws its tiles, scores like the native simulator and
   await page.close();
 });
 
+test('the championship course with its evacuation zone runs in the browser as natively, victims and all', async () => {
+  const { page, problems } = await openPage();
+  const golden_case = golden.cases['rescue-championship-pro'];
+  // The scenario's own robot program is bot:line-pro, the same as the golden case.
+  const outcome = await page.evaluate((secs) => {
+    window.juniorArena.load('rescue-championship');
+    return window.juniorArena.run({ seed: 1, duration: secs });
+  }, golden_case.duration_secs);
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  assert.equal(outcome.score.victims.rescued, 3);
+  assert.ok(outcome.events.some((e) => e.kind === 'victim_rescued'));
+  // Live, to the zone: victims, evacuation points, bricks and slopes are drawn.
+  await page.evaluate(() => { window.juniorArena.load('rescue-championship'); window.juniorArena.handle.setSpeed(0); window.juniorArena.play(); });
+  await page.waitForFunction(() => /evacuation point/.test(document.querySelector('#console').textContent), null, { timeout: 90_000 });
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/rescue-zone.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);
