@@ -99,6 +99,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             "bot:striker, bot:goalie, bot:chaser, bot:goalie",
         ),
         (
+            "Rescue championship, line_pro.py (Python)",
+            "rescue-championship",
+            robot(python("line_pro.py", include_str!("../../examples/rescue/line_pro.py"))),
+            "examples/rescue/line_pro.py",
+        ),
+        ("Rescue championship, built-in Rust bot", "rescue-championship", robot(bot("line-pro")), "bot:line-pro"),
+        (
             "tight loop: light() with no wait (Python)",
             "line-oval",
             robot(python("tight.py", tight_loop)),

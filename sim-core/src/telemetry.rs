@@ -111,11 +111,23 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Camera { .. } => {
                 let text =
                     |seen: Option<(f64, f64)>| seen.map_or("None".to_owned(), |(a, d)| format!("({a:.1}, {d:.1})"));
-                let ball = api.camera_ball().unwrap_or_default();
-                push("camera_ball()".to_owned(), text(ball), ball.map(|(angle, _)| angle));
-                for color in ["yellow", "blue"] {
-                    let goal = api.camera_goal(color).unwrap_or_default();
-                    push(format!("camera_goal(\"{color}\")"), text(goal), goal.map(|(angle, _)| angle));
+                if api.evacuation.is_empty() {
+                    let ball = api.camera_ball().unwrap_or_default();
+                    push("camera_ball()".to_owned(), text(ball), ball.map(|(angle, _)| angle));
+                    for color in ["yellow", "blue"] {
+                        let goal = api.camera_goal(color).unwrap_or_default();
+                        push(format!("camera_goal(\"{color}\")"), text(goal), goal.map(|(angle, _)| angle));
+                    }
+                } else {
+                    // A Rescue Line zone: what the camera is for there.
+                    let victim = api.camera_victim().unwrap_or_default();
+                    let shown =
+                        victim.map_or("None".to_owned(), |(a, d, kind)| format!("({a:.1}, {d:.1}, \"{kind}\")"));
+                    push("camera_victim()".to_owned(), shown, victim.map(|(angle, _, _)| angle));
+                    for color in ["green", "red"] {
+                        let corner = api.camera_corner(color).unwrap_or_default();
+                        push(format!("camera_corner(\"{color}\")"), text(corner), corner.map(|(angle, _)| angle));
+                    }
                 }
             }
         }
