@@ -1,5 +1,6 @@
 //! Checks on Rescue Line courses: known tiles, sensible turns and places, a
-//! start tile, and a path that can be followed from it.
+//! start tile, an evacuation zone with a way out, and a path that can be
+//! followed from it.
 
 use crate::data::course::Course;
 use crate::rescue::cms::tile_types;
@@ -43,6 +44,7 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
     {
         check.fail("after_zone", format!("there is no tile at {after:?}"));
     }
+    validate_zone(&mut check, course);
     if check.problems.is_empty() {
         match crate::rescue::convert::course_path(course) {
             Err(error) => check.fail("tiles", error.to_string()),
@@ -68,4 +70,56 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
         }
     }
     check.problems
+}
+
+/// The evacuation zone: victims need one, a zone needs a way out, and evacuation points go in its corners.
+fn validate_zone(check: &mut Checker, course: &Course) {
+    let has_zone = course.tiles.iter().any(crate::data::course::CourseTile::is_zone);
+    if has_zone && course.after_zone.is_none() {
+        check.fail(
+            "after_zone",
+            "the evacuation zone has no way out: set after_zone to the tile next to the zone where the line goes on",
+        );
+    }
+    if !has_zone && course.victims.is_some_and(|v| v.live + v.dead > 0) {
+        check.fail("victims", "there are victims but no evacuation zone (ev1/ev2/ev3 tiles) to put them in");
+    }
+    for (i, tile) in course.tiles.iter().enumerate() {
+        if tile.evacuation_point.is_some() && tile.tile != "ev3" {
+            check.fail(
+                format!("tiles[{i}].evacuation_point"),
+                format!("{:?} is not a zone corner (ev3): evacuation points go in the zone's corners", tile.at),
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zone_course() -> Course {
+        crate::builtin::course("rescue-zone").expect("the built-in course")
+    }
+
+    #[test]
+    fn a_zone_without_a_way_out_and_victims_without_a_zone_are_refused() {
+        let mut course = zone_course();
+        assert!(validate_course(&course).is_empty());
+        course.after_zone = None;
+        let problems = validate_course(&course);
+        assert!(problems.iter().any(|p| p.path == "after_zone" && p.message.contains("no way out")), "{problems:?}");
+        let mut plain = crate::builtin::course("rescue-first-line").expect("the built-in course");
+        plain.victims = Some(crate::data::course::VictimCount { live: 2, dead: 1 });
+        assert!(validate_course(&plain).iter().any(|p| p.path == "victims"));
+    }
+
+    #[test]
+    fn an_evacuation_point_must_be_in_a_corner() {
+        let mut course = zone_course();
+        let edge = course.tiles.iter().position(|t| t.tile == "ev2").expect("an edge tile");
+        course.tiles[edge].evacuation_point = Some(crate::data::course::EvacuationPoint::Green);
+        let problems = validate_course(&course);
+        assert!(problems.iter().any(|p| p.path == format!("tiles[{edge}].evacuation_point")), "{problems:?}");
+    }
 }
