@@ -612,11 +612,7 @@ impl RobotApi<'_> {
         let Some((eye, look, fov, range)) = self.camera("camera_victim")? else { return Ok(None) };
         let mut best: Option<(f32, f32, &'static str)> = None;
         for ball in self.balls.iter().filter(|b| self.physics.is_in_play(b.body)) {
-            let kind = match ball.kind {
-                BallKind::Live => "live",
-                BallKind::Dead => "dead",
-                BallKind::Ir | BallKind::Orange => continue,
-            };
+            let Some(kind) = ball.kind.victim_name() else { continue };
             let centre = self.physics.pose(ball.body).position_cm;
             let Some(angle) = self.in_view(eye, look, fov, range, centre, Some(ball.body), 0.0) else { continue };
             let distance = (centre - eye).length();
@@ -725,7 +721,7 @@ impl RobotApi<'_> {
             .balls
             .iter()
             .enumerate()
-            .filter(|(_, b)| matches!(b.kind, BallKind::Live | BallKind::Dead) && self.physics.is_in_play(b.body))
+            .filter(|(_, b)| b.kind.victim_name().is_some() && self.physics.is_in_play(b.body))
             .filter_map(|(i, b)| {
                 let local = pose.to_local(self.physics.pose(b.body).position_cm);
                 let gap = local.x - b.diameter_cm / 2.0 - front;
@@ -757,7 +753,7 @@ impl RobotApi<'_> {
             Some(request) => request,
             None => self.robot.holding,
         };
-        Ok(held.and_then(|i| self.balls.get(i)).map(|b| if b.kind == BallKind::Live { "live" } else { "dead" }))
+        Ok(held.and_then(|i| self.balls.get(i)).and_then(|b| b.kind.victim_name()))
     }
 
     /// `led(color)`: sets the LED; `"off"` switches it off.

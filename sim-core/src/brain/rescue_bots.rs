@@ -98,7 +98,7 @@ impl LinePro {
 }
 
 /// Heading difference `a − b` in degrees, wrapped to −180..180.
-fn turned_by(a: f64, b: f64) -> f64 {
+pub(super) fn turned_by(a: f64, b: f64) -> f64 {
     (a - b + 540.0).rem_euclid(360.0) - 180.0
 }
 

@@ -10,6 +10,7 @@
 //!    the right: turn into it, and if the floor there is the black exit tape, the line goes on from there (silver
 //!    is the entrance: turn back and follow on).
 
+use super::rescue_bots::turned_by;
 use crate::api::{ApiError, RobotApi};
 
 /// Live victims in a zone by the rules (two live, one dead).
@@ -93,9 +94,16 @@ fn axis(heading_deg: f64) -> f64 {
     (heading_deg / 90.0).round() * 90.0
 }
 
-/// Heading difference `a − b` in degrees, wrapped to −180..180.
-fn turned_by(a: f64, b: f64) -> f64 {
-    (a - b + 540.0).rem_euclid(360.0) - 180.0
+/// Turns on the spot toward compass heading `target_deg` from `heading_deg`, slower as it gets close; `true` once
+/// within 3° (then it leaves the motors alone).
+fn turn_toward(api: &mut RobotApi<'_>, heading_deg: f64, target_deg: f64) -> Result<bool, ApiError> {
+    let error = turned_by(target_deg, heading_deg);
+    if error.abs() < 3.0 {
+        return Ok(true);
+    }
+    let turn = (error * 0.6).clamp(-18.0, 18.0).abs().max(8.0) * error.signum();
+    api.motors(-turn, turn)?;
+    Ok(false)
 }
 
 impl ZoneRescue {
@@ -121,14 +129,11 @@ impl ZoneRescue {
             Phase::Align { target_deg } => {
                 let heading = api.heading()?;
                 let target = if target_deg.is_nan() { axis(heading) } else { target_deg };
-                let error = turned_by(target, heading);
-                if error.abs() < 3.0 {
-                    self.phase = Phase::Enter { until_ms: now + 2500 };
+                self.phase = if turn_toward(api, heading, target)? {
+                    Phase::Enter { until_ms: now + 2500 }
                 } else {
-                    let turn = (error * 0.6).clamp(-18.0, 18.0).abs().max(8.0) * error.signum();
-                    api.motors(-turn, turn)?;
-                    self.phase = Phase::Align { target_deg: target };
-                }
+                    Phase::Align { target_deg: target }
+                };
             }
             Phase::Enter { until_ms } => {
                 api.motors(25.0, 25.0)?;
@@ -216,12 +221,9 @@ impl ZoneRescue {
                 }
             }
             Phase::Turn { target_deg } => {
-                let error = turned_by(target_deg, api.heading()?);
-                if error.abs() < 3.0 {
+                let heading = api.heading()?;
+                if turn_toward(api, heading, target_deg)? {
                     self.phase = Phase::WallFollow { axis_deg: target_deg, since_ms: now };
-                } else {
-                    let turn = (error * 0.6).clamp(-18.0, 18.0).abs().max(8.0) * error.signum();
-                    api.motors(-turn, turn)?;
                 }
             }
             Phase::WallFollow { axis_deg, since_ms } => {
@@ -249,12 +251,9 @@ impl ZoneRescue {
                 }
             }
             Phase::IntoOpening { target_deg } => {
-                let error = turned_by(target_deg, api.heading()?);
-                if error.abs() < 3.0 {
+                let heading = api.heading()?;
+                if turn_toward(api, heading, target_deg)? {
                     self.phase = Phase::Through { axis_deg: target_deg, until_ms: now + 2500 };
-                } else {
-                    let turn = (error * 0.6).clamp(-18.0, 18.0).abs().max(8.0) * error.signum();
-                    api.motors(-turn, turn)?;
                 }
             }
             Phase::Leave { until_ms } => {

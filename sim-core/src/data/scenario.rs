@@ -151,6 +151,17 @@ pub enum BallKind {
     Dead,
 }
 
+impl BallKind {
+    /// `"live"` or `"dead"` for a victim (what `camera_victim()` and `holding()` report); `None` for a soccer ball.
+    pub fn victim_name(self) -> Option<&'static str> {
+        match self {
+            Self::Live => Some("live"),
+            Self::Dead => Some("dead"),
+            Self::Ir | Self::Orange => None,
+        }
+    }
+}
+
 fn default_ball_diameter_cm() -> f32 {
     7.4
 }
