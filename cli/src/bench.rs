@@ -104,6 +104,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             robot(python("line_pro.py", include_str!("../../examples/rescue/line_pro.py"))),
             "examples/rescue/line_pro.py",
         ),
+        (
+            "Rescue championship, line_basic.py (Python)",
+            "rescue-championship",
+            robot(python("line_basic.py", include_str!("../../examples/rescue/line_basic.py"))),
+            "examples/rescue/line_basic.py",
+        ),
         ("Rescue championship, built-in Rust bot", "rescue-championship", robot(bot("line-pro")), "bot:line-pro"),
         (
             "tight loop: light() with no wait (Python)",

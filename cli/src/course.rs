@@ -120,18 +120,8 @@ fn load(name_or_file: &str) -> Result<Course, InputError> {
         )));
     }
     let text = read_text(path)?;
-    if looks_like_cms_map(&text) {
-        let map: CmsMap = serde_json::from_str(&text)
-            .map_err(|e| InputError(format!("{}: not a CMS map export ({e})", path.display())))?;
-        return sim_core::rescue::convert::course_from_cms(&map, &file_stem(path))
-            .map_err(|e| InputError(format!("{}: {e}", path.display())));
-    }
-    sim_core::data::parse_course(&path.display().to_string(), &text).map_err(|e| InputError(e.to_string()))
-}
-
-/// Whether `text` is a map exported from the CMS (it has `startTile`) rather than a course.
-fn looks_like_cms_map(text: &str) -> bool {
-    serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("startTile").is_some())
+    sim_core::rescue::convert::course_from_text(&path.display().to_string(), &file_stem(path), &text)
+        .map_err(InputError)
 }
 
 fn check(name_or_file: &str) -> anyhow::Result<ExitCode> {

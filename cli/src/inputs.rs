@@ -26,7 +26,25 @@ pub fn load_scenario(name_or_file: &str) -> Result<Scenario, InputError> {
         )));
     }
     let text = read_text(path)?;
-    sim_core::data::parse_scenario(&path.display().to_string(), &text).map_err(|err| InputError(err.to_string()))
+    let file = path.display().to_string();
+    if is_course(&text) {
+        return course_scenario(&file, path, &text);
+    }
+    sim_core::data::parse_scenario(&file, &text).map_err(|err| InputError(err.to_string()))
+}
+
+/// Whether a file is a Rescue Line course (ours or a CMS export) rather than a scenario.
+fn is_course(text: &str) -> bool {
+    sim_core::rescue::convert::looks_like_cms_map(text)
+        || serde_json::from_str::<serde_json::Value>(text)
+            .is_ok_and(|v| v.get("tiles").is_some() && v.get("robots").is_none())
+}
+
+/// A course file run on its own: the course template scenario's robot, kit and rules on that course.
+fn course_scenario(file: &str, path: &Path, text: &str) -> Result<Scenario, InputError> {
+    let name = path.file_stem().map_or_else(|| "my-course".to_owned(), |s| s.to_string_lossy().into_owned());
+    let course = sim_core::rescue::convert::course_from_text(file, &name, text).map_err(InputError)?;
+    sim_core::builtin::course_scenario(&course).map_err(|err| InputError(format!("{file}: {err}")))
 }
 
 /// Parses `SLOT=FILE.py` / `SLOT=bot:NAME` arguments.

@@ -105,6 +105,7 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
             let points = if call.points == 0 { String::new() } else { format!(" [{:+}]", call.points) };
             Some(format!("{}{points}", call.explanation))
         }
+        EventKind::Sumo(call) => Some(call.explanation.clone()),
         _ => None,
     };
     let (calls, others): (Vec<_>, Vec<_>) = events.iter().partition(|event| call_text(&event.kind).is_some());
@@ -135,7 +136,7 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
                 format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
             }
             EventKind::Lap { slot, laps } => format!("{slot}: lap {laps} completed"),
-            EventKind::Referee(_) | EventKind::Rescue(_) => String::new(),
+            EventKind::Referee(_) | EventKind::Rescue(_) | EventKind::Sumo(_) => String::new(),
         };
         let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
     }

@@ -336,6 +336,28 @@ fn course_generate_writes_a_valid_course_the_same_for_the_same_seed_and_rescue_r
 }
 
 #[test]
+fn a_course_file_runs_on_its_own_and_a_broken_one_is_refused_with_its_tile() {
+    let course = temp("own-course.json");
+    std::fs::write(
+        &course,
+        r#"{ "name": "own", "description": "three tiles", "start": [0, 0], "time_limit_secs": 60, "tiles": [
+            { "at": [0, 0], "tile": "tile-0" }, { "at": [1, 0], "tile": "tile-0", "checkpoint": true },
+            { "at": [2, 0], "tile": "exit", "turns": 1 } ] }"#,
+    )
+    .unwrap();
+    let run = json(&arena(&["run", course.to_str().unwrap(), "--json"]));
+    assert_eq!(run["scenario"], "own");
+    let kinds: Vec<&str> = run["events"].as_array().unwrap().iter().filter_map(|e| e["kind"].as_str()).collect();
+    assert!(kinds.contains(&"checkpoint") && kinds.contains(&"exit"), "{kinds:?}");
+    // The exit turned the wrong way: refused with the check's message, naming the tile.
+    let broken = temp("own-broken.json");
+    std::fs::write(&broken, std::fs::read_to_string(&course).unwrap().replace("\"turns\": 1", "\"turns\": 3")).unwrap();
+    let out = arena(&["run", broken.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[2, 0]"), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
 fn a_cms_map_imports_as_a_course_exports_back_and_renders() {
     let course = temp("imported.json");
     let out = arena(&["course", "import", "assets/courses/cms-example-6x5.json", "--out", course.to_str().unwrap()]);

@@ -63,6 +63,7 @@ pub const COURSES: &[(&str, &str, &str)] = &[
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
+    ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../assets/scenarios/line-sumo.json")),
     (
         "rescue-championship",
         "assets/scenarios/rescue-championship.json",
@@ -181,6 +182,18 @@ pub fn course(name: &str) -> Result<Course, DataError> {
 /// The built-in scenario called `name`, parsed and checked.
 pub fn scenario(name: &str) -> Option<Result<Scenario, DataError>> {
     SCENARIOS.iter().find(|(n, _, _)| *n == name).map(|(_, file, text)| parse_scenario(file, text))
+}
+
+/// The built-in scenario whose robot, kit and rules a course of one's own is run with
+/// (`arena run COURSE.json`, the course editor's "Try it").
+pub const COURSE_TEMPLATE: &str = "rescue-championship";
+
+/// A course of one's own as a scenario: [`COURSE_TEMPLATE`]'s robot and rules on it (see [`Scenario::on_course`]).
+pub fn course_scenario(course: &Course) -> Result<Scenario, String> {
+    let template = scenario(COURSE_TEMPLATE)
+        .ok_or_else(|| format!("the built-in scenario {COURSE_TEMPLATE} is missing"))?
+        .map_err(|e| e.to_string())?;
+    template.on_course(course)
 }
 
 #[cfg(test)]

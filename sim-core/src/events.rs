@@ -66,6 +66,35 @@ pub enum EventKind {
     /// Rescue Line: points earned or lost on a tile, and why (checkpoint, gap, lack of progress, …).
     #[serde(untagged)]
     Rescue(RescueCall),
+    /// Line sumo: who holds the circle now.
+    #[serde(untagged)]
+    Sumo(SumoCall),
+}
+
+/// A line-sumo call: the circle changed hands.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SumoCall {
+    /// What happened (the event's `kind`).
+    pub kind: SumoRule,
+    /// The robot that holds the circle now, if one does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slot: Option<String>,
+    /// Where `[x_cm, y_cm]`: the robot, or the circle's centre.
+    pub at_cm: [f32; 2],
+    /// What the judge says, in English; the page translates by `kind`.
+    pub explanation: String,
+}
+
+/// What a line-sumo call is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SumoRule {
+    /// One robot is in the circle and the other is not: its seconds count.
+    CircleHeld,
+    /// Both robots are in the circle: nobody scores.
+    CircleContested,
+    /// Nobody is in the circle.
+    CircleEmpty,
 }
 
 /// A Rescue Line scoring call: what, on which tile, how many points, and a sentence a student can read.

@@ -29,6 +29,7 @@ mod robot;
 pub mod schema;
 mod scoring;
 pub mod soccer;
+mod sumo;
 pub mod telemetry;
 pub mod tiles;
 pub mod world;

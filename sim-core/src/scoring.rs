@@ -8,6 +8,7 @@ use crate::floor::FloorMap;
 use crate::geometry::{Vec2, wrap_pi};
 use crate::rescue::judge::RescueJudge;
 use crate::soccer::Referee;
+use crate::sumo::SumoJudge;
 
 /// Rounds to one decimal for the score object.
 fn r1(value: f64) -> f64 {
@@ -38,6 +39,8 @@ pub(crate) enum Scorer {
     Soccer(Box<Referee>),
     /// Rescue Line: the referee follows the robot along the course.
     Rescue(Box<RescueJudge>),
+    /// Line sumo: who holds the circle.
+    Sumo(Box<SumoJudge>),
 }
 
 impl Scorer {
@@ -58,6 +61,12 @@ impl Scorer {
                 // Loading checks that the arena is a course with a path; an unchecked one goes unscored.
                 judge.map_or(Self::Free, |judge| Self::Rescue(Box::new(judge)))
             }
+            Scoring::LineSumo { circle_center, circle_radius_cm } => Self::Sumo(Box::new(SumoJudge::new(
+                *circle_center,
+                *circle_radius_cm,
+                scenario.robots.iter().map(|r| r.slot.clone()).collect(),
+                tick_us as f64 / 1e6,
+            ))),
             Scoring::Free => Self::Free,
             Scoring::LineFollow { on_line_within_cm, lap_center } => Self::LineFollow {
                 within_cm: *on_line_within_cm,
@@ -103,6 +112,7 @@ impl Scorer {
         match self {
             Self::Soccer(referee) => referee.score(),
             Self::Rescue(judge) => judge.score(),
+            Self::Sumo(judge) => judge.score(),
             Self::Free => Value::Object(
                 robots
                     .iter()

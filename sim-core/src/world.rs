@@ -244,7 +244,7 @@ impl World {
     /// Runs the challenge's judge (soccer referee, Rescue Line scorer) on the pitch: `start` before the first
     /// tick, else after a physics step.
     fn judge(&mut self, start: bool) {
-        if !matches!(self.scorer, Scorer::Soccer(_) | Scorer::Rescue(_)) {
+        if !matches!(self.scorer, Scorer::Soccer(_) | Scorer::Rescue(_) | Scorer::Sumo(_)) {
             return;
         }
         let crashed: Vec<bool> = self.program_states.iter().map(|s| *s == ProgramState::Failed).collect();
@@ -264,6 +264,7 @@ impl World {
             Scorer::Soccer(referee) if start => referee.start(&mut pitch),
             Scorer::Soccer(referee) => referee.judge(&mut pitch),
             Scorer::Rescue(judge) if !start => judge.judge(&mut pitch),
+            Scorer::Sumo(judge) if !start => judge.judge(&mut pitch),
             _ => {}
         }
     }

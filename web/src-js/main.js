@@ -8,6 +8,7 @@ import { setDiagnostics } from '@codemirror/lint';
 import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
+import { CourseEditor } from './course-editor.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
 
@@ -39,6 +40,17 @@ async function main() {
   const handle = new WebHandle();
   const api = JSON.parse(handle.apiFunctions());
   const scenarios = JSON.parse(handle.scenarios());
+  // A course from the course editor runs as the scenario `my-course`; its text is kept in the browser.
+  const CUSTOM = 'my-course';
+  const customEntry = (text) => {
+    const course = JSON.parse(text);
+    const entry = { name: CUSTOM, description: `${course.name}: ${course.description}`, slots: ['robot'], custom: true };
+    const at = scenarios.findIndex((s) => s.name === CUSTOM);
+    if (at >= 0) scenarios[at] = entry; else scenarios.push(entry);
+  };
+  if (localStorage.getItem('junior-arena:my-course')) {
+    try { customEntry(localStorage.getItem('junior-arena:my-course')); } catch { localStorage.removeItem('junior-arena:my-course'); }
+  }
   let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
   if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
   const slotOf = () => scenarios.find((s) => s.name === scenario).slots[0];
@@ -145,7 +157,8 @@ async function main() {
     saveWork();
     scenario = name;
     localStorage.setItem('junior-arena:scenario', name);
-    handle.load(name);
+    if (name === CUSTOM) handle.loadCourse(localStorage.getItem('junior-arena:my-course'));
+    else handle.load(name);
     showWork();
     $('slot').textContent = slotOf();
     $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
@@ -261,8 +274,35 @@ async function main() {
     else setStatus('status.paused');
   }, 250);
 
-  for (const s of scenarios) $('scenario').append(new Option(s.name, s.name));
-  $('scenario').value = scenario;
+  const fillScenarios = () => {
+    $('scenario').replaceChildren(...scenarios.map((s) => new Option(s.custom ? t('course_editor.scenario_label') : s.name, s.name)));
+    $('scenario').value = scenario;
+  };
+  fillScenarios();
+
+  // The course editor replaces the main screen while it is open.
+  let courseEditor = null;
+  const showCourseEditor = (open) => {
+    if (open && !courseEditor) {
+      courseEditor = new CourseEditor($('course-editor'), {
+        handle, t,
+        onTry: (text) => {
+          localStorage.setItem('junior-arena:my-course', text);
+          customEntry(text);
+          showCourseEditor(false);
+          fillScenarios();
+          $('scenario').value = CUSTOM;
+          loadScenario(CUSTOM);
+        },
+        onClose: () => showCourseEditor(false),
+      });
+    }
+    $('course-editor').hidden = !open;
+    document.querySelector('main.layout').hidden = open;
+    $('open-course-editor').setAttribute('aria-expanded', String(open));
+    if (open) { courseEditor.refresh(); $('course-editor').focus(); }
+  };
+  $('open-course-editor').addEventListener('click', () => showCourseEditor($('course-editor').hidden));
   $('scenario').addEventListener('change', (e) => loadScenario(e.target.value));
   $('run').addEventListener('click', run);
   $('pause').addEventListener('click', () => { handle.pause(); setStatus('status.paused'); });
@@ -276,6 +316,8 @@ async function main() {
     language = e.target.value;
     localStorage.setItem('junior-arena:language', language);
     applyLanguage();
+    fillScenarios();
+    courseEditor?.refresh();
     blocks.setLanguage(language);
     showScore();
     // The referee's calls of the run so far, in the new language.
@@ -327,6 +369,7 @@ async function main() {
   });
   document.addEventListener('keydown', (e) => {
     if (e.ctrlKey && e.key === 'Enter') { e.preventDefault(); run(); return; }
+    if (!$('course-editor').hidden) return;
     if (e.target.closest('.cm-editor') || ['INPUT', 'SELECT', 'TEXTAREA'].includes(e.target.tagName)) return;
     if (e.key === ' ') { e.preventDefault(); JSON.parse(handle.state()).playing ? handle.pause() : handle.play(); }
     else if (e.key === 'ArrowRight') handle.step();
@@ -355,6 +398,11 @@ async function main() {
       functions: () => BLOCK_FUNCTIONS,
     },
     runFromEditor: () => run(),
+    courseEditor: {
+      open: () => showCourseEditor(true),
+      close: () => showCourseEditor(false),
+      course: () => courseEditor?.value,
+    },
     run: ({ seed, duration } = {}) => JSON.parse(handle.runHeadless(seed ?? undefined, duration ?? undefined)),
     state: () => JSON.parse(handle.state()),
     play: () => handle.play(),

@@ -72,6 +72,14 @@ impl Session {
         self.reset()
     }
 
+    /// Switches to a scenario that is not built in (a course from the course editor), named `name`.
+    pub fn load_scenario(&mut self, name: &str, scenario: Scenario) -> Result<(), String> {
+        self.scenario_name = name.to_owned();
+        self.programs.clear();
+        self.scenario = scenario;
+        self.reset()
+    }
+
     /// Name of the loaded scenario.
     pub fn scenario_name(&self) -> &str {
         &self.scenario_name

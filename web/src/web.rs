@@ -21,6 +21,9 @@ pub struct WebHandle {
     ctx: Rc<RefCell<Option<egui::Context>>>,
 }
 
+/// The scenario name a course from the course editor runs under.
+const CUSTOM_COURSE: &str = "my-course";
+
 fn js_error(message: impl Into<String>) -> JsValue {
     js_sys::Error::new(&message.into()).into()
 }
@@ -102,6 +105,58 @@ impl WebHandle {
     /// Loads a built-in scenario.
     pub fn load(&self, name: &str) -> Result<(), JsValue> {
         self.session.borrow_mut().load(name).map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
+    /// The course editor's palette as JSON: `[{tile, group, sides}]` (see `sim_core::rescue::palette`).
+    #[wasm_bindgen(js_name = tilePalette)]
+    pub fn tile_palette(&self) -> Result<String, JsValue> {
+        to_json(&sim_core::rescue::palette::palette())
+    }
+
+    /// A built-in course's JSON text, to start a design from.
+    #[wasm_bindgen(js_name = builtinCourse)]
+    pub fn builtin_course(&self, name: &str) -> Result<String, JsValue> {
+        sim_core::builtin::COURSES
+            .iter()
+            .find(|(n, _, _)| *n == name)
+            .map(|(_, _, text)| (*text).to_owned())
+            .ok_or_else(|| {
+                js_error(format!(
+                    "there is no built-in course '{name}' (built-in: {})",
+                    sim_core::builtin::course_names()
+                ))
+            })
+    }
+
+    /// Checks a course's JSON text: `{problems: [{path, message, at}], path: [[column, row]…], checkpoints}`.
+    #[wasm_bindgen(js_name = checkCourse)]
+    pub fn check_course(&self, text: &str) -> Result<String, JsValue> {
+        to_json(&sim_core::data::course_report("course.json", text))
+    }
+
+    /// Reads a course file (ours or a CMS map export) and returns it as our course JSON, ready for the editor.
+    #[wasm_bindgen(js_name = importCourse)]
+    pub fn import_course(&self, file: &str, text: &str) -> Result<String, JsValue> {
+        let name = file.trim_end_matches(".json");
+        if !sim_core::rescue::convert::looks_like_cms_map(text) {
+            // Our own format is opened as it is, problems and all: the editor shows them.
+            serde_json::from_str::<sim_core::data::course::Course>(text)
+                .map_err(|e| js_error(format!("{file}: not a course ({e})")))?;
+            return Ok(text.to_owned());
+        }
+        let course = sim_core::rescue::convert::course_from_text(file, name, text).map_err(js_error)?;
+        serde_json::to_string_pretty(&course).map_err(|e| js_error(e.to_string()))
+    }
+
+    /// Loads a course (JSON text) into the simulator with the `rescue-championship` scenario's robot and rules;
+    /// refused with the course check's first problem.
+    #[wasm_bindgen(js_name = loadCourse)]
+    pub fn load_course(&self, text: &str) -> Result<(), JsValue> {
+        let course = sim_core::data::parse_course("course.json", text).map_err(|e| js_error(e.to_string()))?;
+        let scenario = sim_core::builtin::course_scenario(&course).map_err(js_error)?;
+        self.session.borrow_mut().load_scenario(CUSTOM_COURSE, scenario).map_err(js_error)?;
         self.repaint();
         Ok(())
     }

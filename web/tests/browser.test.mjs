@@ -174,6 +174,91 @@ test('the championship course with its evacuation zone runs in the browser as na
   await page.close();
 });
 
+test('a teacher builds a course in the course editor, sees it checked, and drives it in the simulator', async () => {
+  const { page, problems } = await openPage();
+  await page.click('#open-course-editor');
+  await page.click('#course-new');
+  const cell = (c, r) => `#course-grid [data-at="${c},${r}"]`;
+  // Three straight tiles: the line runs out at the third, and the check says where.
+  await page.click('.palette-tile[data-tile="tile-0"]');
+  for (const c of [0, 1, 2]) await page.click(cell(c, 0));
+  await page.waitForSelector('#course-status.bad');
+  assert.ok(await page.$(cell(2, 0) + '.bad'), 'the tile where the line ends is marked');
+  assert.match(await page.textContent('#course-problems'), /\(2, 0\)/);
+  // The exit tile, turned once by clicking it again, closes the course.
+  await page.click('.palette-tile[data-tile="exit"]');
+  await page.click(cell(3, 0));
+  await page.click(cell(3, 0));
+  await page.waitForSelector('#course-status.fine');
+  assert.deepEqual(await page.$$eval('#course-grid .order', (els) => els.map((e) => e.textContent)), ['1', '2', '3', '4']);
+  await page.click('.tool[data-tool="checkpoint"]');
+  await page.click(cell(2, 0));
+  await page.click('.tool[data-tool="obstacle"]');
+  await page.click(cell(1, 0));
+  const course = await page.evaluate(() => window.juniorArena.courseEditor.course());
+  assert.deepEqual(course.tiles.map((t) => [t.at, t.tile, t.turns ?? 0]), [[[0, 0], 'tile-0', 0], [[1, 0], 'tile-0', 0], [[2, 0], 'tile-0', 0], [[3, 0], 'exit', 1]]);
+  assert.equal(course.tiles[2].checkpoint, true);
+  assert.equal(course.tiles[1].obstacles, 1);
+  await page.waitForSelector('#course-status.fine');
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/course-editor.png' });
+  // Try it: the simulator loads it with the line-pro bot and drives to the exit, round the brick.
+  await page.click('#course-try');
+  assert.equal(await page.isHidden('#course-editor'), true);
+  assert.equal(await page.inputValue('#scenario'), 'my-course');
+  const outcome = await page.evaluate(() => window.juniorArena.run({}));
+  const kinds = outcome.events.map((e) => e.kind);
+  assert.ok(kinds.includes('exit'), kinds.join(', '));
+  assert.ok(kinds.includes('obstacle') && kinds.includes('checkpoint'), kinds.join(', '));
+  // Nothing is lost on a reload: the course and the scenario are still there.
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.equal(await page.inputValue('#scenario'), 'my-course');
+  await page.click('#open-course-editor');
+  assert.equal((await page.evaluate(() => window.juniorArena.courseEditor.course())).tiles.length, 4);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('the course editor lays an evacuation zone and opens built-in courses', async () => {
+  const { page, problems } = await openPage();
+  await page.click('#open-course-editor');
+  await page.selectOption('#course-builtin', 'rescue-zone');
+  await page.waitForSelector('#course-status.fine');
+  assert.equal(await page.$$eval('#course-grid img', (els) => els.length), 19);
+  await page.click('#course-new');
+  await page.click('.tool[data-tool="zone"]');
+  await page.click('#course-grid [data-at="1,1"]');
+  const course = await page.evaluate(() => window.juniorArena.courseEditor.course());
+  const zone = course.tiles.filter((t) => t.tile.startsWith('ev'));
+  assert.equal(zone.length, 12);
+  assert.deepEqual(zone.filter((t) => t.tile === 'ev3').map((t) => [t.at, t.turns ?? 0]), [[[1, 1], 3], [[4, 1], 0], [[1, 3], 2], [[4, 3], 1]]);
+  assert.deepEqual(course.victims, { live: 2, dead: 1 });
+  // A zone alone is not a course: the check says what is missing.
+  assert.match(await page.textContent('#course-problems'), /after_zone|no way out|start/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('line sumo runs in the page as natively and the judge\'s calls are explained', async () => {
+  const { page, problems } = await openPage();
+  const golden_case = golden.cases['line-sumo-python'];
+  const programs = {};
+  for (const [slot, file] of Object.entries(golden_case.programs)) programs[slot] = await readFile(repo + file, 'utf8');
+  const outcome = await page.evaluate(({ programs, seed, duration }) => {
+    window.juniorArena.load('line-sumo');
+    for (const [slot, source] of Object.entries(programs)) window.juniorArena.setProgram(slot, source);
+    return window.juniorArena.run({ seed, duration });
+  }, { programs, seed: golden_case.seed, duration: golden_case.duration_secs });
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  assert.ok(outcome.score.left.held_secs > 10, JSON.stringify(outcome.score));
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(0); window.juniorArena.play(); });
+  await page.waitForFunction(() => /holds the circle/.test(document.querySelector('#console').textContent), null, { timeout: 60_000 });
+  assert.match(await page.textContent('#score'), /held the circle/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/line-sumo.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);

@@ -71,6 +71,8 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     }
     // Blockly's icons and sounds, served locally so nothing is fetched from the internet.
     copy_dir(&root.join("web/node_modules/blockly/media"), &dist.join("blockly-media"))?;
+    // The tile pictures (and their licence) for the course editor's palette and grid.
+    copy_dir(&root.join("assets/tiles/cms"), &dist.join("tiles"))?;
     precompress(&dist)?;
     Ok(())
 }

@@ -21,6 +21,10 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
     ),
     ("line-follower", "follows the left edge of a black line with floor sensor 0 (proportional steering)"),
     ("line-pro", "Rescue Line (lego-rescue kit): five floor sensors; sharp corners, green markers, bricks and ramps"),
+    (
+        "line-sumo",
+        "line sumo: follows its line to the blue circle, waits near the middle and pushes the other robot out",
+    ),
     ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
 ];
@@ -41,6 +45,7 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "line-basic" => Some(Box::new(LoopBrain(LineBasic))),
         "line-pro" => Some(Box::new(LoopBrain(super::rescue_bots::LinePro::new()))),
+        "line-sumo" => Some(Box::new(LoopBrain(super::sumo_bot::LineSumo::new()))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,
     }

@@ -7,6 +7,7 @@ mod messages;
 mod python;
 mod rescue_bots;
 mod soccer_bots;
+mod sumo_bot;
 mod zone_rescue;
 
 use serde::{Deserialize, Serialize};

@@ -96,7 +96,7 @@ fn axis(heading_deg: f64) -> f64 {
 
 /// Turns on the spot toward compass heading `target_deg` from `heading_deg`, slower as it gets close; `true` once
 /// within 3° (then it leaves the motors alone).
-fn turn_toward(api: &mut RobotApi<'_>, heading_deg: f64, target_deg: f64) -> Result<bool, ApiError> {
+pub(super) fn turn_toward(api: &mut RobotApi<'_>, heading_deg: f64, target_deg: f64) -> Result<bool, ApiError> {
     let error = turned_by(target_deg, heading_deg);
     if error.abs() < 3.0 {
         return Ok(true);

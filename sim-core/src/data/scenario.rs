@@ -70,7 +70,22 @@ impl Scenario {
     pub fn remake_random_course(&mut self) -> Result<(), String> {
         let Some(random) = self.arena.rescue.as_ref().and_then(|c| c.random) else { return Ok(()) };
         let course = crate::rescue::generate::builtin_random(self.seed, Some(random)).map_err(|e| e.to_string())?;
-        let path = crate::rescue::convert::course_path(&course).map_err(|e| e.to_string())?;
+        self.lay_course(&course)
+    }
+
+    /// This scenario (robots, kit, noise, scoring) on another Rescue Line course: the course becomes the arena,
+    /// the first robot starts on its start tile facing along the line, the run lasts the course's time limit and
+    /// takes the course's name. The course editor's "Try it" and `arena run COURSE.json` use it.
+    pub fn on_course(mut self, course: &crate::data::course::Course) -> Result<Self, String> {
+        self.lay_course(course)?;
+        self.name.clone_from(&course.name);
+        self.description.clone_from(&course.description);
+        self.duration_secs = course.time_limit_secs;
+        Ok(self)
+    }
+
+    fn lay_course(&mut self, course: &crate::data::course::Course) -> Result<(), String> {
+        let path = crate::rescue::convert::course_path(course).map_err(|e| e.to_string())?;
         let [x, y] = course.cell_center(course.start);
         let heading_deg = match path.steps.first().and_then(|s| s.exit) {
             Some(crate::rescue::Side::Right) | None => -90.0,
@@ -223,6 +238,14 @@ pub enum Scoring {
         /// After three lacks of progress in a section, skip to the next checkpoint (the rules let a team ask).
         #[serde(default = "yes")]
         skip_after_three: bool,
+    },
+    /// Line sumo: two robots follow lines to a circle and compete for it; the score is the seconds each held it
+    /// (inside while the other is not). The bonus scenario `line-sumo`.
+    LineSumo {
+        /// The circle's centre `[x_cm, y_cm]`.
+        circle_center: [f32; 2],
+        /// The circle's radius in cm; a robot is inside while its centre is.
+        circle_radius_cm: f32,
     },
 }
 

@@ -75,6 +75,21 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
     Ok(course)
 }
 
+/// Whether `text` is a map exported from the CMS (it has `startTile`) rather than one of our courses.
+pub fn looks_like_cms_map(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("startTile").is_some())
+}
+
+/// Reads a course file's text, either our course format or a CMS map export (named after the file `name`).
+/// The error names the file and, for our format, the field.
+pub fn course_from_text(file: &str, name: &str, text: &str) -> Result<Course, String> {
+    if looks_like_cms_map(text) {
+        let map: CmsMap = serde_json::from_str(text).map_err(|e| format!("{file}: not a CMS map export ({e})"))?;
+        return course_from_cms(&map, name).map_err(|e| format!("{file}: {e}"));
+    }
+    crate::data::parse_course(file, text).map_err(|e| e.to_string())
+}
+
 /// Writes a course as a CMS map (the map editor's export, path fields filled in as the CMS computes them).
 pub fn course_to_cms(course: &Course) -> Result<CmsMap, ConvertError> {
     let mut map = bare_map(course)?;

@@ -9,6 +9,7 @@ pub mod convert;
 pub mod generate;
 pub(crate) mod judge;
 pub mod official_score;
+pub mod palette;
 pub mod path;
 pub mod zone;
 

@@ -66,6 +66,21 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                         ),
                     );
                 }
+                if let Some(exit_tile) = course.tile_at(at).filter(|t| t.tile == "exit")
+                    && let Some(entry) = last.entry
+                    && entry != crate::rescue::Side::Bottom.turned(i32::from(exit_tile.turns))
+                {
+                    let index = course.tiles.iter().position(|t| t.at == at).unwrap_or(0);
+                    let turns = (0..4).find(|&t| crate::rescue::Side::Bottom.turned(t) == entry).unwrap_or(0);
+                    check.fail(
+                        format!("tiles[{index}].turns"),
+                        format!(
+                            "the exit tile at {at:?} is turned so its red line does not meet the line coming in by \
+                             its {} side: give it \"turns\": {turns}",
+                            entry.name()
+                        ),
+                    );
+                }
             }
         }
     }

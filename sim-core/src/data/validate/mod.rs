@@ -102,6 +102,14 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     if let super::scenario::Scoring::RescueLine { no_progress_secs, .. } = &scenario.scoring {
         check.range("scoring.no_progress_secs", *no_progress_secs, 1.0, 600.0, "s");
     }
+    if let super::scenario::Scoring::LineSumo { circle_center, circle_radius_cm } = &scenario.scoring {
+        if scenario.robots.len() != 2 {
+            check.fail("robots", format!("line sumo is for two robots, this scenario has {}", scenario.robots.len()));
+        }
+        check.range("scoring.circle_radius_cm", *circle_radius_cm, 5.0, half_w.min(half_h), "cm");
+        check.range("scoring.circle_center[0]", circle_center[0], -half_w, half_w, "cm");
+        check.range("scoring.circle_center[1]", circle_center[1], -half_h, half_h, "cm");
+    }
     if let super::scenario::Scoring::Soccer { half_secs, drill, .. } = &scenario.scoring {
         soccer::validate(&mut check, scenario, *half_secs, *drill);
     }
