@@ -35,6 +35,17 @@ fn the_tilt_sensor_reads_a_ramp_by_the_way_the_robot_faces() {
     assert_eq!(printed(&level), ["0.0"], "the start tile is level");
 }
 
+// Its ramp back down is tile (1, 2): centre (-30, -30); the line runs west there, so driving on (heading 90°) is
+// downhill.
+#[test]
+fn a_ramp_down_tilts_the_other_way() {
+    let program = "print(tilt())\n";
+    let on = run(placed("rescue-obstacles-and-ramps", -30.0, -30.0, 90.0, 0.5), python(program));
+    let back = run(placed("rescue-obstacles-and-ramps", -30.0, -30.0, -90.0, 0.5), python(program));
+    assert_eq!(printed(&on), ["-20.0"], "driving on down the ramp");
+    assert_eq!(printed(&back), ["20.0"], "facing back up it");
+}
+
 #[test]
 fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
     let program = "motors(50, 50)\nwait(600)\nstop()\n";

@@ -140,7 +140,12 @@ export class CourseEditor {
       case 'erase': this.removeTile(column, row); break;
       case 'start': this.course.start = [column, row]; break;
       case 'checkpoint': toggle('checkpoint'); break;
-      case 'ramp': toggle('ramp'); break;
+      case 'ramp': // none → up → down → none
+        if (!tile) break;
+        if (!tile.ramp) tile.ramp = true;
+        else if (!tile.ramp_down) tile.ramp_down = true;
+        else { delete tile.ramp; delete tile.ramp_down; }
+        break;
       case 'obstacle': cycle('obstacles'); break;
       case 'speed_bump': cycle('speed_bumps'); break;
       case 'after_zone': this.course.after_zone = [column, row]; break;
@@ -355,7 +360,7 @@ export class CourseEditor {
         if (tile?.checkpoint) marks.push(['checkpoint', '⚑']);
         if (tile?.obstacles) marks.push(['obstacle', `▇${tile.obstacles > 1 ? '×' + tile.obstacles : ''}`]);
         if (tile?.speed_bumps) marks.push(['bump', `≋${tile.speed_bumps > 1 ? '×' + tile.speed_bumps : ''}`]);
-        if (tile?.ramp) marks.push(['ramp', '⟋']);
+        if (tile?.ramp) marks.push(['ramp', tile.ramp_down ? '↘' : '↗']);
         if (tile?.evacuation_point) marks.push([tile.evacuation_point, '◣']);
         if (this.course.after_zone && this.course.after_zone[0] === column && this.course.after_zone[1] === row) marks.push(['after', '↪']);
         if (marks.length) cell.append(el('div', { class: 'marks' }, ...marks.map(([cls, text]) => el('span', { class: 'mark ' + cls }, text))));

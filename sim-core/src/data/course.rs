@@ -90,9 +90,12 @@ pub struct CourseTile {
     /// Speed bumps on the tile.
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub speed_bumps: u32,
-    /// The tile is a scoring ramp.
+    /// The tile is a scoring ramp: up the way the robot drives, or down it with `ramp_down`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub ramp: bool,
+    /// The ramp on this tile goes down the way the robot drives (back down from a level reached by a ramp up).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ramp_down: bool,
     /// The side (`top`, `right`, `bottom`, `left`, in the map) the evacuation zone is entered by — on the zone
     /// tile there; written by the path finder when the course is loaded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -321,7 +324,8 @@ fn tile_elements(
     let whole =
         |kind, slope_deg| Incline { kind, center, size_cm: [TILE_CM, TILE_CM], uphill_deg: along_deg, slope_deg };
     if tile.ramp {
-        inclines.push(whole(InclineKind::Ramp, RAMP_SLOPE_DEG));
+        let uphill_deg = if tile.ramp_down { along_deg + 180.0 } else { along_deg };
+        inclines.push(Incline { uphill_deg, ..whole(InclineKind::Ramp, RAMP_SLOPE_DEG) });
     }
     if tile.tile == "seesaw" {
         inclines.push(whole(InclineKind::Seesaw, SEESAW_SLOPE_DEG));

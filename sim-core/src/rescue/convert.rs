@@ -54,6 +54,7 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
             obstacles: tile.items.obstacles,
             speed_bumps: tile.items.speedbumps,
             ramp: tile.items.ramp_points,
+            ramp_down: false,
             zone_entrance: None,
             zone_exit: None,
             evacuation_point: None,

@@ -178,6 +178,7 @@ fn lay_tiles(rng: &mut Pcg32, request: Request, walk: &[Step]) -> Course {
             obstacles: 0,
             speed_bumps: 0,
             ramp: false,
+            ramp_down: false,
             zone_entrance: None,
             zone_exit: None,
             evacuation_point: None,

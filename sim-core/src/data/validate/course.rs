@@ -24,6 +24,12 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                 ),
             );
         }
+        if tile.ramp_down && !tile.ramp {
+            check.fail(
+                format!("{at}.ramp_down"),
+                format!("{:?} has ramp_down but no ramp: add \"ramp\": true", tile.at),
+            );
+        }
         if tile.turns > 3 {
             check.fail(format!("{at}.turns"), format!("{} quarter turns: use 0, 1, 2 or 3", tile.turns));
         }
