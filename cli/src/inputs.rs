@@ -73,6 +73,30 @@ pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, Inpu
     Ok(programs)
 }
 
+/// `--music NAME|FILE.json`: the song a dance scenario is danced to.
+pub fn apply_music(scenario: &mut Scenario, name_or_file: &str) -> Result<(), InputError> {
+    let sim_core::data::scenario::Scoring::Dance { music, .. } = &mut scenario.scoring else {
+        return Err(InputError(format!(
+            "--music {name_or_file}: scenario '{}' is not a dance; music goes with a dance scenario such as dance-stage",
+            scenario.name
+        )));
+    };
+    *music = if sim_core::builtin::MUSIC.iter().any(|(n, _, _)| *n == name_or_file) {
+        sim_core::builtin::song(name_or_file).map_err(|err| InputError(err.to_string()))?
+    } else {
+        let path = Path::new(name_or_file);
+        if !path.exists() {
+            return Err(InputError(format!(
+                "--music {name_or_file}: there is no built-in song or file called that (built-in: {})",
+                sim_core::builtin::music_names()
+            )));
+        }
+        let text = read_text(path)?;
+        sim_core::data::parse_song(&path.display().to_string(), &text).map_err(|err| InputError(err.to_string()))?
+    };
+    Ok(())
+}
+
 /// Applies `SLOT=NAME` / `SLOT=FILE.json` kit choices to the scenario's robots.
 pub fn apply_kits(scenario: &mut Scenario, specs: &[String]) -> Result<(), InputError> {
     for spec in specs {

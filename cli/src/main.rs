@@ -38,6 +38,8 @@ enum Command {
     Kits,
     /// List the built-in bots (usable as `--program SLOT=bot:NAME`).
     Bots,
+    /// List the built-in songs for Dance (usable as `--music NAME`).
+    Music,
     /// Run a scenario headlessly and print what happened.
     Run(RunArgs),
     /// Check or show a replay file.
@@ -56,8 +58,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Print the JSON Schema of a data format.
     Schema {
-        /// `scenario`, `kit` or `course`.
-        #[arg(value_parser = ["scenario", "kit", "course"])]
+        /// `scenario`, `kit`, `course` or `song`.
+        #[arg(value_parser = ["scenario", "kit", "course", "song"])]
         format: String,
     },
 }
@@ -80,6 +82,9 @@ pub struct RunArgs {
     /// Simulated seconds to run (defaults to the scenario's).
     #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f32>,
+    /// Dance: the song, a built-in name (see `arena music`) or a song JSON file (e.g. your own recording's beat map).
+    #[arg(long, value_name = "SONG")]
+    pub music: Option<String>,
     /// Write a replay file here.
     #[arg(long, value_name = "OUT")]
     pub replay: Option<PathBuf>,
@@ -174,6 +179,19 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("bot:{name:<14} {description}");
             }
         }
+        Command::Music => {
+            for (name, file, text) in sim_core::builtin::MUSIC {
+                let song = sim_core::data::parse_song(file, text)?;
+                let bpm = song.tempo.first().map_or(0.0, |t| t.bpm);
+                println!(
+                    "{name:<10} {:>3.0} bpm, {}/4, {:>4.0} s  {}",
+                    bpm,
+                    song.beats_per_bar,
+                    song.duration_secs(),
+                    song.description
+                );
+            }
+        }
         Command::Run(args) => return report::run(&args),
         Command::Replay { command } => match command {
             ReplayCommand::Verify { file } => return report::replay_verify(&file),
@@ -186,6 +204,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             let text = match format.as_str() {
                 "kit" => sim_core::schema::kit_schema(),
                 "course" => sim_core::schema::course_schema(),
+                "song" => sim_core::schema::song_schema(),
                 _ => sim_core::schema::scenario_schema(),
             };
             print!("{text}");

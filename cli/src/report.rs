@@ -16,6 +16,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let mut scenario = load_scenario(&args.scenario)?;
     scenario.override_run(args.seed, args.duration).map_err(|message| InputError(format!("--{message}")))?;
     crate::inputs::apply_kits(&mut scenario, &args.kits)?;
+    if let Some(music) = &args.music {
+        crate::inputs::apply_music(&mut scenario, music)?;
+    }
     let programs = load_programs(&args.programs)?;
     let mut world = World::new(scenario, programs).map_err(|err| InputError(err.to_string()))?;
     world.run_to_end();
@@ -106,9 +109,36 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
             Some(format!("{}{points}", call.explanation))
         }
         EventKind::Sumo(call) => Some(call.explanation.clone()),
+        EventKind::Dance(call) => call.explanation.clone(),
         _ => None,
     };
-    let (calls, others): (Vec<_>, Vec<_>) = events.iter().partition(|event| call_text(&event.kind).is_some());
+    // Dance's beats and changes of move or LED are many: one line sums them up.
+    let is_dance_tally =
+        |e: &&sim_core::events::Event| matches!(&e.kind, EventKind::Dance(c) if c.explanation.is_none());
+    let tally: Vec<&sim_core::events::DanceCall> = events
+        .iter()
+        .filter(is_dance_tally)
+        .filter_map(|e| match &e.kind {
+            EventKind::Dance(call) => Some(call),
+            _ => None,
+        })
+        .collect();
+    if !tally.is_empty() {
+        use sim_core::events::DanceRule;
+        let of = |kind| tally.iter().filter(|c| c.kind == kind).count();
+        let on_beat = |kind| tally.iter().filter(|c| c.kind == kind && c.on_beat == Some(true)).count();
+        let _ = writeln!(
+            out,
+            "Dance: {} beats, {} changes of move ({} on the beat), {} LED changes ({} on the beat)",
+            of(DanceRule::Beat),
+            of(DanceRule::MoveChange),
+            on_beat(DanceRule::MoveChange),
+            of(DanceRule::LedChange),
+            on_beat(DanceRule::LedChange)
+        );
+    }
+    let (calls, others): (Vec<&sim_core::events::Event>, Vec<&sim_core::events::Event>) =
+        events.iter().filter(|e| !is_dance_tally(e)).partition(|event| call_text(&event.kind).is_some());
     if !calls.is_empty() {
         let _ = writeln!(out, "Referee ({} calls):", calls.len());
         for event in calls.iter().take(SHOWN_CALLS) {
@@ -136,7 +166,7 @@ fn write_events(out: &mut String, events: &[sim_core::events::Event]) {
                 format!("{slot}: kick{}", if *hit_ball { " (hit the ball)" } else { "" })
             }
             EventKind::Lap { slot, laps } => format!("{slot}: lap {laps} completed"),
-            EventKind::Referee(_) | EventKind::Rescue(_) | EventKind::Sumo(_) => String::new(),
+            EventKind::Referee(_) | EventKind::Rescue(_) | EventKind::Sumo(_) | EventKind::Dance(_) => String::new(),
         };
         let _ = writeln!(out, "  {:>8.3} s  {text}", event.t_secs);
     }

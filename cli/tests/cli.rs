@@ -152,6 +152,7 @@ fn committed_schemas_match_the_rust_types() {
         ("scenario", "assets/schema/scenario.schema.json"),
         ("kit", "assets/schema/robot-kit.schema.json"),
         ("course", "assets/schema/course.schema.json"),
+        ("song", "assets/schema/song.schema.json"),
     ] {
         let out = arena(&["schema", format]);
         let committed = std::fs::read_to_string(repo().join(file)).unwrap_or_default();

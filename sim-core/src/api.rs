@@ -188,6 +188,36 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "Plays a tone of freq_hz hertz for ms milliseconds (the program does not wait for it).",
     },
     ApiFunction {
+        name: "beat",
+        signature: "beat()",
+        returns: "a number",
+        doc: "The music's beat now: 0 when the music starts, 4.5 half a beat after beat 4 (without music: a steady 120 beats per minute).",
+    },
+    ApiFunction {
+        name: "bar",
+        signature: "bar()",
+        returns: "a whole number",
+        doc: "The bar of the music now, counting from 1 (a bar is 4 beats in most songs, 3 in a waltz).",
+    },
+    ApiFunction {
+        name: "bpm",
+        signature: "bpm()",
+        returns: "a number",
+        doc: "The music's tempo now, in beats per minute.",
+    },
+    ApiFunction {
+        name: "wait_beats",
+        signature: "wait_beats(n)",
+        returns: "nothing",
+        doc: "Waits n beats of the music (n may be 0.5 for half a beat). The motors keep doing what they were told.",
+    },
+    ApiFunction {
+        name: "wait_until_beat",
+        signature: "wait_until_beat(n)",
+        returns: "nothing",
+        doc: "Waits until beat n of the music (4.5 = half a beat after beat 4); returns at once if it has passed.",
+    },
+    ApiFunction {
         name: "print",
         signature: "print(...)",
         returns: "nothing",
@@ -289,6 +319,8 @@ pub struct RobotApi<'a> {
     pub(crate) inclines: &'a [crate::data::arena::Incline],
     /// The evacuation points of a Rescue Line course (what `camera_corner` looks for).
     pub(crate) evacuation: &'a [crate::rescue::zone::EvacuationTriangle],
+    /// The music's beats (`beat()`, `wait_beats()`).
+    pub(crate) song: &'a crate::data::music::Song,
     pub(crate) noise: &'a SensorNoise,
     pub(crate) events: &'a mut Vec<Event>,
     pub(crate) console: &'a mut Vec<ConsoleLine>,
@@ -445,7 +477,14 @@ impl RobotApi<'_> {
             .cast_ray(origin, angle, range_cm, self.robot.body, Sight::Everything)
             .map_or(range_cm, |(_, d)| d);
         let reading = self.robot.noise.perturb(hit_cm, self.noise.distance_cm);
-        Ok(f64::from(round1(reading.clamp(0.0, range_cm))))
+        let reading = f64::from(round1(reading.clamp(0.0, range_cm)));
+        self.notice();
+        Ok(reading)
+    }
+
+    /// Marks the moment the program read a distance sensor or bumper (see `Robot::last_sensor_read_us`).
+    fn notice(&mut self) {
+        self.robot.last_sensor_read_us = Some(self.robot.clock_us);
     }
 
     /// `heading()`: compass degrees, 0 = north, positive = left.
@@ -493,6 +532,7 @@ impl RobotApi<'_> {
                 + Vec2::from_angle(mount.angle_deg.to_radians() + std::f32::consts::FRAC_PI_2) * *side;
             self.physics.cast_ray(pose.to_world(local), angle, reach_cm, self.robot.body, Sight::Everything).is_some()
         });
+        self.notice();
         Ok(pressed)
     }
 
@@ -790,6 +830,63 @@ impl RobotApi<'_> {
         };
         self.events.push(event);
         Ok(())
+    }
+
+    /// `beat()`: the music's beat at the robot's time.
+    pub fn beat(&mut self) -> f64 {
+        let beat = self.song.beat_at(self.t_secs());
+        self.charge();
+        (beat * 1000.0).round() / 1000.0
+    }
+
+    /// `bar()`: the bar at the robot's time, from 1.
+    pub fn bar(&mut self) -> i64 {
+        let bar = self.song.bar_at(self.t_secs());
+        self.charge();
+        bar
+    }
+
+    /// `bpm()`: the tempo at the robot's time.
+    pub fn bpm(&mut self) -> f64 {
+        let bpm = self.song.bpm_at(self.t_secs());
+        self.charge();
+        bpm
+    }
+
+    /// `wait_beats(n)`: waits `n` beats from now, following tempo changes.
+    pub fn wait_beats(&mut self, n: f64) -> Result<(), ApiError> {
+        if !n.is_finite() || n < 0.0 {
+            self.charge();
+            return Err(ApiError::BadValue {
+                function: "wait_beats",
+                message: format!("give a number of beats, 0 or more (0.5 = half a beat), not {n}"),
+            });
+        }
+        let until = self.song.secs_at(self.song.beat_at(self.t_secs()) + n);
+        self.wait_until_secs(until);
+        Ok(())
+    }
+
+    /// `wait_until_beat(n)`: waits until beat `n`.
+    pub fn wait_until_beat(&mut self, n: f64) -> Result<(), ApiError> {
+        if !n.is_finite() {
+            self.charge();
+            return Err(ApiError::BadValue {
+                function: "wait_until_beat",
+                message: format!("give a beat number, not {n}"),
+            });
+        }
+        let until = self.song.secs_at(n);
+        self.wait_until_secs(until);
+        Ok(())
+    }
+
+    /// Advances the clock to `secs` (at least by one call's cost), as `wait` does.
+    fn wait_until_secs(&mut self, secs: f64) {
+        let now = self.robot.clock_us;
+        let until = (secs.min(MAX_WAIT_MS / 1000.0) * 1e6).round().max(0.0) as u64;
+        self.robot.api_calls += 1;
+        self.robot.clock_us = until.max(now + CALL_COST_US);
     }
 
     /// `print(...)`: one console line, stamped with the robot time.

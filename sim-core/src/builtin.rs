@@ -60,8 +60,17 @@ pub const COURSES: &[(&str, &str, &str)] = &[
     ("rescue-zone", "assets/courses/rescue-zone.json", include_str!("../../assets/courses/rescue-zone.json")),
 ];
 
+/// `(name, file, JSON text)` of every built-in song, sorted by name.
+pub const MUSIC: &[(&str, &str, &str)] = &[
+    ("march", "assets/music/march.json", include_str!("../../assets/music/march.json")),
+    ("matsuri", "assets/music/matsuri.json", include_str!("../../assets/music/matsuri.json")),
+    ("pop-beat", "assets/music/pop-beat.json", include_str!("../../assets/music/pop-beat.json")),
+    ("waltz", "assets/music/waltz.json", include_str!("../../assets/music/waltz.json")),
+];
+
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
+    ("dance-stage", "assets/scenarios/dance-stage.json", include_str!("../../assets/scenarios/dance-stage.json")),
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
     ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../assets/scenarios/line-sumo.json")),
     (
@@ -177,6 +186,17 @@ pub fn course(name: &str) -> Result<Course, DataError> {
     let (file, text) =
         find(COURSES, name, "arena", "soccer field or course", || format!("{}, {}", field_names(), course_names()))?;
     parse_course(file, text)
+}
+
+/// Names of the built-in songs, comma-separated (for messages).
+pub fn music_names() -> String {
+    names(MUSIC)
+}
+
+/// The built-in song called `name`, parsed and checked.
+pub fn song(name: &str) -> Result<crate::data::music::Song, DataError> {
+    let (file, text) = find(MUSIC, name, "scoring.music", "song", music_names)?;
+    crate::data::parse_song(file, text)
 }
 
 /// The built-in scenario called `name`, parsed and checked.

@@ -140,8 +140,23 @@ impl DriveTrain {
             *speed += (target - *speed).clamp(-max_step, max_step);
             *rotation += f64::from(*speed * dt_secs / self.wheel_circumference_cm * 360.0);
         }
+        self.body_velocity(&self.speed_cm_per_s)
+    }
+
+    /// The body velocity the program asks for (the motors' targets, before acceleration limits): `(forward/sideways
+    /// in robot frame, cm/s; turn rate, rad/s)`. Dance judges moves by it.
+    pub fn commanded_motion(&self) -> (Vec2, f32) {
+        self.body_velocity(&self.target_cm_per_s)
+    }
+
+    /// Fastest speed of a wheel, in cm/s.
+    pub fn max_speed_cm_per_s(&self) -> f32 {
+        self.max_speed_cm_per_s
+    }
+
+    fn body_velocity(&self, wheel_cm_per_s: &[f32]) -> (Vec2, f32) {
         let mut body = [0.0f32; 3];
-        for (row, speed) in self.body_from_wheels.iter().zip(&self.speed_cm_per_s) {
+        for (row, speed) in self.body_from_wheels.iter().zip(wheel_cm_per_s) {
             for (b, r) in body.iter_mut().zip(row) {
                 *b += r * speed;
             }

@@ -69,6 +69,46 @@ pub enum EventKind {
     /// Line sumo: who holds the circle now.
     #[serde(untagged)]
     Sumo(SumoCall),
+    /// Dance: a beat of the music, a robot's change of move or LED, leaving the stage, the end of the routine.
+    #[serde(untagged)]
+    Dance(DanceCall),
+}
+
+/// Something the Dance judge noticed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DanceCall {
+    /// What (the event's `kind`).
+    pub kind: DanceRule,
+    /// The robot, when it is about one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slot: Option<String>,
+    /// The music's beat at that moment (beat 4.5 = half a beat after beat 4).
+    pub beat: f64,
+    /// For a change of move or LED: whether it fell on a beat (within the tolerance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_beat: Option<bool>,
+    /// The new move (`forward`, `spin_left`, …) or LED colour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<String>,
+    /// A sentence for the console, for the calls a student should read (leaving the stage, the end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explanation: Option<String>,
+}
+
+/// What a Dance call is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DanceRule {
+    /// A whole beat of the music.
+    Beat,
+    /// A robot's program changed what it asks the motors for.
+    MoveChange,
+    /// A robot's LED changed colour.
+    LedChange,
+    /// A robot's centre left the stage.
+    LeftStage,
+    /// The routine is over (the music ended, or every robot stood still for a while).
+    RoutineEnd,
 }
 
 /// A line-sumo call: the circle changed hands.

@@ -12,6 +12,7 @@
 pub mod api;
 pub mod brain;
 pub mod builtin;
+pub mod dance;
 pub mod data;
 mod drive;
 pub mod events;

@@ -35,6 +35,9 @@ pub struct Robot {
     pub holding: Option<usize>,
     /// Path length so far, in cm.
     pub distance_travelled_cm: f64,
+    /// Robot time (µs) when the program last read a distance sensor or bumper: Dance counts a new move made just
+    /// after, off the beat, as a reaction to what the robot sensed.
+    pub last_sensor_read_us: Option<u64>,
     /// Robot API calls made so far (for benchmarks and statistics).
     pub api_calls: u64,
     /// Whether the program has stopped (finished or failed); a stopped robot's motors are off.

@@ -14,6 +14,11 @@ pub fn course_schema() -> String {
     pretty(&schemars::schema_for!(crate::data::course::Course))
 }
 
+/// JSON Schema of a song file (`assets/music/*.json`).
+pub fn song_schema() -> String {
+    pretty(&schemars::schema_for!(crate::data::music::Song))
+}
+
 /// JSON Schema of a robot kit file.
 pub fn kit_schema() -> String {
     pretty(&schemars::schema_for!(RobotKit))

@@ -2,6 +2,7 @@
 
 use serde_json::{Value, json};
 
+use crate::dance::DanceJudge;
 use crate::data::scenario::{Scenario, Scoring};
 use crate::events::{Event, EventKind};
 use crate::floor::FloorMap;
@@ -41,6 +42,8 @@ pub(crate) enum Scorer {
     Rescue(Box<RescueJudge>),
     /// Line sumo: who holds the circle.
     Sumo(Box<SumoJudge>),
+    /// Dance: beats, moves and feedback.
+    Dance(Box<DanceJudge>),
 }
 
 impl Scorer {
@@ -64,6 +67,13 @@ impl Scorer {
             Scoring::LineSumo { circle_center, circle_radius_cm } => Self::Sumo(Box::new(SumoJudge::new(
                 *circle_center,
                 *circle_radius_cm,
+                scenario.robots.iter().map(|r| r.slot.clone()).collect(),
+                tick_us as f64 / 1e6,
+            ))),
+            Scoring::Dance { music, stage_cm, beat_tolerance_ms } => Self::Dance(Box::new(DanceJudge::new(
+                music.clone(),
+                *stage_cm,
+                *beat_tolerance_ms,
                 scenario.robots.iter().map(|r| r.slot.clone()).collect(),
                 tick_us as f64 / 1e6,
             ))),
@@ -113,6 +123,7 @@ impl Scorer {
             Self::Soccer(referee) => referee.score(),
             Self::Rescue(judge) => judge.score(),
             Self::Sumo(judge) => judge.score(),
+            Self::Dance(judge) => judge.score(),
             Self::Free => Value::Object(
                 robots
                     .iter()

@@ -94,6 +94,8 @@ pub struct World {
     balls: Vec<BallInfo>,
     /// The evacuation points of a Rescue Line course with a zone.
     evacuation: Vec<crate::rescue::zone::EvacuationTriangle>,
+    /// The music robots hear beats from (a 120 bpm metronome when the scenario has none).
+    song: crate::data::music::Song,
     scorer: Scorer,
     tick: u64,
     total_ticks: u64,
@@ -125,6 +127,9 @@ impl World {
                 known: known_slots(),
             });
         }
+        // Optional robots (a dance stage's extra places) take part only when given a program.
+        let mut scenario = scenario;
+        scenario.robots.retain(|r| !r.optional || programs.contains_key(&r.slot));
         for placement in &scenario.robots {
             if !programs.contains_key(&placement.slot)
                 && let Some(default) = placement.default_program.as_deref().and_then(Program::builtin_from_ref)
@@ -133,7 +138,10 @@ impl World {
             }
         }
 
-        let mut scenario = scenario;
+        let song = match &scenario.scoring {
+            crate::data::scenario::Scoring::Dance { music, .. } => music.clone(),
+            _ => crate::data::music::default_song(),
+        };
         let mut evacuation = Vec::new();
         if let Some(course) = scenario.arena.rescue.as_deref() {
             // Victims start where the seed puts them, unless the scenario places balls itself.
@@ -201,6 +209,7 @@ impl World {
                 last_kick_us: None,
                 distance_travelled_cm: 0.0,
                 api_calls: 0,
+                last_sensor_read_us: None,
                 halted: false,
                 compass_zero_deg: 0.0,
             });
@@ -229,6 +238,7 @@ impl World {
             program_states,
             balls,
             evacuation,
+            song,
             scorer,
             tick: 0,
             total_ticks,
@@ -244,7 +254,7 @@ impl World {
     /// Runs the challenge's judge (soccer referee, Rescue Line scorer) on the pitch: `start` before the first
     /// tick, else after a physics step.
     fn judge(&mut self, start: bool) {
-        if !matches!(self.scorer, Scorer::Soccer(_) | Scorer::Rescue(_) | Scorer::Sumo(_)) {
+        if !matches!(self.scorer, Scorer::Soccer(_) | Scorer::Rescue(_) | Scorer::Sumo(_) | Scorer::Dance(_)) {
             return;
         }
         let crashed: Vec<bool> = self.program_states.iter().map(|s| *s == ProgramState::Failed).collect();
@@ -265,6 +275,7 @@ impl World {
             Scorer::Soccer(referee) => referee.judge(&mut pitch),
             Scorer::Rescue(judge) if !start => judge.judge(&mut pitch),
             Scorer::Sumo(judge) if !start => judge.judge(&mut pitch),
+            Scorer::Dance(judge) if !start => judge.judge(&mut pitch),
             _ => {}
         }
     }
@@ -295,6 +306,7 @@ impl World {
             || match &self.scorer {
                 Scorer::Soccer(referee) => referee.has_ended(),
                 Scorer::Rescue(judge) => judge.has_ended(),
+                Scorer::Dance(judge) => judge.has_ended(),
                 _ => false,
             }
     }
@@ -339,6 +351,7 @@ impl World {
                 soccer: self.scenario.arena.soccer.as_ref(),
                 inclines: &self.scenario.arena.inclines,
                 evacuation: &self.evacuation,
+                song: &self.song,
                 noise: &self.scenario.sensor_noise,
                 events: &mut self.events,
                 console: &mut self.console,
@@ -523,6 +536,7 @@ impl World {
             soccer: self.scenario.arena.soccer.as_ref(),
             inclines: &self.scenario.arena.inclines,
             evacuation: &self.evacuation,
+            song: &self.song,
             noise: &quiet,
             events: &mut events,
             console: &mut console,

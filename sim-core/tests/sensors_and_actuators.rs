@@ -183,4 +183,8 @@ fn docs_robot_api_lists_every_function_and_nothing_else() {
         sim_core::api::FUNCTIONS.len(),
         "docs/robot-api.md documents functions the API does not have"
     );
+    assert!(
+        doc.contains(sim_core::brain::dance_moves::MOVES_PY),
+        "docs/robot-api.md shows the dance moves' code as it is"
+    );
 }

@@ -9,7 +9,8 @@ import * as BlocklyJa from 'blockly/msg/ja';
 const MOTION = 230;
 const SENSING = 160;
 const SHOW = 290;
-const LED_COLOURS = ['red', 'green', 'blue', 'yellow', 'white', 'off'];
+const DANCE = 330;
+const LED_COLOURS = ['red', 'green', 'blue', 'yellow', 'white', 'purple', 'cyan', 'orange', 'pink', 'off'];
 const FLOOR_COLOURS = ['black', 'white', 'green', 'silver', 'red', 'blue', 'yellow', 'other'];
 
 const num = (name, check = 'Number') => ({ type: 'input_value', name, check });
@@ -48,6 +49,14 @@ const BLOCKS = [
   { type: 'robot_holding', message0: '%{BKY_ROBOT_HOLDING}', output: 'Boolean', colour: SENSING, tooltip: 'holding() is not None' },
   { type: 'robot_led', message0: '%{BKY_ROBOT_LED}', args0: [{ type: 'field_dropdown', name: 'COLOR', options: LED_COLOURS.map((c) => [c, c]) }], previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'led(color)' },
   { type: 'robot_sound', message0: '%{BKY_ROBOT_SOUND}', args0: [num('FREQ'), num('MS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: SHOW, tooltip: 'sound(freq_hz, ms)' },
+  { type: 'robot_wait_beats', message0: '%{BKY_ROBOT_WAIT_BEATS}', args0: [num('N')], inputsInline: true, previousStatement: null, nextStatement: null, colour: DANCE, tooltip: 'wait_beats(n)' },
+  { type: 'robot_wait_until_beat', message0: '%{BKY_ROBOT_WAIT_UNTIL_BEAT}', args0: [num('N')], inputsInline: true, previousStatement: null, nextStatement: null, colour: DANCE, tooltip: 'wait_until_beat(n)' },
+  { type: 'robot_beat', message0: '%{BKY_ROBOT_BEAT}', output: 'Number', colour: DANCE, tooltip: 'beat()' },
+  { type: 'robot_bar', message0: '%{BKY_ROBOT_BAR}', output: 'Number', colour: DANCE, tooltip: 'bar()' },
+  { type: 'robot_bpm', message0: '%{BKY_ROBOT_BPM}', output: 'Number', colour: DANCE, tooltip: 'bpm()' },
+  { type: 'robot_spin', message0: '%{BKY_ROBOT_SPIN}', args0: [num('BEATS'), num('SPEED')], inputsInline: true, previousStatement: null, nextStatement: null, colour: DANCE, tooltip: 'spin(beats, speed): motors(-speed, speed), wait_beats(beats), stop()' },
+  { type: 'robot_arc', message0: '%{BKY_ROBOT_ARC}', args0: [num('BEATS'), num('SPEED'), num('TURN')], inputsInline: true, previousStatement: null, nextStatement: null, colour: DANCE, tooltip: 'arc(beats, speed, turn): motors(speed - turn, speed + turn), wait_beats(beats), stop()' },
+  { type: 'robot_shake', message0: '%{BKY_ROBOT_SHAKE}', args0: [num('BEATS')], inputsInline: true, previousStatement: null, nextStatement: null, colour: DANCE, tooltip: 'shake(beats): wiggle left and right every quarter beat' },
 ];
 
 const value = (block, name, fallback = '0') => pythonGenerator.valueToCode(block, name, Order.NONE) || fallback;
@@ -85,6 +94,14 @@ const GENERATORS = {
   robot_holding: () => ['holding() is not None', Order.RELATIONAL],
   robot_led: (block) => `led("${block.getFieldValue('COLOR')}")\n`,
   robot_sound: (block) => `sound(${value(block, 'FREQ', '440')}, ${value(block, 'MS', '200')})\n`,
+  robot_wait_beats: (block) => `wait_beats(${value(block, 'N', '1')})\n`,
+  robot_wait_until_beat: (block) => `wait_until_beat(${value(block, 'N', '1')})\n`,
+  robot_beat: () => call('beat()'),
+  robot_bar: () => call('bar()'),
+  robot_bpm: () => call('bpm()'),
+  robot_spin: (block) => `spin(${value(block, 'BEATS', '2')}, ${value(block, 'SPEED', '50')})\n`,
+  robot_arc: (block) => `arc(${value(block, 'BEATS', '2')}, ${value(block, 'SPEED', '40')}, ${value(block, 'TURN', '20')})\n`,
+  robot_shake: (block) => `shake(${value(block, 'BEATS', '1')})\n`,
 };
 
 const shadowNumber = (n) => ({ shadow: { type: 'math_number', fields: { NUM: n } } });
@@ -111,6 +128,16 @@ const TOOLBOX = (t) => ({
       { kind: 'block', type: 'robot_led' },
       { kind: 'block', type: 'robot_sound', inputs: { FREQ: shadowNumber(440), MS: shadowNumber(200) } },
       { kind: 'block', type: 'text_print', inputs: { TEXT: { shadow: { type: 'text', fields: { TEXT: 'hello' } } } } },
+    ] },
+    { kind: 'category', name: t('blocks.category.dance'), colour: DANCE, contents: [
+      { kind: 'block', type: 'robot_wait_until_beat', inputs: { N: shadowNumber(4) } },
+      { kind: 'block', type: 'robot_wait_beats', inputs: { N: shadowNumber(1) } },
+      { kind: 'block', type: 'robot_spin', inputs: { BEATS: shadowNumber(2), SPEED: shadowNumber(50) } },
+      { kind: 'block', type: 'robot_arc', inputs: { BEATS: shadowNumber(2), SPEED: shadowNumber(40), TURN: shadowNumber(20) } },
+      { kind: 'block', type: 'robot_shake', inputs: { BEATS: shadowNumber(1) } },
+      { kind: 'block', type: 'robot_beat' },
+      { kind: 'block', type: 'robot_bar' },
+      { kind: 'block', type: 'robot_bpm' },
     ] },
     { kind: 'sep' },
     { kind: 'category', name: t('blocks.category.logic'), categorystyle: 'logic_category', contents: [
@@ -153,7 +180,9 @@ const BLOCK_MESSAGE_KEYS = {
   ROBOT_CAMERA_GOAL_SEEN: 'blocks.camera_goal_seen', ROBOT_CAMERA_GOAL: 'blocks.camera_goal',
   ROBOT_TILT: 'blocks.tilt', ROBOT_CAMERA_VICTIM_SEEN: 'blocks.camera_victim_seen', ROBOT_CAMERA_VICTIM: 'blocks.camera_victim',
   ROBOT_CAMERA_CORNER: 'blocks.camera_corner', ROBOT_GRAB: 'blocks.grab', ROBOT_RELEASE: 'blocks.release',
-  ROBOT_HOLDING: 'blocks.holding',
+  ROBOT_HOLDING: 'blocks.holding', ROBOT_WAIT_BEATS: 'blocks.wait_beats', ROBOT_WAIT_UNTIL_BEAT: 'blocks.wait_until_beat',
+  ROBOT_BEAT: 'blocks.beat', ROBOT_BAR: 'blocks.bar', ROBOT_BPM: 'blocks.bpm', ROBOT_SPIN: 'blocks.spin', ROBOT_ARC: 'blocks.arc',
+  ROBOT_SHAKE: 'blocks.shake',
 };
 
 /** The block editor in `container`; `onChange(python)` runs after every edit. */

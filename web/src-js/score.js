@@ -18,6 +18,22 @@ export function describeScore(score, t, has) {
     if (score.exit) parts.push(t('score.exit'));
     return parts.join(' · ');
   }
+  // Dance: "Automatic feedback 66 · on the beat 100 % · stage covered 14 % · …" (the judges give the real score).
+  if (score && typeof score === 'object' && score.metrics && 'beat_sync' in score.metrics) {
+    const m = score.metrics;
+    const pct = (x) => `${Math.round(100 * x)} %`;
+    const parts = [
+      `${t('score.automatic_total')} ${score.automatic_total}`,
+      `${t('score.duration')} ${m.duration_secs.toFixed(0)} s`,
+      `${t('score.beat_sync')} ${pct(m.beat_sync)}`,
+      `${t('score.on_stage_fraction')} ${pct(m.on_stage_fraction)}`,
+      `${t('score.coverage')} ${pct(m.coverage)}`,
+      `${t('score.variety')} ${pct(m.variety)}`,
+    ];
+    if (m.coordination !== null) parts.push(`${t('score.coordination')} ${pct(m.coordination)}`);
+    parts.push(`${t('score.reactions')} ${m.reactions}`);
+    return parts.join(' · ');
+  }
   const lines = [];
   const name = (key) => {
     const [suffix, unit] = UNITS.find(([s]) => key.endsWith(s)) ?? ['', ''];

@@ -118,9 +118,12 @@ fn test(root: &Path) -> anyhow::Result<()> {
 
 fn schemas(root: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(root.join("assets/schema"))?;
-    for (format, file) in
-        [("scenario", "scenario.schema.json"), ("kit", "robot-kit.schema.json"), ("course", "course.schema.json")]
-    {
+    for (format, file) in [
+        ("scenario", "scenario.schema.json"),
+        ("kit", "robot-kit.schema.json"),
+        ("course", "course.schema.json"),
+        ("song", "song.schema.json"),
+    ] {
         step(&format!("arena schema {format} > assets/schema/{file}"));
         let output = Command::new("cargo")
             .args(["run", "--release", "--quiet", "-p", "arena-cli", "--", "schema", format])

@@ -10,6 +10,10 @@ use super::soccer_bots::{Chaser, Goalie, Striker};
 /// `(name, description)` of every built-in bot, sorted by name.
 pub const BUILTIN_BOTS: &[(&str, &str)] = &[
     ("chaser", "soccer: runs straight at the ball and kicks when it is close in front"),
+    (
+        "dancer",
+        "dance: a 32-beat phrase of steps, spins and arcs on the beat with LED colours; turns away from things close ahead",
+    ),
     ("goalie", "soccer: guards its goal, sliding sideways to stay between ball and goal"),
     ("idle", "does nothing"),
     ("level1", "soccer ladder, level 1: a slow chaser that never kicks and often touches the wall"),
@@ -36,6 +40,7 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
     match name {
         "idle" => Some(Box::new(super::IdleBrain)),
         "chaser" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true, avoids_walls: true }))),
+        "dancer" => Some(Box::new(LoopBrain(super::dance_bot::Dancer::new()))),
         "goalie" => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
         "striker" => Some(Box::new(LoopBrain(Striker { speed: 70.0 }))),
         "level1" => Some(Box::new(LoopBrain(Chaser { speed: 40.0, kicks: false, avoids_walls: false }))),

@@ -31,9 +31,32 @@ impl Fault {
     }
 }
 
-/// The line of the innermost frame of the traceback.
-fn line_of(exc: &MontyException) -> Option<u32> {
-    exc.traceback().last().map(|frame| frame.start.line)
+/// The line of the innermost frame of the traceback that is in the student's program (not in the `prelude` lines
+/// of helpers put before it), counted in the program.
+fn line_of(exc: &MontyException, prelude: u32) -> Option<u32> {
+    exc.traceback().iter().rev().map(|frame| frame.start.line).find(|line| *line > prelude).map(|line| line - prelude)
+}
+
+/// `detail` with every `line N` counted in the program instead of the program with its helpers.
+fn program_lines(detail: &str, prelude: u32) -> String {
+    if prelude == 0 {
+        return detail.to_owned();
+    }
+    let mut out = String::with_capacity(detail.len());
+    let mut rest = detail;
+    while let Some(at) = rest.find("line ") {
+        let (before, after) = rest.split_at(at + 5);
+        out.push_str(before);
+        let digits: String = after.chars().take_while(char::is_ascii_digit).collect();
+        match digits.parse::<u32>() {
+            Ok(n) if n > prelude => out.push_str(&(n - prelude).to_string()),
+            Ok(_) => out.push_str(&format!("{digits} (a dance-move helper)")),
+            Err(_) => {}
+        }
+        rest = &after[digits.len()..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn at_line(line: Option<u32>) -> String {
@@ -45,9 +68,10 @@ pub(crate) fn failure_from_exception(
     exc: &MontyException,
     fault: Option<Fault>,
     limits: &PythonLimits,
+    prelude: u32,
 ) -> ProgramFailure {
-    let line = line_of(exc).or_else(|| syntax_line(exc));
-    let detail = exc.to_string();
+    let line = line_of(exc, prelude).or_else(|| syntax_line(exc).map(|l| l.saturating_sub(prelude)));
+    let detail = program_lines(&exc.to_string(), prelude);
     let raw = exc.message().unwrap_or_default().to_owned();
     let (code, text) = match (fault, exc.exc_type()) {
         (Some(Fault::NoRobotCall), _) | (None, ExcType::TimeoutError) => (

@@ -3,6 +3,8 @@
 //! references and opponents.
 
 mod builtin_bots;
+mod dance_bot;
+pub mod dance_moves;
 mod messages;
 mod python;
 mod rescue_bots;

@@ -159,6 +159,8 @@ enum State {
 pub struct PythonBrain {
     state: State,
     host: Host,
+    /// Lines of the dance-move helpers put before the program (0 when it uses none); error lines are the program's.
+    prelude_lines: u32,
     seed: i64,
 }
 
@@ -166,7 +168,8 @@ impl PythonBrain {
     /// Compiles `source`; errors (syntax, …) are reported when the robot first runs.
     pub fn new(file_name: &str, source: &str, scenario_seed: u64, robot_index: u32, limits: PythonLimits) -> Self {
         let input_names: Vec<String> = api_names().map(str::to_owned).collect();
-        let state = match MontyRun::new(source.to_owned(), file_name, input_names, CompileOptions::default()) {
+        let (full_source, prelude_lines) = super::dance_moves::with_moves(source);
+        let state = match MontyRun::new(full_source, file_name, input_names, CompileOptions::default()) {
             Ok(run) => State::Ready(Box::new(run)),
             Err(exc) => State::CompileError(Box::new(exc)),
         };
@@ -180,6 +183,7 @@ impl PythonBrain {
                 checkpoints: 0,
                 fault: None,
             },
+            prelude_lines,
             seed: python_seed(scenario_seed, robot_index),
         }
     }
@@ -217,7 +221,7 @@ impl PythonBrain {
         }
         self.flush_console(api);
         self.state = State::Done;
-        failure_from_exception(exc, self.host.fault, &self.host.limits)
+        failure_from_exception(exc, self.host.fault, &self.host.limits, self.prelude_lines)
     }
 }
 
@@ -615,6 +619,28 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
         "sound" => {
             a.check_count(&["freq_hz", "ms"], 2)?;
             api.sound(a.number(0, "freq_hz", None)?, a.number(1, "ms", None)?)?;
+            none()
+        }
+        "beat" => {
+            a.check_count(&[], 0)?;
+            MontyObject::float(api.beat())
+        }
+        "bar" => {
+            a.check_count(&[], 0)?;
+            MontyObject::int(api.bar())
+        }
+        "bpm" => {
+            a.check_count(&[], 0)?;
+            MontyObject::float(api.bpm())
+        }
+        "wait_beats" => {
+            a.check_count(&["n"], 1)?;
+            api.wait_beats(a.number(0, "n", None)?)?;
+            none()
+        }
+        "wait_until_beat" => {
+            a.check_count(&["n"], 1)?;
+            api.wait_until_beat(a.number(0, "n", None)?)?;
             none()
         }
         _ => {

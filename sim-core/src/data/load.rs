@@ -129,6 +129,15 @@ pub fn parse_kit(file: &str, text: &str) -> Result<RobotKit, DataError> {
     Ok(kit)
 }
 
+/// Parses and checks a song (`assets/music/*.json`). `file` names the source in error messages.
+pub fn parse_song(file: &str, text: &str) -> Result<super::music::Song, DataError> {
+    let song: super::music::Song = parse_strict(file, text)?;
+    if let Some(problem) = super::validate::validate_song(&song).into_iter().next() {
+        return Err(DataError::from_problem(file, problem));
+    }
+    Ok(song)
+}
+
 /// Parses and checks a Rescue Line course, and finds the evacuation zone's way in and out along its path.
 /// `file` names the source in error messages.
 pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {

@@ -7,8 +7,9 @@ mod course_report;
 pub mod field;
 pub mod kit;
 mod load;
+pub mod music;
 pub mod scenario;
 mod validate;
 
 pub use course_report::{CourseProblem, CourseReport, course_report};
-pub use load::{DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario};
+pub use load::{DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song};

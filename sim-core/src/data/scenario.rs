@@ -119,6 +119,9 @@ pub struct RobotPlacement {
     /// Program used when none is given on the command line, e.g. `bot:wanderer`.
     #[serde(default)]
     pub default_program: Option<String>,
+    /// The robot only takes part when it is given a program (a dance stage has room for four; a solo uses one).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 /// A kit given by name or written out in full.
@@ -247,6 +250,29 @@ pub enum Scoring {
         /// The circle's radius in cm; a robot is inside while its centre is.
         circle_radius_cm: f32,
     },
+    /// Dance (OnStage): robots perform to music; the score is formative feedback (beat sync, stage coverage,
+    /// variety, coordination, reactions) for the judges, who stay in charge.
+    Dance {
+        /// The song: the name of a built-in one (`assets/music/NAME.json`) or a song written out (a team's own
+        /// recording as a beat map). `beat()` and the judge use its beats.
+        #[serde(deserialize_with = "super::music::song_or_name")]
+        #[schemars(with = "super::music::SongOrName")]
+        music: super::music::Song,
+        /// The stage `[width along x, depth along y]` in cm, centred on the arena (the rules: 500 × 400).
+        #[serde(default = "default_stage_cm")]
+        stage_cm: [f32; 2],
+        /// A change of move or LED counts as on the beat within this many ms of one.
+        #[serde(default = "default_beat_tolerance_ms")]
+        beat_tolerance_ms: f32,
+    },
+}
+
+fn default_stage_cm() -> [f32; 2] {
+    [500.0, 400.0]
+}
+
+fn default_beat_tolerance_ms() -> f32 {
+    100.0
 }
 
 fn default_no_progress_secs() -> f32 {

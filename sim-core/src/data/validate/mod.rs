@@ -1,9 +1,11 @@
 //! Range checks on parsed data: the shape is right, but are the numbers sensible?
 
 mod course;
+mod music;
 mod soccer;
 
 pub(crate) use course::validate_course;
+pub(crate) use music::validate_song;
 
 use super::arena::{Arena, FloorShape};
 use super::field::SoccerField;
@@ -109,6 +111,14 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
         check.range("scoring.circle_radius_cm", *circle_radius_cm, 5.0, half_w.min(half_h), "cm");
         check.range("scoring.circle_center[0]", circle_center[0], -half_w, half_w, "cm");
         check.range("scoring.circle_center[1]", circle_center[1], -half_h, half_h, "cm");
+    }
+    if let super::scenario::Scoring::Dance { music, stage_cm, beat_tolerance_ms } = &scenario.scoring {
+        for problem in validate_song(music) {
+            check.fail(format!("scoring.music.{}", problem.path), problem.message);
+        }
+        check.range("scoring.stage_cm[0]", stage_cm[0], 50.0, scenario.arena.width_cm, "cm");
+        check.range("scoring.stage_cm[1]", stage_cm[1], 50.0, scenario.arena.height_cm, "cm");
+        check.range("scoring.beat_tolerance_ms", *beat_tolerance_ms, 10.0, 500.0, "ms");
     }
     if let super::scenario::Scoring::Soccer { half_secs, drill, .. } = &scenario.scoring {
         soccer::validate(&mut check, scenario, *half_secs, *drill);
