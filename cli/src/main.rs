@@ -7,6 +7,7 @@
 
 mod bench;
 mod course;
+mod dance;
 mod inputs;
 mod report;
 mod svg;
@@ -51,6 +52,11 @@ enum Command {
     Course {
         #[command(subcommand)]
         command: course::CourseCommand,
+    },
+    /// Dance: the judges' printable performance sheets and a panel's marks combined.
+    Dance {
+        #[command(subcommand)]
+        command: dance::DanceCommand,
     },
     /// Play a class or league tournament offline: standings, a bracket, a report and a replay per match.
     Tournament(tournament::TournamentArgs),
@@ -198,6 +204,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
             ReplayCommand::Show { file } => return report::replay_show(&file),
         },
         Command::Course { command } => return course::run(&command),
+        Command::Dance { command } => return dance::run(&command),
         Command::Tournament(args) => return tournament::run(&args),
         Command::Bench(args) => bench::run(&args)?,
         Command::Schema { format } => {

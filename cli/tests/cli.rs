@@ -380,3 +380,75 @@ fn a_cms_map_imports_as_a_course_exports_back_and_renders() {
     let png = std::fs::read(&picture).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 }
+
+#[test]
+fn dance_run_json_follows_the_contract_and_music_is_chosen_by_name() {
+    let out = arena(&[
+        "run",
+        "dance-stage",
+        "--program",
+        "robot1=examples/dance/duet_left.py",
+        "--program",
+        "robot2=examples/dance/duet_right.py",
+        "--music",
+        "waltz",
+        "--json",
+    ]);
+    let run = json(&out);
+    let metrics = &run["score"]["metrics"];
+    for key in ["duration_secs", "on_stage_fraction", "beat_sync", "coverage", "variety", "coordination", "reactions"] {
+        assert!(metrics.get(key).is_some(), "score.metrics.{key} in {}", run["score"]);
+    }
+    assert!(run["score"]["automatic_total"].as_f64().unwrap() > 0.0);
+    let kinds: std::collections::BTreeSet<&str> =
+        run["events"].as_array().unwrap().iter().filter_map(|e| e["kind"].as_str()).collect();
+    for kind in ["beat", "move_change", "led_change", "routine_end"] {
+        assert!(kinds.contains(kind), "{kind} in {kinds:?}");
+    }
+    assert!((metrics["duration_secs"].as_f64().unwrap() - 96.93).abs() < 0.1, "the waltz lasts 96.9 s");
+    let bad = arena(&["run", "line-oval", "--music", "waltz"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("is not a dance"));
+    let unknown = arena(&["run", "dance-stage", "--music", "tango"]);
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("march, matsuri, pop-beat, waltz"));
+}
+
+#[test]
+fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
+    let sheet = temp("sheet.html");
+    let out = arena(&[
+        "dance",
+        "sheet",
+        "--team",
+        "Stars & Co",
+        "--program",
+        "robot1=examples/dance/solo.py",
+        "--judges",
+        "2",
+        "--out",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let html = std::fs::read_to_string(&sheet).unwrap();
+    assert_eq!(html.matches("class=\"sheet\"").count(), 2);
+    assert!(html.contains("Stars &amp; Co") && html.contains("beat sync") && html.contains("Visual impact"));
+    let panel = temp("panel.csv");
+    std::fs::write(
+        &panel,
+        "team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs\n\
+         Stars,A,10,9,3,3,4,2,1,0,0,104\nStars,B,9,8,3,2,3,3,0,0,0,104\nMoons,A,11,10,4,4,3,3,0,0,0,80\n",
+    )
+    .unwrap();
+    let results = temp("results.csv");
+    let out = arena(&["dance", "combine", panel.to_str().unwrap(), "--out", results.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&results).unwrap(),
+        "rank,team,judges,performance\n1,Stars,2,28.00\n2,Moons,1,0.00\n",
+        "Stars: (28 + 28) / 2; Moons under 90 s scores 0"
+    );
+    std::fs::write(&panel, "team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs\nX,A,14,0,0,0,0,0,0,0,0,100\n").unwrap();
+    let bad = arena(&["dance", "combine", panel.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("visual impact is 14: give 0 to 12"));
+}

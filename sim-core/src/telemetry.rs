@@ -46,6 +46,8 @@ pub struct RobotView {
     pub program: &'static str,
     /// On the field (false while a soccer referee has it off, waiting beside the field).
     pub in_play: bool,
+    /// Its costume, if the scenario gives it one.
+    pub costume: Option<crate::data::scenario::Costume>,
 }
 
 /// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.

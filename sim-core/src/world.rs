@@ -170,6 +170,9 @@ impl World {
                 })?,
                 KitRef::Inline(kit) => (**kit).clone(),
             };
+            // A costume's weight is the only thing about it the physics feels.
+            let mut kit = kit;
+            kit.mass_g += placement.costume.as_ref().map_or(0.0, |c| c.mass_g);
             if let crate::data::scenario::Scoring::Soccer { rules, .. } = &scenario.scoring
                 && let Some(message) = crate::soccer::RuleParams::of(*rules).inspect(&kit)
             {
@@ -520,6 +523,7 @@ impl World {
             sensors,
             program: self.program_states[index].as_str(),
             in_play: self.physics.is_in_play(robot.body),
+            costume: self.scenario.robots.get(index).and_then(|r| r.costume.clone()),
         })
     }
 

@@ -116,3 +116,22 @@ fn a_move_made_off_the_beat_right_after_reading_a_sensor_is_a_reaction() {
     let on_beat = run(stage(20.0), &[("robot1", py(ON_THE_BEAT))]);
     assert_eq!(metric(&on_beat, "reactions"), 0.0);
 }
+
+#[test]
+fn a_costume_is_checked_and_only_its_mass_reaches_the_physics() {
+    let text = sim_core::builtin::SCENARIOS.iter().find(|(n, _, _)| *n == "dance-stage").unwrap().2;
+    let bad = text.replacen("\"color\": \"yellow\"", "\"color\": \"sparkly\"", 1);
+    let err = sim_core::data::parse_scenario("my-stage.json", &bad).unwrap_err().to_string();
+    assert!(err.contains("robots[0].costume.color") && err.contains("'sparkly' is not a colour"), "{err}");
+    // robot1 drives into robot2, which stands in front of it: a heavy costume makes robot2 harder to push.
+    let pushed = |costume_g: f32| {
+        let mut s = stage(3.0);
+        (s.robots[1].x_cm, s.robots[1].y_cm) = (-60.0, -25.0);
+        s.robots[1].costume.as_mut().unwrap().mass_g = costume_g;
+        let outcome = run(s, &[("robot1", py("motors(80, 80)\nwait(3000)\n")), ("robot2", py("stop()\n"))]);
+        -25.0 - outcome.robots[1].y_cm
+    };
+    let (light, heavy) = (pushed(0.0), pushed(500.0));
+    assert!(light > 5.0, "robot2 is pushed {light} cm");
+    assert!(heavy < light, "a 500 g costume: pushed {heavy} cm, without: {light} cm");
+}

@@ -9,6 +9,8 @@ import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
+import { MusicPlayer } from './music.js';
+import { detectBeats, recordingSong, tapTempo } from './beats.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
 
@@ -53,12 +55,17 @@ async function main() {
   }
   let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
   if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
-  const slotOf = () => scenarios.find((s) => s.name === scenario).slots[0];
-  const storageKey = () => `junior-arena:work:${scenario}:${slotOf()}`;
+  // The robot the editors program: the scenario's first slot unless another was picked (a duet's robot2, say).
+  const slotsOf = () => scenarios.find((s) => s.name === scenario).slots;
+  const slotOf = () => {
+    const picked = localStorage.getItem(`junior-arena:slot:${scenario}`);
+    return slotsOf().includes(picked) ? picked : slotsOf()[0];
+  };
+  const storageKey = (slot = slotOf()) => `junior-arena:work:${scenario}:${slot}`;
   // A robot's work: `mode` says which editor holds the truth; blocks and Python are both kept.
-  const readWork = () => {
+  const readWork = (slot = slotOf()) => {
     try {
-      return JSON.parse(localStorage.getItem(storageKey())) ?? { mode: 'blocks', blocks: null, python: '' };
+      return JSON.parse(localStorage.getItem(storageKey(slot))) ?? { mode: 'blocks', blocks: null, python: '' };
     } catch {
       return { mode: 'blocks', blocks: null, python: '' };
     }
@@ -159,8 +166,17 @@ async function main() {
     localStorage.setItem('junior-arena:scenario', name);
     if (name === CUSTOM) handle.loadCourse(localStorage.getItem('junior-arena:my-course'));
     else handle.load(name);
+    const song = localStorage.getItem(`junior-arena:song:${name}`);
+    if (song && JSON.parse(handle.music())) {
+      try {
+        if (song === 'my-music') handle.setSongJson(localStorage.getItem(`junior-arena:my-music:${name}`));
+        else handle.setMusic(song);
+      } catch { localStorage.removeItem(`junior-arena:song:${name}`); }
+    }
     showWork();
-    $('slot').textContent = slotOf();
+    $('slot').replaceChildren(...slotsOf().map((slot) => new Option(slot, slot)));
+    $('slot').value = slotOf();
+    showMusicControls();
     $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
     const state = JSON.parse(handle.state());
     showConsole(state.outcome);
@@ -222,7 +238,25 @@ async function main() {
         diagnostics.push({ from: line.from, to: line.to, severity: 'error', message: explain(error) });
       }
     }
-    if (!lines.length && !outcome.errors.length) out.textContent = t('console.empty');
+    // Dance: once the routine is over, the feedback with a tip for each metric.
+    if (Array.isArray(outcome.score?.feedback) && outcome.events.some((e) => e.kind === 'routine_end')) {
+      const head = document.createElement('div');
+      head.className = 'feedback-head';
+      head.textContent = t('dance.feedback_title');
+      out.append(head);
+      for (const item of outcome.score.feedback) {
+        const row = document.createElement('div');
+        row.className = 'feedback';
+        const label = item.metric === 'duration_secs' ? 'score.duration' : 'score.' + item.metric;
+        const name = document.createElement('strong');
+        name.textContent = `${has(label) ? t(label) : item.metric} ${item.value}: `;
+        const tip = document.createElement('em');
+        tip.textContent = ` ${t('dance.tip')} ${item.tip}`;
+        row.append(name, item.explanation, tip);
+        out.append(row);
+      }
+    }
+    if (!lines.length && !outcome.errors.length && !out.childElementCount) out.textContent = t('console.empty');
     editor.dispatch(setDiagnostics(editor.state, diagnostics));
     out.scrollTop = out.scrollHeight;
   }
@@ -248,7 +282,14 @@ async function main() {
 
   function run() {
     saveWork();
+    music.unlock();
     try {
+      // Every robot someone wrote a program for in this scenario runs it (a duet's two robots, say).
+      for (const slot of slotsOf()) {
+        if (slot === slotOf()) continue;
+        const other = readWork(slot);
+        if (other.python && other.python.trim()) handle.setProgram(slot, other.python);
+      }
       handle.setProgram(slotOf(), code());
     } catch (e) {
       $('console').textContent = String(e.message ?? e);
@@ -273,6 +314,110 @@ async function main() {
     else if (state.playing) setStatus('status.running');
     else setStatus('status.paused');
   }, 250);
+
+  // Dance: the song picker, the music switch and the player that follows the simulation clock.
+  const music = new MusicPlayer();
+  const songs = JSON.parse(handle.songs());
+  // The last choice opens a team's own recording.
+  const ownMusicOption = () => { const o = new Option(t('toolbar.own_music'), '__own'); o.dataset.i18n = 'toolbar.own_music'; return o; };
+  $('song').replaceChildren(...songs.map((song) => new Option(song.title, song.name)), ownMusicOption());
+  function showMusicControls() {
+    const song = JSON.parse(handle.music());
+    music.setSong(song);
+    $('song-box').hidden = !song;
+    $('music-box').hidden = !song;
+    if (song && song.name === 'my-music' && ![...$('song').options].some((o) => o.value === 'my-music')) {
+      $('song').insertBefore(new Option(song.title, 'my-music'), $('song').lastElementChild);
+    }
+    $('judges-sheets').hidden = !song;
+    if (song) $('song').value = song.name;
+  }
+  $('song').addEventListener('change', (e) => {
+    if (e.target.value === '__own') {
+      $('own-music-file').click();
+      e.target.value = JSON.parse(handle.music()).name;
+      return;
+    }
+    if (e.target.value === 'my-music') handle.setSongJson(localStorage.getItem(`junior-arena:my-music:${scenario}`));
+    else handle.setMusic(e.target.value);
+    localStorage.setItem(`junior-arena:song:${scenario}`, e.target.value);
+    showMusicControls();
+    setStatus('status.ready');
+  });
+  $('music-on').addEventListener('change', (e) => music.setEnabled(e.target.checked));
+  // A team's own recording: its beats found automatically (or tapped), kept with the scenario so every run —
+  // and a replay, and the grader — uses the same beats. The audio itself is not stored: open it again after a reload.
+  let ownAudio = null;
+  let taps = [];
+  $('own-music-file').addEventListener('change', async (e) => {
+    const file = e.target.files[0];
+    e.target.value = '';
+    if (!file) return;
+    $('own-music').hidden = false;
+    $('own-music-name').textContent = file.name;
+    $('own-music-status').textContent = t('own_music.detecting');
+    try {
+      music.ctx ??= new AudioContext();
+      ownAudio = await music.ctx.decodeAudioData(await file.arrayBuffer());
+      const mono = ownAudio.getChannelData(0);
+      const found = detectBeats(mono, ownAudio.sampleRate);
+      $('own-music-bpm').value = found.bpm;
+      $('own-music-offset').value = found.offset_ms;
+      $('own-music-status').textContent = t('own_music.detected', { bpm: found.bpm });
+      ownAudio.title = file.name;
+    } catch (err) {
+      $('own-music-status').textContent = t('own_music.unreadable', { file: file.name });
+    }
+  });
+  $('own-music-tap').addEventListener('click', () => {
+    const now = performance.now();
+    taps = taps.filter((x) => now - x < 4000).concat(now);
+    const bpm = tapTempo(taps);
+    if (bpm) $('own-music-bpm').value = bpm;
+    $('own-music-status').textContent = bpm ? t('own_music.tapped', { bpm }) : t('own_music.tap_more');
+  });
+  $('own-music-apply').addEventListener('click', () => {
+    if (!ownAudio) return;
+    const song = recordingSong(ownAudio.title, Number($('own-music-bpm').value), Number($('own-music-offset').value), ownAudio.duration);
+    try {
+      handle.setSongJson(JSON.stringify(song));
+    } catch (err) {
+      $('own-music-status').textContent = String(err.message ?? err);
+      return;
+    }
+    localStorage.setItem(`junior-arena:song:${scenario}`, 'my-music');
+    localStorage.setItem(`junior-arena:my-music:${scenario}`, JSON.stringify(song));
+    showMusicControls();
+    music.setAudio(ownAudio);
+    $('own-music-status').textContent = t('own_music.applied', { bpm: song.tempo[0].bpm });
+  });
+  // The judges' sheets: the routine run to the end, its feedback, and a sheet per judge to fill in or print.
+  $('judges-sheets').addEventListener('click', () => {
+    const team = window.prompt(t('dance.team_prompt'), localStorage.getItem('junior-arena:team') || '');
+    if (team === null) return;
+    localStorage.setItem('junior-arena:team', team);
+    saveWork();
+    try {
+      for (const slot of slotsOf()) {
+        const w = slot === slotOf() ? { python: code() } : readWork(slot);
+        if (w.python && w.python.trim()) handle.setProgram(slot, w.python);
+      }
+      const html = handle.judgesSheets(team || 'Team', 3);
+      window.open(URL.createObjectURL(new Blob([html], { type: 'text/html' })), '_blank');
+    } catch (err) {
+      $('status').textContent = String(err.message ?? err);
+    }
+  });
+  setInterval(() => {
+    if (!music.song) return;
+    const state = JSON.parse(handle.state());
+    music.update(state.shown_tick / 100, Number($('speed').value), state.playing && !state.finished);
+  }, 60);
+  $('slot').addEventListener('change', (e) => {
+    saveWork();
+    localStorage.setItem(`junior-arena:slot:${scenario}`, e.target.value);
+    showWork();
+  });
 
   const fillScenarios = () => {
     $('scenario').replaceChildren(...scenarios.map((s) => new Option(s.custom ? t('course_editor.scenario_label') : s.name, s.name)));
@@ -398,6 +543,8 @@ async function main() {
       functions: () => BLOCK_FUNCTIONS,
     },
     runFromEditor: () => run(),
+    music: { scheduled: () => music.scheduledCount, song: () => music.song?.name ?? null, setSong: (name) => { $('song').value = name; $('song').dispatchEvent(new Event('change')); } },
+    slot: (name) => { $('slot').value = name; $('slot').dispatchEvent(new Event('change')); },
     courseEditor: {
       open: () => showCourseEditor(true),
       close: () => showCourseEditor(false),

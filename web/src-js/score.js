@@ -23,7 +23,7 @@ export function describeScore(score, t, has) {
     const m = score.metrics;
     const pct = (x) => `${Math.round(100 * x)} %`;
     const parts = [
-      `${t('score.automatic_total')} ${score.automatic_total}`,
+      m.duration_secs < 90 ? t('score.too_short') : `${t('score.automatic_total')} ${score.automatic_total}`,
       `${t('score.duration')} ${m.duration_secs.toFixed(0)} s`,
       `${t('score.beat_sync')} ${pct(m.beat_sync)}`,
       `${t('score.on_stage_fraction')} ${pct(m.on_stage_fraction)}`,

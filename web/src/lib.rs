@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 
 pub mod app;
+mod costume;
 mod elements;
 pub mod history;
 pub mod session;

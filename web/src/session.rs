@@ -80,6 +80,15 @@ impl Session {
         self.reset()
     }
 
+    /// Dance: the song the loaded scenario is danced to (refused for a scenario that is not a dance); resets.
+    pub fn set_music(&mut self, song: sim_core::data::music::Song) -> Result<(), String> {
+        let sim_core::data::scenario::Scoring::Dance { music, .. } = &mut self.scenario.scoring else {
+            return Err(format!("scenario '{}' is not a dance: it has no music", self.scenario_name));
+        };
+        *music = song;
+        self.reset()
+    }
+
     /// Name of the loaded scenario.
     pub fn scenario_name(&self) -> &str {
         &self.scenario_name

@@ -378,19 +378,23 @@ fn draw_robot(painter: &egui::Painter, t: &Transform, view: &RobotView, pose: (f
     let local = |lx: f32, ly: f32| t.to_screen(x + lx * c - ly * s, y + lx * s + ly * c);
     let outline = Stroke::new(1.5, Color32::from_rgb(15, 15, 15));
     // A robot that is off (soccer) is drawn faded beside the field.
+    let colour = view.costume.as_ref().map_or(colour, |c| crate::costume::colour(&c.color));
     let body_fill = if view.in_play { colour.gamma_multiply(0.85) } else { colour.gamma_multiply(0.35) };
-    let front_cm = match view.kit.body {
+    let (front_cm, half_width) = match view.kit.body {
         BodyShape::Box { length_cm, width_cm } => {
             let (hl, hw) = (length_cm / 2.0, width_cm / 2.0);
             let pts = vec![local(hl, hw), local(-hl, hw), local(-hl, -hw), local(hl, -hw)];
             painter.add(Shape::convex_polygon(pts, body_fill, outline));
-            hl
+            (hl, hw)
         }
         BodyShape::Circle { diameter_cm } => {
             painter.circle(t.to_screen(x, y), diameter_cm / 2.0 * t.scale, body_fill, outline);
-            diameter_cm / 2.0
+            (diameter_cm / 2.0, diameter_cm / 2.0 * 0.7)
         }
     };
+    if let Some(costume) = &view.costume {
+        crate::costume::draw(painter, &local, front_cm, half_width, t.scale, costume);
+    }
     painter.line_segment([t.to_screen(x, y), local(front_cm, 0.0)], Stroke::new(2.5, Color32::WHITE));
     if let Some(led) = &view.led {
         let led_colour = match led.as_str() {
@@ -399,13 +403,15 @@ fn draw_robot(painter: &egui::Painter, t: &Transform, view: &RobotView, pose: (f
             "blue" => Color32::from_rgb(60, 120, 255),
             "yellow" => Color32::YELLOW,
             "white" => Color32::WHITE,
-            _ => Color32::from_rgb(255, 0, 255),
+            other => sim_core::data::scenario::costume_rgb(other)
+                .map_or(Color32::from_rgb(255, 0, 255), |[r, g, b]| Color32::from_rgb(r, g, b)),
         };
         painter.circle(local(-front_cm * 0.5, 0.0), 4.0, led_colour, Stroke::new(1.0, Color32::BLACK));
     }
     // The slot name on a dark tag so it reads on white and green floors alike.
     let anchor = t.to_screen(x, y) + EVec2::new(0.0, -front_cm * t.scale - 6.0);
-    let galley = painter.layout_no_wrap(view.slot.clone(), egui::FontId::proportional(12.0), Color32::WHITE);
+    let label = view.costume.as_ref().and_then(|c| c.name.clone()).unwrap_or_else(|| view.slot.clone());
+    let galley = painter.layout_no_wrap(label, egui::FontId::proportional(12.0), Color32::WHITE);
     let tag = egui::Rect::from_center_size(
         anchor - EVec2::new(0.0, galley.size().y / 2.0),
         galley.size() + EVec2::new(8.0, 2.0),

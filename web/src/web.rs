@@ -161,6 +161,65 @@ impl WebHandle {
         Ok(())
     }
 
+    /// The loaded scenario's music for the page to play, as JSON `{title, beats_per_bar, bpm, notes: [{instrument,
+    /// t_secs, secs, pitch?, drum?}]}`, or `null` when the scenario has none.
+    pub fn music(&self) -> Result<String, JsValue> {
+        let session = self.session.borrow();
+        let sim_core::data::scenario::Scoring::Dance { music, .. } = &session.scenario().scoring else {
+            return Ok("null".to_owned());
+        };
+        to_json(&serde_json::json!({
+            "name": music.name,
+            "title": music.title,
+            "beats_per_bar": music.beats_per_bar,
+            "bpm": music.tempo.first().map_or(120.0, |t| t.bpm),
+            "duration_secs": music.duration_secs(),
+            "notes": music.timed_notes(),
+        }))
+    }
+
+    /// The built-in songs as JSON `[{name, title, description}]`.
+    pub fn songs(&self) -> Result<String, JsValue> {
+        let list: Vec<serde_json::Value> = sim_core::builtin::MUSIC
+            .iter()
+            .filter_map(|(_, file, text)| sim_core::data::parse_song(file, text).ok())
+            .map(|s| serde_json::json!({ "name": s.name, "title": s.title, "description": s.description }))
+            .collect();
+        to_json(&list)
+    }
+
+    /// Dance: dances the loaded scenario to the built-in song `name` (and resets).
+    #[wasm_bindgen(js_name = setMusic)]
+    pub fn set_music(&self, name: &str) -> Result<(), JsValue> {
+        let song = sim_core::builtin::song(name).map_err(|e| js_error(e.to_string()))?;
+        self.session.borrow_mut().set_music(song).map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
+    /// Dance: runs the loaded routine with the current programs to the end and returns the judges' sheets page
+    /// (HTML with fields that add up, print and download as CSV) for `team` with `judges` sheets.
+    #[wasm_bindgen(js_name = judgesSheets)]
+    pub fn judges_sheets(&self, team: &str, judges: u32) -> Result<String, JsValue> {
+        let session = self.session.borrow();
+        let sim_core::data::scenario::Scoring::Dance { music, .. } = &session.scenario().scoring else {
+            return Err(js_error("judges' sheets are for dance scenarios"));
+        };
+        let title = music.title.clone();
+        let outcome = session.run_headless(None, None).map_err(js_error)?;
+        Ok(sim_core::dance::sheet_html::sheets_html(team, &title, &outcome, judges))
+    }
+
+    /// Dance: dances the loaded scenario to a song given as JSON (a team's own recording's beat map); resets.
+    /// Refused with the field that is wrong.
+    #[wasm_bindgen(js_name = setSongJson)]
+    pub fn set_song_json(&self, text: &str) -> Result<(), JsValue> {
+        let song = sim_core::data::parse_song("my-music.json", text).map_err(|e| js_error(e.to_string()))?;
+        self.session.borrow_mut().set_music(song).map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
     /// Sets the Python program of `slot` and resets the world so it takes effect.
     #[wasm_bindgen(js_name = setProgram)]
     pub fn set_program(&self, slot: &str, source: &str) -> Result<(), JsValue> {

@@ -259,6 +259,91 @@ test('line sumo runs in the page as natively and the judge\'s calls are explaine
   await page.close();
 });
 
+test('a duet to a built-in song: both robots programmed in the page, the music scheduled, feedback shown', async () => {
+  const { page, problems } = await openPage();
+  const left = await readFile(repo + 'examples/dance/duet_left.py', 'utf8');
+  const right = await readFile(repo + 'examples/dance/duet_right.py', 'utf8');
+  await page.evaluate(() => window.juniorArena.load('dance-stage'));
+  assert.equal(await page.isVisible('#song'), true, 'a dance scenario shows the song picker');
+  await page.evaluate(() => window.juniorArena.music.setSong('waltz'));
+  // Program robot2, then robot1, through the slot picker, as a student would.
+  await page.evaluate((src) => { window.juniorArena.slot('robot2'); window.juniorArena.setProgram('robot2', src); }, right);
+  await page.evaluate((src) => { window.juniorArena.slot('robot1'); window.juniorArena.setProgram('robot1', src); }, left);
+  await page.click('#run');
+  await page.waitForFunction(() => window.juniorArena.state().tick > 300, null, { timeout: 30_000 });
+  const state = await page.evaluate(() => window.juniorArena.state());
+  assert.equal(state.outcome.robots.length, 2, 'robot2 joined with its program');
+  assert.ok(await page.evaluate(() => window.juniorArena.music.scheduled()) > 5, 'notes were handed to WebAudio');
+  assert.match(await page.textContent('#score'), /on the beat \d+ %/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/dance.png' });
+  // The same duet headless gives the feedback the CLI gives.
+  const outcome = await page.evaluate(() => window.juniorArena.run({}));
+  assert.equal(outcome.score.metrics.coordination, 1);
+  assert.ok(outcome.events.some((e) => e.kind === 'beat') && outcome.events.some((e) => e.kind === 'move_change'));
+  // Played to the end: the feedback with its tips appears in the console.
+  await page.selectOption('#speed', '0');
+  await page.waitForFunction(() => /Feedback on the routine/.test(document.querySelector('#console').textContent), null, { timeout: 90_000 });
+  assert.match(await page.textContent('#console'), /Tip:/);
+  // The judges' sheets open in a new tab, with the team's name, fields that add up, and a CSV download.
+  page.once('dialog', (dialog) => dialog.accept('Stars'));
+  const [sheets] = await Promise.all([page.context().waitForEvent('page'), page.click('#judges-sheets')]);
+  await sheets.waitForLoadState();
+  assert.match(await sheets.textContent('h1'), /Stars/);
+  assert.equal(await sheets.locator('section.sheet').count(), 3);
+  const first = sheets.locator('section.sheet').first();
+  await first.locator('[name=visual]').fill('10');
+  await first.locator('[name=interaction]').fill('9');
+  await first.locator('[name=restarts]').fill('1');
+  assert.equal(await first.locator('.sum').textContent(), '16');
+  await sheets.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/judges-sheet.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+/// A WAV file: `secs` of a drum hit every beat at `bpm`, the first at `offsetSecs`.
+function clickTrackWav(bpm, offsetSecs, secs, rate = 22050) {
+  const n = secs * rate;
+  const data = Buffer.alloc(44 + 2 * n);
+  data.write('RIFF', 0); data.writeUInt32LE(36 + 2 * n, 4); data.write('WAVEfmt ', 8);
+  data.writeUInt32LE(16, 16); data.writeUInt16LE(1, 20); data.writeUInt16LE(1, 22); data.writeUInt32LE(rate, 24);
+  data.writeUInt32LE(2 * rate, 28); data.writeUInt16LE(2, 32); data.writeUInt16LE(16, 34); data.write('data', 36);
+  data.writeUInt32LE(2 * n, 40);
+  let x = 3;
+  const noise = () => { x = (x * 1103515245 + 12345) >>> 0; return x / 2 ** 31 - 1; };
+  const samples = new Float32Array(n);
+  for (let t = offsetSecs; t < secs; t += 60 / bpm) {
+    const start = Math.round(t * rate);
+    for (let i = 0; i < rate * 0.03 && start + i < n; i++) samples[start + i] += 0.8 * noise() * Math.exp(-i / (rate * 0.006));
+  }
+  for (let i = 0; i < n; i++) data.writeInt16LE(Math.max(-32767, Math.min(32767, Math.round((samples[i] + 0.01 * noise()) * 32767))), 44 + 2 * i);
+  return data;
+}
+
+test('a team\'s own recording: its beats are found, used for the routine and kept with the scenario', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => window.juniorArena.load('dance-stage'));
+  await page.setInputFiles('#own-music-file', { name: 'our-song.wav', mimeType: 'audio/wav', buffer: clickTrackWav(100, 0.4, 20) });
+  await page.waitForFunction(() => document.querySelector('#own-music-bpm').value !== '', null, { timeout: 30_000 });
+  const bpm = Number(await page.inputValue('#own-music-bpm'));
+  assert.ok(Math.abs(bpm - 100) <= 1, `detected ${bpm} bpm`);
+  await page.click('#own-music-apply');
+  const song = await page.evaluate(() => JSON.parse(window.juniorArena.handle.music()));
+  assert.equal(song.name, 'my-music');
+  assert.equal(await page.inputValue('#song'), 'my-music');
+  // A routine on the recording's beats: beat 8 is at 0.4 s + 8 × 0.6 s.
+  const outcome = await page.evaluate(() => {
+    window.juniorArena.setProgram('robot1', 'wait_until_beat(8)\nprint(time())\n');
+    return window.juniorArena.run({ duration: 6 });
+  });
+  const printed = Number(outcome.console[0].text);
+  assert.ok(Math.abs(printed - (Number(await page.inputValue('#own-music-offset')) + 8 * 60000 / bpm)) <= 2, `beat 8 at ${printed} ms`);
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.equal((await page.evaluate(() => JSON.parse(window.juniorArena.handle.music()))).name, 'my-music', 'the beats are kept');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);

@@ -123,6 +123,23 @@ fn one_beat() -> f64 {
     1.0
 }
 
+/// A note placed in time (see [`Song::timed_notes`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimedNote {
+    /// The track's instrument.
+    pub instrument: String,
+    /// When it starts, in seconds after the run starts.
+    pub t_secs: f64,
+    /// How long it sounds, in seconds.
+    pub secs: f64,
+    /// MIDI pitch, for pitched tracks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pitch: Option<u8>,
+    /// Drum sound, for drum tracks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drum: Option<String>,
+}
+
 /// The default beat when a robot asks for beats and the scenario has no music: 120 beats per minute in 4/4.
 pub fn default_song() -> Song {
     Song {
@@ -193,6 +210,29 @@ impl Song {
         self.secs_at(self.length_beats)
     }
 
+    /// Every note with its start and length in seconds after the run starts, in time order: what the browser
+    /// schedules with WebAudio.
+    pub fn timed_notes(&self) -> Vec<TimedNote> {
+        let mut notes: Vec<TimedNote> = self
+            .tracks
+            .iter()
+            .flat_map(|track| {
+                track.notes.iter().map(|note| {
+                    let start = self.secs_at(note.beat);
+                    TimedNote {
+                        instrument: track.instrument.clone(),
+                        t_secs: start,
+                        secs: self.secs_at(note.beat + note.beats) - start,
+                        pitch: note.pitch,
+                        drum: note.drum.clone(),
+                    }
+                })
+            })
+            .collect();
+        notes.sort_by(|a, b| a.t_secs.total_cmp(&b.t_secs));
+        notes
+    }
+
     /// How far `secs` is from the nearest whole beat, in seconds (0 on a beat).
     pub fn off_beat_secs(&self, secs: f64) -> f64 {
         let nearest = self.beat_at(secs).round();
@@ -220,6 +260,21 @@ mod tests {
         assert_eq!(s.bpm_at(2.0), 120.0);
         assert_eq!(s.bpm_at(6.0), 60.0);
         assert_eq!(s.beat_at(0.0), -1.0, "before the offset the beat is negative");
+    }
+
+    #[test]
+    fn notes_are_placed_in_time_in_order() {
+        let mut s = song(vec![TempoChange { beat: 0.0, bpm: 60.0 }]);
+        s.tracks = vec![Track {
+            instrument: "melody".to_owned(),
+            notes: vec![
+                Note { beat: 2.0, beats: 0.5, pitch: Some(60), drum: None },
+                Note { beat: 1.0, beats: 1.0, pitch: Some(62), drum: None },
+            ],
+        }];
+        let notes = s.timed_notes();
+        assert_eq!((notes[0].t_secs, notes[0].secs, notes[0].pitch), (1.5, 1.0, Some(62)));
+        assert_eq!((notes[1].t_secs, notes[1].secs), (2.5, 0.5));
     }
 
     #[test]

@@ -122,6 +122,92 @@ pub struct RobotPlacement {
     /// The robot only takes part when it is given a program (a dance stage has room for four; a solo uses one).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub optional: bool,
+    /// How the robot looks (Dance): body colour, pattern, accessories, a name. Only its `mass_g` touches the physics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub costume: Option<Costume>,
+}
+
+/// A robot's costume, drawn in the browser.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Costume {
+    /// A name shown on the robot's label instead of its slot, e.g. `Sunny`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Body colour: a name (`red`, `orange`, `yellow`, `green`, `cyan`, `blue`, `purple`, `pink`, `white`,
+    /// `black`, `silver`, `gold`) or `#rrggbb`.
+    pub color: String,
+    /// A pattern on the body.
+    #[serde(default)]
+    pub pattern: CostumePattern,
+    /// The pattern's colour (same forms as `color`; white when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pattern_color: Option<String>,
+    /// Things worn, drawn on top.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub accessories: Vec<Accessory>,
+    /// What the costume weighs, in g: added to the kit's mass (0–500).
+    #[serde(default)]
+    pub mass_g: f32,
+}
+
+/// A pattern on a costume.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CostumePattern {
+    /// One colour.
+    #[default]
+    Plain,
+    /// Stripes across the body.
+    Stripes,
+    /// Polka dots.
+    Dots,
+    /// A star in the middle.
+    Star,
+}
+
+/// Something a costume wears.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Accessory {
+    /// A pointed hat in the middle.
+    Hat,
+    /// A bow at the front.
+    Bow,
+    /// Two antennae at the front.
+    Antennae,
+    /// A cape trailing behind.
+    Cape,
+    /// A flower on top.
+    Flower,
+}
+
+/// The colour names a costume may use, with their RGB.
+pub const COSTUME_COLOURS: &[(&str, [u8; 3])] = &[
+    ("red", [220, 50, 47]),
+    ("orange", [245, 140, 30]),
+    ("yellow", [240, 210, 40]),
+    ("green", [60, 170, 70]),
+    ("cyan", [40, 190, 210]),
+    ("blue", [50, 100, 220]),
+    ("purple", [140, 70, 190]),
+    ("pink", [240, 120, 180]),
+    ("white", [245, 245, 245]),
+    ("black", [30, 30, 30]),
+    ("silver", [190, 195, 200]),
+    ("gold", [212, 175, 55]),
+];
+
+/// The RGB of a costume colour (a name or `#rrggbb`), or `None` when it is neither.
+pub fn costume_rgb(colour: &str) -> Option<[u8; 3]> {
+    if let Some(hex) = colour.strip_prefix('#') {
+        if hex.len() != 6 {
+            return None;
+        }
+        let byte = |i: usize| u8::from_str_radix(hex.get(i..i + 2)?, 16).ok();
+        return Some([byte(0)?, byte(2)?, byte(4)?]);
+    }
+    COSTUME_COLOURS.iter().find(|(name, _)| name.eq_ignore_ascii_case(colour)).map(|(_, rgb)| *rgb)
 }
 
 /// A kit given by name or written out in full.

@@ -104,6 +104,25 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     if let super::scenario::Scoring::RescueLine { no_progress_secs, .. } = &scenario.scoring {
         check.range("scoring.no_progress_secs", *no_progress_secs, 1.0, 600.0, "s");
     }
+    for (i, robot) in scenario.robots.iter().enumerate() {
+        let Some(costume) = &robot.costume else { continue };
+        let at = format!("robots[{i}].costume");
+        for (field, colour) in [("color", Some(&costume.color)), ("pattern_color", costume.pattern_color.as_ref())] {
+            if let Some(colour) = colour
+                && super::scenario::costume_rgb(colour).is_none()
+            {
+                let names: Vec<&str> = super::scenario::COSTUME_COLOURS.iter().map(|(n, _)| *n).collect();
+                check.fail(
+                    format!("{at}.{field}"),
+                    format!("'{colour}' is not a colour: use #rrggbb or one of {}", names.join(", ")),
+                );
+            }
+        }
+        check.range(format!("{at}.mass_g"), costume.mass_g, 0.0, 500.0, "g");
+        if costume.name.as_ref().is_some_and(|n| n.chars().count() > 24) {
+            check.fail(format!("{at}.name"), "a costume name fits on the robot's label: 24 characters at most");
+        }
+    }
     if let super::scenario::Scoring::LineSumo { circle_center, circle_radius_cm } = &scenario.scoring {
         if scenario.robots.len() != 2 {
             check.fail("robots", format!("line sumo is for two robots, this scenario has {}", scenario.robots.len()));

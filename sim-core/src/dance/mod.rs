@@ -7,6 +7,9 @@
 //! with a sentence and a tip each: length, time on stage, beat sync, stage
 //! coverage, variety of moves, coordination and reactions to sensors.
 
+pub mod sheet;
+pub mod sheet_html;
+
 use std::collections::BTreeSet;
 
 use serde_json::{Value, json};
