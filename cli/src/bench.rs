@@ -112,6 +112,19 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         ),
         ("Rescue championship, built-in Rust bot", "rescue-championship", robot(bot("line-pro")), "bot:line-pro"),
         (
+            "Dance, 3-robot story (Python, pop-beat)",
+            "dance-stage",
+            [
+                ("robot1", python("sun.py", include_str!("../../examples/dance/story/sun.py"))),
+                ("robot2", python("bee.py", include_str!("../../examples/dance/story/bee.py"))),
+                ("robot3", python("flower.py", include_str!("../../examples/dance/story/flower.py"))),
+            ]
+            .into_iter()
+            .map(|(s, p)| (s.to_owned(), p))
+            .collect(),
+            "examples/dance/story/*.py",
+        ),
+        (
             "tight loop: light() with no wait (Python)",
             "line-oval",
             robot(python("tight.py", tight_loop)),

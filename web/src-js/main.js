@@ -251,8 +251,11 @@ async function main() {
         const name = document.createElement('strong');
         name.textContent = `${has(label) ? t(label) : item.metric} ${item.value}: `;
         const tip = document.createElement('em');
-        tip.textContent = ` ${t('dance.tip')} ${item.tip}`;
-        row.append(name, item.explanation, tip);
+        // English has the judge's own sentences; other languages the translated ones, by metric and tip.
+        const tipText = language !== 'en' && has('dance.tip.' + item.tip_key) ? t('dance.tip.' + item.tip_key) : item.tip;
+        const explanation = language !== 'en' && has('dance.explain.' + item.metric) ? t('dance.explain.' + item.metric) : item.explanation;
+        tip.textContent = ` ${t('dance.tip')} ${tipText}`;
+        row.append(name, explanation, tip);
         out.append(row);
       }
     }

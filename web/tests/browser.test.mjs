@@ -263,6 +263,8 @@ test('a duet to a built-in song: both robots programmed in the page, the music s
   const { page, problems } = await openPage();
   const left = await readFile(repo + 'examples/dance/duet_left.py', 'utf8');
   const right = await readFile(repo + 'examples/dance/duet_right.py', 'utf8');
+  await page.evaluate(() => window.juniorArena.load('line-oval'));
+  assert.equal(await page.isVisible('#song'), false, 'no song picker without music');
   await page.evaluate(() => window.juniorArena.load('dance-stage'));
   assert.equal(await page.isVisible('#song'), true, 'a dance scenario shows the song picker');
   await page.evaluate(() => window.juniorArena.music.setSong('waltz'));

@@ -386,9 +386,12 @@ impl DanceJudge {
                     "The routine lasted {duration:.1} s; the rules ask for at least 90 s (and 7 minutes on stage at most)."
                 ),
                 if duration < MIN_ROUTINE_SECS {
-                    "Add moves or repeat a part with a variation until it lasts 90 s; a shorter routine scores 0."
+                    (
+                        "duration_short",
+                        "Add moves or repeat a part with a variation until it lasts 90 s; a shorter routine scores 0.",
+                    )
                 } else {
-                    "Long enough. Plan a clear start and a clear ending pose."
+                    ("duration_ok", "Long enough. Plan a clear start and a clear ending pose.")
                 },
             ),
             item(
@@ -396,9 +399,12 @@ impl DanceJudge {
                 pct(on_stage),
                 "How much of the time the robots were on the stage.".to_owned(),
                 if on_stage < 0.95 {
-                    "Keep moves smaller or turn back before the edge: use the distance sensor, or count your steps."
+                    (
+                        "on_stage_low",
+                        "Keep moves smaller or turn back before the edge: use the distance sensor, or count your steps.",
+                    )
                 } else {
-                    "Your robots stayed on stage."
+                    ("on_stage_ok", "Your robots stayed on stage.")
                 },
             ),
             item(
@@ -409,9 +415,12 @@ impl DanceJudge {
                     self.tolerance_secs * 1000.0
                 ),
                 if beat_sync < 0.6 {
-                    "Start each move with wait_until_beat(n) or wait_beats(n) instead of wait(ms), so it lands on the beat."
+                    (
+                        "beat_sync_low",
+                        "Start each move with wait_until_beat(n) or wait_beats(n) instead of wait(ms), so it lands on the beat.",
+                    )
                 } else {
-                    "Moves land on the beat. Try a half-beat (wait_beats(0.5)) accent for surprise."
+                    ("beat_sync_ok", "Moves land on the beat. Try a half-beat (wait_beats(0.5)) accent for surprise.")
                 },
             ),
             item(
@@ -419,9 +428,12 @@ impl DanceJudge {
                 pct(coverage),
                 "How much of the stage (50 cm squares) the robots danced over.".to_owned(),
                 if coverage < 0.3 {
-                    "Use more of the stage: travel to the front, the back and both sides during the song."
+                    (
+                        "coverage_low",
+                        "Use more of the stage: travel to the front, the back and both sides during the song.",
+                    )
                 } else {
-                    "Good use of the stage."
+                    ("coverage_ok", "Good use of the stage.")
                 },
             ),
             item(
@@ -429,9 +441,9 @@ impl DanceJudge {
                 pct(variety),
                 "How many kinds of move (forward, back, spins, arcs, sideways) the most varied robot used.".to_owned(),
                 if variety < 0.5 {
-                    "Mix in spins, arcs and shakes: spin(2), arc(2, 50, 30), shake(1)."
+                    ("variety_low", "Mix in spins, arcs and shakes: spin(2), arc(2, 50, 30), shake(1).")
                 } else {
-                    "A varied routine."
+                    ("variety_ok", "A varied routine.")
                 },
             ),
         ];
@@ -440,16 +452,19 @@ impl DanceJudge {
                 "coordination",
                 "solo".to_owned(),
                 "A solo: coordination is about several robots moving together.".to_owned(),
-                "Add a second robot that mirrors or answers this one.",
+                ("coordination_solo", "Add a second robot that mirrors or answers this one."),
             ),
             Some(c) => item(
                 "coordination",
                 pct(c),
                 "Changes of move made at the same moment as another robot's.".to_owned(),
                 if c < 0.5 {
-                    "Let the robots start moves on the same beats, or answer each other a beat later."
+                    (
+                        "coordination_low",
+                        "Let the robots start moves on the same beats, or answer each other a beat later.",
+                    )
                 } else {
-                    "The robots move together."
+                    ("coordination_ok", "The robots move together.")
                 },
             ),
         });
@@ -458,17 +473,18 @@ impl DanceJudge {
             reactions.to_string(),
             "New moves made off the beat just after reading a distance sensor or bumper: moves made because of what the robot sensed, not the music.".to_owned(),
             if reactions == 0 {
-                "Interaction is highly rewarded: make a robot turn away when distance(0) sees another one close."
+                ("reactions_none", "Interaction is highly rewarded: make a robot turn away when distance(0) sees another one close.")
             } else {
-                "Your robots react to what they sense."
+                ("reactions_some", "Your robots react to what they sense.")
             },
         ));
         Value::Array(items)
     }
 }
 
-fn item(metric: &str, value: String, explanation: String, tip: &str) -> Value {
-    json!({ "metric": metric, "value": value, "explanation": explanation, "tip": tip })
+/// One metric's feedback; `tip_key` names the tip for translations (`dance.tip.KEY` in `assets/i18n`).
+fn item(metric: &str, value: String, explanation: String, (tip_key, tip): (&str, &str)) -> Value {
+    json!({ "metric": metric, "value": value, "explanation": explanation, "tip": tip, "tip_key": tip_key })
 }
 
 fn count(flags: &[bool]) -> f64 {
