@@ -59,11 +59,7 @@ pub fn run(command: &DanceCommand) -> anyhow::Result<ExitCode> {
             let programs = load_programs(programs)?;
             let mut world = World::new(scenario, programs).map_err(|err| InputError(err.to_string()))?;
             world.run_to_end();
-            let song = match &world.scenario().scoring {
-                sim_core::data::scenario::Scoring::Dance { music, .. } => music.title.clone(),
-                _ => "—".to_owned(),
-            };
-            let html = sim_core::dance::sheet_html::sheets_html(team, &song, &world.outcome(), *judges);
+            let html = sim_core::dance::sheet_html::sheets_html(team, world.scenario(), &world.outcome(), *judges);
             std::fs::write(out, html).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", out.display()))?;
             println!("{} judges' sheets for {team} written to {}", judges.clamp(&1, &12), out.display());
             Ok(ExitCode::SUCCESS)

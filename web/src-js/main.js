@@ -283,17 +283,22 @@ async function main() {
     $('score').textContent = lastScore ? describeScore(lastScore, t, has) + lastClock : '';
   }
 
+  // Every robot someone wrote a program for in this scenario runs it (a duet's two robots, say); the editor's
+  // robot runs what the editor shows.
+  function setPrograms() {
+    for (const slot of slotsOf()) {
+      if (slot === slotOf()) continue;
+      const other = readWork(slot);
+      if (other.python && other.python.trim()) handle.setProgram(slot, other.python);
+    }
+    handle.setProgram(slotOf(), code());
+  }
+
   function run() {
     saveWork();
     music.unlock();
     try {
-      // Every robot someone wrote a program for in this scenario runs it (a duet's two robots, say).
-      for (const slot of slotsOf()) {
-        if (slot === slotOf()) continue;
-        const other = readWork(slot);
-        if (other.python && other.python.trim()) handle.setProgram(slot, other.python);
-      }
-      handle.setProgram(slotOf(), code());
+      setPrograms();
     } catch (e) {
       $('console').textContent = String(e.message ?? e);
       return;
@@ -401,10 +406,7 @@ async function main() {
     localStorage.setItem('junior-arena:team', team);
     saveWork();
     try {
-      for (const slot of slotsOf()) {
-        const w = slot === slotOf() ? { python: code() } : readWork(slot);
-        if (w.python && w.python.trim()) handle.setProgram(slot, w.python);
-      }
+      setPrograms();
       const html = handle.judgesSheets(team || 'Team', 3);
       window.open(URL.createObjectURL(new Blob([html], { type: 'text/html' })), '_blank');
     } catch (err) {

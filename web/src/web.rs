@@ -202,12 +202,11 @@ impl WebHandle {
     #[wasm_bindgen(js_name = judgesSheets)]
     pub fn judges_sheets(&self, team: &str, judges: u32) -> Result<String, JsValue> {
         let session = self.session.borrow();
-        let sim_core::data::scenario::Scoring::Dance { music, .. } = &session.scenario().scoring else {
+        if !matches!(session.scenario().scoring, sim_core::data::scenario::Scoring::Dance { .. }) {
             return Err(js_error("judges' sheets are for dance scenarios"));
-        };
-        let title = music.title.clone();
+        }
         let outcome = session.run_headless(None, None).map_err(js_error)?;
-        Ok(sim_core::dance::sheet_html::sheets_html(team, &title, &outcome, judges))
+        Ok(sim_core::dance::sheet_html::sheets_html(team, session.scenario(), &outcome, judges))
     }
 
     /// Dance: dances the loaded scenario to a song given as JSON (a team's own recording's beat map); resets.

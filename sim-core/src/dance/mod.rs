@@ -187,6 +187,9 @@ impl DanceJudge {
             self.last_beat_called = whole;
             pitch.events.push(call(DanceRule::Beat, None, None, None, None));
         }
+        // The same for every robot this tick.
+        let on_beat = self.on_beat(t_secs);
+        let half_beat_secs = 0.5 * 60.0 / self.song.bpm_at(t_secs);
         for i in 0..self.dancers.len() {
             let robot = &pitch.robots[i];
             let (velocity, omega) = robot.drive.commanded_motion();
@@ -194,41 +197,35 @@ impl DanceJudge {
             let sensed_at = robot.last_sensor_read_us;
             let led = robot.led.clone();
             let position = pitch.robot_pos(i);
-            let on_beat = self.on_beat(t_secs);
             let dancer = &mut self.dancers[i];
             // A change of command by more than 5 % of top speed is a new move (a spin's speed-up is not).
             let changed =
                 (velocity - dancer.last_command.0).length() > 0.05 * max || (omega - dancer.last_command.1).abs() > 0.3;
-            // Changes faster than half a beat apart are one move's ornaments (a shake's wiggles): they count for
-            // variety, not as new moves.
-            let ornament = t_secs - dancer.last_change_secs < 0.5 * 60.0 / self.song.bpm_at(t_secs);
-            if changed && ornament {
+            if changed {
+                // Changes faster than half a beat apart are one move's ornaments (a shake's wiggles): they count
+                // for variety, not as new moves.
+                let ornament = t_secs - dancer.last_change_secs < half_beat_secs;
                 dancer.last_command = (velocity, omega);
                 dancer.last_change_secs = t_secs;
                 let new = Move::of(velocity, omega, max);
                 dancer.moves_used.insert(new);
                 dancer.last_move = new;
-                self.last_active_secs = t_secs;
-            } else if changed {
-                dancer.last_command = (velocity, omega);
-                dancer.last_change_secs = t_secs;
-                let new = Move::of(velocity, omega, max);
-                dancer.move_changes.push((t_secs, on_beat));
-                dancer.moves_used.insert(new);
-                dancer.last_move = new;
-                if !on_beat && sensed_at.is_some_and(|at| (t_secs * 1e6) as u64 <= at + REACTION_US) {
-                    dancer.reactions += 1;
+                if !ornament {
+                    dancer.move_changes.push((t_secs, on_beat));
+                    if !on_beat && sensed_at.is_some_and(|at| (t_secs * 1e6) as u64 <= at + REACTION_US) {
+                        dancer.reactions += 1;
+                    }
+                    let slot = dancer.slot.clone();
+                    pitch.events.push(call(
+                        DanceRule::MoveChange,
+                        Some(&slot),
+                        Some(on_beat),
+                        Some(new.name().to_owned()),
+                        None,
+                    ));
                 }
-                self.last_active_secs = t_secs;
-                let slot = dancer.slot.clone();
-                pitch.events.push(call(
-                    DanceRule::MoveChange,
-                    Some(&slot),
-                    Some(on_beat),
-                    Some(new.name().to_owned()),
-                    None,
-                ));
-            } else if dancer.last_move != Move::Still {
+            }
+            if changed || dancer.last_move != Move::Still {
                 self.last_active_secs = t_secs;
             }
             if led != dancer.led {

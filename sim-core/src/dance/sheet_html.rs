@@ -7,6 +7,7 @@
 
 use std::fmt::Write as _;
 
+use crate::data::scenario::{Scenario, Scoring};
 use crate::outcome::Outcome;
 
 use super::sheet::{DEDUCTION, FEATURE_MAX, INTERACTION_MAX, SHEET_MAX, VISUAL_MAX};
@@ -15,8 +16,12 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// The page for `team`'s routine, run as `outcome`, danced to `song_title`, with `judges` sheets (1–12).
-pub fn sheets_html(team: &str, song_title: &str, outcome: &Outcome, judges: u32) -> String {
+/// The page for `team`'s routine in `scenario`, run as `outcome`, with `judges` sheets (1–12).
+pub fn sheets_html(team: &str, scenario: &Scenario, outcome: &Outcome, judges: u32) -> String {
+    let song_title = match &scenario.scoring {
+        Scoring::Dance { music, .. } => music.title.as_str(),
+        _ => "—",
+    };
     let score = &outcome.score;
     let duration = score["metrics"]["duration_secs"].as_f64().unwrap_or(0.0);
     let robots: Vec<&str> = outcome.robots.iter().map(|r| r.slot.as_str()).collect();
