@@ -70,6 +70,11 @@ pub const MUSIC: &[(&str, &str, &str)] = &[
 
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
 pub const SCENARIOS: &[(&str, &str, &str)] = &[
+    (
+        "dance-performer",
+        "assets/scenarios/dance-performer.json",
+        include_str!("../../assets/scenarios/dance-performer.json"),
+    ),
     ("dance-stage", "assets/scenarios/dance-stage.json", include_str!("../../assets/scenarios/dance-stage.json")),
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
     ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../assets/scenarios/line-sumo.json")),

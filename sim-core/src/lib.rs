@@ -24,6 +24,7 @@ mod judge;
 mod noise;
 pub mod outcome;
 pub mod physics;
+mod props;
 pub mod replay;
 pub mod rescue;
 mod robot;

@@ -1,4 +1,4 @@
-//! The rapier2d world: walls, robot bodies and balls, stepped at a fixed timestep.
+//! The rapier2d world: walls, robot bodies, balls and stage props, stepped at a fixed timestep.
 //!
 //! The physics world is in **metres** and radians (what rapier is tuned for);
 //! everything students and data files see is in cm and degrees.
@@ -35,12 +35,16 @@ impl Default for SimParams {
 
 /// How fast a rolling ball slows down on carpet, as linear damping (1/s).
 const BALL_ROLLING_DAMPING: f32 = 0.35;
+/// How fast a pushed box slides to a stop on the stage floor, as linear and angular damping (1/s).
+const BOX_SLIDING_DAMPING: f32 = 6.0;
 
 /// Collision groups: walls stop everything; a goal's crossbar stops robots but not the ball.
 const WALLS: Group = Group::GROUP_1;
 const ROBOTS: Group = Group::GROUP_2;
 const BALLS: Group = Group::GROUP_3;
 const CROSSBARS: Group = Group::GROUP_4;
+/// Stage props: performers and boxes, tall enough to block every sight line.
+const PROPS: Group = Group::GROUP_5;
 
 fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
@@ -177,6 +181,56 @@ impl Physics {
         handle
     }
 
+    /// Adds a performer (a capsule `shoulders_cm` wide and `depth_cm` deep, facing `pose.angle_rad`) that moves
+    /// only where [`Physics::move_kinematic`] sends it; returns its body handle.
+    pub fn add_performer(&mut self, pose: BodyPose, shoulders_cm: f32, depth_cm: f32) -> RigidBodyHandle {
+        let body = RigidBodyBuilder::kinematic_position_based()
+            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .rotation(pose.angle_rad)
+            .build();
+        let handle = self.world.bodies.insert(body);
+        let radius_cm = depth_cm / 2.0;
+        let half_height_cm = (shoulders_cm / 2.0 - radius_cm).max(0.0);
+        let collider = ColliderBuilder::capsule_y(half_height_cm / CM_PER_M, radius_cm / CM_PER_M)
+            .friction(0.4)
+            .restitution(0.1)
+            .collision_groups(groups(PROPS, Group::ALL))
+            .build();
+        self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
+        handle
+    }
+
+    /// Adds a box robots can push (it slides to a stop on the floor); returns its body handle.
+    pub fn add_box(&mut self, pose: BodyPose, size_cm: [f32; 2], mass_g: f32) -> RigidBodyHandle {
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .rotation(pose.angle_rad)
+            .linear_damping(BOX_SLIDING_DAMPING)
+            .angular_damping(BOX_SLIDING_DAMPING)
+            .can_sleep(false)
+            .build();
+        let handle = self.world.bodies.insert(body);
+        let collider = ColliderBuilder::cuboid(size_cm[0] / 2.0 / CM_PER_M, size_cm[1] / 2.0 / CM_PER_M)
+            .mass(mass_g / 1000.0)
+            .friction(0.5)
+            .restitution(0.1)
+            .collision_groups(groups(PROPS, Group::ALL))
+            .build();
+        self.world.colliders.insert_with_parent(collider, handle, &mut self.world.bodies);
+        handle
+    }
+
+    /// Sends a kinematic body (a performer) to `pose` during the next step.
+    pub fn move_kinematic(&mut self, handle: RigidBodyHandle, pose: BodyPose) {
+        if let Some(body) = self.world.bodies.get_mut(handle) {
+            body.set_next_kinematic_translation(Vector::new(
+                pose.position_cm.x / CM_PER_M,
+                pose.position_cm.y / CM_PER_M,
+            ));
+            body.set_next_kinematic_rotation(Rotation::from_angle(pose.angle_rad));
+        }
+    }
+
     /// Pose of a body in field units.
     pub fn pose(&self, handle: RigidBodyHandle) -> BodyPose {
         let Some(body) = self.world.bodies.get(handle) else {
@@ -212,8 +266,8 @@ impl Physics {
         let ray = Ray::new(Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M), Vector::new(dir.x, dir.y));
         let stops = match sight {
             Sight::Everything => Group::ALL,
-            Sight::UnderCrossbars => WALLS | ROBOTS | BALLS,
-            Sight::OverBalls => WALLS | ROBOTS | CROSSBARS,
+            Sight::UnderCrossbars => WALLS | ROBOTS | BALLS | PROPS,
+            Sight::OverBalls => WALLS | ROBOTS | CROSSBARS | PROPS,
         };
         let seen = groups(Group::ALL, stops);
         // A body out of play (a robot waiting beside the field, a victim in a gripper) stops no sight line.
@@ -254,6 +308,19 @@ impl Physics {
     /// Whether a body is on the field (see [`Physics::set_in_play`]).
     pub fn is_in_play(&self, handle: RigidBodyHandle) -> bool {
         self.world.bodies.get(handle).is_some_and(RigidBody::is_enabled)
+    }
+
+    /// Finds the contacts and builds the scene queries before the first step, so sensors see walls and bodies
+    /// at once. Every body is woken afterwards: rapier's islands keep a body that was not changed since this
+    /// pass asleep (a ball, victim or box a robot bumps into would stand like a wall).
+    pub fn prepare(&mut self) {
+        self.world.detect_collisions(&(), &());
+        let handles: Vec<RigidBodyHandle> = self.world.bodies.iter().map(|(handle, _)| handle).collect();
+        for handle in handles {
+            if let Some(body) = self.world.bodies.get_mut(handle) {
+                body.wake_up(true);
+            }
+        }
     }
 
     /// Steps the world by one tick.

@@ -21,16 +21,16 @@ pub const REPLAY_FORMAT_VERSION: u32 = 1;
 /// x and y in 0.1 mm (cm × 100), angle in 0.01° (counter-clockwise from +x).
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FrameRecorder {
-    /// Bodies per frame: robots in scenario order, then balls.
+    /// Bodies per frame: robots in scenario order, then balls, then props.
     pub bodies: u32,
     /// `3 × bodies` integers per frame.
     pub data: Vec<i32>,
 }
 
 impl FrameRecorder {
-    /// An empty recording for `robots + balls` bodies.
-    pub fn new(robots: usize, balls: usize) -> Self {
-        Self { bodies: u32::try_from(robots + balls).unwrap_or(u32::MAX), data: Vec::new() }
+    /// An empty recording of `bodies` bodies per frame.
+    pub fn new(bodies: usize) -> Self {
+        Self { bodies: u32::try_from(bodies).unwrap_or(u32::MAX), data: Vec::new() }
     }
 
     /// Appends one frame.

@@ -92,6 +92,8 @@ pub struct World {
     brains: Vec<Box<dyn Brain>>,
     program_states: Vec<ProgramState>,
     balls: Vec<BallInfo>,
+    /// Performers and boxes on a stage.
+    props: crate::props::StageProps,
     /// The evacuation points of a Rescue Line course with a zone.
     evacuation: Vec<crate::rescue::zone::EvacuationTriangle>,
     /// The music robots hear beats from (a 120 bpm metronome when the scenario has none).
@@ -138,10 +140,7 @@ impl World {
             }
         }
 
-        let song = match &scenario.scoring {
-            crate::data::scenario::Scoring::Dance { music, .. } => music.clone(),
-            _ => crate::data::music::default_song(),
-        };
+        let song = scenario.song();
         let mut evacuation = Vec::new();
         if let Some(course) = scenario.arena.rescue.as_deref() {
             // Victims start where the seed puts them, unless the scenario places balls itself.
@@ -224,14 +223,14 @@ impl World {
             .iter()
             .map(|ball| BallInfo { body: physics.add_ball(ball), diameter_cm: ball.diameter_cm, kind: ball.kind })
             .collect();
-        // Build the broad phase once so sensors see walls and bodies before the first step.
-        physics.world.detect_collisions(&(), &());
+        let props = crate::props::StageProps::new(&scenario.props, &song, &mut physics);
+        physics.prepare();
         let total_ticks = (f64::from(scenario.duration_secs) * 1e6 / params.tick_us as f64).round() as u64;
         let scorer = Scorer::new(&scenario, params.tick_us);
         let floor = FloorMap::new(scenario.arena.floor.clone());
         let mut world = Self {
             params,
-            recorder: FrameRecorder::new(robots.len(), scenario.balls.len()),
+            recorder: FrameRecorder::new(robots.len() + scenario.balls.len() + props.len()),
             scenario,
             programs,
             physics,
@@ -240,6 +239,7 @@ impl World {
             brains,
             program_states,
             balls,
+            props,
             evacuation,
             song,
             scorer,
@@ -327,6 +327,7 @@ impl World {
         let tick_end_us = (self.tick + 1) * self.params.tick_us;
         self.run_brains(tick_end_us);
         self.actuate();
+        self.props.walk(&mut self.physics, tick_end_us as f64 / 1e6, self.params.dt_secs());
         self.physics.step();
         self.carry_held_balls();
         self.tick += 1;
@@ -467,6 +468,7 @@ impl World {
             .iter()
             .map(|r| r.body)
             .chain(self.balls.iter().map(|b| b.body))
+            .chain(self.props.bodies())
             .map(|body| self.physics.pose(body))
             .collect();
         self.recorder.push(&poses);
@@ -489,6 +491,9 @@ impl World {
         }
         for ball in &self.balls {
             self.hash_body(&mut h, ball.body);
+        }
+        for body in self.props.bodies() {
+            self.hash_body(&mut h, body);
         }
         h.u64(self.events.len() as u64);
         h.u64(self.console.len() as u64);

@@ -119,8 +119,17 @@ fn a_victim_carried_to_the_green_point_and_released_is_rescued() {
 
 #[test]
 fn a_victim_pushed_nowhere_near_a_point_is_not_rescued_and_grab_needs_a_gripper() {
-    let pushed = victim_in_front("motors(30, 30)\nwait(300)\nstop()\n");
+    // In the middle of the zone, facing the judges' side: the victim is pushed south, far from both points.
+    let mut scenario = placed("rescue-zone", 0.0, 15.0, 180.0, 3.0);
+    scenario.balls = vec![BallPlacement { x_cm: 0.0, y_cm: 3.0, diameter_cm: 4.5, mass_g: 60.0, kind: BallKind::Live }];
+    let world_pushed = {
+        let mut world = sim_core::World::new(scenario, python("motors(30, 30)\nwait(300)\nstop()\n")).unwrap();
+        world.run_to_end();
+        world
+    };
+    let pushed = world_pushed.outcome();
     assert_eq!(pushed.score["victims"]["rescued"], 0);
+    assert!(world_pushed.ball_views()[0].0.y < 0.0, "the victim was pushed: {:?}", world_pushed.ball_views());
     // lego-small has no gripper: a clear message, the run goes on without the program.
     let mut scenario = common::scenario("rescue-first-line", 1.0);
     scenario.robots[0].kit = sim_core::data::scenario::KitRef::Named("lego-small".to_owned());

@@ -10,7 +10,7 @@ import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
 import { MusicPlayer } from './music.js';
-import { detectBeats, recordingSong, tapTempo } from './beats.js';
+import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
 
@@ -356,7 +356,11 @@ async function main() {
   // A team's own recording: its beats found automatically (or tapped), kept with the scenario so every run —
   // and a replay, and the grader — uses the same beats. The audio itself is not stored: open it again after a reload.
   let ownAudio = null;
+  // A detected tempo map with tempo changes; dropped when the tempo is typed or tapped by hand.
+  let ownTempo = null;
   let taps = [];
+  const tempoList = (tempo) => tempo.map((c) => t('own_music.tempo_from', { bpm: Math.round(c.bpm * 10) / 10, beat: c.beat })).join(', ');
+  $('own-music-bpm').addEventListener('input', () => { ownTempo = null; });
   $('own-music-file').addEventListener('change', async (e) => {
     const file = e.target.files[0];
     e.target.value = '';
@@ -368,10 +372,13 @@ async function main() {
       music.ctx ??= new AudioContext();
       ownAudio = await music.ctx.decodeAudioData(await file.arrayBuffer());
       const mono = ownAudio.getChannelData(0);
-      const found = detectBeats(mono, ownAudio.sampleRate);
+      const found = detectBeatMap(mono, ownAudio.sampleRate);
       $('own-music-bpm').value = found.bpm;
       $('own-music-offset').value = found.offset_ms;
-      $('own-music-status').textContent = t('own_music.detected', { bpm: found.bpm });
+      ownTempo = found.tempo.length > 1 ? found.tempo : null;
+      $('own-music-status').textContent = ownTempo
+        ? t('own_music.detected_changes', { tempos: tempoList(ownTempo) })
+        : t('own_music.detected', { bpm: found.bpm });
       ownAudio.title = file.name;
     } catch (err) {
       $('own-music-status').textContent = t('own_music.unreadable', { file: file.name });
@@ -381,12 +388,15 @@ async function main() {
     const now = performance.now();
     taps = taps.filter((x) => now - x < 4000).concat(now);
     const bpm = tapTempo(taps);
-    if (bpm) $('own-music-bpm').value = bpm;
+    if (bpm) {
+      $('own-music-bpm').value = bpm;
+      ownTempo = null;
+    }
     $('own-music-status').textContent = bpm ? t('own_music.tapped', { bpm }) : t('own_music.tap_more');
   });
   $('own-music-apply').addEventListener('click', () => {
     if (!ownAudio) return;
-    const song = recordingSong(ownAudio.title, Number($('own-music-bpm').value), Number($('own-music-offset').value), ownAudio.duration);
+    const song = recordingSong(ownAudio.title, Number($('own-music-bpm').value), Number($('own-music-offset').value), ownAudio.duration, 4, ownTempo);
     try {
       handle.setSongJson(JSON.stringify(song));
     } catch (err) {
@@ -397,7 +407,7 @@ async function main() {
     localStorage.setItem(`junior-arena:my-music:${scenario}`, JSON.stringify(song));
     showMusicControls();
     music.setAudio(ownAudio);
-    $('own-music-status').textContent = t('own_music.applied', { bpm: song.tempo[0].bpm });
+    $('own-music-status').textContent = t('own_music.applied', { bpm: song.tempo.map((c) => Math.round(c.bpm * 10) / 10).join(' → ') });
   });
   // The judges' sheets: the routine run to the end, its feedback, and a sheet per judge to fill in or print.
   $('judges-sheets').addEventListener('click', () => {

@@ -11,6 +11,7 @@ pub mod app;
 mod costume;
 mod elements;
 pub mod history;
+mod props;
 pub mod session;
 pub mod view;
 

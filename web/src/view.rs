@@ -130,6 +130,13 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
             painter.circle(t.to_screen(x, y), r, fill, Stroke::new(1.5, rim));
         }
     }
+    let first_prop = views.len() + session.world().ball_views().len();
+    let to_screen = |x: f32, y: f32| t.to_screen(x, y);
+    for (i, prop) in session.scenario().props.iter().enumerate() {
+        if let Some(&pose) = poses.get(first_prop + i) {
+            crate::props::draw(&painter, &to_screen, t.scale, prop, pose);
+        }
+    }
 }
 
 fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
@@ -408,10 +415,14 @@ fn draw_robot(painter: &egui::Painter, t: &Transform, view: &RobotView, pose: (f
         };
         painter.circle(local(-front_cm * 0.5, 0.0), 4.0, led_colour, Stroke::new(1.0, Color32::BLACK));
     }
-    // The slot name on a dark tag so it reads on white and green floors alike.
     let anchor = t.to_screen(x, y) + EVec2::new(0.0, -front_cm * t.scale - 6.0);
     let label = view.costume.as_ref().and_then(|c| c.name.clone()).unwrap_or_else(|| view.slot.clone());
-    let galley = painter.layout_no_wrap(label, egui::FontId::proportional(12.0), Color32::WHITE);
+    draw_tag(painter, anchor, &label);
+}
+
+/// A name on a dark tag above `anchor`, so it reads on white and green floors alike.
+pub(crate) fn draw_tag(painter: &egui::Painter, anchor: Pos2, label: &str) {
+    let galley = painter.layout_no_wrap(label.to_owned(), egui::FontId::proportional(12.0), Color32::WHITE);
     let tag = egui::Rect::from_center_size(
         anchor - EVec2::new(0.0, galley.size().y / 2.0),
         galley.size() + EVec2::new(8.0, 2.0),

@@ -161,8 +161,8 @@ impl WebHandle {
         Ok(())
     }
 
-    /// The loaded scenario's music for the page to play, as JSON `{title, beats_per_bar, bpm, notes: [{instrument,
-    /// t_secs, secs, pitch?, drum?}]}`, or `null` when the scenario has none.
+    /// The loaded scenario's music for the page to play, as JSON `{name, title, beats_per_bar, bpm, tempo: [{beat, bpm}],
+    /// duration_secs, notes: [{instrument, t_secs, secs, pitch?, drum?}]}`, or `null` when the scenario has none.
     pub fn music(&self) -> Result<String, JsValue> {
         let session = self.session.borrow();
         let sim_core::data::scenario::Scoring::Dance { music, .. } = &session.scenario().scoring else {
@@ -173,6 +173,7 @@ impl WebHandle {
             "title": music.title,
             "beats_per_bar": music.beats_per_bar,
             "bpm": music.tempo.first().map_or(120.0, |t| t.bpm),
+            "tempo": music.tempo,
             "duration_secs": music.duration_secs(),
             "notes": music.timed_notes(),
         }))

@@ -302,8 +302,8 @@ test('a duet to a built-in song: both robots programmed in the page, the music s
   await page.close();
 });
 
-/// A WAV file: `secs` of a drum hit every beat at `bpm`, the first at `offsetSecs`.
-function clickTrackWav(bpm, offsetSecs, secs, rate = 22050) {
+/// A WAV file: `secs` of a drum hit on each of `times` (seconds).
+function clickTrackWav(times, secs, rate = 22050) {
   const n = secs * rate;
   const data = Buffer.alloc(44 + 2 * n);
   data.write('RIFF', 0); data.writeUInt32LE(36 + 2 * n, 4); data.write('WAVEfmt ', 8);
@@ -313,7 +313,7 @@ function clickTrackWav(bpm, offsetSecs, secs, rate = 22050) {
   let x = 3;
   const noise = () => { x = (x * 1103515245 + 12345) >>> 0; return x / 2 ** 31 - 1; };
   const samples = new Float32Array(n);
-  for (let t = offsetSecs; t < secs; t += 60 / bpm) {
+  for (const t of times) {
     const start = Math.round(t * rate);
     for (let i = 0; i < rate * 0.03 && start + i < n; i++) samples[start + i] += 0.8 * noise() * Math.exp(-i / (rate * 0.006));
   }
@@ -324,24 +324,51 @@ function clickTrackWav(bpm, offsetSecs, secs, rate = 22050) {
 test('a team\'s own recording: its beats are found, used for the routine and kept with the scenario', async () => {
   const { page, problems } = await openPage();
   await page.evaluate(() => window.juniorArena.load('dance-stage'));
-  await page.setInputFiles('#own-music-file', { name: 'our-song.wav', mimeType: 'audio/wav', buffer: clickTrackWav(100, 0.4, 20) });
+  // 32 beats at 100 bpm from 0.4 s, then the band speeds up to 130 bpm.
+  const hits = [];
+  for (let k = 0; k < 32; k++) hits.push(0.4 + k * 0.6);
+  for (let k = 0; k < 32; k++) hits.push(19.6 + (k * 60) / 130);
+  await page.setInputFiles('#own-music-file', { name: 'our-song.wav', mimeType: 'audio/wav', buffer: clickTrackWav(hits, 36) });
   await page.waitForFunction(() => document.querySelector('#own-music-bpm').value !== '', null, { timeout: 30_000 });
   const bpm = Number(await page.inputValue('#own-music-bpm'));
   assert.ok(Math.abs(bpm - 100) <= 1, `detected ${bpm} bpm`);
+  assert.match(await page.textContent('#own-music-status'), /130 bpm from beat 32/);
   await page.click('#own-music-apply');
   const song = await page.evaluate(() => JSON.parse(window.juniorArena.handle.music()));
   assert.equal(song.name, 'my-music');
+  assert.equal(song.tempo.length, 2, JSON.stringify(song.tempo));
   assert.equal(await page.inputValue('#song'), 'my-music');
-  // A routine on the recording's beats: beat 8 is at 0.4 s + 8 × 0.6 s.
+  // A routine on the recording's beats: beat 8 is at 0.4 s + 8 × 0.6 s, beat 40 eight beats of 130 bpm after 19.6 s.
   const outcome = await page.evaluate(() => {
-    window.juniorArena.setProgram('robot1', 'wait_until_beat(8)\nprint(time())\n');
-    return window.juniorArena.run({ duration: 6 });
+    window.juniorArena.setProgram('robot1', 'wait_until_beat(8)\nprint(time())\nwait_until_beat(40)\nprint(time())\n');
+    return window.juniorArena.run({ duration: 25 });
   });
-  const printed = Number(outcome.console[0].text);
-  assert.ok(Math.abs(printed - (Number(await page.inputValue('#own-music-offset')) + 8 * 60000 / bpm)) <= 2, `beat 8 at ${printed} ms`);
+  const [beat8, beat40] = outcome.console.map((line) => Number(line.text));
+  assert.ok(Math.abs(beat8 - 5200) <= 30, `beat 8 at ${beat8} ms`);
+  assert.ok(Math.abs(beat40 - (19600 + 8 * 60000 / 130)) <= 30, `beat 40 at ${beat40} ms`);
   await page.reload();
   await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
   assert.equal((await page.evaluate(() => JSON.parse(window.juniorArena.handle.music()))).name, 'my-music', 'the beats are kept');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a performer walks the stage on the beat, the robot waves at her and pushes a gift, as natively', async () => {
+  const { page, problems } = await openPage();
+  const golden_case = golden.cases['dance-performer-python'];
+  const routine = await readFile(repo + golden_case.programs.robot1, 'utf8');
+  const outcome = await page.evaluate(({ routine, seed, duration }) => {
+    window.juniorArena.load('dance-performer');
+    window.juniorArena.setProgram('robot1', routine);
+    return window.juniorArena.run({ seed, duration });
+  }, { routine, seed: golden_case.seed, duration: golden_case.duration_secs });
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  assert.ok(outcome.events.some((e) => e.kind === 'led' && e.color === 'pink'), 'the robot waved at Aiko');
+  // Watched at speed: Aiko half way across the stage, the robot turned to face her.
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(4); window.juniorArena.play(); });
+  await page.waitForFunction(() => window.juniorArena.state().tick > 1100, null, { timeout: 60_000 });
+  await page.evaluate(() => window.juniorArena.handle.pause());
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/dance-performer.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -8,6 +8,7 @@ pub mod field;
 pub mod kit;
 mod load;
 pub mod music;
+pub mod props;
 pub mod scenario;
 mod validate;
 

@@ -26,6 +26,9 @@ pub struct Scenario {
     /// Balls (IR-emitting) on the floor.
     #[serde(default)]
     pub balls: Vec<BallPlacement>,
+    /// Props on the stage (Dance): performers walking a path, boxes robots can push.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub props: Vec<super::props::Prop>,
     /// Sensor noise; everything exact when left out.
     #[serde(default)]
     pub sensor_noise: SensorNoise,
@@ -47,6 +50,14 @@ fn default_seed() -> u64 {
 pub const MAX_DURATION_SECS: f32 = 3600.0;
 
 impl Scenario {
+    /// The music robots hear beats from: the Dance song, or a 120 bpm metronome for other scoring.
+    pub fn song(&self) -> super::music::Song {
+        match &self.scoring {
+            Scoring::Dance { music, .. } => music.clone(),
+            _ => super::music::default_song(),
+        }
+    }
+
     /// Replaces the seed and/or the duration, as `arena run --seed/--duration` and the
     /// page's `run({ seed, duration })` do. The error names the bad value and the allowed range.
     pub fn override_run(&mut self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<(), String> {

@@ -2,6 +2,7 @@
 
 mod course;
 mod music;
+mod props;
 mod soccer;
 
 pub(crate) use course::validate_course;
@@ -39,6 +40,14 @@ impl Checker {
 
     fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem { path: path.into(), message: message.into() });
+    }
+
+    /// A costume or prop colour: one of the named colours or `#rrggbb`.
+    fn colour(&mut self, path: impl Into<String>, colour: &str) {
+        if super::scenario::costume_rgb(colour).is_none() {
+            let names: Vec<&str> = super::scenario::COSTUME_COLOURS.iter().map(|(n, _)| *n).collect();
+            self.fail(path, format!("'{colour}' is not a colour: use #rrggbb or one of {}", names.join(", ")));
+        }
     }
 }
 
@@ -107,16 +116,9 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     for (i, robot) in scenario.robots.iter().enumerate() {
         let Some(costume) = &robot.costume else { continue };
         let at = format!("robots[{i}].costume");
-        for (field, colour) in [("color", Some(&costume.color)), ("pattern_color", costume.pattern_color.as_ref())] {
-            if let Some(colour) = colour
-                && super::scenario::costume_rgb(colour).is_none()
-            {
-                let names: Vec<&str> = super::scenario::COSTUME_COLOURS.iter().map(|(n, _)| *n).collect();
-                check.fail(
-                    format!("{at}.{field}"),
-                    format!("'{colour}' is not a colour: use #rrggbb or one of {}", names.join(", ")),
-                );
-            }
+        check.colour(format!("{at}.color"), &costume.color);
+        if let Some(colour) = &costume.pattern_color {
+            check.colour(format!("{at}.pattern_color"), colour);
         }
         check.range(format!("{at}.mass_g"), costume.mass_g, 0.0, 500.0, "g");
         if costume.name.as_ref().is_some_and(|n| n.chars().count() > 24) {
@@ -142,6 +144,7 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     if let super::scenario::Scoring::Soccer { half_secs, drill, .. } = &scenario.scoring {
         soccer::validate(&mut check, scenario, *half_secs, *drill);
     }
+    props::validate(&mut check, scenario);
     for (i, ball) in scenario.balls.iter().enumerate() {
         let at = format!("balls[{i}]");
         check.range(format!("{at}.x_cm"), ball.x_cm, -half_w, half_w, "cm");
