@@ -9,6 +9,7 @@ mod bench;
 mod course;
 mod dance;
 mod inputs;
+mod lessons;
 mod report;
 mod svg;
 mod tournament;
@@ -58,14 +59,21 @@ enum Command {
         #[command(subcommand)]
         command: dance::DanceCommand,
     },
+    /// Lesson packs: list the lessons, check packs before a class meets them.
+    Lessons {
+        #[command(subcommand)]
+        command: lessons::LessonsCommand,
+    },
+    /// Grade a submission, or a class folder of them, for a lesson (a CSV and replays of failed runs).
+    Grade(lessons::GradeArgs),
     /// Play a class or league tournament offline: standings, a bracket, a report and a replay per match.
     Tournament(tournament::TournamentArgs),
     /// Measure simulation speed (simulated seconds per wall second, one core).
     Bench(bench::BenchArgs),
     /// Print the JSON Schema of a data format.
     Schema {
-        /// `scenario`, `kit`, `course` or `song`.
-        #[arg(value_parser = ["scenario", "kit", "course", "song"])]
+        /// `scenario`, `kit`, `course`, `song` or `lesson-pack`.
+        #[arg(value_parser = ["scenario", "kit", "course", "song", "lesson-pack"])]
         format: String,
     },
 }
@@ -206,12 +214,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Course { command } => return course::run(&command),
         Command::Dance { command } => return dance::run(&command),
         Command::Tournament(args) => return tournament::run(&args),
+        Command::Lessons { command } => return lessons::lessons(command),
+        Command::Grade(args) => return lessons::grade(args),
         Command::Bench(args) => bench::run(&args)?,
         Command::Schema { format } => {
             let text = match format.as_str() {
                 "kit" => sim_core::schema::kit_schema(),
                 "course" => sim_core::schema::course_schema(),
                 "song" => sim_core::schema::song_schema(),
+                "lesson-pack" => ::lessons::pack_schema(),
                 _ => sim_core::schema::scenario_schema(),
             };
             print!("{text}");

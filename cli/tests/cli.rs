@@ -153,6 +153,7 @@ fn committed_schemas_match_the_rust_types() {
         ("kit", "assets/schema/robot-kit.schema.json"),
         ("course", "assets/schema/course.schema.json"),
         ("song", "assets/schema/song.schema.json"),
+        ("lesson-pack", "lessons/schema/lesson-pack.schema.json"),
     ] {
         let out = arena(&["schema", format]);
         let committed = std::fs::read_to_string(repo().join(file)).unwrap_or_default();
@@ -451,4 +452,77 @@ fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
     let bad = arena(&["dance", "combine", panel.to_str().unwrap()]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("visual impact is 14: give 0 to 12"));
+}
+
+#[test]
+fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
+    let dir = temp("class");
+    std::fs::create_dir_all(&dir).unwrap();
+    // 30 students: waits from 1000 to 7000 ms (five reach the spot), one syntax error, one file not UTF-8.
+    for i in 0..28 {
+        let wait = 1000 + i * 220;
+        std::fs::write(dir.join(format!("student{i:02}.py")), format!("motors(50, 50)\nwait({wait})\nstop()\n"))
+            .unwrap();
+    }
+    std::fs::write(dir.join("student28.py"), "motors(50, 50)\nwhile True\n").unwrap();
+    std::fs::write(dir.join("student29.py"), [0xff, 0xfe, 0x00]).unwrap();
+    let grade_all = |csv: &str| {
+        let out = temp(csv);
+        let run = arena(&[
+            "grade",
+            "--lesson",
+            "first-steps#drive-forward",
+            "--submissions",
+            dir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(String::from_utf8_lossy(&run.stdout).contains("29 submissions graded, 1 could not be graded"));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let first = grade_all("results-a.csv");
+    assert_eq!(first, grade_all("results-b.csv"), "grades are the same every run");
+    let rows: Vec<&str> = first.lines().collect();
+    assert_eq!(rows.len(), 31, "a header and a row per student");
+    assert!(rows[1].starts_with("student00,student00.py,first-steps#drive-forward,"), "{}", rows[1]);
+    // student18 waits 4960 ms: 99.2 cm, on the spot.
+    assert!(rows[19].contains(",100,yes,"), "{}", rows[19]);
+    assert!(rows[29].contains("Python cannot understand this line"), "{}", rows[29]);
+    assert!(rows[30].contains(",0,no,") && rows[30].contains("not a text file"), "{}", rows[30]);
+    let replays = temp("results-a.replays");
+    assert!(replays.join("student00-check1.replay.json").exists(), "a failed run's replay");
+    let verify = arena(&["replay", "verify", replays.join("student00-check1.replay.json").to_str().unwrap()]);
+    assert!(verify.status.success(), "{}", String::from_utf8_lossy(&verify.stdout));
+}
+
+#[test]
+fn grading_one_submission_prints_each_check_and_json_on_request() {
+    let file = temp("mine.py");
+    std::fs::write(&file, "motors(50, 50)\nwait(5000)\nstop()\nprint(light(0))\n").unwrap();
+    let out = arena(&["grade", "--lesson", "first-steps#drive-forward", "--submission", file.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("80 / 100") && text.contains("✗ Use only the functions") && text.contains("light()"),
+        "{text}"
+    );
+    assert!(text.contains("[line 4]"), "{text}");
+    let out =
+        arena(&["grade", "--lesson", "first-steps#drive-forward", "--submission", file.to_str().unwrap(), "--json"]);
+    let grade = json(&out);
+    assert_eq!(grade["score"], 80);
+    assert_eq!(grade["checks"][2]["kind"], "allowed");
+    let wrong = arena(&["grade", "--lesson", "first-steps#no-such", "--submission", file.to_str().unwrap()]);
+    assert_eq!(wrong.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("its lessons: drive-forward"));
+}
+
+#[test]
+fn lessons_are_listed_by_id_and_the_built_in_packs_check_out() {
+    let out = arena(&["lessons", "list"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.lines().all(|l| l.contains('#')), "{text}");
+    assert!(text.starts_with("first-steps#drive-forward"), "{text}");
+    let check = arena(&["lessons", "check"]);
+    assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
 }

@@ -48,6 +48,9 @@ pub struct RobotSummary {
     pub program: String,
     /// On the field at the end (false while a soccer referee has it off, waiting beside the field).
     pub on_field: bool,
+    /// How many times it bumped into a wall or block.
+    #[serde(default)]
+    pub wall_hits: u32,
 }
 
 /// The score as short readable lines (`robot: on line 100.0 %, laps 1`), with units read off the key names.

@@ -323,6 +323,17 @@ impl Physics {
         }
     }
 
+    /// Whether a body touches a wall or block (a collider of no body) after the last step.
+    pub fn touches_fixed(&self, handle: RigidBodyHandle) -> bool {
+        let Some(body) = self.world.bodies.get(handle) else { return false };
+        body.colliders().iter().any(|&collider| {
+            self.world.narrow_phase.contact_pairs_with(collider).any(|pair| {
+                let other = if pair.collider1 == collider { pair.collider2 } else { pair.collider1 };
+                pair.has_any_active_contact() && self.world.colliders.get(other).is_some_and(|c| c.parent().is_none())
+            })
+        })
+    }
+
     /// Steps the world by one tick.
     pub fn step(&mut self) {
         self.world.step();

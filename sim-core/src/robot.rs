@@ -45,6 +45,10 @@ pub struct Robot {
     /// The field heading (compass degrees) that `heading()` reads as 0: north unless a referee calibrates it
     /// (soccer robots read 0 when facing the goal they attack).
     pub compass_zero_deg: f32,
+    /// Whether the body touched a wall or block at the last physics step.
+    pub touching_wall: bool,
+    /// How many times it has bumped into a wall or block (each new touch counts once).
+    pub wall_hits: u32,
 }
 
 impl Robot {

@@ -214,6 +214,8 @@ impl World {
                 last_sensor_read_us: None,
                 halted: false,
                 compass_zero_deg: 0.0,
+                touching_wall: false,
+                wall_hits: 0,
             });
             brains.push(brain);
             program_states.push(state);
@@ -329,6 +331,7 @@ impl World {
         self.actuate();
         self.props.walk(&mut self.physics, tick_end_us as f64 / 1e6, self.params.dt_secs());
         self.physics.step();
+        self.count_wall_hits();
         self.carry_held_balls();
         self.tick += 1;
         self.observe();
@@ -434,6 +437,17 @@ impl World {
                     kind: EventKind::Kick { slot: robot.slot.clone(), hit_ball },
                 });
             }
+        }
+    }
+
+    /// Counts each robot's new touches of walls and blocks (for lesson checks such as "no bumping into walls").
+    fn count_wall_hits(&mut self) {
+        for robot in &mut self.robots {
+            let touching = self.physics.touches_fixed(robot.body);
+            if touching && !robot.touching_wall {
+                robot.wall_hits += 1;
+            }
+            robot.touching_wall = touching;
         }
     }
 
@@ -615,6 +629,7 @@ impl World {
                     distance_travelled_cm: round1(robot.distance_travelled_cm as f32),
                     program: state.as_str().to_owned(),
                     on_field: self.physics.is_in_play(robot.body),
+                    wall_hits: robot.wall_hits,
                 }
             })
             .collect();

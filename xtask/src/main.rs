@@ -6,7 +6,7 @@
 //! - `bench` — `arena bench` in release mode and the native frame-cost benchmark of the browser app.
 //! - `bench-web` — the browser benchmark in headless Chromium (download size, frame CPU, in-page runs).
 //! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
-//! - `schemas` — regenerate `assets/schema/*.schema.json`.
+//! - `schemas` — regenerate `assets/schema/*.schema.json` and `lessons/schema/lesson-pack.schema.json`.
 //! - `screenshot` — the browser tests, keeping `docs/screenshot.png`.
 
 #![forbid(unsafe_code)]
@@ -110,6 +110,8 @@ fn test(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["fmt", "--all", "--check"])?;
     run("cargo", &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"])?;
     run("cargo", &["test", "--workspace", "--release"])?;
+    // Every lesson pack: translated, solutions passing, starters failing.
+    run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "lessons", "check"])?;
     wasm::determinism(root)?;
     web::browser_tests(root, None)?;
     println!("\nAll checks passed.");
@@ -119,19 +121,20 @@ fn test(root: &Path) -> anyhow::Result<()> {
 fn schemas(root: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(root.join("assets/schema"))?;
     for (format, file) in [
-        ("scenario", "scenario.schema.json"),
-        ("kit", "robot-kit.schema.json"),
-        ("course", "course.schema.json"),
-        ("song", "song.schema.json"),
+        ("scenario", "assets/schema/scenario.schema.json"),
+        ("kit", "assets/schema/robot-kit.schema.json"),
+        ("course", "assets/schema/course.schema.json"),
+        ("song", "assets/schema/song.schema.json"),
+        ("lesson-pack", "lessons/schema/lesson-pack.schema.json"),
     ] {
-        step(&format!("arena schema {format} > assets/schema/{file}"));
+        step(&format!("arena schema {format} > {file}"));
         let output = Command::new("cargo")
             .args(["run", "--release", "--quiet", "-p", "arena-cli", "--", "schema", format])
             .output()?;
         if !output.status.success() {
             bail!("arena schema {format} failed: {}", String::from_utf8_lossy(&output.stderr));
         }
-        std::fs::write(root.join("assets/schema").join(file), output.stdout)?;
+        std::fs::write(root.join(file), output.stdout)?;
     }
     Ok(())
 }

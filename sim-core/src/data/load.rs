@@ -79,7 +79,7 @@ fn friendly_types(message: &str) -> String {
 }
 
 /// Parses `text` as `T`, reporting the failing field path and JSON line/column.
-fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataError> {
+pub fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataError> {
     let mut deserializer = serde_json::Deserializer::from_str(text);
     let parsed: Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
     let value = parsed.map_err(|err| {

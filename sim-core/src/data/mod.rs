@@ -13,4 +13,6 @@ pub mod scenario;
 mod validate;
 
 pub use course_report::{CourseProblem, CourseReport, course_report};
-pub use load::{DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song};
+pub use load::{
+    DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song, parse_strict,
+};

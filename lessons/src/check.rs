@@ -1,0 +1,219 @@
+//! Checks: what a submission must do for a lesson. Each is data (a `kind` and its numbers), composable (a lesson
+//! lists several, each with a weight) and explained to the student in their language by the grader.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::pack::{ScenarioRef, Text};
+
+/// One check of a lesson: its `kind` and that kind's fields, with the common fields beside them.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct Check {
+    /// What is checked.
+    #[serde(flatten)]
+    pub kind: CheckKind,
+    /// Its share of the grade against the other checks' weights (1 when left out).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub weight: f64,
+    /// A message per language shown instead of the built-in description of the check.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<Text>,
+    /// Run in this scenario instead of the lesson's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<ScenarioRef>,
+    /// The seed of the run (the scenario's when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// How long the run lasts, in seconds (the scenario's when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_secs: Option<f32>,
+}
+
+/// The fields every check may have beside its kind's.
+const COMMON_FIELDS: [&str; 5] = ["weight", "message", "scenario", "seed", "duration_secs"];
+
+/// Strict: serde cannot refuse unknown fields next to a flattened enum, so the common fields are taken out first
+/// and the rest must be exactly one kind's fields.
+impl<'de> Deserialize<'de> for Check {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let mut fields = serde_json::Map::<String, serde_json::Value>::deserialize(deserializer)?;
+        let mut take = |name: &str| fields.remove(name);
+        fn parse<T: serde::de::DeserializeOwned, E: serde::de::Error>(
+            name: &str,
+            value: serde_json::Value,
+        ) -> Result<T, E> {
+            serde_json::from_value(value).map_err(|e| E::custom(format!("{name}: {e}")))
+        }
+        let weight = take(COMMON_FIELDS[0]).map(|v| parse(COMMON_FIELDS[0], v)).transpose()?.unwrap_or(1.0);
+        let message = take(COMMON_FIELDS[1]).map(|v| parse(COMMON_FIELDS[1], v)).transpose()?;
+        let scenario = take(COMMON_FIELDS[2]).map(|v| parse(COMMON_FIELDS[2], v)).transpose()?;
+        let seed = take(COMMON_FIELDS[3]).map(|v| parse(COMMON_FIELDS[3], v)).transpose()?;
+        let duration_secs = take(COMMON_FIELDS[4]).map(|v| parse(COMMON_FIELDS[4], v)).transpose()?;
+        let kind = CheckKind::deserialize(serde_json::Value::Object(fields))
+            .map_err(|e| D::Error::custom(format!("{e} (every check may also have: {})", COMMON_FIELDS.join(", "))))?;
+        Ok(Self { kind, weight, message, scenario, seed, duration_secs })
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(value: &f64) -> bool {
+    *value == 1.0
+}
+
+/// What a check looks at.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CheckKind {
+    /// The robot gets into a zone (its centre inside), within a time.
+    Reach {
+        /// The zone.
+        zone: Zone,
+        /// Seconds it may take (the whole run when left out).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        within_secs: Option<f32>,
+    },
+    /// The robot is inside a zone when the run ends (parked in a garage, back at the start).
+    EndIn {
+        /// The zone.
+        zone: Zone,
+    },
+    /// The robot drives at least this far.
+    Travel {
+        /// Path length in cm.
+        min_cm: f32,
+    },
+    /// Line following: the robot's floor sensors stay on the line at least this share of the run.
+    OnLine {
+        /// Percent of the run, 0–100.
+        min_pct: f32,
+    },
+    /// Rescue Line: the run's score and lack of progress.
+    Rescue {
+        /// Points at least.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min_points: Option<u32>,
+        /// Lack-of-progress calls at most.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_lack_of_progress: Option<u32>,
+        /// The robot must reach the exit.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        exit: bool,
+    },
+    /// Soccer: matches against a built-in bot over several seeds.
+    Soccer {
+        /// The opponent, e.g. `bot:level1`, put in every slot of the other team.
+        opponent: String,
+        /// How many matches (seeds 1 … n).
+        seeds: u32,
+        /// Goals scored over all matches, at least.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min_goals: Option<u32>,
+        /// Matches won, at least.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min_wins: Option<u32>,
+    },
+    /// Dance: one of the routine's feedback metrics reaches a value.
+    Dance {
+        /// `beat_sync`, `coverage`, `variety`, `coordination`, `reactions`, `on_stage_fraction` or
+        /// `duration_secs`.
+        metric: String,
+        /// The least value it must have.
+        min: f64,
+    },
+    /// The robot bumps into walls and blocks at most this many times.
+    WallHits {
+        /// Bumps allowed (0: none).
+        max: u32,
+    },
+    /// The program runs without an error and does not need to be stopped.
+    NoErrors,
+    /// The program uses a construct.
+    Uses {
+        /// `loop` (`for` or `while`), `for`, `while`, `if`, `function` (a `def`), `variable` (an assignment).
+        construct: Construct,
+    },
+    /// The blocks program has at most this many blocks.
+    BlockBudget {
+        /// Blocks allowed.
+        max: u32,
+    },
+    /// A teacher's own rule: an expression over the outcome's numbers that must be true, e.g.
+    /// `score.total >= 60 && robots.robot.distance_travelled_cm < 400`.
+    Expression {
+        /// The expression (numbers, `+ - * /`, comparisons, `&& || !`); names are the outcome's numbers by path:
+        /// `score.…`, `robots.SLOT.x_cm` / `y_cm` / `heading_deg` / `distance_travelled_cm` / `wall_hits`,
+        /// `sim_secs`, `errors`.
+        expr: String,
+    },
+}
+
+/// A circle on the floor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Zone {
+    /// Centre `[x, y]` in cm.
+    pub center: [f32; 2],
+    /// Radius in cm.
+    pub radius_cm: f32,
+}
+
+/// A construct a program may be asked to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Construct {
+    /// A `for` or a `while` loop.
+    Loop,
+    /// A `for` loop.
+    For,
+    /// A `while` loop.
+    While,
+    /// An `if`.
+    If,
+    /// A function of the student's own (`def`).
+    Function,
+    /// A variable (an assignment).
+    Variable,
+}
+
+impl Construct {
+    /// The name used in pack files and messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Loop => "loop",
+            Self::For => "for",
+            Self::While => "while",
+            Self::If => "if",
+            Self::Function => "function",
+            Self::Variable => "variable",
+        }
+    }
+}
+
+impl CheckKind {
+    /// The `kind` name used in pack files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Reach { .. } => "reach",
+            Self::EndIn { .. } => "end_in",
+            Self::Travel { .. } => "travel",
+            Self::OnLine { .. } => "on_line",
+            Self::Rescue { .. } => "rescue",
+            Self::Soccer { .. } => "soccer",
+            Self::Dance { .. } => "dance",
+            Self::WallHits { .. } => "wall_hits",
+            Self::NoErrors => "no_errors",
+            Self::Uses { .. } => "uses",
+            Self::BlockBudget { .. } => "block_budget",
+            Self::Expression { .. } => "expression",
+        }
+    }
+
+    /// Whether the check needs the program to be run (the others read the program itself).
+    pub fn needs_a_run(&self) -> bool {
+        !matches!(self, Self::Uses { .. } | Self::BlockBudget { .. })
+    }
+}

@@ -1,0 +1,106 @@
+//! Teachers' own checks: a boolean expression (evalexpr) over the numbers of a run's outcome, each named by its
+//! path — `score.total`, `score.metrics.beat_sync`, `robots.robot.x_cm`, `robots.robot.wall_hits`, `sim_secs`,
+//! `errors` — with `true`/`false` counted as 1/0. Built-in functions are off, so only arithmetic and comparisons
+//! run: the same result on every machine.
+
+use evalexpr::{Context as _, ContextWithMutableVariables as _, HashMapContext, Value};
+use sim_core::Outcome;
+
+/// The outcome's numbers by path, sorted.
+pub fn numbers(outcome: &Outcome) -> Vec<(String, f64)> {
+    let mut out = vec![("sim_secs".to_owned(), outcome.sim_secs), ("errors".to_owned(), outcome.errors.len() as f64)];
+    flatten("score", &outcome.score, &mut out);
+    for robot in &outcome.robots {
+        let at = format!("robots.{}", robot.slot);
+        for (name, value) in [
+            ("x_cm", f64::from(robot.x_cm)),
+            ("y_cm", f64::from(robot.y_cm)),
+            ("heading_deg", f64::from(robot.heading_deg)),
+            ("distance_travelled_cm", f64::from(robot.distance_travelled_cm)),
+            ("wall_hits", f64::from(robot.wall_hits)),
+        ] {
+            out.push((format!("{at}.{name}"), value));
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, f64)>) {
+    match value {
+        serde_json::Value::Number(n) => out.push((prefix.to_owned(), n.as_f64().unwrap_or_default())),
+        serde_json::Value::Bool(b) => out.push((prefix.to_owned(), f64::from(u8::from(*b)))),
+        serde_json::Value::Object(map) => {
+            for (key, v) in map {
+                flatten(&format!("{prefix}.{key}"), v, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Whether `expr` holds for `outcome`; an error names an unknown number (with the ones there are) or a mistake.
+pub fn holds(expr: &str, outcome: &Outcome) -> Result<bool, String> {
+    let mut context = HashMapContext::new();
+    context.set_builtin_functions_disabled(true).map_err(|e| e.to_string())?;
+    let known = numbers(outcome);
+    for (name, value) in &known {
+        // Whole numbers as integers, so that `score.exit == 1` and `score.total == 105` compare as they read.
+        let value =
+            if value.fract() == 0.0 && value.abs() < 1e15 { Value::Int(*value as i64) } else { Value::Float(*value) };
+        context.set_value(name.clone(), value).map_err(|e| e.to_string())?;
+    }
+    evalexpr::eval_boolean_with_context(expr, &context).map_err(|e| match e {
+        evalexpr::EvalexprError::VariableIdentifierNotFound(name) => format!(
+            "'{name}' is not a number of this run's outcome; there are: {}",
+            known.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+        other => format!("the expression '{expr}' cannot be worked out: {other}"),
+    })
+}
+
+/// Whether `expr` is a well-formed true-or-false expression (for checking packs before any run): it is worked out
+/// once with every name it uses set to 0.
+pub fn parses(expr: &str) -> Result<(), String> {
+    let wrong = |e: evalexpr::EvalexprError| format!("'{expr}' is not a true-or-false expression: {e}");
+    let tree = evalexpr::build_operator_tree(expr).map_err(wrong)?;
+    let mut context = HashMapContext::new();
+    context.set_builtin_functions_disabled(true).map_err(wrong)?;
+    for name in tree.iter_variable_identifiers() {
+        context.set_value(name.to_owned(), Value::Int(0)).map_err(wrong)?;
+    }
+    tree.eval_boolean_with_context(&context).map(|_| ()).map_err(wrong)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn outcome() -> Outcome {
+        Outcome {
+            scenario: "sandbox".to_owned(),
+            seed: 1,
+            sim_secs: 10.0,
+            ticks: 1000,
+            state_hash: String::new(),
+            score: serde_json::json!({ "total": 60, "exit": true, "metrics": { "beat_sync": 0.8 } }),
+            events: Vec::new(),
+            robots: Vec::new(),
+            console: Vec::new(),
+            errors: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn expressions_read_the_outcome_by_path() {
+        assert_eq!(
+            holds("score.total >= 50 && score.exit == 1 && score.metrics.beat_sync > 0.5", &outcome()),
+            Ok(true)
+        );
+        assert_eq!(holds("score.total > 60 || errors > 0", &outcome()), Ok(false));
+        let unknown = holds("score.points > 1", &outcome()).unwrap_err();
+        assert!(unknown.contains("score.points") && unknown.contains("score.total"), "{unknown}");
+        assert!(parses("score.total >=").is_err());
+    }
+}

@@ -1,0 +1,591 @@
+//! The grader: a submission and a lesson in, a [`Grade`] out — 0–100 with each check's result explained in the
+//! student's language, and a replay of every failed run. It only runs `sim-core`, so the same submission gets
+//! the same grade in the browser, in `arena grade` and on a server.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use sim_core::replay::Replay;
+use sim_core::{Outcome, Program, Scenario, World};
+
+use crate::check::{Check, CheckKind, Zone};
+use crate::messages::say;
+use crate::pack::{Lesson, LessonPack, localised};
+use crate::source::{SourceFacts, SyntaxProblem};
+
+/// What a student hands in.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Submission {
+    /// The Python that runs (generated from the blocks when the work was done in blocks).
+    pub python: String,
+    /// The blocks (Blockly workspace JSON), when the work was done in blocks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<serde_json::Value>,
+    /// The file name shown in error messages, e.g. `robot.py`.
+    #[serde(default = "default_file_name")]
+    pub file_name: String,
+}
+
+fn default_file_name() -> String {
+    "robot.py".to_owned()
+}
+
+/// A grade: the score, and what each check found.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grade {
+    /// `PACK#LESSON`.
+    pub lesson: String,
+    /// The pack's version.
+    pub pack_version: String,
+    /// The simulator's version: grades are the same for the same pack and engine versions.
+    pub engine_version: String,
+    /// The language of the messages.
+    pub language: String,
+    /// 0–100: the weighted share of the checks earned.
+    pub score: u32,
+    /// Every check passed.
+    pub passed: bool,
+    /// Each check's result, in the lesson's order (and last, when the lesson limits the API, the check of that).
+    pub checks: Vec<CheckResult>,
+}
+
+/// One check's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckResult {
+    /// The check's kind, e.g. `reach`.
+    pub kind: String,
+    /// Its weight.
+    pub weight: f64,
+    /// Whether it passed.
+    pub passed: bool,
+    /// The share of it earned, 0–1 (part of a target reached counts part).
+    pub earned: f64,
+    /// What it asks for.
+    pub goal: String,
+    /// What happened.
+    pub result: String,
+    /// The seed of the run it looked at (the failing match, for several).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The program line it points at (an error, a construct, a function not allowed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<u32>,
+}
+
+/// A grade and the replays of the runs behind failed checks, by check index.
+pub struct GradeReport {
+    /// The grade.
+    pub grade: Grade,
+    /// `(check index, replay)` for each failed check that ran the program.
+    pub replays: Vec<(usize, Replay)>,
+}
+
+/// A lesson that cannot be graded (its scenario or a check is wrong): the teacher's problem, not the student's.
+#[derive(Debug, thiserror::Error)]
+#[error("lesson {lesson}: {message}")]
+pub struct LessonError {
+    /// `PACK#LESSON`.
+    pub lesson: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Grades `submission` for `lesson` of `pack`, with messages in `language`.
+pub fn grade(
+    pack: &LessonPack,
+    lesson: &Lesson,
+    submission: &Submission,
+    language: &str,
+) -> Result<GradeReport, LessonError> {
+    let id = format!("{}#{}", pack.id, lesson.id);
+    let fail = |message: String| LessonError { lesson: id.clone(), message };
+    let facts = SourceFacts::of(&submission.python);
+    let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new() };
+    let mut checks = Vec::new();
+    let mut replays = Vec::new();
+    for (index, check) in lesson.checks.iter().enumerate() {
+        let (mut result, replay) = grader.check(check, &facts).map_err(fail)?;
+        if let Some(message) = &check.message {
+            result.goal = localised(message, language).to_owned();
+        }
+        if let (false, Some(replay)) = (result.passed, replay) {
+            replays.push((index, replay));
+        }
+        checks.push(result);
+    }
+    if let Some(allowed) = &lesson.allowed {
+        checks.push(allowed_check(allowed, &facts, language));
+    }
+    let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
+    let earned: f64 = checks.iter().map(|c| c.weight * c.earned).sum();
+    let score = if total_weight > 0.0 { (100.0 * earned / total_weight).round() as u32 } else { 0 };
+    let grade = Grade {
+        lesson: id,
+        pack_version: pack.version.clone(),
+        engine_version: sim_core::ENGINE_VERSION.to_owned(),
+        language: language.to_owned(),
+        score,
+        passed: checks.iter().all(|c| c.passed),
+        checks,
+    };
+    Ok(GradeReport { grade, replays })
+}
+
+/// A finished run, kept so that several checks can look at it.
+struct Run {
+    world: World,
+    outcome: Outcome,
+    slot: String,
+}
+
+struct Grader<'a> {
+    lesson: &'a Lesson,
+    submission: &'a Submission,
+    language: &'a str,
+    /// Finished runs by scenario, seed and duration.
+    runs: BTreeMap<String, Run>,
+}
+
+impl Grader<'_> {
+    fn say(&self, key: &str, params: &[(&str, String)]) -> String {
+        say(self.language, key, params)
+    }
+
+    fn check(
+        &mut self,
+        check: &Check,
+        facts: &Result<SourceFacts, SyntaxProblem>,
+    ) -> Result<(CheckResult, Option<Replay>), String> {
+        let mut result = CheckResult {
+            kind: check.kind.name().to_owned(),
+            weight: check.weight,
+            passed: false,
+            earned: 0.0,
+            goal: String::new(),
+            result: String::new(),
+            seed: None,
+            line: None,
+        };
+        match &check.kind {
+            CheckKind::Uses { construct } => {
+                result.goal = self.say(&format!("grade.uses.{}", construct.as_str()), &[]);
+                match facts {
+                    Ok(facts) => match facts.uses(*construct) {
+                        Some(line) => {
+                            result.line = Some(line);
+                            self.pass(&mut result, "grade.uses.pass", &[("line", line.to_string())]);
+                        }
+                        None => result.result = self.say("grade.uses.fail", &[]),
+                    },
+                    Err(problem) => self.syntax_failure(&mut result, problem),
+                }
+                return Ok((result, None));
+            }
+            CheckKind::BlockBudget { max } => {
+                result.goal = self.say("grade.block_budget.goal", &[("max", max.to_string())]);
+                match &self.submission.blocks {
+                    Some(blocks) => {
+                        let count = count_blocks(blocks);
+                        let params = [("count", count.to_string()), ("max", max.to_string())];
+                        if count <= *max {
+                            self.pass(&mut result, "grade.block_budget.pass", &params);
+                        } else {
+                            result.result = self.say("grade.block_budget.fail", &params);
+                        }
+                    }
+                    None => result.result = self.say("grade.block_budget.no_blocks", &[]),
+                }
+                return Ok((result, None));
+            }
+            CheckKind::Soccer { opponent, seeds, min_goals, min_wins } => {
+                let replay = self.soccer(check, &mut result, opponent, *seeds, *min_goals, *min_wins)?;
+                return Ok((result, replay));
+            }
+            _ => {}
+        }
+        let key = self.run(check, None)?;
+        let run = &self.runs[&key];
+        result.seed = Some(run.outcome.seed);
+        let (goal, outcome) = self.judge(&check.kind, run);
+        result.goal = goal;
+        match outcome {
+            Judged::Pass(text) => {
+                result.passed = true;
+                result.earned = 1.0;
+                result.result = text;
+            }
+            Judged::Fail(text, earned) => {
+                result.earned = earned.clamp(0.0, 0.99);
+                result.result = text;
+                if let Some(error) = run.outcome.errors.first() {
+                    result.line = error.line;
+                    result.result.push(' ');
+                    result.result.push_str(&self.explain(error));
+                }
+            }
+        }
+        let replay = (!result.passed).then(|| Replay::from_world(&self.runs[&key].world));
+        Ok((result, replay))
+    }
+
+    /// A program error in the student's language: English has the simulator's own sentence (with its line and
+    /// hint); other languages the translated explanation of its code, then the English words.
+    fn explain(&self, error: &sim_core::events::ProgramError) -> String {
+        if self.language == "en" {
+            return self.say("grade.program_error", &[("message", error.message.clone())]);
+        }
+        let code =
+            serde_json::to_value(error.code).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
+        let explanation = self.say(&format!("error.{code}"), &[]);
+        let key = if error.line.is_some() { "grade.program_error" } else { "grade.program_error_no_line" };
+        let line = error.line.map_or_else(String::new, |l| l.to_string());
+        self.say(key, &[("line", line), ("message", format!("{explanation}（{}）", error.message))])
+    }
+
+    fn pass(&self, result: &mut CheckResult, key: &str, params: &[(&str, String)]) {
+        result.passed = true;
+        result.earned = 1.0;
+        result.result = self.say(key, params);
+    }
+
+    fn syntax_failure(&self, result: &mut CheckResult, problem: &SyntaxProblem) {
+        result.line = Some(problem.line);
+        result.result =
+            self.say("grade.syntax_error", &[("line", problem.line.to_string()), ("message", problem.message.clone())]);
+    }
+
+    /// The scenario a check runs in, with its seed and duration.
+    fn scenario_for(&self, check: &Check, seed: Option<u64>) -> Result<Scenario, String> {
+        let mut scenario = match &check.scenario {
+            Some(reference) => self.lesson.scenario_from(reference)?,
+            None => self.lesson.scenario()?,
+        };
+        scenario.override_run(seed.or(check.seed), check.duration_secs)?;
+        Ok(scenario)
+    }
+
+    /// Runs the submission for `check` (once per scenario, seed and duration); returns the run's key.
+    fn run(&mut self, check: &Check, seed: Option<u64>) -> Result<String, String> {
+        let scenario = self.scenario_for(check, seed)?;
+        self.run_with(scenario, BTreeMap::new())
+    }
+
+    /// Runs the submission in `scenario` with `others` in other slots; returns the run's key.
+    fn run_with(&mut self, scenario: Scenario, others: BTreeMap<String, Program>) -> Result<String, String> {
+        let key = serde_json::to_string(&(&scenario, &others)).map_err(|e| e.to_string())?;
+        if self.runs.contains_key(&key) {
+            return Ok(key);
+        }
+        let slot = self.lesson.slot_in(&scenario)?;
+        let mut programs = others;
+        programs.insert(
+            slot.clone(),
+            Program::Python { file_name: self.submission.file_name.clone(), source: self.submission.python.clone() },
+        );
+        let mut world = World::new(scenario, programs).map_err(|e| e.to_string())?;
+        world.run_to_end();
+        let outcome = world.outcome();
+        self.runs.insert(key.clone(), Run { world, outcome, slot });
+        Ok(key)
+    }
+
+    fn soccer(
+        &mut self,
+        check: &Check,
+        result: &mut CheckResult,
+        opponent: &str,
+        seeds: u32,
+        min_goals: Option<u32>,
+        min_wins: Option<u32>,
+    ) -> Result<Option<Replay>, String> {
+        let opponent_program = Program::builtin_from_ref(opponent)
+            .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
+        let (mut goals, mut wins, mut failed) = (0u32, 0u32, None);
+        let mut team = String::new();
+        for seed in 1..=u64::from(seeds.max(1)) {
+            let scenario = self.scenario_for(check, Some(seed))?;
+            let slot = self.lesson.slot_in(&scenario)?;
+            team = slot.trim_end_matches(|c: char| c.is_ascii_digit()).to_owned();
+            let others: BTreeMap<String, Program> = scenario
+                .robots
+                .iter()
+                .filter(|r| !r.slot.starts_with(team.as_str()))
+                .map(|r| (r.slot.clone(), opponent_program.clone()))
+                .collect();
+            let key = self.run_with(scenario, others)?;
+            let score = &self.runs[&key].outcome.score;
+            let ours = score[team.as_str()].as_u64().unwrap_or(0) as u32;
+            let theirs = score.as_object().map_or(0, |s| {
+                s.iter().filter(|(k, _)| *k != &team).filter_map(|(_, v)| v.as_u64()).sum::<u64>() as u32
+            });
+            goals += ours;
+            if ours > theirs {
+                wins += 1;
+            } else if failed.is_none() {
+                failed = Some((seed, key));
+            }
+        }
+        let params = [
+            ("opponent", opponent.to_owned()),
+            ("seeds", seeds.to_string()),
+            ("goals", goals.to_string()),
+            ("wins", wins.to_string()),
+            ("min_goals", min_goals.unwrap_or(0).to_string()),
+            ("min_wins", min_wins.unwrap_or(0).to_string()),
+            ("team", team),
+        ];
+        result.goal = match (min_goals, min_wins) {
+            (Some(_), Some(_)) => self.say("grade.soccer.goal_goals_wins", &params),
+            (Some(_), None) => self.say("grade.soccer.goal_goals", &params),
+            _ => self.say("grade.soccer.goal_wins", &params),
+        };
+        let goal_share = min_goals.map_or(1.0, |g| if g == 0 { 1.0 } else { f64::from(goals) / f64::from(g) });
+        let win_share = min_wins.map_or(1.0, |w| if w == 0 { 1.0 } else { f64::from(wins) / f64::from(w) });
+        let passed = goal_share >= 1.0 && win_share >= 1.0;
+        result.passed = passed;
+        result.earned = if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0)).min(0.99) };
+        result.result = self.say(if passed { "grade.soccer.pass" } else { "grade.soccer.fail" }, &params);
+        if passed {
+            return Ok(None);
+        }
+        let Some((seed, key)) = failed else { return Ok(None) };
+        result.seed = Some(seed);
+        Ok(Some(Replay::from_world(&self.runs[&key].world)))
+    }
+
+    /// What a run-based check asks and what the run shows.
+    fn judge(&self, kind: &CheckKind, run: &Run) -> (String, Judged) {
+        let robot = run.outcome.robots.iter().find(|r| r.slot == run.slot);
+        let score = &run.outcome.score;
+        let f1 = |v: f64| format!("{:.1}", v);
+        match kind {
+            CheckKind::Reach { zone, within_secs } => {
+                let mut params = zone_params(zone);
+                let within = within_secs.map(|s| self.say("grade.within", &[("secs", f1(f64::from(s)))]));
+                params.push(("within", within.unwrap_or_default()));
+                let goal = self.say("grade.reach.goal", &params);
+                let (reached, closest) = reach(run, zone, *within_secs);
+                match reached {
+                    Some(secs) => (goal, Judged::Pass(self.say("grade.reach.pass", &[("secs", f1(secs))]))),
+                    None => {
+                        let earned = 1.0 - f64::from(closest) / (f64::from(closest) + f64::from(zone.radius_cm) * 4.0);
+                        (
+                            goal,
+                            Judged::Fail(self.say("grade.reach.fail", &[("cm", f1(f64::from(closest)))]), earned * 0.5),
+                        )
+                    }
+                }
+            }
+            CheckKind::EndIn { zone } => {
+                let goal = self.say("grade.end_in.goal", &zone_params(zone));
+                let Some(robot) = robot else { return (goal, Judged::Fail(String::new(), 0.0)) };
+                let gap = ((robot.x_cm - zone.center[0]).powi(2) + (robot.y_cm - zone.center[1]).powi(2)).sqrt();
+                let place = [("x", f1(f64::from(robot.x_cm))), ("y", f1(f64::from(robot.y_cm)))];
+                if gap <= zone.radius_cm {
+                    (goal, Judged::Pass(self.say("grade.end_in.pass", &place)))
+                } else {
+                    let mut params = place.to_vec();
+                    params.push(("cm", f1(f64::from(gap - zone.radius_cm))));
+                    (goal, Judged::Fail(self.say("grade.end_in.fail", &params), 0.0))
+                }
+            }
+            CheckKind::Travel { min_cm } => {
+                let goal = self.say("grade.travel.goal", &[("min", f1(f64::from(*min_cm)))]);
+                let travelled = robot.map_or(0.0, |r| r.distance_travelled_cm);
+                let params = [("cm", f1(f64::from(travelled))), ("min", f1(f64::from(*min_cm)))];
+                at_least(goal, f64::from(travelled), f64::from(*min_cm), self.say("grade.travel.result", &params))
+            }
+            CheckKind::OnLine { min_pct } => {
+                let goal = self.say("grade.on_line.goal", &[("min", f1(f64::from(*min_pct)))]);
+                let pct = score[run.slot.as_str()]["on_line_pct"].as_f64().unwrap_or(0.0);
+                at_least(goal, pct, f64::from(*min_pct), self.say("grade.on_line.result", &[("pct", f1(pct))]))
+            }
+            CheckKind::Rescue { min_points, max_lack_of_progress, exit } => {
+                self.rescue(score, *min_points, *max_lack_of_progress, *exit)
+            }
+            CheckKind::Dance { metric, min } => {
+                let name = self.say(&format!("grade.dance.metric.{metric}"), &[]);
+                let goal = self.say("grade.dance.goal", &[("metric", name), ("min", format!("{min}"))]);
+                let value = score["metrics"][metric.as_str()].as_f64().unwrap_or(0.0);
+                at_least(goal, value, *min, self.say("grade.dance.result", &[("value", format!("{value}"))]))
+            }
+            CheckKind::WallHits { max } => {
+                let goal = self.say("grade.wall_hits.goal", &[("max", max.to_string())]);
+                let hits = robot.map_or(0, |r| r.wall_hits);
+                let text = self.say("grade.wall_hits.result", &[("hits", hits.to_string())]);
+                if hits <= *max { (goal, Judged::Pass(text)) } else { (goal, Judged::Fail(text, 0.0)) }
+            }
+            CheckKind::NoErrors => {
+                let goal = self.say("grade.no_errors.goal", &[]);
+                if run.outcome.errors.is_empty() {
+                    (goal, Judged::Pass(self.say("grade.no_errors.pass", &[])))
+                } else {
+                    // The error itself is added below, as for every failed run.
+                    (goal, Judged::Fail(self.say("grade.no_errors.fail", &[]), 0.0))
+                }
+            }
+            CheckKind::Expression { expr } => {
+                let goal = self.say("grade.expression.goal", &[("expr", expr.clone())]);
+                match crate::expression::holds(expr, &run.outcome) {
+                    Ok(true) => (goal, Judged::Pass(self.say("grade.expression.pass", &[]))),
+                    Ok(false) => (goal, Judged::Fail(self.say("grade.expression.fail", &[]), 0.0)),
+                    Err(message) => (goal, Judged::Fail(message, 0.0)),
+                }
+            }
+            CheckKind::Uses { .. } | CheckKind::BlockBudget { .. } | CheckKind::Soccer { .. } => {
+                (String::new(), Judged::Fail(String::new(), 0.0))
+            }
+        }
+    }
+
+    fn rescue(
+        &self,
+        score: &serde_json::Value,
+        min_points: Option<u32>,
+        max_lack_of_progress: Option<u32>,
+        exit: bool,
+    ) -> (String, Judged) {
+        let mut goals = Vec::new();
+        if let Some(points) = min_points {
+            goals.push(self.say("grade.rescue.goal_points", &[("min", points.to_string())]));
+        }
+        if let Some(max) = max_lack_of_progress {
+            goals.push(self.say("grade.rescue.goal_lop", &[("max", max.to_string())]));
+        }
+        if exit {
+            goals.push(self.say("grade.rescue.goal_exit", &[]));
+        }
+        let goal = goals.join(self.say("grade.and", &[]).as_str());
+        let points = score["total"].as_f64().unwrap_or(0.0);
+        let lack = score["lack_of_progress"].as_u64().unwrap_or(0);
+        let reached_exit = score["exit"].as_bool().unwrap_or(false);
+        let text = self.say(
+            "grade.rescue.result",
+            &[
+                ("points", format!("{points}")),
+                ("lop", lack.to_string()),
+                ("exit", self.say(if reached_exit { "grade.yes" } else { "grade.no" }, &[])),
+            ],
+        );
+        let points_share = min_points.map_or(1.0, |m| if m == 0 { 1.0 } else { points / f64::from(m) });
+        let lack_ok = max_lack_of_progress.is_none_or(|m| lack <= u64::from(m));
+        let exit_ok = !exit || reached_exit;
+        if points_share >= 1.0 && lack_ok && exit_ok {
+            (goal, Judged::Pass(text))
+        } else {
+            let share = points_share.min(1.0) * if lack_ok { 1.0 } else { 0.5 } * if exit_ok { 1.0 } else { 0.8 };
+            (goal, Judged::Fail(text, share))
+        }
+    }
+}
+
+/// What a run-based check found: passed with this text, or failed with this text and this share earned.
+enum Judged {
+    Pass(String),
+    Fail(String, f64),
+}
+
+fn at_least(goal: String, value: f64, target: f64, text: String) -> (String, Judged) {
+    if value >= target {
+        (goal, Judged::Pass(text))
+    } else {
+        let share = if target > 0.0 { value / target } else { 0.0 };
+        (goal, Judged::Fail(text, share))
+    }
+}
+
+fn zone_params(zone: &Zone) -> Vec<(&'static str, String)> {
+    vec![
+        ("x", format!("{}", zone.center[0])),
+        ("y", format!("{}", zone.center[1])),
+        ("r", format!("{}", zone.radius_cm)),
+    ]
+}
+
+/// When the robot of `run` first had its centre in `zone` (within `within_secs`), and how close to the zone's
+/// edge it came, from the recorded frames.
+fn reach(run: &Run, zone: &Zone, within_secs: Option<f32>) -> (Option<f64>, f32) {
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else {
+        return (None, f32::MAX);
+    };
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    let mut closest = f32::MAX;
+    for tick in 0..frames.frame_count() {
+        let secs = tick as f64 * sim_core::SimParams::STANDARD.tick_us as f64 / 1e6;
+        if within_secs.is_some_and(|limit| secs > f64::from(limit)) {
+            break;
+        }
+        let at = (tick * bodies + index) * 3;
+        let (x, y) = (frames.data[at] as f32 / 100.0, frames.data[at + 1] as f32 / 100.0);
+        let gap = ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() - zone.radius_cm;
+        if gap <= 0.0 {
+            return (Some(secs), 0.0);
+        }
+        closest = closest.min(gap);
+    }
+    (None, closest)
+}
+
+/// Blocks in a Blockly workspace JSON: every object with a `type` under `blocks`.
+fn count_blocks(value: &serde_json::Value) -> u32 {
+    match value {
+        serde_json::Value::Object(map) => {
+            u32::from(map.contains_key("type") && map.contains_key("id")) + map.values().map(count_blocks).sum::<u32>()
+        }
+        serde_json::Value::Array(items) => items.iter().map(count_blocks).sum(),
+        _ => 0,
+    }
+}
+
+/// The check a lesson with a limited API adds: every robot-API function the program calls is one it offers.
+fn allowed_check(allowed: &[String], facts: &Result<SourceFacts, SyntaxProblem>, language: &str) -> CheckResult {
+    let offered = allowed.iter().map(|f| format!("{f}()")).collect::<Vec<_>>().join(", ");
+    let mut result = CheckResult {
+        kind: "allowed".to_owned(),
+        weight: 1.0,
+        passed: false,
+        earned: 0.0,
+        goal: say(language, "grade.allowed.goal", &[("functions", offered.clone())]),
+        result: String::new(),
+        seed: None,
+        line: None,
+    };
+    let facts = match facts {
+        Ok(facts) => facts,
+        Err(problem) => {
+            result.line = Some(problem.line);
+            result.result = say(
+                language,
+                "grade.syntax_error",
+                &[("line", problem.line.to_string()), ("message", problem.message.clone())],
+            );
+            return result;
+        }
+    };
+    let robot_api = |name: &str| {
+        sim_core::api::FUNCTIONS.iter().any(|f| f.name == name)
+            || sim_core::brain::dance_moves::MOVE_NAMES.contains(&name)
+    };
+    let not_offered = facts
+        .calls
+        .iter()
+        .filter(|(name, _)| robot_api(name) && !allowed.contains(name) && !facts.defined.contains(name))
+        .min_by_key(|(_, line)| **line);
+    match not_offered {
+        None => {
+            result.passed = true;
+            result.earned = 1.0;
+            result.result = say(language, "grade.allowed.pass", &[]);
+        }
+        Some((name, line)) => {
+            result.line = Some(*line);
+            result.result = say(
+                language,
+                "grade.allowed.fail",
+                &[("line", line.to_string()), ("function", format!("{name}()")), ("functions", offered)],
+            );
+        }
+    }
+    result
+}

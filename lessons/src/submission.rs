@@ -1,0 +1,66 @@
+//! Submission files: a student's `.py`, or the file the page exports (`*.submission.json`: the lesson, the
+//! Python, the blocks and the grade the browser gave), which `arena grade` re-grades to the same result.
+
+use serde::{Deserialize, Serialize};
+
+use crate::grade::{Grade, Submission};
+
+/// The `format` field of an exported submission.
+pub const SUBMISSION_FORMAT: &str = "junior-arena-submission";
+
+/// An exported submission.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubmissionFile {
+    /// Always [`SUBMISSION_FORMAT`].
+    pub format: String,
+    /// `PACK#LESSON`.
+    pub lesson: String,
+    /// The student's name or nickname, if they gave one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student: Option<String>,
+    /// The program that runs.
+    pub python: String,
+    /// The blocks it was made with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<serde_json::Value>,
+    /// The grade the browser gave (for comparison; never trusted).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grade: Option<Grade>,
+}
+
+/// A submission read from a file, with what the file says about itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadSubmission {
+    /// What to grade.
+    pub submission: Submission,
+    /// The lesson the file names (exported submissions only).
+    pub lesson: Option<String>,
+    /// The student the file names.
+    pub student: Option<String>,
+    /// The grade the browser gave.
+    pub browser_grade: Option<Grade>,
+}
+
+/// Reads `text` of the file `file_name`: Python (`.py`) or an exported submission (`.json`).
+pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, String> {
+    let base = file_name.rsplit(['/', '\\']).next().unwrap_or(file_name).to_owned();
+    if !file_name.ends_with(".json") {
+        return Ok(ReadSubmission {
+            submission: Submission { python: text.to_owned(), blocks: None, file_name: base },
+            lesson: None,
+            student: None,
+            browser_grade: None,
+        });
+    }
+    let file: SubmissionFile = sim_core::data::parse_strict(file_name, text).map_err(|e| e.to_string())?;
+    if file.format != SUBMISSION_FORMAT {
+        return Err(format!("{file_name}: \"format\" is '{}', not '{SUBMISSION_FORMAT}'", file.format));
+    }
+    Ok(ReadSubmission {
+        submission: Submission { python: file.python, blocks: file.blocks, file_name: "robot.py".to_owned() },
+        lesson: Some(file.lesson),
+        student: file.student,
+        browser_grade: file.grade,
+    })
+}

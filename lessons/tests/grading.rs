@@ -1,0 +1,125 @@
+//! Grading: the built-in packs are sound, grades are reproducible, every kind of bad submission gets a grade of
+//! 0 for what it breaks with a message naming the line, and a broken pack is reported by pack, lesson and field.
+
+#![allow(clippy::unwrap_used)]
+
+use lessons::pack::LessonPack;
+use lessons::{Submission, grade};
+
+fn first_steps() -> LessonPack {
+    lessons::builtin_packs().into_iter().find(|p| p.id == "first-steps").unwrap()
+}
+
+fn submit(python: &str) -> Submission {
+    Submission { python: python.to_owned(), blocks: None, file_name: "robot.py".to_owned() }
+}
+
+fn graded(lesson: &str, python: &str, language: &str) -> lessons::Grade {
+    let pack = first_steps();
+    let lesson = pack.lesson(lesson).unwrap();
+    grade(&pack, lesson, &submit(python), language).unwrap().grade
+}
+
+#[test]
+fn every_built_in_pack_parses_is_translated_and_its_solutions_pass_and_starters_fail() {
+    assert_eq!(lessons::builtin_packs().len(), lessons::PACKS.len(), "a built-in pack does not parse");
+    for pack in lessons::builtin_packs() {
+        assert_eq!(lessons::verify::static_problems(&pack), Vec::new(), "{}", pack.id);
+        for lesson in &pack.lessons {
+            assert_eq!(lessons::verify::run_problems(&pack, lesson), Vec::new(), "{}#{}", pack.id, lesson.id);
+        }
+    }
+}
+
+#[test]
+fn the_same_submission_gets_the_same_grade_every_time() {
+    let program = "motors(50, 50)\nwait(4000)\nstop()\n";
+    let once = graded("drive-forward", program, "en");
+    let again = graded("drive-forward", program, "en");
+    assert_eq!(serde_json::to_string(&once).unwrap(), serde_json::to_string(&again).unwrap());
+    assert!(!once.passed && once.score > 0 && once.score < 100, "{once:?}");
+    // 4000 ms drives 80 cm of the 100: the zone is 12 cm away.
+    assert!(once.checks[0].result.contains("12.0 cm outside"), "{}", once.checks[0].result);
+}
+
+#[test]
+fn a_solution_passes_with_every_check_explained_in_english_and_japanese() {
+    let en = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python, "en");
+    assert!(en.passed && en.score == 100, "{en:?}");
+    assert!(en.checks.iter().any(|c| c.kind == "uses" && c.result == "Found on line 1."));
+    let ja = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python, "ja");
+    assert_eq!(ja.score, 100);
+    assert!(ja.checks[0].goal.contains("ゾーン"), "{}", ja.checks[0].goal);
+}
+
+#[test]
+fn a_program_that_does_not_parse_gets_zero_with_its_line() {
+    let grade = graded("drive-forward", "motors(50, 50)\nwhile True\n    wait(10)\n", "en");
+    assert_eq!(grade.score, 0, "{grade:?}");
+    assert!(grade.checks.iter().all(|c| !c.passed && c.line == Some(2)), "{grade:?}");
+    assert!(grade.checks[0].result.contains("Line 2"), "{}", grade.checks[0].result);
+}
+
+#[test]
+fn a_function_the_lesson_does_not_offer_fails_that_check_and_names_the_line() {
+    let grade = graded("drive-forward", "motors(50, 50)\nwait(5000)\nstop()\nkick()\n", "en");
+    let allowed = grade.checks.iter().find(|c| c.kind == "allowed").unwrap();
+    assert!(!allowed.passed && allowed.line == Some(4), "{allowed:?}");
+    assert!(allowed.result.contains("kick()") && allowed.result.contains("motors()"), "{}", allowed.result);
+    // A function of the student's own with the same name as a robot function is theirs to call.
+    let own = graded("drive-forward", "def kick():\n    pass\nmotors(50, 50)\nwait(5000)\nstop()\nkick()\n", "en");
+    assert!(own.checks.iter().find(|c| c.kind == "allowed").unwrap().passed);
+}
+
+#[test]
+fn a_program_that_runs_forever_without_the_robot_is_stopped_and_explained() {
+    let grade = graded("stop-at-the-wall", "while True:\n    pass\n", "ja");
+    let end = &grade.checks[0];
+    assert!(!end.passed && end.line == Some(1), "{end:?}");
+    assert!(end.result.contains("wait()"), "{}", end.result);
+    assert!(grade.score < 60, "{grade:?}");
+}
+
+#[test]
+fn a_broken_pack_names_the_pack_the_lesson_and_the_field() {
+    let text = lessons::PACKS[0].2;
+    let misspelt = text.replacen("\"radius_cm\": 8", "\"radius\": 8", 1);
+    let err = lessons::parse_pack("my-pack.json", &misspelt).unwrap_err().to_string();
+    assert!(err.contains("my-pack.json") && err.contains("lessons[0].checks[0]") && err.contains("radius"), "{err}");
+    let mut pack = first_steps();
+    pack.lessons[1].hints[0].remove("ja");
+    pack.lessons[2].scenario = lessons::pack::ScenarioRef::Named("no-such-floor".to_owned());
+    let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+    assert!(problems.contains(&"first-steps#turn-and-park: hints[0]: has no 'ja' text".to_owned()), "{problems:?}");
+    assert!(
+        problems.iter().any(|p| p.starts_with("first-steps#square-dance: scenario: there is no built-in scenario")),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn a_pre_solved_starter_is_reported() {
+    let mut pack = first_steps();
+    let solution = pack.lessons[0].solution.clone();
+    pack.lessons[0].starter = solution;
+    let problems = lessons::verify::run_problems(&pack, &pack.lessons[0]);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].field, "starter");
+}
+
+#[test]
+fn teachers_expressions_read_the_outcome() {
+    let mut pack = first_steps();
+    let lesson = &mut pack.lessons[0];
+    lesson.checks = vec![
+        serde_json::from_value(serde_json::json!({
+            "kind": "expression", "expr": "robots.robot.distance_travelled_cm > 90 && robots.robot.wall_hits == 0"
+        }))
+        .unwrap(),
+    ];
+    let lesson = pack.lessons[0].clone();
+    let pass = grade(&pack, &lesson, &submit("motors(50, 50)\nwait(5000)\nstop()\n"), "en").unwrap().grade;
+    assert!(pass.checks[0].passed, "{pass:?}");
+    let fail = grade(&pack, &lesson, &submit("motors(50, 50)\nwait(1000)\nstop()\n"), "en").unwrap().grade;
+    assert!(!fail.checks[0].passed && fail.checks[0].seed == Some(1), "{fail:?}");
+}
