@@ -59,6 +59,19 @@ pub fn holds(expr: &str, outcome: &Outcome) -> Result<bool, String> {
     })
 }
 
+/// The outcome's numbers that `expr` names, as `name = value` (to say why it is not true).
+pub fn values_in(expr: &str, outcome: &Outcome) -> String {
+    let Ok(tree) = evalexpr::build_operator_tree(expr) else { return String::new() };
+    let known = numbers(outcome);
+    let mut names: Vec<&str> = tree.iter_variable_identifiers().collect();
+    names.dedup();
+    names
+        .iter()
+        .filter_map(|name| known.iter().find(|(n, _)| n == name).map(|(n, v)| format!("{n} = {v}")))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Whether `expr` is a well-formed true-or-false expression (for checking packs before any run): it is worked out
 /// once with every name it uses set to 0.
 pub fn parses(expr: &str) -> Result<(), String> {

@@ -428,7 +428,10 @@ impl Grader<'_> {
                 let goal = self.say("grade.expression.goal", &[("expr", expr.clone())]);
                 match crate::expression::holds(expr, &run.outcome) {
                     Ok(true) => (goal, Judged::Pass(self.say("grade.expression.pass", &[]))),
-                    Ok(false) => (goal, Judged::Fail(self.say("grade.expression.fail", &[]), 0.0)),
+                    Ok(false) => {
+                        let values = crate::expression::values_in(expr, &run.outcome);
+                        (goal, Judged::Fail(self.say("grade.expression.fail", &[("values", values)]), 0.0))
+                    }
                     Err(message) => (goal, Judged::Fail(message, 0.0)),
                 }
             }
@@ -455,7 +458,10 @@ impl Grader<'_> {
         if exit {
             goals.push(self.say("grade.rescue.goal_exit", &[]));
         }
-        let goal = goals.join(self.say("grade.and", &[]).as_str());
+        let goal = self.say("grade.rescue.goal", &[("goals", goals.join(self.say("grade.and", &[]).as_str()))]);
+        // The sentence starts with a capital letter whichever part comes first.
+        let goal =
+            goal.chars().next().map_or_else(String::new, |c| c.to_uppercase().chain(goal.chars().skip(1)).collect());
         let points = score["total"].as_f64().unwrap_or(0.0);
         let lack = score["lack_of_progress"].as_u64().unwrap_or(0);
         let reached_exit = score["exit"].as_bool().unwrap_or(false);
@@ -563,9 +569,11 @@ fn allowed_check(allowed: &[String], facts: &Result<SourceFacts, SyntaxProblem>,
             return result;
         }
     };
+    // `print` is always allowed: looking inside a program is never wrong.
     let robot_api = |name: &str| {
-        sim_core::api::FUNCTIONS.iter().any(|f| f.name == name)
-            || sim_core::brain::dance_moves::MOVE_NAMES.contains(&name)
+        name != "print"
+            && (sim_core::api::FUNCTIONS.iter().any(|f| f.name == name)
+                || sim_core::brain::dance_moves::MOVE_NAMES.contains(&name))
     };
     let not_offered = facts
         .calls

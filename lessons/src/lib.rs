@@ -23,8 +23,12 @@ pub use grade::{Grade, GradeReport, Submission, grade};
 pub use pack::{Lesson, LessonPack};
 
 /// `(pack id, file, JSON text)` of every built-in pack, in teaching order.
-pub const PACKS: &[(&str, &str, &str)] =
-    &[("first-steps", "lessons/packs/first-steps.json", include_str!("../packs/first-steps.json"))];
+pub const PACKS: &[(&str, &str, &str)] = &[
+    ("first-steps", "lessons/packs/first-steps.json", include_str!("../packs/first-steps.json")),
+    ("rescue-line", "lessons/packs/rescue-line.json", include_str!("../packs/rescue-line.json")),
+    ("soccer", "lessons/packs/soccer.json", include_str!("../packs/soccer.json")),
+    ("dance", "lessons/packs/dance.json", include_str!("../packs/dance.json")),
+];
 
 /// Parses a pack strictly; the error names the file, the field path and what is wrong.
 pub fn parse_pack(file: &str, text: &str) -> Result<LessonPack, sim_core::data::DataError> {

@@ -23,6 +23,9 @@ pub fn localised<'a>(text: &'a Text, language: &str) -> &'a str {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LessonPack {
+    /// The schema the file follows, for editors (e.g. `../schema/lesson-pack.schema.json`); ignored.
+    #[serde(rename = "$schema", default, skip_serializing_if = "Option::is_none")]
+    pub schema: Option<String>,
     /// Short machine name, e.g. `first-steps`; lessons are named `PACK#LESSON`.
     pub id: String,
     /// Version of the pack, e.g. `1.0.0`: a grade names the version it was given with.

@@ -42,10 +42,12 @@ pub struct ReadSubmission {
     pub browser_grade: Option<Grade>,
 }
 
-/// Reads `text` of the file `file_name`: Python (`.py`) or an exported submission (`.json`).
+/// Reads `text` of the file `file_name`: Python, or an exported submission (`.json`, or any file that is a JSON
+/// object).
 pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, String> {
     let base = file_name.rsplit(['/', '\\']).next().unwrap_or(file_name).to_owned();
-    if !file_name.ends_with(".json") {
+    // An exported submission is JSON (its name may have lost the `.json`, e.g. a browser download's temp file).
+    if !file_name.ends_with(".json") && !text.trim_start().starts_with('{') {
         return Ok(ReadSubmission {
             submission: Submission { python: text.to_owned(), blocks: None, file_name: base },
             lesson: None,

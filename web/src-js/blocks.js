@@ -157,8 +157,26 @@ const TOOLBOX = (t) => ({
   ],
 });
 
+/** The robot-API function each robot block calls (from its tooltip), by block type. */
+const FUNCTION_OF = Object.fromEntries(BLOCKS.map((b) => [b.type, /^(\w+)\(/.exec(b.tooltip)?.[1]]).filter(([, f]) => f));
+
 /** Names of the robot-API functions the blocks call (from their tooltips), for the coverage test. */
-export const BLOCK_FUNCTIONS = [...new Set(BLOCKS.map((b) => /^(\w+)\(/.exec(b.tooltip)?.[1]).filter(Boolean))];
+export const BLOCK_FUNCTIONS = [...new Set(Object.values(FUNCTION_OF))];
+
+/** The toolbox with only the robot blocks whose function is in `allowed` (all when `allowed` is null): an early
+ * lesson shows a few blocks. Categories left empty are dropped. */
+function limitedToolbox(t, allowed) {
+  const toolbox = TOOLBOX(t);
+  if (!allowed) return toolbox;
+  const keep = (item) => {
+    const type = typeof item === 'string' ? item : item.type;
+    return !FUNCTION_OF[type] || allowed.includes(FUNCTION_OF[type]);
+  };
+  toolbox.contents = toolbox.contents
+    .map((category) => (category.contents ? { ...category, contents: category.contents.filter(keep) } : category))
+    .filter((category) => !category.contents || category.contents.length);
+  return toolbox;
+}
 
 Blockly.common.defineBlocksWithJsonArray(BLOCKS);
 Object.assign(pythonGenerator.forBlock, GENERATORS);
@@ -198,7 +216,7 @@ export class BlocksEditor {
     setMessages(language, this.t);
     this.workspace?.dispose();
     this.workspace = Blockly.inject(this.container, {
-      toolbox: TOOLBOX(this.t),
+      toolbox: limitedToolbox(this.t, this.allowed ?? null),
       trashcan: true,
       zoom: { controls: true, wheel: true, startScale: 0.9 },
       grid: { spacing: 24, length: 2, colour: '#e3e6ea', snap: true },
@@ -214,6 +232,12 @@ export class BlocksEditor {
   }
 
   /** Re-creates the workspace in another language, keeping the blocks. */
+  /** Shows only the robot blocks for the functions in `allowed` (every block when null). */
+  setAllowed(allowed) {
+    this.allowed = allowed;
+    this.workspace.updateToolbox(limitedToolbox(this.t, allowed));
+  }
+
   setLanguage(language) {
     this.inject(language, this.save());
   }

@@ -9,6 +9,7 @@ import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
+import { Lessons, localised } from './lessons.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
 import en from '../../assets/i18n/en.json';
@@ -53,7 +54,24 @@ async function main() {
   if (localStorage.getItem('junior-arena:my-course')) {
     try { customEntry(localStorage.getItem('junior-arena:my-course')); } catch { localStorage.removeItem('junior-arena:my-course'); }
   }
+  // An open lesson runs as the scenario `lesson:PACK#LESSON`, with its own saved work per lesson.
+  const LESSON = 'lesson:';
+  const lessonPacks = JSON.parse(handle.lessonPacks());
+  const lessonOf = (name) => {
+    if (!name?.startsWith(LESSON)) return null;
+    const [packId, lessonId] = name.slice(LESSON.length).split('#');
+    return lessonPacks.find((p) => p.id === packId)?.lessons.find((l) => l.id === lessonId) ?? null;
+  };
+  const lessonEntry = (name, slot) => {
+    const lesson = lessonOf(name);
+    const entry = { name, description: localised(lesson.title, language), slots: [slot], lesson: true };
+    const at = scenarios.findIndex((s) => s.name === name);
+    if (at >= 0) scenarios[at] = entry; else scenarios.push(entry);
+  };
   let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
+  if (lessonOf(scenario)) {
+    try { lessonEntry(scenario, handle.loadLesson(scenario.slice(LESSON.length))); } catch { scenario = 'line-oval'; }
+  }
   if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
   // The robot the editors program: the scenario's first slot unless another was picked (a duet's robot2, say).
   const slotsOf = () => scenarios.find((s) => s.name === scenario).slots;
@@ -63,11 +81,18 @@ async function main() {
   };
   const storageKey = (slot = slotOf()) => `junior-arena:work:${scenario}:${slot}`;
   // A robot's work: `mode` says which editor holds the truth; blocks and Python are both kept.
+  // A lesson starts from its starter program (in blocks when it has blocks).
+  const freshWork = () => {
+    const lesson = lessonOf(scenario);
+    if (!lesson) return { mode: 'blocks', blocks: null, python: '' };
+    const { python: starter = '', blocks: starterBlocks = null } = lesson.starter;
+    return { mode: starterBlocks ? 'blocks' : 'python', blocks: starterBlocks, python: starter };
+  };
   const readWork = (slot = slotOf()) => {
     try {
-      return JSON.parse(localStorage.getItem(storageKey(slot))) ?? { mode: 'blocks', blocks: null, python: '' };
+      return JSON.parse(localStorage.getItem(storageKey(slot))) ?? freshWork();
     } catch {
-      return { mode: 'blocks', blocks: null, python: '' };
+      return freshWork();
     }
   };
   let work = readWork();
@@ -165,7 +190,11 @@ async function main() {
     scenario = name;
     localStorage.setItem('junior-arena:scenario', name);
     if (name === CUSTOM) handle.loadCourse(localStorage.getItem('junior-arena:my-course'));
+    else if (lessonOf(name)) lessonEntry(name, handle.loadLesson(name.slice(LESSON.length)));
     else handle.load(name);
+    const lesson = lessonOf(name);
+    blocks.setAllowed(lesson?.allowed ?? null);
+    if (lesson) { fillScenarios(); lessons.show(name.slice(LESSON.length)); } else lessons.hide();
     const song = localStorage.getItem(`junior-arena:song:${name}`);
     if (song && JSON.parse(handle.music())) {
       try {
@@ -177,7 +206,9 @@ async function main() {
     $('slot').replaceChildren(...slotsOf().map((slot) => new Option(slot, slot)));
     $('slot').value = slotOf();
     showMusicControls();
-    $('scenario-description').textContent = scenarios.find((s) => s.name === name).description;
+    // An open lesson says what it is about in its own panel.
+    $('scenario-description').textContent = lesson ? '' : scenarios.find((s) => s.name === name).description;
+    $('scenario-description').hidden = Boolean(lesson);
     const state = JSON.parse(handle.state());
     showConsole(state.outcome);
     showScore(state.outcome.score, state);
@@ -435,7 +466,8 @@ async function main() {
   });
 
   const fillScenarios = () => {
-    $('scenario').replaceChildren(...scenarios.map((s) => new Option(s.custom ? t('course_editor.scenario_label') : s.name, s.name)));
+    const label = (s) => (s.custom ? t('course_editor.scenario_label') : s.lesson ? t('lessons.scenario_label', { title: s.description }) : s.name);
+    $('scenario').replaceChildren(...scenarios.map((s) => new Option(label(s), s.name)));
     $('scenario').value = scenario;
   };
   fillScenarios();
@@ -463,6 +495,27 @@ async function main() {
     if (open) { courseEditor.refresh(); $('course-editor').focus(); }
   };
   $('open-course-editor').addEventListener('click', () => showCourseEditor($('course-editor').hidden));
+  // Lessons: the picker, and the open lesson above the editor.
+  const lessons = new Lessons({
+    handle, t,
+    language: () => language,
+    picker: $('lesson-picker'),
+    panel: $('lesson-panel'),
+    work: () => ({ python: code(), blocks: work.mode === 'blocks' ? blocks.save() : null }),
+    open: (id) => {
+      $('open-lessons').setAttribute('aria-expanded', 'false');
+      loadScenario(LESSON + id);
+    },
+    close: () => {
+      const back = localStorage.getItem('junior-arena:scenario-before-lesson') || 'line-oval';
+      loadScenario(scenarios.some((s) => s.name === back && !s.lesson) ? back : 'line-oval');
+    },
+  });
+  $('open-lessons').addEventListener('click', () => {
+    if (!lessonOf(scenario)) localStorage.setItem('junior-arena:scenario-before-lesson', scenario);
+    lessons.togglePicker();
+    $('open-lessons').setAttribute('aria-expanded', String(!$('lesson-picker').hidden));
+  });
   $('scenario').addEventListener('change', (e) => loadScenario(e.target.value));
   $('run').addEventListener('click', run);
   $('pause').addEventListener('click', () => { handle.pause(); setStatus('status.paused'); });
@@ -478,6 +531,8 @@ async function main() {
     applyLanguage();
     fillScenarios();
     courseEditor?.refresh();
+    lessons.render();
+    if (!$('lesson-picker').hidden) lessons.renderPicker();
     blocks.setLanguage(language);
     showScore();
     // The referee's calls of the run so far, in the new language.
@@ -560,6 +615,11 @@ async function main() {
     runFromEditor: () => run(),
     music: { scheduled: () => music.scheduledCount, song: () => music.song?.name ?? null, setSong: (name) => { $('song').value = name; $('song').dispatchEvent(new Event('change')); } },
     slot: (name) => { $('slot').value = name; $('slot').dispatchEvent(new Event('change')); },
+    lessons: {
+      open: (id) => { localStorage.setItem('junior-arena:scenario-before-lesson', scenario); loadScenario(LESSON + id); },
+      check: () => lessons.check(),
+      picker: () => { lessons.togglePicker(true); },
+    },
     courseEditor: {
       open: () => showCourseEditor(true),
       close: () => showCourseEditor(false),

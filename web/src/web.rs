@@ -5,6 +5,8 @@ use std::rc::Rc;
 
 use wasm_bindgen::prelude::*;
 
+mod lesson_api;
+
 use crate::app::{ArenaApp, FrameStats};
 use crate::session::{Session, Speed};
 use crate::view::ViewOptions;

@@ -4,6 +4,8 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFile } from 'node:fs/promises';
+import { existsSync } from 'node:fs';
+import { spawnSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
@@ -369,6 +371,63 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
   await page.waitForFunction(() => window.juniorArena.state().tick > 1100, null, { timeout: 60_000 });
   await page.evaluate(() => window.juniorArena.handle.pause());
   await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/dance-performer.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
+  const { page, problems } = await openPage();
+  await page.click('#open-lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 24, 'four packs, 24 lessons');
+  await page.selectOption('#lesson-pack-filter', 'first-steps');
+  await page.selectOption('#lesson-skill-filter', 'mechanics');
+  assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
+  await page.selectOption('#lesson-skill-filter', '');
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/lesson-picker.png' });
+  await page.click('.lesson-card[data-lesson="first-steps#drive-forward"]');
+  assert.match(await page.textContent('#lesson-title'), /Drive to the green spot/);
+  assert.match(await page.inputValue('#scenario'), /^lesson:first-steps#drive-forward$/);
+  // The starter is in the editor; only the lesson's blocks are offered.
+  assert.match(await page.evaluate(() => window.juniorArena.state().scenario), /lesson:first-steps#drive-forward/);
+  await page.click('#lesson-hint');
+  assert.equal(await page.locator('.lesson-hint').count(), 1);
+  // The starter does not pass: a cross, with what happened.
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade');
+  assert.match(await page.textContent('#lesson-results'), /not yet/);
+  assert.ok(await page.locator('#lesson-results li.failed').count() >= 1);
+  // The solution passes, as `arena grade` says (the same grader in wasm).
+  await page.evaluate(() => window.juniorArena.setProgram('robot', 'motors(50, 50)\nwait(5000)\nstop()\n'));
+  await page.click('#lesson-check');
+  await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent));
+  assert.equal(await page.locator('#lesson-results li.failed').count(), 0);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/lesson.png' });
+  // Handing in saves a file `arena grade` reads: the lesson, the Python and the grade.
+  page.once('dialog', (dialog) => dialog.accept('Aiko'));
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#lesson-export')]);
+  assert.equal(download.suggestedFilename(), 'Aiko-first-steps_drive-forward.submission.json');
+  const file = JSON.parse(await readFile(await download.path(), 'utf8'));
+  assert.equal(file.format, 'junior-arena-submission');
+  assert.equal(file.lesson, 'first-steps#drive-forward');
+  assert.equal(file.grade.score, 100);
+  // The teacher's `arena grade` gives the same grade for the file (the binary the Rust tests built).
+  const arena = repo + 'target/release/arena';
+  if (existsSync(arena)) {
+    const native = spawnSync(arena, ['grade', '--submission', await download.path(), '--json'], { encoding: 'utf8' });
+    assert.equal(native.status, 0, native.stderr);
+    assert.deepEqual(JSON.parse(native.stdout), file.grade, 'the same grade in the browser and in arena grade');
+  }
+  // Progress is kept: after a reload the lesson is open again and the picker shows it passed.
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.match(await page.textContent('#lesson-title'), /Drive to the green spot/);
+  await page.click('#open-lessons');
+  assert.match(await page.textContent('.lesson-card[data-lesson="first-steps#drive-forward"] .lesson-mark'), /✓/);
+  // In Japanese, the lesson and the grader's messages are Japanese.
+  await page.selectOption('#language', 'ja');
+  assert.match(await page.textContent('#lesson-title'), /緑の点/);
+  await page.click('#lesson-check');
+  await page.waitForFunction(() => /合格/.test(document.querySelector('#lesson-results').textContent));
   assert.deepEqual(problems, []);
   await page.close();
 });

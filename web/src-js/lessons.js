@@ -1,0 +1,241 @@
+// Lessons in the page: the picker (by pack and by skill), the open lesson beside the editor (its text, the maths
+// in it, hints one at a time, the report question), "Check my solution" (the grader in wasm, the same as
+// `arena grade`: every check with a tick or a cross), progress kept in the browser, and the student's work and
+// grade exported as a file that `arena grade` re-grades to the same result.
+import { marked } from 'marked';
+
+const PROGRESS_KEY = 'junior-arena:lesson-progress';
+const HINTS_KEY = (id) => `junior-arena:lesson-hints:${id}`;
+const STUDENT_KEY = 'junior-arena:student';
+export const SUBMISSION_FORMAT = 'junior-arena-submission';
+const SKILLS = ['math', 'physics', 'programming', 'mechanics', 'electronics', 'science', 'communication', 'teamwork', 'personal'];
+
+const escapeHtml = (text) => text.replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
+// Lesson texts are Markdown; raw HTML in them is shown as text, never run.
+marked.use({ renderer: { html: (token) => escapeHtml(token.text ?? token.raw ?? '') } });
+const markdown = (text) => marked.parse(text ?? '', { async: false });
+
+/// The text of a `{ en, ja }` map in `language` (English, else the first there is, when missing).
+export const localised = (text, language) => text?.[language] ?? text?.en ?? Object.values(text ?? {})[0] ?? '';
+
+export class Lessons {
+  /// `handle` is the wasm app; `t` translates interface strings; `language()` is the interface language;
+  /// `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now.
+  constructor({ handle, t, language, open, close, work, picker, panel }) {
+    Object.assign(this, { handle, t, language, openLesson: open, closeLesson: close, work, picker, panel });
+    this.packs = JSON.parse(handle.lessonPacks());
+    this.current = null;
+    this.filter = { pack: '', skill: '' };
+  }
+
+  /// `{ pack, lesson }` for `PACK#LESSON`, or null.
+  find(id) {
+    const [packId, lessonId] = id.split('#');
+    const pack = this.packs.find((p) => p.id === packId);
+    const lesson = pack?.lessons.find((l) => l.id === lessonId);
+    return lesson ? { pack, lesson } : null;
+  }
+
+  progress() {
+    try { return JSON.parse(localStorage.getItem(PROGRESS_KEY)) ?? {}; } catch { return {}; }
+  }
+
+  /// Shows or hides the picker.
+  togglePicker(show = this.picker.hidden) {
+    this.picker.hidden = !show;
+    if (show) this.renderPicker();
+  }
+
+  renderPicker() {
+    const { t } = this;
+    const lang = this.language();
+    const progress = this.progress();
+    const packSelect = document.createElement('select');
+    packSelect.id = 'lesson-pack-filter';
+    packSelect.setAttribute('aria-label', t('lessons.pack'));
+    packSelect.append(new Option(t('lessons.all_packs'), ''), ...this.packs.map((p) => new Option(localised(p.title, lang), p.id)));
+    packSelect.value = this.filter.pack;
+    const skillSelect = document.createElement('select');
+    skillSelect.id = 'lesson-skill-filter';
+    skillSelect.setAttribute('aria-label', t('lessons.skill'));
+    skillSelect.append(new Option(t('lessons.all_skills'), ''), ...SKILLS.map((s) => new Option(t('skill.' + s), s)));
+    skillSelect.value = this.filter.skill;
+    const onFilter = () => {
+      this.filter = { pack: packSelect.value, skill: skillSelect.value };
+      this.renderPicker();
+    };
+    packSelect.addEventListener('change', onFilter);
+    skillSelect.addEventListener('change', onFilter);
+    const head = document.createElement('div');
+    head.className = 'lesson-picker-head';
+    const title = document.createElement('strong');
+    title.textContent = t('lessons.title');
+    const closeButton = document.createElement('button');
+    closeButton.textContent = t('lessons.close_picker');
+    closeButton.addEventListener('click', () => this.togglePicker(false));
+    head.append(title, packSelect, skillSelect, closeButton);
+    const list = document.createElement('div');
+    list.className = 'lesson-list';
+    for (const pack of this.packs) {
+      if (this.filter.pack && pack.id !== this.filter.pack) continue;
+      const lessons = pack.lessons.filter((l) => !this.filter.skill || l.skills.includes(this.filter.skill));
+      if (!lessons.length) continue;
+      const group = document.createElement('section');
+      const h = document.createElement('h3');
+      h.textContent = localised(pack.title, lang);
+      const about = document.createElement('p');
+      about.className = 'lesson-pack-about';
+      about.innerHTML = marked.parseInline(localised(pack.description, lang), { async: false });
+      group.append(h, about);
+      lessons.forEach((lesson) => {
+        const id = `${pack.id}#${lesson.id}`;
+        const card = document.createElement('button');
+        card.className = 'lesson-card';
+        card.dataset.lesson = id;
+        const done = progress[id];
+        const mark = done ? (done.passed ? '✓' : `${done.score}`) : '';
+        card.innerHTML = '<span class="lesson-number"></span><span class="lesson-name"></span><span class="lesson-meta"></span><span class="lesson-mark"></span>';
+        card.children[0].textContent = String(pack.lessons.indexOf(lesson) + 1);
+        card.children[1].textContent = localised(lesson.title, lang);
+        card.children[2].textContent = `${lesson.skills.map((s) => t('skill.' + s)).join(' · ')} · ${t('lessons.minutes', { minutes: lesson.minutes })}`;
+        card.children[3].textContent = mark;
+        if (done?.passed) card.classList.add('passed');
+        card.addEventListener('click', () => {
+          this.togglePicker(false);
+          this.openLesson(id);
+        });
+        group.append(card);
+      });
+      list.append(group);
+    }
+    this.picker.replaceChildren(head, list);
+  }
+
+  /// Shows lesson `id` in the panel beside the editor (the page has loaded its scenario).
+  show(id) {
+    this.current = id;
+    this.render();
+  }
+
+  hide() {
+    this.current = null;
+    this.panel.hidden = true;
+    this.panel.replaceChildren();
+  }
+
+  render() {
+    const found = this.current && this.find(this.current);
+    if (!found) return this.hide();
+    const { t } = this;
+    const lang = this.language();
+    const { pack, lesson } = found;
+    const shownHints = Number(localStorage.getItem(HINTS_KEY(this.current)) ?? 0);
+    this.panel.hidden = false;
+    this.panel.innerHTML = `
+      <div class="lesson-head"><span class="lesson-pack"></span><h2 id="lesson-title"></h2>
+        <button id="lesson-close" class="lesson-close"></button></div>
+      <div class="lesson-text"></div>
+      <details class="lesson-maths"><summary></summary><div></div></details>
+      <div class="lesson-hints"></div>
+      <details class="lesson-report" hidden><summary></summary><div></div></details>
+      <div class="lesson-actions"><button id="lesson-check" class="primary"></button><button id="lesson-hint"></button>
+        <button id="lesson-export"></button></div>
+      <ol id="lesson-results" class="lesson-results" aria-live="polite"></ol>`;
+    const q = (selector) => this.panel.querySelector(selector);
+    q('.lesson-pack').textContent = `${localised(pack.title, lang)} · ${pack.lessons.indexOf(lesson) + 1}/${pack.lessons.length}`;
+    q('#lesson-title').textContent = localised(lesson.title, lang);
+    q('#lesson-close').textContent = t('lessons.close');
+    q('#lesson-close').addEventListener('click', () => this.closeLesson());
+    q('.lesson-text').innerHTML = markdown(localised(lesson.text, lang));
+    q('.lesson-maths summary').textContent = t('lessons.maths');
+    q('.lesson-maths div').innerHTML = markdown(localised(lesson.maths, lang));
+    if (lesson.report) {
+      q('.lesson-report').hidden = false;
+      q('.lesson-report summary').textContent = t('lessons.report');
+      q('.lesson-report div').innerHTML = markdown(localised(lesson.report, lang));
+    }
+    const hints = q('.lesson-hints');
+    lesson.hints.slice(0, shownHints).forEach((hint, i) => {
+      const p = document.createElement('div');
+      p.className = 'lesson-hint';
+      p.innerHTML = `<strong></strong> ${markdown(localised(hint, lang))}`;
+      p.firstChild.textContent = t('lessons.hint_n', { n: i + 1 });
+      hints.append(p);
+    });
+    const hintButton = q('#lesson-hint');
+    hintButton.textContent = shownHints < lesson.hints.length
+      ? t('lessons.show_hint', { left: lesson.hints.length - shownHints })
+      : t('lessons.no_more_hints');
+    hintButton.disabled = shownHints >= lesson.hints.length;
+    hintButton.addEventListener('click', () => {
+      localStorage.setItem(HINTS_KEY(this.current), String(shownHints + 1));
+      this.render();
+    });
+    q('#lesson-check').textContent = t('lessons.check');
+    q('#lesson-check').addEventListener('click', () => this.check());
+    q('#lesson-export').textContent = t('lessons.export');
+    q('#lesson-export').addEventListener('click', () => this.export());
+    if (this.lastGrade?.lesson === this.current && this.lastGrade.language === lang) this.showGrade(this.lastGrade);
+  }
+
+  /// Grades the student's program with the grader in wasm and shows every check.
+  async check() {
+    const results = this.panel.querySelector('#lesson-results');
+    results.replaceChildren(Object.assign(document.createElement('li'), { textContent: this.t('lessons.checking'), className: 'checking' }));
+    // Let the page paint "Checking…" before the grader runs (several matches can take a few seconds).
+    await new Promise((resolve) => setTimeout(resolve, 30));
+    const { python, blocks } = this.work();
+    let grade;
+    try {
+      grade = JSON.parse(this.handle.gradeLesson(this.current, python, blocks ? JSON.stringify(blocks) : undefined, this.language()));
+    } catch (err) {
+      results.replaceChildren(Object.assign(document.createElement('li'), { textContent: String(err.message ?? err), className: 'failed' }));
+      return null;
+    }
+    this.lastGrade = grade;
+    const progress = this.progress();
+    const before = progress[this.current];
+    // Progress keeps the best grade.
+    if (!before || grade.score >= before.score) progress[this.current] = { score: grade.score, passed: grade.passed };
+    localStorage.setItem(PROGRESS_KEY, JSON.stringify(progress));
+    this.showGrade(grade);
+    return grade;
+  }
+
+  showGrade(grade) {
+    const results = this.panel.querySelector('#lesson-results');
+    const head = document.createElement('li');
+    head.className = grade.passed ? 'grade passed' : 'grade';
+    head.textContent = this.t(grade.passed ? 'lessons.passed' : 'lessons.not_yet', { score: grade.score });
+    const items = grade.checks.map((check) => {
+      const li = document.createElement('li');
+      li.className = check.passed ? 'passed' : 'failed';
+      li.innerHTML = '<span class="mark" aria-hidden="true"></span><span class="goal"></span><span class="result"></span>';
+      li.children[0].textContent = check.passed ? '✓' : '✗';
+      li.children[1].textContent = check.goal;
+      li.children[2].textContent = check.result + (check.line ? ` (${this.t('lessons.line', { line: check.line })})` : '');
+      li.setAttribute('aria-label', `${check.passed ? this.t('lessons.check_passed') : this.t('lessons.check_failed')}: ${check.goal} ${check.result}`);
+      return li;
+    });
+    results.replaceChildren(head, ...items);
+  }
+
+  /// Saves the student's work and its grade as a `.submission.json` file the teacher can re-grade.
+  async export() {
+    const grade = this.lastGrade?.lesson === this.current ? this.lastGrade : await this.check();
+    const student = window.prompt(this.t('lessons.student_prompt'), localStorage.getItem(STUDENT_KEY) ?? '');
+    if (student === null) return;
+    localStorage.setItem(STUDENT_KEY, student);
+    const { python, blocks } = this.work();
+    const file = { format: SUBMISSION_FORMAT, lesson: this.current, python };
+    if (student.trim()) file.student = student.trim();
+    if (blocks) file.blocks = blocks;
+    if (grade) file.grade = grade;
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(new Blob([JSON.stringify(file, null, 2)], { type: 'application/json' }));
+    const safe = (text) => text.replace(/[^\p{L}\p{N}_-]+/gu, '_');
+    a.download = `${safe(student.trim() || 'me')}-${safe(this.current)}.submission.json`;
+    a.click();
+    URL.revokeObjectURL(a.href);
+  }
+}

@@ -1,0 +1,51 @@
+//! The lesson API of `WebHandle`: the built-in packs, opening a lesson in the simulator and grading the
+//! student's program with the same grader as `arena grade`.
+
+use wasm_bindgen::prelude::*;
+
+use super::{WebHandle, js_error, to_json};
+
+/// The scenario name a lesson runs under: `lesson:PACK#LESSON`.
+pub fn scenario_name(id: &str) -> String {
+    format!("lesson:{id}")
+}
+
+#[wasm_bindgen]
+impl WebHandle {
+    /// The built-in lesson packs as JSON (the pack format: `lessons/schema/lesson-pack.schema.json`).
+    #[wasm_bindgen(js_name = lessonPacks)]
+    pub fn lesson_packs(&self) -> Result<String, JsValue> {
+        to_json(&lessons::builtin_packs())
+    }
+
+    /// Opens lesson `PACK#LESSON` in the simulator (as the scenario `lesson:PACK#LESSON`); returns the slot the
+    /// student programs.
+    #[wasm_bindgen(js_name = loadLesson)]
+    pub fn load_lesson(&self, id: &str) -> Result<String, JsValue> {
+        let packs = lessons::builtin_packs();
+        let (_, lesson) = lessons::find(&packs, id).map_err(js_error)?;
+        let scenario = lesson.scenario().map_err(js_error)?;
+        let slot = lesson.slot_in(&scenario).map_err(js_error)?;
+        self.session.borrow_mut().load_scenario(&scenario_name(id), scenario).map_err(js_error)?;
+        self.repaint();
+        Ok(slot)
+    }
+
+    /// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON`, with
+    /// messages in `language`: the grade as JSON, exactly as `arena grade --json` prints it.
+    #[wasm_bindgen(js_name = gradeLesson)]
+    pub fn grade_lesson(
+        &self,
+        id: &str,
+        python: &str,
+        blocks_json: Option<String>,
+        language: &str,
+    ) -> Result<String, JsValue> {
+        let packs = lessons::builtin_packs();
+        let (pack, lesson) = lessons::find(&packs, id).map_err(js_error)?;
+        let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
+        let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
+        let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
+        to_json(&report.grade)
+    }
+}
