@@ -175,31 +175,43 @@ export class Lessons {
     q('#lesson-check').addEventListener('click', () => this.check());
     q('#lesson-export').textContent = t('lessons.export');
     q('#lesson-export').addEventListener('click', () => this.export());
-    if (this.lastGrade?.lesson === this.current && this.lastGrade.language === lang) this.showGrade(this.lastGrade);
+    if (this.checking === this.current) this.showChecking();
+    else if (this.lastGrade?.lesson === this.current && this.lastGrade.language === lang) this.showGrade(this.lastGrade);
   }
 
-  /// Grades the student's program with the grader in wasm and shows every check.
+  /// Grades the student's program with the grader in wasm and shows every check. The page stays usable
+  /// meanwhile (hints, the editor, the simulator); the result goes to the lesson it was asked for.
   async check() {
-    const results = this.panel.querySelector('#lesson-results');
-    results.replaceChildren(Object.assign(document.createElement('li'), { textContent: this.t('lessons.checking'), className: 'checking' }));
-    // Let the page paint "Checking…" before the grader runs (several matches can take a few seconds).
-    await new Promise((resolve) => setTimeout(resolve, 30));
+    const lesson = this.current;
     const { python, blocks } = this.work();
+    this.checking = lesson;
+    this.showChecking();
     let grade;
     try {
-      grade = JSON.parse(this.handle.gradeLesson(this.current, python, blocks ? JSON.stringify(blocks) : undefined, this.language()));
+      grade = JSON.parse(await this.grade({ lesson, python, blocks, language: this.language() }));
     } catch (err) {
-      results.replaceChildren(Object.assign(document.createElement('li'), { textContent: String(err.message ?? err), className: 'failed' }));
+      this.checking = null;
+      this.render();
+      const results = this.panel.querySelector('#lesson-results');
+      results?.replaceChildren(Object.assign(document.createElement('li'), { textContent: String(err.message ?? err), className: 'failed' }));
       return null;
     }
+    this.checking = null;
     this.lastGrade = grade;
     const progress = this.progress();
-    const before = progress[this.current];
+    const before = progress[lesson];
     // Progress keeps the best grade.
-    if (!before || grade.score >= before.score) progress[this.current] = { score: grade.score, passed: grade.passed };
+    if (!before || grade.score >= before.score) progress[lesson] = { score: grade.score, passed: grade.passed };
     localStorage.setItem(PROGRESS_KEY, JSON.stringify(progress));
-    this.showGrade(grade);
+    if (this.current === lesson) this.render();
     return grade;
+  }
+
+  showChecking() {
+    const results = this.panel.querySelector('#lesson-results');
+    if (!results) return;
+    results.replaceChildren(Object.assign(document.createElement('li'), { textContent: this.t('lessons.checking'), className: 'checking' }));
+    this.panel.querySelector('#lesson-check').disabled = true;
   }
 
   showGrade(grade) {
@@ -218,6 +230,34 @@ export class Lessons {
       return li;
     });
     results.replaceChildren(head, ...items);
+  }
+
+  /// The grade JSON for `{ lesson, python, blocks, language }`, worked out in a Web Worker so the page stays
+  /// responsive (several soccer matches take a few seconds); on this thread when workers are not available.
+  grade(job) {
+    if (!this.worker && typeof Worker !== 'undefined') {
+      try {
+        this.worker = new Worker('grader.js', { type: 'module' });
+        this.pending = new Map();
+        this.worker.onmessage = ({ data }) => {
+          const { resolve, reject } = this.pending.get(data.id) ?? {};
+          this.pending.delete(data.id);
+          if (data.error) reject?.(new Error(data.error)); else resolve?.(data.grade);
+        };
+        this.worker.onerror = () => { this.worker = null; };
+      } catch {
+        this.worker = null;
+      }
+    }
+    if (!this.worker) {
+      const blocks = job.blocks ? JSON.stringify(job.blocks) : undefined;
+      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language));
+    }
+    const id = (this.nextJob = (this.nextJob ?? 0) + 1);
+    return new Promise((resolve, reject) => {
+      this.pending.set(id, { resolve, reject });
+      this.worker.postMessage({ id, ...job });
+    });
   }
 
   /// Saves the student's work and its grade as a `.submission.json` file the teacher can re-grade.

@@ -432,6 +432,22 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   await page.close();
 });
 
+test('a soccer lesson is graded in a worker: the page stays usable until the grade comes', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => window.juniorArena.lessons.open('soccer#goalie'));
+  assert.match(await page.textContent('#lesson-title'), /Be the goalie/);
+  await page.click('#lesson-check');
+  // While three matches are played in the worker, hints still open.
+  await page.click('#lesson-hint');
+  assert.equal(await page.locator('.lesson-hint').count(), 1);
+  assert.equal(await page.locator('#lesson-results li.checking').count(), 1, 'still checking');
+  await page.waitForSelector('#lesson-results li.grade', { timeout: 120_000 });
+  assert.match(await page.textContent('#lesson-results'), /not yet/, 'the starter stands still and does not win');
+  assert.match(await page.textContent('#lesson-results'), /matches/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);

@@ -55,17 +55,20 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     }
     npm_ci(root)?;
     let esbuild = root.join("web/node_modules/.bin/esbuild");
-    run(
-        &esbuild.to_string_lossy(),
-        &[
-            &root.join("web/src-js/main.js").to_string_lossy(),
-            "--bundle",
-            "--format=esm",
-            "--minify",
-            "--log-level=warning",
-            &format!("--outfile={}", dist.join("app.js").display()),
-        ],
-    )?;
+    // The page, and the lesson grader's Web Worker (the same wasm, so the page stays responsive while it grades).
+    for (entry, out) in [("main.js", "app.js"), ("grader-worker.js", "grader.js")] {
+        run(
+            &esbuild.to_string_lossy(),
+            &[
+                &root.join("web/src-js").join(entry).to_string_lossy(),
+                "--bundle",
+                "--format=esm",
+                "--minify",
+                "--log-level=warning",
+                &format!("--outfile={}", dist.join(out).display()),
+            ],
+        )?;
+    }
     for file in ["index.html", "style.css"] {
         std::fs::copy(root.join("web").join(file), dist.join(file)).with_context(|| format!("copying {file}"))?;
     }

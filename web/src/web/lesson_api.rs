@@ -31,8 +31,7 @@ impl WebHandle {
         Ok(slot)
     }
 
-    /// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON`, with
-    /// messages in `language`: the grade as JSON, exactly as `arena grade --json` prints it.
+    /// Grades `python` for lesson `PACK#LESSON` (see [`grade_lesson`]), on the page's own thread.
     #[wasm_bindgen(js_name = gradeLesson)]
     pub fn grade_lesson(
         &self,
@@ -41,11 +40,19 @@ impl WebHandle {
         blocks_json: Option<String>,
         language: &str,
     ) -> Result<String, JsValue> {
-        let packs = lessons::builtin_packs();
-        let (pack, lesson) = lessons::find(&packs, id).map_err(js_error)?;
-        let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
-        let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
-        let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
-        to_json(&report.grade)
+        grade_lesson(id, python, blocks_json, language)
     }
+}
+
+/// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON`, with messages
+/// in `language`: the grade as JSON, exactly as `arena grade --json` prints it. A free function, so the page's
+/// grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app or a canvas.
+#[wasm_bindgen(js_name = gradeLesson)]
+pub fn grade_lesson(id: &str, python: &str, blocks_json: Option<String>, language: &str) -> Result<String, JsValue> {
+    let packs = lessons::builtin_packs();
+    let (pack, lesson) = lessons::find(&packs, id).map_err(js_error)?;
+    let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
+    let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
+    let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
+    to_json(&report.grade)
 }

@@ -1,0 +1,17 @@
+// The lesson grader in a Web Worker: the same wasm as the page (its free `gradeLesson` function), so grading a
+// lesson with several soccer matches does not freeze the page. Messages: `{ id, lesson, python, blocks, language }`
+// in, `{ id, grade }` or `{ id, error }` out.
+import init, { gradeLesson } from '../dist/pkg/arena_web.js';
+
+let ready = null;
+
+self.onmessage = async ({ data }) => {
+  try {
+    ready ??= init({ module_or_path: 'pkg/arena_web_bg.wasm' });
+    await ready;
+    const blocks = data.blocks ? JSON.stringify(data.blocks) : undefined;
+    self.postMessage({ id: data.id, grade: gradeLesson(data.lesson, data.python, blocks, data.language) });
+  } catch (err) {
+    self.postMessage({ id: data.id, error: String(err?.message ?? err) });
+  }
+};
