@@ -59,7 +59,7 @@ pub struct GradeArgs {
 
 /// The built-in packs and those in `files`.
 fn packs(files: &[PathBuf]) -> anyhow::Result<Vec<LessonPack>> {
-    let mut packs = lessons::builtin_packs();
+    let mut packs = lessons::builtin_packs().to_vec();
     for file in files {
         let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
         let pack = lessons::parse_pack(&file.display().to_string(), &text).map_err(|e| InputError(e.to_string()))?;
@@ -94,22 +94,24 @@ pub fn lessons(command: LessonsCommand) -> anyhow::Result<std::process::ExitCode
 }
 
 fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
+    // `(file name, JSON text)` of each pack to check: the files given, or the built-in packs.
+    let sources: Vec<(String, String)> = if files.is_empty() {
+        lessons::PACKS.iter().map(|(_, file, text)| ((*file).to_owned(), (*text).to_owned())).collect()
+    } else {
+        files
+            .iter()
+            .map(|file| {
+                let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+                Ok((file.display().to_string(), text))
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
     let mut loaded = Vec::new();
     let mut problems: Vec<String> = Vec::new();
-    if files.is_empty() {
-        for (_, file, text) in lessons::PACKS {
-            match lessons::parse_pack(file, text) {
-                Ok(pack) => loaded.push(pack),
-                Err(e) => problems.push(e.to_string()),
-            }
-        }
-    } else {
-        for file in files {
-            let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
-            match lessons::parse_pack(&file.display().to_string(), &text) {
-                Ok(pack) => loaded.push(pack),
-                Err(e) => problems.push(e.to_string()),
-            }
+    for (file, text) in &sources {
+        match lessons::parse_pack(file, text) {
+            Ok(pack) => loaded.push(pack),
+            Err(e) => problems.push(e.to_string()),
         }
     }
     let total: usize = loaded.iter().map(|p| p.lessons.len()).sum();

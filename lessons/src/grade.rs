@@ -72,11 +72,28 @@ pub struct CheckResult {
     pub line: Option<u32>,
 }
 
-/// A grade and the replays of the runs behind failed checks, by check index.
+impl CheckResult {
+    /// A check of `kind` not passed yet, with nothing said.
+    fn new(kind: &str, weight: f64) -> Self {
+        Self {
+            kind: kind.to_owned(),
+            weight,
+            passed: false,
+            earned: 0.0,
+            goal: String::new(),
+            result: String::new(),
+            seed: None,
+            line: None,
+        }
+    }
+}
+
+/// A grade and the replays of the runs behind failed checks.
 pub struct GradeReport {
     /// The grade.
     pub grade: Grade,
-    /// `(check index, replay)` for each failed check that ran the program.
+    /// `(check index, replay)`: one replay per run a failed check looked at, under the first such check (checks
+    /// that share a run share its replay).
     pub replays: Vec<(usize, Replay)>,
 }
 
@@ -103,18 +120,21 @@ pub fn grade(
     let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new() };
     let mut checks = Vec::new();
     let mut replays = Vec::new();
+    let mut replayed = std::collections::BTreeSet::new();
     for (index, check) in lesson.checks.iter().enumerate() {
-        let (mut result, replay) = grader.check(check, &facts).map_err(fail)?;
+        let (mut result, failed_run) = grader.check(check, &facts).map_err(fail)?;
         if let Some(message) = &check.message {
             result.goal = localised(message, language).to_owned();
         }
-        if let (false, Some(replay)) = (result.passed, replay) {
-            replays.push((index, replay));
+        if let Some(key) = failed_run
+            && replayed.insert(key.clone())
+        {
+            replays.push((index, Replay::from_world(&grader.runs[&key].world)));
         }
         checks.push(result);
     }
     if let Some(allowed) = &lesson.allowed {
-        checks.push(allowed_check(allowed, &facts, language));
+        checks.push(grader.allowed_check(allowed, &facts));
     }
     let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
     let earned: f64 = checks.iter().map(|c| c.weight * c.earned).sum();
@@ -151,21 +171,13 @@ impl Grader<'_> {
         say(self.language, key, params)
     }
 
+    /// Runs one check; with its result, the key of the run it failed on (none when it passed or ran nothing).
     fn check(
         &mut self,
         check: &Check,
         facts: &Result<SourceFacts, SyntaxProblem>,
-    ) -> Result<(CheckResult, Option<Replay>), String> {
-        let mut result = CheckResult {
-            kind: check.kind.name().to_owned(),
-            weight: check.weight,
-            passed: false,
-            earned: 0.0,
-            goal: String::new(),
-            result: String::new(),
-            seed: None,
-            line: None,
-        };
+    ) -> Result<(CheckResult, Option<String>), String> {
+        let mut result = CheckResult::new(check.kind.name(), check.weight);
         match &check.kind {
             CheckKind::Uses { construct } => {
                 result.goal = self.say(&format!("grade.uses.{}", construct.as_str()), &[]);
@@ -198,8 +210,8 @@ impl Grader<'_> {
                 return Ok((result, None));
             }
             CheckKind::Soccer { opponent, seeds, min_goals, min_wins } => {
-                let replay = self.soccer(check, &mut result, opponent, *seeds, *min_goals, *min_wins)?;
-                return Ok((result, replay));
+                let failed_run = self.soccer(check, &mut result, opponent, *seeds, *min_goals, *min_wins)?;
+                return Ok((result, failed_run));
             }
             _ => {}
         }
@@ -224,8 +236,8 @@ impl Grader<'_> {
                 }
             }
         }
-        let replay = (!result.passed).then(|| Replay::from_world(&self.runs[&key].world));
-        Ok((result, replay))
+        let failed_run = (!result.passed).then_some(key);
+        Ok((result, failed_run))
     }
 
     /// A program error in the student's language: English has the simulator's own sentence (with its line and
@@ -297,7 +309,7 @@ impl Grader<'_> {
         seeds: u32,
         min_goals: Option<u32>,
         min_wins: Option<u32>,
-    ) -> Result<Option<Replay>, String> {
+    ) -> Result<Option<String>, String> {
         let opponent_program = Program::builtin_from_ref(opponent)
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
         let (mut goals, mut wins, mut failed) = (0u32, 0u32, None);
@@ -350,7 +362,7 @@ impl Grader<'_> {
         }
         let Some((seed, key)) = failed else { return Ok(None) };
         result.seed = Some(seed);
-        Ok(Some(Replay::from_world(&self.runs[&key].world)))
+        Ok(Some(key))
     }
 
     /// What a run-based check asks and what the run shows.
@@ -544,56 +556,40 @@ fn count_blocks(value: &serde_json::Value) -> u32 {
     }
 }
 
-/// The check a lesson with a limited API adds: every robot-API function the program calls is one it offers.
-fn allowed_check(allowed: &[String], facts: &Result<SourceFacts, SyntaxProblem>, language: &str) -> CheckResult {
-    let offered = allowed.iter().map(|f| format!("{f}()")).collect::<Vec<_>>().join(", ");
-    let mut result = CheckResult {
-        kind: "allowed".to_owned(),
-        weight: 1.0,
-        passed: false,
-        earned: 0.0,
-        goal: say(language, "grade.allowed.goal", &[("functions", offered.clone())]),
-        result: String::new(),
-        seed: None,
-        line: None,
-    };
-    let facts = match facts {
-        Ok(facts) => facts,
-        Err(problem) => {
-            result.line = Some(problem.line);
-            result.result = say(
-                language,
-                "grade.syntax_error",
-                &[("line", problem.line.to_string()), ("message", problem.message.clone())],
-            );
-            return result;
+impl Grader<'_> {
+    /// The check a lesson with a limited API adds: every robot-API function the program calls is one it offers.
+    fn allowed_check(&self, allowed: &[String], facts: &Result<SourceFacts, SyntaxProblem>) -> CheckResult {
+        let offered = allowed.iter().map(|f| format!("{f}()")).collect::<Vec<_>>().join(", ");
+        let mut result = CheckResult::new("allowed", 1.0);
+        result.goal = self.say("grade.allowed.goal", &[("functions", offered.clone())]);
+        let facts = match facts {
+            Ok(facts) => facts,
+            Err(problem) => {
+                self.syntax_failure(&mut result, problem);
+                return result;
+            }
+        };
+        // `print` is always allowed: looking inside a program is never wrong.
+        let not_offered = facts
+            .calls
+            .iter()
+            .filter(|(name, _)| {
+                name.as_str() != "print"
+                    && crate::pack::is_robot_function(name)
+                    && !allowed.contains(name)
+                    && !facts.defined.contains(name)
+            })
+            .min_by_key(|(_, line)| **line);
+        match not_offered {
+            None => self.pass(&mut result, "grade.allowed.pass", &[]),
+            Some((name, line)) => {
+                result.line = Some(*line);
+                result.result = self.say(
+                    "grade.allowed.fail",
+                    &[("line", line.to_string()), ("function", format!("{name}()")), ("functions", offered)],
+                );
+            }
         }
-    };
-    // `print` is always allowed: looking inside a program is never wrong.
-    let robot_api = |name: &str| {
-        name != "print"
-            && (sim_core::api::FUNCTIONS.iter().any(|f| f.name == name)
-                || sim_core::brain::dance_moves::MOVE_NAMES.contains(&name))
-    };
-    let not_offered = facts
-        .calls
-        .iter()
-        .filter(|(name, _)| robot_api(name) && !allowed.contains(name) && !facts.defined.contains(name))
-        .min_by_key(|(_, line)| **line);
-    match not_offered {
-        None => {
-            result.passed = true;
-            result.earned = 1.0;
-            result.result = say(language, "grade.allowed.pass", &[]);
-        }
-        Some((name, line)) => {
-            result.line = Some(*line);
-            result.result = say(
-                language,
-                "grade.allowed.fail",
-                &[("line", line.to_string()), ("function", format!("{name}()")), ("functions", offered)],
-            );
-        }
+        result
     }
-    result
 }

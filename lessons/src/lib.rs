@@ -35,9 +35,10 @@ pub fn parse_pack(file: &str, text: &str) -> Result<LessonPack, sim_core::data::
     sim_core::data::parse_strict(file, text)
 }
 
-/// Every built-in pack, parsed (a broken built-in pack is a bug a test catches).
-pub fn builtin_packs() -> Vec<LessonPack> {
-    PACKS.iter().filter_map(|(_, file, text)| parse_pack(file, text).ok()).collect()
+/// Every built-in pack, parsed once (a broken built-in pack is a bug a test catches).
+pub fn builtin_packs() -> &'static [LessonPack] {
+    static PARSED: std::sync::OnceLock<Vec<LessonPack>> = std::sync::OnceLock::new();
+    PARSED.get_or_init(|| PACKS.iter().filter_map(|(_, file, text)| parse_pack(file, text).ok()).collect())
 }
 
 /// Splits `PACK#LESSON`.

@@ -138,6 +138,11 @@ impl ScenarioRef {
     }
 }
 
+/// Whether `name` is a robot-API function (or one of the Python dance moves), as a lesson's `allowed` list names them.
+pub fn is_robot_function(name: &str) -> bool {
+    sim_core::api::FUNCTIONS.iter().any(|f| f.name == name) || sim_core::brain::dance_moves::MOVE_NAMES.contains(&name)
+}
+
 /// The skills RoboCupJunior students report learning (Sklar, Eguchi and Johnson, RoboCup 2002).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]

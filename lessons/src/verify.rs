@@ -78,8 +78,9 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
         match lesson.scenario() {
             Err(message) => report(&at, "scenario", message),
             Ok(scenario) => {
-                // An inline scenario gets the same range checks as a scenario file.
-                if let Ok(text) = serde_json::to_string(&scenario)
+                // An inline scenario gets the same range checks as a scenario file (a built-in one had them).
+                if matches!(lesson.scenario, crate::pack::ScenarioRef::Inline(_))
+                    && let Ok(text) = serde_json::to_string(&scenario)
                     && let Err(e) = sim_core::data::parse_scenario(&format!("{at} scenario"), &text)
                 {
                     report(&at, "scenario", e.to_string());
@@ -91,9 +92,7 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
         }
         if let Some(allowed) = &lesson.allowed {
             for name in allowed {
-                if !sim_core::api::FUNCTIONS.iter().any(|f| f.name == name)
-                    && !sim_core::brain::dance_moves::MOVE_NAMES.contains(&name.as_str())
-                {
+                if !crate::pack::is_robot_function(name) {
                     report(&at, "allowed", format!("'{name}' is not a robot-API function"));
                 }
             }

@@ -7,7 +7,7 @@ use lessons::pack::LessonPack;
 use lessons::{Submission, grade};
 
 fn first_steps() -> LessonPack {
-    lessons::builtin_packs().into_iter().find(|p| p.id == "first-steps").unwrap()
+    lessons::builtin_packs().iter().find(|p| p.id == "first-steps").unwrap().clone()
 }
 
 fn submit(python: &str) -> Submission {
@@ -24,9 +24,9 @@ fn graded(lesson: &str, python: &str, language: &str) -> lessons::Grade {
 fn every_built_in_pack_parses_is_translated_and_its_solutions_pass_and_starters_fail() {
     assert_eq!(lessons::builtin_packs().len(), lessons::PACKS.len(), "a built-in pack does not parse");
     for pack in lessons::builtin_packs() {
-        assert_eq!(lessons::verify::static_problems(&pack), Vec::new(), "{}", pack.id);
+        assert_eq!(lessons::verify::static_problems(pack), Vec::new(), "{}", pack.id);
         for lesson in &pack.lessons {
-            assert_eq!(lessons::verify::run_problems(&pack, lesson), Vec::new(), "{}#{}", pack.id, lesson.id);
+            assert_eq!(lessons::verify::run_problems(pack, lesson), Vec::new(), "{}#{}", pack.id, lesson.id);
         }
     }
 }

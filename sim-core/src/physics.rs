@@ -46,6 +46,11 @@ const CROSSBARS: Group = Group::GROUP_4;
 /// Stage props: performers and boxes, tall enough to block every sight line.
 const PROPS: Group = Group::GROUP_5;
 
+/// A field vector in cm as rapier's, in metres.
+fn metres(cm: Vec2) -> Vector {
+    Vector::new(cm.x / CM_PER_M, cm.y / CM_PER_M)
+}
+
 fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
 }
@@ -140,7 +145,7 @@ impl Physics {
     /// Adds a robot body; returns its body handle.
     pub fn add_robot(&mut self, kit: &RobotKit, pose: BodyPose) -> RigidBodyHandle {
         let body = RigidBodyBuilder::dynamic()
-            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .translation(metres(pose.position_cm))
             .rotation(pose.angle_rad)
             .can_sleep(false)
             .build();
@@ -185,7 +190,7 @@ impl Physics {
     /// only where [`Physics::move_kinematic`] sends it; returns its body handle.
     pub fn add_performer(&mut self, pose: BodyPose, shoulders_cm: f32, depth_cm: f32) -> RigidBodyHandle {
         let body = RigidBodyBuilder::kinematic_position_based()
-            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .translation(metres(pose.position_cm))
             .rotation(pose.angle_rad)
             .build();
         let handle = self.world.bodies.insert(body);
@@ -203,7 +208,7 @@ impl Physics {
     /// Adds a box robots can push (it slides to a stop on the floor); returns its body handle.
     pub fn add_box(&mut self, pose: BodyPose, size_cm: [f32; 2], mass_g: f32) -> RigidBodyHandle {
         let body = RigidBodyBuilder::dynamic()
-            .translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M))
+            .translation(metres(pose.position_cm))
             .rotation(pose.angle_rad)
             .linear_damping(BOX_SLIDING_DAMPING)
             .angular_damping(BOX_SLIDING_DAMPING)
@@ -223,10 +228,7 @@ impl Physics {
     /// Sends a kinematic body (a performer) to `pose` during the next step.
     pub fn move_kinematic(&mut self, handle: RigidBodyHandle, pose: BodyPose) {
         if let Some(body) = self.world.bodies.get_mut(handle) {
-            body.set_next_kinematic_translation(Vector::new(
-                pose.position_cm.x / CM_PER_M,
-                pose.position_cm.y / CM_PER_M,
-            ));
+            body.set_next_kinematic_translation(metres(pose.position_cm));
             body.set_next_kinematic_rotation(Rotation::from_angle(pose.angle_rad));
         }
     }
@@ -263,7 +265,7 @@ impl Physics {
         sight: Sight,
     ) -> Option<(Option<RigidBodyHandle>, f32)> {
         let dir = Vec2::from_angle(angle_rad);
-        let ray = Ray::new(Vector::new(origin_cm.x / CM_PER_M, origin_cm.y / CM_PER_M), Vector::new(dir.x, dir.y));
+        let ray = Ray::new(metres(origin_cm), Vector::new(dir.x, dir.y));
         let stops = match sight {
             Sight::Everything => Group::ALL,
             Sight::UnderCrossbars => WALLS | ROBOTS | BALLS | PROPS,
@@ -284,7 +286,7 @@ impl Physics {
     /// Puts a body at `pose`, at rest (a referee's placement).
     pub fn place(&mut self, handle: RigidBodyHandle, pose: BodyPose) {
         if let Some(body) = self.world.bodies.get_mut(handle) {
-            body.set_translation(Vector::new(pose.position_cm.x / CM_PER_M, pose.position_cm.y / CM_PER_M), true);
+            body.set_translation(metres(pose.position_cm), true);
             body.set_rotation(Rotation::from_angle(pose.angle_rad), true);
             body.set_linvel(Vector::ZERO, true);
             body.set_angvel(0.0, true);
@@ -294,7 +296,7 @@ impl Physics {
     /// Sets a body's linear velocity, in cm/s (field frame).
     pub fn set_velocity(&mut self, handle: RigidBodyHandle, velocity_cm: Vec2) {
         if let Some(body) = self.world.bodies.get_mut(handle) {
-            body.set_linvel(Vector::new(velocity_cm.x / CM_PER_M, velocity_cm.y / CM_PER_M), true);
+            body.set_linvel(metres(velocity_cm), true);
         }
     }
 

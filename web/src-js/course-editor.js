@@ -5,6 +5,8 @@
 // their tiles, the path order numbered), saving and opening JSON, and "Try it"
 // to drive the course in the simulator. Work is kept in the browser as it changes.
 
+import { download } from './download.js';
+
 const STORAGE_KEY = 'junior-arena:course-editor';
 const MIN_COLUMNS = 3;
 const MIN_ROWS = 3;
@@ -425,11 +427,7 @@ export class CourseEditor {
   }
 
   save() {
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(new Blob([this.text()], { type: 'application/json' }));
-    a.download = `${this.course.name || 'my-course'}.json`;
-    a.click();
-    URL.revokeObjectURL(a.href);
+    download(`${this.course.name || 'my-course'}.json`, this.text(), 'application/json');
   }
 
   tryIt() {

@@ -3,6 +3,7 @@
 // `arena grade`: every check with a tick or a cross), progress kept in the browser, and the student's work and
 // grade exported as a file that `arena grade` re-grades to the same result.
 import { marked } from 'marked';
+import { download } from './download.js';
 
 const PROGRESS_KEY = 'junior-arena:lesson-progress';
 const HINTS_KEY = (id) => `junior-arena:lesson-hints:${id}`;
@@ -18,22 +19,26 @@ const markdown = (text) => marked.parse(text ?? '', { async: false });
 /// The text of a `{ en, ja }` map in `language` (English, else the first there is, when missing).
 export const localised = (text, language) => text?.[language] ?? text?.en ?? Object.values(text ?? {})[0] ?? '';
 
+/// `{ pack, lesson }` for `PACK#LESSON` among `packs`, or null.
+export function findLesson(packs, id) {
+  const [packId, lessonId] = id.split('#');
+  const pack = packs.find((p) => p.id === packId);
+  const lesson = pack?.lessons.find((l) => l.id === lessonId);
+  return lesson ? { pack, lesson } : null;
+}
+
 export class Lessons {
-  /// `handle` is the wasm app; `t` translates interface strings; `language()` is the interface language;
-  /// `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now.
-  constructor({ handle, t, language, open, close, work, picker, panel }) {
-    Object.assign(this, { handle, t, language, openLesson: open, closeLesson: close, work, picker, panel });
-    this.packs = JSON.parse(handle.lessonPacks());
+  /// `handle` is the wasm app and `packs` its lesson packs; `t` translates interface strings; `language()` is the
+  /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now.
+  constructor({ handle, packs, t, language, open, close, work, picker, panel }) {
+    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, picker, panel });
     this.current = null;
     this.filter = { pack: '', skill: '' };
   }
 
   /// `{ pack, lesson }` for `PACK#LESSON`, or null.
   find(id) {
-    const [packId, lessonId] = id.split('#');
-    const pack = this.packs.find((p) => p.id === packId);
-    const lesson = pack?.lessons.find((l) => l.id === lessonId);
-    return lesson ? { pack, lesson } : null;
+    return findLesson(this.packs, id);
   }
 
   progress() {
@@ -271,11 +276,7 @@ export class Lessons {
     if (student.trim()) file.student = student.trim();
     if (blocks) file.blocks = blocks;
     if (grade) file.grade = grade;
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(new Blob([JSON.stringify(file, null, 2)], { type: 'application/json' }));
     const safe = (text) => text.replace(/[^\p{L}\p{N}_-]+/gu, '_');
-    a.download = `${safe(student.trim() || 'me')}-${safe(this.current)}.submission.json`;
-    a.click();
-    URL.revokeObjectURL(a.href);
+    download(`${safe(student.trim() || 'me')}-${safe(this.current)}.submission.json`, JSON.stringify(file, null, 2), 'application/json');
   }
 }

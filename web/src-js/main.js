@@ -9,7 +9,8 @@ import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
-import { Lessons, localised } from './lessons.js';
+import { Lessons, findLesson, localised } from './lessons.js';
+import { download } from './download.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
 import en from '../../assets/i18n/en.json';
@@ -57,11 +58,7 @@ async function main() {
   // An open lesson runs as the scenario `lesson:PACK#LESSON`, with its own saved work per lesson.
   const LESSON = 'lesson:';
   const lessonPacks = JSON.parse(handle.lessonPacks());
-  const lessonOf = (name) => {
-    if (!name?.startsWith(LESSON)) return null;
-    const [packId, lessonId] = name.slice(LESSON.length).split('#');
-    return lessonPacks.find((p) => p.id === packId)?.lessons.find((l) => l.id === lessonId) ?? null;
-  };
+  const lessonOf = (name) => (name?.startsWith(LESSON) ? findLesson(lessonPacks, name.slice(LESSON.length))?.lesson ?? null : null);
   const lessonEntry = (name, slot) => {
     const lesson = lessonOf(name);
     const entry = { name, description: localised(lesson.title, language), slots: [slot], lesson: true };
@@ -498,6 +495,7 @@ async function main() {
   // Lessons: the picker, and the open lesson above the editor.
   const lessons = new Lessons({
     handle, t,
+    packs: lessonPacks,
     language: () => language,
     picker: $('lesson-picker'),
     panel: $('lesson-panel'),
@@ -545,13 +543,6 @@ async function main() {
     help.hidden = !help.hidden;
     $('help').setAttribute('aria-expanded', String(!help.hidden));
   });
-  const download = (name, text, type) => {
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(new Blob([text], { type }));
-    a.download = name;
-    a.click();
-    URL.revokeObjectURL(a.href);
-  };
   $('export').addEventListener('click', () => download(`${scenario}-${slotOf()}.py`, code(), 'text/x-python'));
   $('export-blocks').addEventListener('click', () => download(`${scenario}-${slotOf()}.blocks.json`, JSON.stringify(blocks.save(), null, 2), 'application/json'));
   $('import').addEventListener('change', async (e) => {

@@ -118,7 +118,8 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
         draw_robot(&painter, &t, view, (x, y, angle), ROBOT_COLOURS[index % ROBOT_COLOURS.len()]);
     }
     let kinds = session.world().ball_kinds();
-    for (i, (_, diameter)) in session.world().ball_views().iter().enumerate() {
+    let balls = session.world().ball_views();
+    for (i, (_, diameter)) in balls.iter().enumerate() {
         if let Some(&(x, y, _)) = poses.get(views.len() + i) {
             let r = (diameter / 2.0 * t.scale).max(3.0);
             // Soccer balls orange; victims silver (live) or black (dead) with a light rim so they show on the line.
@@ -130,7 +131,7 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
             painter.circle(t.to_screen(x, y), r, fill, Stroke::new(1.5, rim));
         }
     }
-    let first_prop = views.len() + session.world().ball_views().len();
+    let first_prop = views.len() + balls.len();
     let to_screen = |x: f32, y: f32| t.to_screen(x, y);
     for (i, prop) in session.scenario().props.iter().enumerate() {
         if let Some(&pose) = poses.get(first_prop + i) {

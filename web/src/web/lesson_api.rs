@@ -22,8 +22,7 @@ impl WebHandle {
     /// student programs.
     #[wasm_bindgen(js_name = loadLesson)]
     pub fn load_lesson(&self, id: &str) -> Result<String, JsValue> {
-        let packs = lessons::builtin_packs();
-        let (_, lesson) = lessons::find(&packs, id).map_err(js_error)?;
+        let (_, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
         let scenario = lesson.scenario().map_err(js_error)?;
         let slot = lesson.slot_in(&scenario).map_err(js_error)?;
         self.session.borrow_mut().load_scenario(&scenario_name(id), scenario).map_err(js_error)?;
@@ -49,8 +48,7 @@ impl WebHandle {
 /// grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app or a canvas.
 #[wasm_bindgen(js_name = gradeLesson)]
 pub fn grade_lesson(id: &str, python: &str, blocks_json: Option<String>, language: &str) -> Result<String, JsValue> {
-    let packs = lessons::builtin_packs();
-    let (pack, lesson) = lessons::find(&packs, id).map_err(js_error)?;
+    let (pack, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
     let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
     let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
     let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
