@@ -6,17 +6,26 @@ from math import atan2, cos, degrees, radians, sin, sqrt
 
 SPEED = 70
 WALL = 14   # closer than this (cm) to a wall, move away: touching it is out of bounds
+PENALTY_AREA_BACK = 185   # more than this (cm) behind us: we are near the penalty area
 
 
-def clear_of_walls(direction, speed):
+def clear_of_walls(direction, speed, ball_direction=None):
+    # Add up "push" arrows away from any wall the four distance sensors see close by.
+    # A sensor pointing at the ball sees the ball, not a wall: skip it.
     x = speed * cos(radians(direction))
     y = speed * sin(radians(direction))
     for sensor, facing in [(0, 0), (1, 90), (2, 180), (3, -90)]:
+        if ball_direction is not None and abs((ball_direction - facing + 540) % 360 - 180) < 30:
+            continue
         gap = distance(sensor)
         if gap < WALL:
             push = (WALL - gap) / WALL * 100
             x = x - push * cos(radians(facing))
             y = y - push * sin(radians(facing))
+    # Far up the field (lots of room behind): no further forward. A robot fully
+    # inside the opponents' penalty area is out of bounds.
+    if x > 0 and distance(2) > PENALTY_AREA_BACK:
+        x = 0
     return degrees(atan2(y, x)), min(100, sqrt(x * x + y * y))
 
 
@@ -45,7 +54,7 @@ while True:
             detour = 60 * closeness
         else:
             detour = -60 * closeness
-        direction, speed = clear_of_walls(ball_direction + detour, SPEED)
+        direction, speed = clear_of_walls(ball_direction + detour, SPEED, ball_direction)
         if abs(ball_direction) < 12 and strength > 65:
             kick()
     drive(direction, speed, turn)

@@ -545,11 +545,13 @@ fn reach(run: &Run, zone: &Zone, within_secs: Option<f32>) -> (Option<f64>, f32)
     (None, closest)
 }
 
-/// Blocks in a Blockly workspace JSON: every object with a `type` under `blocks`.
+/// Blocks in a Blockly workspace JSON: every block object (with a `type` and an `id`), not counting the shadow
+/// blocks that hold a number or text in an input (the student sees them as part of the block).
 fn count_blocks(value: &serde_json::Value) -> u32 {
     match value {
         serde_json::Value::Object(map) => {
-            u32::from(map.contains_key("type") && map.contains_key("id")) + map.values().map(count_blocks).sum::<u32>()
+            let own = u32::from(map.contains_key("type") && map.contains_key("id"));
+            own + map.iter().filter(|(key, _)| *key != "shadow").map(|(_, v)| count_blocks(v)).sum::<u32>()
         }
         serde_json::Value::Array(items) => items.iter().map(count_blocks).sum(),
         _ => 0,

@@ -42,14 +42,52 @@ fn the_same_submission_gets_the_same_grade_every_time() {
     assert!(once.checks[0].result.contains("12.0 cm outside"), "{}", once.checks[0].result);
 }
 
+/// The grade of lesson `id`'s reference solution (its blocks and their Python) in `language`.
+fn solution_grade(id: &str, language: &str) -> lessons::Grade {
+    let pack = first_steps();
+    let lesson = pack.lesson(id).unwrap();
+    let solution = &lesson.solution;
+    let submission = Submission { python: solution.python.clone(), blocks: solution.blocks.clone(), ..submit("") };
+    grade(&pack, lesson, &submission, language).unwrap().grade
+}
+
 #[test]
 fn a_solution_passes_with_every_check_explained_in_english_and_japanese() {
-    let en = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python, "en");
+    let en = solution_grade("square-dance", "en");
     assert!(en.passed && en.score == 100, "{en:?}");
     assert!(en.checks.iter().any(|c| c.kind == "uses" && c.result == "Found on line 1."));
-    let ja = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python, "ja");
+    let ja = solution_grade("square-dance", "ja");
     assert_eq!(ja.score, 100);
     assert!(ja.checks[0].goal.contains("ゾーン"), "{}", ja.checks[0].goal);
+}
+
+#[test]
+fn a_block_budget_counts_the_blocks_a_student_placed_not_the_numbers_in_them() {
+    let pack = first_steps();
+    let lesson = pack.lesson("square-dance").unwrap();
+    let budget = |grade: &lessons::Grade| grade.checks.iter().find(|c| c.kind == "block_budget").unwrap().clone();
+    // The loop, four blocks in it and stop: 6 blocks (their 5 number shadows do not count).
+    assert_eq!(budget(&solution_grade("square-dance", "en")).result, "6 blocks.");
+    // The same square with every side written out (and no stop): 16 blocks, over the budget of 8.
+    let blocks = lesson.solution.blocks.clone().unwrap();
+    let body = blocks["blocks"]["blocks"][0]["inputs"]["DO"]["block"].clone();
+    let mut stack = body.clone();
+    let mut tail = &mut stack;
+    for _ in 0..3 {
+        while tail.get("next").is_some() {
+            tail = &mut tail["next"]["block"];
+        }
+        tail["next"] = serde_json::json!({ "block": body.clone() });
+    }
+    let unrolled = serde_json::json!({ "blocks": { "languageVersion": 0, "blocks": [stack] } });
+    let python = "motors(50, 50)\nwait(2500)\nmotors(50, -50)\nwait(440)\n".repeat(4) + "stop()\n";
+    let submission = Submission { python, blocks: Some(unrolled), ..submit("") };
+    let graded = grade(&pack, lesson, &submission, "en").unwrap().grade;
+    let check = budget(&graded);
+    assert!(!check.passed && check.result.starts_with("16 blocks: that is more than 8"), "{check:?}");
+    // Typed Python has no blocks to count: the check says how to hand them in.
+    let typed = grade(&pack, lesson, &submit(&lesson.solution.python), "en").unwrap().grade;
+    assert!(budget(&typed).result.contains("hand in the blocks file"), "{:?}", budget(&typed));
 }
 
 #[test]

@@ -181,8 +181,8 @@ function limitedToolbox(t, allowed) {
 Blockly.common.defineBlocksWithJsonArray(BLOCKS);
 Object.assign(pythonGenerator.forBlock, GENERATORS);
 
-/** Sets Blockly's messages (its own and ours) for `language`. */
-function setMessages(language, t) {
+/** Sets Blockly's messages (its own and ours) for `language`; `t` translates our keys. */
+export function setMessages(language, t) {
   Blockly.setLocale(language === 'ja' ? BlocklyJa : BlocklyEn);
   for (const key of Object.keys(BLOCK_MESSAGE_KEYS)) Blockly.Msg[key] = t(BLOCK_MESSAGE_KEYS[key]);
 }
@@ -204,6 +204,18 @@ const BLOCK_MESSAGE_KEYS = {
 };
 
 /** The block editor in `container`; `onChange(python)` runs after every edit. */
+/** The Python that blocks saved as `state` (Blockly's JSON) generate, without a page: what the editor would show.
+ * Throws when `state` is not a block workspace. */
+export function pythonOfBlocks(state) {
+  const workspace = new Blockly.Workspace();
+  try {
+    Blockly.serialization.workspaces.load(state, workspace);
+    return pythonGenerator.workspaceToCode(workspace);
+  } finally {
+    workspace.dispose();
+  }
+}
+
 export class BlocksEditor {
   constructor(container, { language, t, onChange }) {
     this.container = container;
@@ -231,13 +243,24 @@ export class BlocksEditor {
     });
   }
 
-  /** Re-creates the workspace in another language, keeping the blocks. */
   /** Shows only the robot blocks for the functions in `allowed` (every block when null). */
   setAllowed(allowed) {
     this.allowed = allowed;
     this.workspace.updateToolbox(limitedToolbox(this.t, allowed));
   }
 
+  /** What the toolbox shows now: `[{ name, blocks: [type, …] }]` per category (a dynamic one, like Variables, lists
+   * no blocks). */
+  toolboxContents() {
+    return this.workspace.getToolbox().getToolboxItems()
+      .filter((item) => item.getName && item.getContents)
+      .map((item) => {
+        const contents = item.getContents();
+        return { name: item.getName(), blocks: Array.isArray(contents) ? contents.map((c) => c.type).filter(Boolean) : [] };
+      });
+  }
+
+  /** Re-creates the workspace in another language, keeping the blocks. */
   setLanguage(language) {
     this.inject(language, this.save());
   }

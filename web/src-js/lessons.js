@@ -29,9 +29,10 @@ export function findLesson(packs, id) {
 
 export class Lessons {
   /// `handle` is the wasm app and `packs` its lesson packs; `t` translates interface strings; `language()` is the
-  /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now.
-  constructor({ handle, packs, t, language, open, close, work, picker, panel }) {
-    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, picker, panel });
+  /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now;
+  /// `watch(replayJson, check)` shows the run behind a failed check in the simulator.
+  constructor({ handle, packs, t, language, open, close, work, watch, picker, panel }) {
+    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel });
     this.current = null;
     this.filter = { pack: '', skill: '' };
   }
@@ -192,8 +193,9 @@ export class Lessons {
     this.checking = lesson;
     this.showChecking();
     let grade;
+    let replays;
     try {
-      grade = JSON.parse(await this.grade({ lesson, python, blocks, language: this.language() }));
+      ({ grade, replays } = JSON.parse(await this.grade({ lesson, python, blocks, language: this.language() })));
     } catch (err) {
       this.checking = null;
       this.render();
@@ -203,6 +205,7 @@ export class Lessons {
     }
     this.checking = null;
     this.lastGrade = grade;
+    this.lastReplays = new Map(replays.map(({ check, replay }) => [check, replay]));
     const progress = this.progress();
     const before = progress[lesson];
     // Progress keeps the best grade.
@@ -224,7 +227,7 @@ export class Lessons {
     const head = document.createElement('li');
     head.className = grade.passed ? 'grade passed' : 'grade';
     head.textContent = this.t(grade.passed ? 'lessons.passed' : 'lessons.not_yet', { score: grade.score });
-    const items = grade.checks.map((check) => {
+    const items = grade.checks.map((check, index) => {
       const li = document.createElement('li');
       li.className = check.passed ? 'passed' : 'failed';
       li.innerHTML = '<span class="mark" aria-hidden="true"></span><span class="goal"></span><span class="result"></span>';
@@ -232,12 +235,41 @@ export class Lessons {
       li.children[1].textContent = check.goal;
       li.children[2].textContent = check.result + (check.line ? ` (${this.t('lessons.line', { line: check.line })})` : '');
       li.setAttribute('aria-label', `${check.passed ? this.t('lessons.check_passed') : this.t('lessons.check_failed')}: ${check.goal} ${check.result}`);
+      // The run a failed check looked at, one click away (checks that share a run show it under the first).
+      const replay = this.lastReplays?.get(index);
+      if (replay && this.watch) {
+        const button = document.createElement('button');
+        button.className = 'lesson-watch';
+        button.textContent = check.kind === 'soccer' && check.seed !== undefined
+          ? this.t('lessons.watch_match', { seed: check.seed })
+          : this.t('lessons.watch_run');
+        button.addEventListener('click', () => this.watchRun(replay));
+        li.append(button);
+      }
       return li;
     });
     results.replaceChildren(head, ...items);
   }
 
-  /// The grade JSON for `{ lesson, python, blocks, language }`, worked out in a Web Worker so the page stays
+  /// Shows a graded run in the simulator, with a note under the results saying what the student sees.
+  watchRun(replay) {
+    let note = this.panel.querySelector('.lesson-watching');
+    if (!note) {
+      note = document.createElement('p');
+      note.className = 'lesson-watching';
+      note.setAttribute('role', 'status');
+      this.panel.querySelector('#lesson-results').after(note);
+    }
+    try {
+      this.watch(JSON.stringify(replay));
+      note.textContent = this.t('lessons.watching');
+    } catch (err) {
+      note.textContent = String(err.message ?? err);
+    }
+  }
+
+  /// `{ grade, replays }` as JSON for `{ lesson, python, blocks, language }` (the wasm `gradeLesson`: the grade
+  /// and a replay of each run a failed check looked at), worked out in a Web Worker so the page stays
   /// responsive (several soccer matches take a few seconds); on this thread when workers are not available.
   grade(job) {
     if (!this.worker && typeof Worker !== 'undefined') {
@@ -247,7 +279,7 @@ export class Lessons {
         this.worker.onmessage = ({ data }) => {
           const { resolve, reject } = this.pending.get(data.id) ?? {};
           this.pending.delete(data.id);
-          if (data.error) reject?.(new Error(data.error)); else resolve?.(data.grade);
+          if (data.error) reject?.(new Error(data.error)); else resolve?.(data.result);
         };
         this.worker.onerror = () => { this.worker = null; };
       } catch {

@@ -93,6 +93,8 @@ async function main() {
     }
   };
   let work = readWork();
+  // Whether the simulator shows a run the grader looked at (from its replay) instead of the lesson.
+  let watchingGradedRun = false;
   const saveWork = () => localStorage.setItem(storageKey(), JSON.stringify(work));
 
   // The Python editor, with robot-API completion and hover docs.
@@ -183,6 +185,7 @@ async function main() {
   }
 
   function loadScenario(name) {
+    watchingGradedRun = false;
     saveWork();
     scenario = name;
     localStorage.setItem('junior-arena:scenario', name);
@@ -323,6 +326,8 @@ async function main() {
   }
 
   function run() {
+    // After watching a graded run, Run tries the student's program in the lesson again.
+    if (watchingGradedRun) loadScenario(scenario);
     saveWork();
     music.unlock();
     try {
@@ -346,6 +351,7 @@ async function main() {
     showConsole(state.outcome);
     showScore(state.outcome.score, state);
     if (state.outcome.errors.length) setStatus('status.error');
+    else if (state.playing && state.shown_tick < state.tick) setStatus('status.replaying');
     else if (state.finished) setStatus('status.finished');
     else if (state.playing) setStatus('status.running');
     else setStatus('status.paused');
@@ -500,6 +506,15 @@ async function main() {
     picker: $('lesson-picker'),
     panel: $('lesson-panel'),
     work: () => ({ python: code(), blocks: work.mode === 'blocks' ? blocks.save() : null }),
+    // The run behind a failed check, in the simulator: re-simulated from its replay, then played from the start.
+    watch: (replay) => {
+      handle.loadReplay('graded-run.replay.json', replay);
+      watchingGradedRun = true;
+      const state = JSON.parse(handle.state());
+      showConsole(state.outcome);
+      showScore(state.outcome.score, state);
+      handle.play();
+    },
     open: (id) => {
       $('open-lessons').setAttribute('aria-expanded', 'false');
       loadScenario(LESSON + id);
@@ -601,6 +616,9 @@ async function main() {
       add: (json) => { showTab('blocks'); blocks.appendBlock(json); },
       python: () => blocks.python(),
       clear: () => { showTab('blocks'); blocks.load({}); },
+      load: (state) => { showTab('blocks'); blocks.load(state); },
+      toolbox: () => blocks.toolboxContents(),
+      tab: () => (work.mode === 'blocks' && !$('blocks-pane').hidden ? 'blocks' : 'python'),
       functions: () => BLOCK_FUNCTIONS,
     },
     runFromEditor: () => run(),

@@ -432,6 +432,56 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   await page.close();
 });
 
+test('a lesson that starts in blocks offers only its blocks, counts them and shows the run a check failed', async () => {
+  const { page, problems } = await openPage();
+  const pack = JSON.parse(await readFile(repo + 'lessons/packs/first-steps.json', 'utf8'));
+  const lesson = pack.lessons.find((l) => l.id === 'square-dance');
+  await page.evaluate(() => window.juniorArena.lessons.open('first-steps#square-dance'));
+  // The starter is in the block editor, and its Python is the pack's.
+  assert.equal(await page.evaluate(() => window.juniorArena.blocks.tab()), 'blocks');
+  assert.equal(await page.evaluate(() => window.juniorArena.blocks.python()), lesson.starter.python);
+  // Only the lesson's robot blocks are offered: motors, wait and stop (and "forever", a loop); no sensors, no
+  // dance moves.
+  const toolbox = await page.evaluate(() => window.juniorArena.blocks.toolbox());
+  const offered = ['robot_forever', 'robot_motors', 'robot_stop', 'robot_wait'];
+  assert.deepEqual([...toolbox.find((c) => c.name === 'Motion').blocks].sort(), offered);
+  const robotBlocks = toolbox.flatMap((c) => c.blocks).filter((type) => type.startsWith('robot_'));
+  assert.deepEqual([...new Set(robotBlocks)].sort(), offered);
+  assert.ok(!toolbox.some((c) => c.name === 'Sensing' || c.name === 'Dance'), JSON.stringify(toolbox));
+  assert.ok(toolbox.some((c) => c.name === 'Loops'));
+  // The starter fails; the run behind a failed check is one click away, and plays in the simulator.
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade');
+  assert.match(await page.textContent('#lesson-results'), /not yet/);
+  assert.equal(await page.locator('#lesson-results .lesson-watch').count(), 1, 'one run, shown under the first check it failed');
+  await page.click('#lesson-results .lesson-watch');
+  assert.match(await page.textContent('.lesson-watching'), /Press Run to try your program again/);
+  await page.waitForFunction(() => window.juniorArena.state().shown_tick > 30);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/lesson-blocks.png' });
+  // Run goes back to the lesson with the student's program.
+  await page.click('#run');
+  assert.equal(await page.evaluate(() => window.juniorArena.state().scenario), 'lesson:first-steps#square-dance');
+  assert.equal(await page.locator('.lesson-watching').count(), 0);
+  // The solution in blocks passes, its 6 blocks under the budget of 8, and `arena grade` agrees on the file.
+  await page.evaluate((blocks) => window.juniorArena.blocks.load(blocks), lesson.solution.blocks);
+  assert.equal(await page.evaluate(() => window.juniorArena.blocks.python()), lesson.solution.python);
+  await page.click('#lesson-check');
+  await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent));
+  assert.match(await page.textContent('#lesson-results'), /6 blocks\./);
+  page.once('dialog', (dialog) => dialog.accept('Ren'));
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#lesson-export')]);
+  const file = JSON.parse(await readFile(await download.path(), 'utf8'));
+  assert.ok(file.blocks?.blocks, 'the blocks are handed in');
+  const arena = repo + 'target/release/arena';
+  if (existsSync(arena)) {
+    const native = spawnSync(arena, ['grade', '--submission', await download.path(), '--json'], { encoding: 'utf8' });
+    assert.equal(native.status, 0, native.stderr);
+    assert.deepEqual(JSON.parse(native.stdout), file.grade, 'the same grade (and block count) in arena grade');
+  }
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a soccer lesson is graded in a worker: the page stays usable until the grade comes', async () => {
   const { page, problems } = await openPage();
   await page.evaluate(() => window.juniorArena.lessons.open('soccer#goalie'));
@@ -444,6 +494,7 @@ test('a soccer lesson is graded in a worker: the page stays usable until the gra
   await page.waitForSelector('#lesson-results li.grade', { timeout: 120_000 });
   assert.match(await page.textContent('#lesson-results'), /not yet/, 'the starter stands still and does not win');
   assert.match(await page.textContent('#lesson-results'), /matches/);
+  assert.match(await page.textContent('#lesson-results .lesson-watch'), /Watch this match \(seed \d+\)/);
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -14,17 +14,44 @@ fn face_attack(api: &mut RobotApi<'_>, gain: f64) -> Result<f64, ApiError> {
 /// Closer than this to a wall (distance sensors at front, left, back, right), a bot backs away from it.
 const WALL_CM: f64 = 14.0;
 
-/// Drives towards `direction_deg` at `speed`, bent away from any wall closer than [`WALL_CM`]
-/// (touching the wall is out of bounds).
-fn drive_clear_of_walls(api: &mut RobotApi<'_>, direction_deg: f64, speed: f64, turn: f64) -> Result<(), ApiError> {
+/// A distance sensor pointing within this many degrees of the ball sees the ball, not a wall.
+const SENSOR_SEES_BALL_DEG: f64 = 30.0;
+
+/// With more than this behind it (back distance sensor, facing the goal it attacks), a bot moves no further
+/// forward: a robot fully inside the opponents' penalty area is out of bounds. (The back of a 21 cm robot is then
+/// about 185 cm from its own end wall, its middle some 75 cm past the centre line: 10 cm short of the area.)
+const PENALTY_AREA_BACK_CM: f64 = 185.0;
+
+/// The smallest difference between two angles in degrees.
+fn angle_between(a: f64, b: f64) -> f64 {
+    let d = libm::fmod(a - b + 540.0, 360.0) - 180.0;
+    d.abs()
+}
+
+/// Drives towards `direction_deg` at `speed`, bent away from any wall closer than [`WALL_CM`] (touching the wall is
+/// out of bounds) and not forward into the opponents' penalty area. A sensor pointing at the ball (`ball_deg`, when
+/// seen) is not read as a wall: the ball is what it sees.
+fn drive_clear_of_walls(
+    api: &mut RobotApi<'_>,
+    direction_deg: f64,
+    speed: f64,
+    turn: f64,
+    ball_deg: Option<f64>,
+) -> Result<(), ApiError> {
     let (mut x, mut y) = (libm::cos(direction_deg.to_radians()) * speed, libm::sin(direction_deg.to_radians()) * speed);
     for (sensor, facing_deg) in [(0, 0.0f64), (1, 90.0), (2, 180.0), (3, -90.0)] {
+        if ball_deg.is_some_and(|ball| angle_between(ball, facing_deg) < SENSOR_SEES_BALL_DEG) {
+            continue;
+        }
         let gap = api.distance(sensor)?;
         if gap < WALL_CM {
             let push = (WALL_CM - gap) / WALL_CM * 100.0;
             x -= libm::cos(facing_deg.to_radians()) * push;
             y -= libm::sin(facing_deg.to_radians()) * push;
         }
+    }
+    if x > 0.0 && api.distance(2)? > PENALTY_AREA_BACK_CM {
+        x = 0.0;
     }
     api.drive(libm::atan2(y, x).to_degrees(), libm::hypot(x, y).min(100.0), turn)
 }
@@ -33,10 +60,10 @@ fn drive_clear_of_walls(api: &mut RobotApi<'_>, direction_deg: f64, speed: f64, 
 /// side to side until it shows up again. (A robot that stands still for 15 s is called damaged.)
 fn look_for_ball(api: &mut RobotApi<'_>, speed: f64, turn: f64) -> Result<(), ApiError> {
     if api.distance(2)? > 45.0 {
-        return drive_clear_of_walls(api, 180.0, speed, turn);
+        return drive_clear_of_walls(api, 180.0, speed, turn, None);
     }
     let sweep = if (api.time_ms() / 2000) % 2 == 0 { 90.0 } else { -90.0 };
-    drive_clear_of_walls(api, sweep, speed, turn)
+    drive_clear_of_walls(api, sweep, speed, turn, None)
 }
 
 /// Runs straight at the ball and kicks when it is close in front.
@@ -55,7 +82,7 @@ impl Controller for Chaser {
         match api.ball()? {
             Some((direction, strength)) => {
                 if self.avoids_walls {
-                    drive_clear_of_walls(api, direction, self.speed, turn)?;
+                    drive_clear_of_walls(api, direction, self.speed, turn, Some(direction))?;
                 } else {
                     api.drive(direction, self.speed, turn)?;
                 }
@@ -85,7 +112,7 @@ impl Controller for Striker {
                 let closeness = (strength as f64 / 100.0).clamp(0.0, 1.0);
                 let detour =
                     if direction.abs() < 20.0 { direction * 0.5 } else { direction.signum() * 60.0 * closeness };
-                drive_clear_of_walls(api, direction + detour, self.speed, turn)?;
+                drive_clear_of_walls(api, direction + detour, self.speed, turn, Some(direction))?;
                 if direction.abs() < 12.0 && strength > 65 {
                     api.kick()?;
                 }

@@ -30,7 +30,7 @@ impl WebHandle {
         Ok(slot)
     }
 
-    /// Grades `python` for lesson `PACK#LESSON` (see [`grade_lesson`]), on the page's own thread.
+    /// Grades `python` for lesson `PACK#LESSON` (see [`grade_lesson`]) on the page's own thread.
     #[wasm_bindgen(js_name = gradeLesson)]
     pub fn grade_lesson(
         &self,
@@ -44,13 +44,18 @@ impl WebHandle {
 }
 
 /// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON`, with messages
-/// in `language`: the grade as JSON, exactly as `arena grade --json` prints it. A free function, so the page's
-/// grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app or a canvas.
+/// in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
+/// `arena grade --json` prints it, and a replay (the `arena run --replay` format) of each run a failed check
+/// looked at, under the index of the first check that failed on it, so the page can show the student that run.
+/// A free function, so the page's grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app
+/// or a canvas.
 #[wasm_bindgen(js_name = gradeLesson)]
 pub fn grade_lesson(id: &str, python: &str, blocks_json: Option<String>, language: &str) -> Result<String, JsValue> {
     let (pack, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
     let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
     let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
     let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
-    to_json(&report.grade)
+    let replays: Vec<_> =
+        report.replays.iter().map(|(check, replay)| serde_json::json!({ "check": check, "replay": replay })).collect();
+    to_json(&serde_json::json!({ "grade": report.grade, "replays": replays }))
 }
