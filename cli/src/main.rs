@@ -6,6 +6,8 @@
 #![forbid(unsafe_code)]
 
 mod bench;
+#[cfg(not(target_family = "wasm"))]
+mod classroom;
 mod course;
 mod dance;
 mod inputs;
@@ -70,6 +72,21 @@ enum Command {
     Tournament(tournament::TournamentArgs),
     /// Measure simulation speed (simulated seconds per wall second, one core).
     Bench(bench::BenchArgs),
+    /// The classroom server: the web app, the API, classes, submissions and grading workers (SQLite by default).
+    #[cfg(not(target_family = "wasm"))]
+    Serve(classroom::ServeArgs),
+    /// A grading worker: takes jobs from the classroom server's queue (run more on other machines with Postgres).
+    #[cfg(not(target_family = "wasm"))]
+    Worker(classroom::WorkerArgs),
+    /// Teacher accounts of the classroom server.
+    #[cfg(not(target_family = "wasm"))]
+    Teacher {
+        #[command(subcommand)]
+        command: classroom::TeacherCommand,
+    },
+    /// Copy the classroom server's SQLite store to a file (safe while it runs).
+    #[cfg(not(target_family = "wasm"))]
+    Backup(classroom::BackupArgs),
     /// Print the JSON Schema of a data format.
     Schema {
         /// `scenario`, `kit`, `course`, `song` or `lesson-pack`.
@@ -217,6 +234,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Lessons { command } => return lessons::lessons(command),
         Command::Grade(args) => return lessons::grade(args),
         Command::Bench(args) => bench::run(&args)?,
+        #[cfg(not(target_family = "wasm"))]
+        Command::Serve(args) => classroom::serve(args)?,
+        #[cfg(not(target_family = "wasm"))]
+        Command::Worker(args) => classroom::worker(args)?,
+        #[cfg(not(target_family = "wasm"))]
+        Command::Teacher { command } => classroom::teacher(command)?,
+        #[cfg(not(target_family = "wasm"))]
+        Command::Backup(args) => classroom::backup(args)?,
         Command::Schema { format } => {
             let text = match format.as_str() {
                 "kit" => sim_core::schema::kit_schema(),

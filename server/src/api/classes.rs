@@ -1,0 +1,224 @@
+//! Classes: a teacher creates one and gets its code; students join with the code and a nickname (and get a PIN to
+//! log back in with); the teacher sees the class, its students' progress and PINs, and exports the grades as CSV.
+
+use std::collections::BTreeMap;
+
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::{HeaderMap, header};
+use axum::response::IntoResponse;
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+use super::body::Body;
+use super::teachers::new_session;
+use super::{ApiError, AppState};
+use crate::auth::{Caller, random_code, random_pin};
+use crate::store::accounts::is_unique_violation;
+use crate::store::{ClassRow, StudentRow};
+
+/// Characters in a class code.
+const CODE_LENGTH: usize = 6;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewClass {
+    name: String,
+}
+
+/// `POST /api/classes` (teacher): a new class and its code.
+pub async fn create(State(state): State<AppState>, caller: Caller, Body(new): Body<NewClass>) -> Result<Json<Value>, ApiError> {
+    let teacher = caller.teacher()?;
+    let name = checked_name("name", &new.name, 60)?;
+    for _ in 0..10 {
+        match state.store.create_class(teacher.id, &random_code(CODE_LENGTH), &name).await {
+            Ok(class) => return Ok(Json(class_json(&class))),
+            Err(e) if is_unique_violation(&e) => continue,
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Err(ApiError::internal())
+}
+
+/// `GET /api/classes` (teacher): their classes.
+pub async fn list(State(state): State<AppState>, caller: Caller) -> Result<Json<Value>, ApiError> {
+    let teacher = caller.teacher()?;
+    let classes = state.store.classes_of(teacher.id).await?;
+    Ok(Json(json!({ "classes": classes.iter().map(class_json).collect::<Vec<_>>() })))
+}
+
+/// The class with `code` if the caller is its teacher: 404 for a class that does not exist, 403 for another's.
+pub async fn own_class(state: &AppState, caller: &Caller, code: &str) -> Result<ClassRow, ApiError> {
+    let teacher = caller.teacher()?;
+    let class = find_class(state, code).await?;
+    if class.teacher_id != teacher.id {
+        return Err(ApiError::forbidden("this class belongs to another teacher"));
+    }
+    Ok(class)
+}
+
+async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
+    state
+        .store
+        .class_by_code(&code.trim().to_ascii_uppercase())
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher")))
+}
+
+/// `GET /api/classes/{code}` (its teacher): the class, its students with their PINs, and each student's best
+/// grade per lesson.
+pub async fn show(State(state): State<AppState>, caller: Caller, Path(code): Path<String>) -> Result<Json<Value>, ApiError> {
+    let class = own_class(&state, &caller, &code).await?;
+    let students = state.store.students_of(class.id).await?;
+    let submissions = state.store.submissions_of_class(class.id).await?;
+    let mut best: BTreeMap<(i64, String), (i64, bool, usize)> = BTreeMap::new();
+    let mut waiting: BTreeMap<i64, usize> = BTreeMap::new();
+    for submission in &submissions {
+        match &submission.grade {
+            Some(grade) => {
+                let entry = best.entry((submission.student_id, submission.lesson.clone())).or_insert((grade.score, grade.passed, 0));
+                if grade.score > entry.0 {
+                    (entry.0, entry.1) = (grade.score, grade.passed);
+                }
+                entry.2 += 1;
+            }
+            None if submission.error.is_none() => *waiting.entry(submission.student_id).or_default() += 1,
+            None => {}
+        }
+    }
+    let students: Vec<Value> = students
+        .iter()
+        .map(|student| {
+            let lessons: BTreeMap<&str, Value> = best
+                .range((student.id, String::new())..(student.id + 1, String::new()))
+                .map(|((_, lesson), (score, passed, tries))| (lesson.as_str(), json!({ "best": score, "passed": passed, "submissions": tries })))
+                .collect();
+            json!({ "id": student.id, "nickname": student.nickname, "pin": student.pin, "lessons": lessons,
+                    "waiting": waiting.get(&student.id).copied().unwrap_or(0) })
+        })
+        .collect();
+    Ok(Json(json!({ "class": class_json(&class), "students": students })))
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Join {
+    nickname: String,
+}
+
+/// `POST /api/classes/{code}/join`: a student joins with a nickname; the answer has the session token and the
+/// student's PIN (to log back in on another computer).
+pub async fn join(State(state): State<AppState>, Path(code): Path<String>, Body(join): Body<Join>) -> Result<impl IntoResponse, ApiError> {
+    let class = find_class(&state, &code).await?;
+    let nickname = checked_name("nickname", &join.nickname, 30)?;
+    let student = match state.store.add_student(class.id, &nickname, &random_pin(6)).await {
+        Ok(student) => student,
+        Err(e) if is_unique_violation(&e) => {
+            return Err(ApiError::conflict(format!(
+                "someone in this class is already called {nickname}: pick another nickname, or if it is you, log in with your PIN (your teacher has it)"
+            )));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    student_session(&state, &class, &student).await
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudentLogin {
+    nickname: String,
+    pin: String,
+}
+
+/// `POST /api/classes/{code}/login`: a student who joined before logs back in with nickname and PIN.
+pub async fn student_login(
+    State(state): State<AppState>,
+    Path(code): Path<String>,
+    Body(login): Body<StudentLogin>,
+) -> Result<impl IntoResponse, ApiError> {
+    let class = find_class(&state, &code).await?;
+    let student = state.store.student_by_nickname(class.id, login.nickname.trim()).await?;
+    match student {
+        Some(student) if student.pin == login.pin.trim() => student_session(&state, &class, &student).await,
+        _ => Err(ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")),
+    }
+}
+
+async fn student_session(state: &AppState, class: &ClassRow, student: &StudentRow) -> Result<impl IntoResponse + use<>, ApiError> {
+    let (token, _, _) = new_session(state, (None, Some(student.id))).await?;
+    Ok(Json(json!({
+        "token": token,
+        "pin": student.pin,
+        "student": { "id": student.id, "nickname": student.nickname },
+        "class": { "code": class.code, "name": class.name },
+    })))
+}
+
+/// `POST /api/classes/{code}/students/{id}/pin` (its teacher): a new PIN for a student.
+pub async fn new_pin(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path((code, id)): Path<(String, i64)>,
+) -> Result<Json<Value>, ApiError> {
+    let class = own_class(&state, &caller, &code).await?;
+    let student = state.store.student(id).await?.filter(|s| s.class_id == class.id);
+    let Some(student) = student else {
+        return Err(ApiError::not_found(format!("there is no student {id} in class {}", class.code)));
+    };
+    let pin = random_pin(6);
+    state.store.set_pin(student.id, &pin).await?;
+    Ok(Json(json!({ "id": student.id, "nickname": student.nickname, "pin": pin })))
+}
+
+/// `GET /api/classes/{code}/grades.csv` (its teacher): every graded submission, one row each.
+pub async fn grades_csv(State(state): State<AppState>, caller: Caller, Path(code): Path<String>) -> Result<impl IntoResponse, ApiError> {
+    let class = own_class(&state, &caller, &code).await?;
+    let nicknames: BTreeMap<i64, String> =
+        state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
+    let mut csv = String::from("submission,student,lesson,submitted_ms,status,score,passed\n");
+    for submission in state.store.submissions_of_class(class.id).await? {
+        let (status, score, passed) = match &submission.grade {
+            Some(grade) => ("graded", grade.score.to_string(), grade.passed.to_string()),
+            None if submission.error.is_some() => ("failed", String::new(), String::new()),
+            None => ("waiting", String::new(), String::new()),
+        };
+        let nickname = nicknames.get(&submission.student_id).map_or("", String::as_str);
+        csv.push_str(&format!(
+            "{},{},{},{},{status},{score},{passed}\n",
+            submission.id,
+            csv_field(nickname),
+            csv_field(&submission.lesson),
+            submission.created_ms
+        ));
+    }
+    let mut headers = HeaderMap::new();
+    headers.insert(header::CONTENT_TYPE, header::HeaderValue::from_static("text/csv; charset=utf-8"));
+    let disposition = format!("attachment; filename=\"{}-grades.csv\"", class.code);
+    headers.insert(header::CONTENT_DISPOSITION, header::HeaderValue::from_str(&disposition).map_err(|_| ApiError::internal())?);
+    Ok((headers, csv))
+}
+
+/// A CSV field, quoted when it needs to be (and never starting with a formula character a spreadsheet would run).
+fn csv_field(text: &str) -> String {
+    let text = if text.starts_with(['=', '+', '-', '@']) { format!("'{text}") } else { text.to_owned() };
+    if text.contains([',', '"', '\n']) { format!("\"{}\"", text.replace('"', "\"\"")) } else { text }
+}
+
+/// `text` trimmed, 1–`max` characters, no control characters.
+fn checked_name(field: &'static str, text: &str, max: usize) -> Result<String, ApiError> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Err(ApiError::invalid(field, format!("{field} is empty")));
+    }
+    if text.chars().count() > max {
+        return Err(ApiError::invalid(field, format!("{field} is longer than {max} characters")));
+    }
+    if text.chars().any(char::is_control) {
+        return Err(ApiError::invalid(field, format!("{field} has a control character in it")));
+    }
+    Ok(text.to_owned())
+}
+
+fn class_json(class: &ClassRow) -> Value {
+    json!({ "id": class.id, "code": class.code, "name": class.name })
+}

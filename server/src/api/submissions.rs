@@ -1,0 +1,140 @@
+//! Submissions: a student hands in a program for a lesson; it is stored (with its grading job) before the answer
+//! goes back, and graded by a worker. The student sees their own submissions; their teacher sees every one of the
+//! class.
+
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+use super::body::Body;
+use super::{ApiError, AppState};
+use crate::auth::Caller;
+use crate::store::SubmissionRow;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewSubmission {
+    /// `PACK#LESSON`.
+    lesson: String,
+    /// The program.
+    python: String,
+    /// The blocks, when made with blocks (Blockly JSON).
+    #[serde(default)]
+    blocks: Option<Value>,
+    /// The language of the grade's messages: `en` (the default) or `ja`.
+    #[serde(default = "english")]
+    language: String,
+}
+
+fn english() -> String {
+    "en".to_owned()
+}
+
+/// `POST /api/submissions` (student): stored and queued; 202 with its id.
+pub async fn submit(
+    State(state): State<AppState>,
+    caller: Caller,
+    Body(new): Body<NewSubmission>,
+) -> Result<(StatusCode, Json<Value>), ApiError> {
+    let student = caller.student()?;
+    if let Err(e) = lessons::find(lessons::builtin_packs(), &new.lesson) {
+        return Err(ApiError::invalid("lesson", e.to_string()));
+    }
+    let limit = state.limits.program_bytes;
+    if new.python.len() > limit {
+        return Err(ApiError::too_large(format!(
+            "the program is {} KiB; at most {} KiB is accepted (is something pasted twice?)",
+            new.python.len() / 1024,
+            limit / 1024
+        )));
+    }
+    let blocks = new.blocks.as_ref().map(Value::to_string);
+    if blocks.as_ref().is_some_and(|b| b.len() > limit * 4) {
+        return Err(ApiError::too_large(format!("the blocks are bigger than {} KiB", limit * 4 / 1024)));
+    }
+    if !lessons::messages::speaks(&new.language) {
+        let known: Vec<&str> = lessons::messages::LANGUAGES.iter().map(|(code, _)| *code).collect();
+        return Err(ApiError::invalid(
+            "language",
+            format!("there are no grade messages in '{}' (there are: {})", new.language, known.join(", ")),
+        ));
+    }
+    let waiting = state.store.waiting_of(student.id).await?;
+    if waiting >= state.limits.waiting_per_student {
+        return Err(ApiError::too_many(format!(
+            "you have {waiting} submissions waiting for their grade: wait for them before handing in again"
+        )));
+    }
+    let id = state.store.submit(student.id, &new.lesson, &new.python, blocks.as_deref(), &new.language).await?;
+    Ok((StatusCode::ACCEPTED, Json(json!({ "id": id, "status": "queued" }))))
+}
+
+/// The submission `id` if the caller may see it: its student, or the teacher of the student's class.
+async fn visible(state: &AppState, caller: &Caller, id: i64) -> Result<SubmissionRow, ApiError> {
+    let not_found = || ApiError::not_found(format!("there is no submission {id} you can see"));
+    let submission = state.store.submission(id).await?.ok_or_else(not_found)?;
+    let allowed = match caller {
+        Caller::Student(student) => student.id == submission.student_id,
+        Caller::Teacher(teacher) => match state.store.student(submission.student_id).await? {
+            Some(student) => state.store.classes_of(teacher.id).await?.iter().any(|c| c.id == student.class_id),
+            None => false,
+        },
+    };
+    if !allowed {
+        // The same answer as for a submission that does not exist: ids are not a way to find others' work.
+        return Err(not_found());
+    }
+    Ok(submission)
+}
+
+/// The JSON of a submission: status, and the grade once there is one.
+fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
+    let mut value = json!({
+        "id": submission.id,
+        "lesson": submission.lesson,
+        "student_id": submission.student_id,
+        "submitted_ms": submission.created_ms,
+    });
+    match (&submission.grade, &submission.error) {
+        (Some(grade), _) => {
+            value["status"] = "graded".into();
+            value["grade"] = serde_json::from_str(&grade.grade).unwrap_or(Value::Null);
+        }
+        (None, Some(error)) => {
+            value["status"] = "failed".into();
+            value["error"] = error.as_str().into();
+        }
+        (None, None) => value["status"] = "queued".into(),
+    }
+    if with_program {
+        value["python"] = submission.python.as_str().into();
+        if let Some(blocks) = &submission.blocks {
+            value["blocks"] = serde_json::from_str(blocks).unwrap_or(Value::Null);
+        }
+    }
+    value
+}
+
+/// `GET /api/submissions/{id}`: status and grade (and the program).
+pub async fn show(State(state): State<AppState>, caller: Caller, Path(id): Path<i64>) -> Result<Json<Value>, ApiError> {
+    let submission = visible(&state, &caller, id).await?;
+    Ok(Json(submission_json(&submission, true)))
+}
+
+/// `GET /api/submissions/{id}/replays`: the replays of the runs its failed checks looked at.
+pub async fn replays(State(state): State<AppState>, caller: Caller, Path(id): Path<i64>) -> Result<Json<Value>, ApiError> {
+    let submission = visible(&state, &caller, id).await?;
+    let replays = submission.grade.as_ref().map_or(Value::Array(Vec::new()), |g| {
+        serde_json::from_str(&g.replays).unwrap_or(Value::Array(Vec::new()))
+    });
+    Ok(Json(json!({ "id": submission.id, "replays": replays })))
+}
+
+/// `GET /api/submissions` (student): their own submissions, newest first.
+pub async fn mine(State(state): State<AppState>, caller: Caller) -> Result<Json<Value>, ApiError> {
+    let student = caller.student()?;
+    let submissions = state.store.submissions_of(student.id).await?;
+    Ok(Json(json!({ "submissions": submissions.iter().map(|s| submission_json(s, false)).collect::<Vec<_>>() })))
+}

@@ -1,0 +1,17 @@
+//! The Junior Arena classroom server (`arena serve`, `arena worker`): teachers and their classes, students who join
+//! with a class code, submissions graded by worker processes from a durable job queue in SQLite (the embedded
+//! default) or PostgreSQL, and the web app. Modules: `store` (the tables and the queue), `auth` (passwords,
+//! sessions, CSRF), `api` (the HTTP JSON API, `/api/openapi.json`), `limits` (sizes, rates, security headers),
+//! `worker` (grading jobs), `serve` (the server and its local workers).
+
+pub mod api;
+pub mod auth;
+pub mod limits;
+pub mod serve;
+pub mod store;
+pub mod worker;
+
+pub use limits::Limits;
+pub use serve::{DATABASE_ENV, ServeOptions, serve};
+pub use store::{Location, Store};
+pub use worker::{WorkerOptions, run as run_worker};

@@ -1,0 +1,85 @@
+//! Limits and safety around every request: the body size, requests per client (a keyed token bucket, governor),
+//! and the security headers on every answer — a content-security policy that lets the page run only its own
+//! scripts and wasm, no framing, no MIME sniffing. Program size and waiting submissions are checked where they
+//! arrive (`api::submissions`).
+
+use std::net::{IpAddr, SocketAddr};
+use std::num::NonZeroU32;
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::{ConnectInfo, DefaultBodyLimit, Request, State};
+use axum::http::{HeaderName, HeaderValue, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use governor::{DefaultKeyedRateLimiter, Quota, RateLimiter};
+use tower_http::set_header::SetResponseHeaderLayer;
+
+use crate::api::ApiError;
+
+/// The largest request body accepted.
+pub const BODY_LIMIT_BYTES: usize = 512 * 1024;
+
+/// The page's content-security policy: its own scripts and wasm (`wasm-unsafe-eval` compiles the simulator),
+/// inline styles (Blockly and CodeMirror set them), pictures from itself and `data:`/`blob:` URLs, workers from
+/// itself (the grader), nothing framed, no plugins.
+pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; \
+    style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; media-src 'self' blob:; connect-src 'self'; \
+    worker-src 'self' blob:; object-src 'none'; base-uri 'self'; form-action 'self'; frame-ancestors 'none'";
+
+/// Sizes and rates.
+#[derive(Clone)]
+pub struct Limits {
+    /// The largest program accepted, in bytes.
+    pub program_bytes: usize,
+    /// How many of a student's submissions may wait for a grade at once.
+    pub waiting_per_student: i64,
+    /// Requests per second per client, and the burst above it.
+    pub requests_per_second: u32,
+    /// The burst.
+    pub burst: u32,
+    limiter: Arc<DefaultKeyedRateLimiter<IpAddr>>,
+}
+
+impl Limits {
+    /// Limits with `requests_per_second` (and a burst of `burst`) per client address.
+    pub fn new(program_bytes: usize, waiting_per_student: i64, requests_per_second: u32, burst: u32) -> Self {
+        let per_second = NonZeroU32::new(requests_per_second.max(1)).unwrap_or(NonZeroU32::MIN);
+        let burst_size = NonZeroU32::new(burst.max(1)).unwrap_or(NonZeroU32::MIN);
+        let limiter = Arc::new(RateLimiter::keyed(Quota::per_second(per_second).allow_burst(burst_size)));
+        Self { program_bytes, waiting_per_student, requests_per_second, burst, limiter }
+    }
+}
+
+impl Default for Limits {
+    /// 64 KiB programs, 5 waiting submissions per student, 30 requests per second per client (bursts of 120: a
+    /// page load fetches some 30 files).
+    fn default() -> Self {
+        Self::new(64 * 1024, 5, 30, 120)
+    }
+}
+
+async fn rate_limit(State(limits): State<Limits>, request: Request, next: Next) -> Response {
+    let client = request.extensions().get::<ConnectInfo<SocketAddr>>().map(|info| info.0.ip());
+    if let Some(ip) = client
+        && limits.limiter.check_key(&ip).is_err()
+    {
+        return ApiError::too_many(format!(
+            "too many requests from this computer (more than {} a second): wait a moment and try again",
+            limits.requests_per_second
+        ))
+        .into_response();
+    }
+    next.run(request).await
+}
+
+/// `app` with the body limit, the rate limit and the security headers.
+pub fn apply(app: Router, limits: &Limits) -> Router {
+    let set = |name: HeaderName, value: &'static str| SetResponseHeaderLayer::if_not_present(name, HeaderValue::from_static(value));
+    app.layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
+        .layer(middleware::from_fn_with_state(limits.clone(), rate_limit))
+        .layer(set(header::CONTENT_SECURITY_POLICY, CONTENT_SECURITY_POLICY))
+        .layer(set(header::X_CONTENT_TYPE_OPTIONS, "nosniff"))
+        .layer(set(header::X_FRAME_OPTIONS, "DENY"))
+        .layer(set(header::REFERRER_POLICY, "same-origin"))
+}

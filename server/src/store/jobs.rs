@@ -1,0 +1,167 @@
+//! The job queue. A worker takes the oldest job that is queued (or whose worker's lease ran out: it died), holds
+//! it under a lease it renews while it works, and finishes it in one transaction with its result — only while it
+//! still holds the lease, so a job is finished once even when a slow worker and its replacement both ran it.
+//! PostgreSQL takes jobs with `FOR UPDATE SKIP LOCKED` (workers on several machines never wait for each other);
+//! SQLite has one writer at a time, which makes the same statement safe without row locks.
+
+use sqlx::Row as _;
+
+use super::{Dialect, Store, now_ms};
+
+/// What a job does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JobKind {
+    /// Grade a submission.
+    Grade,
+}
+
+impl JobKind {
+    fn parse(text: &str) -> Option<Self> {
+        match text {
+            "grade" => Some(Self::Grade),
+            _ => None,
+        }
+    }
+}
+
+/// A job a worker holds.
+#[derive(Clone, Debug)]
+pub struct ClaimedJob {
+    /// Its id.
+    pub id: i64,
+    /// What to do.
+    pub kind: JobKind,
+    /// The submission to grade (for [`JobKind::Grade`]).
+    pub submission_id: Option<i64>,
+    /// How many times a worker has taken it, this time included.
+    pub attempts: i64,
+    /// The lease this worker holds it under.
+    pub lease_token: String,
+}
+
+/// The statement that takes a job: the oldest queued one, or one whose lease ran out; `$lock` locks its row.
+macro_rules! claim_sql {
+    ($lock:literal) => {
+        concat!(
+            "UPDATE jobs SET state = 'running', attempts = attempts + 1, lease_token = $1, lease_until_ms = $2, worker = $3 ",
+            "WHERE id = (SELECT id FROM jobs WHERE state = 'queued' OR (state = 'running' AND lease_until_ms < $4) ",
+            "ORDER BY id LIMIT 1",
+            $lock,
+            ") RETURNING id, kind, submission_id, attempts"
+        )
+    };
+}
+
+impl Store {
+    /// Takes the next job for `worker`, leased for `lease_ms`.
+    pub async fn claim_job(&self, worker: &str, lease_token: &str, lease_ms: i64) -> Result<Option<ClaimedJob>, sqlx::Error> {
+        let now = now_ms();
+        let sql = match self.dialect() {
+            Dialect::Postgres => claim_sql!(" FOR UPDATE SKIP LOCKED"),
+            Dialect::Sqlite => claim_sql!(""),
+        };
+        let Some(row) = sqlx::query(sql)
+            .bind(lease_token)
+            .bind(now + lease_ms)
+            .bind(worker)
+            .bind(now)
+            .fetch_optional(self.pool())
+            .await?
+        else {
+            return Ok(None);
+        };
+        let kind: String = row.try_get("kind")?;
+        let Some(kind) = JobKind::parse(&kind) else {
+            return Err(sqlx::Error::Protocol(format!("job {} has an unknown kind '{kind}'", row.try_get::<i64, _>("id")?)));
+        };
+        Ok(Some(ClaimedJob {
+            id: row.try_get("id")?,
+            kind,
+            submission_id: row.try_get("submission_id")?,
+            attempts: row.try_get("attempts")?,
+            lease_token: lease_token.to_owned(),
+        }))
+    }
+
+    /// Extends a held lease; false when the lease was lost (the job went to another worker).
+    pub async fn renew_lease(&self, job: &ClaimedJob, lease_ms: i64) -> Result<bool, sqlx::Error> {
+        let done = sqlx::query("UPDATE jobs SET lease_until_ms = $1 WHERE id = $2 AND lease_token = $3 AND state = 'running'")
+            .bind(now_ms() + lease_ms)
+            .bind(job.id)
+            .bind(&job.lease_token)
+            .execute(self.pool())
+            .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    /// Finishes a grading job with its grade; false (and nothing stored) when the lease was lost.
+    pub async fn finish_grade(
+        &self,
+        job: &ClaimedJob,
+        submission_id: i64,
+        score: i64,
+        passed: bool,
+        grade_json: &str,
+        replays_json: &str,
+    ) -> Result<bool, sqlx::Error> {
+        let now = now_ms();
+        let mut transaction = self.pool().begin().await?;
+        let held = sqlx::query(
+            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
+        )
+        .bind(now)
+        .bind(job.id)
+        .bind(&job.lease_token)
+        .execute(&mut *transaction)
+        .await?;
+        if held.rows_affected() != 1 {
+            transaction.rollback().await?;
+            return Ok(false);
+        }
+        sqlx::query(
+            "INSERT INTO grades (submission_id, job_id, score, passed, grade, replays, graded_ms) VALUES ($1, $2, $3, $4, $5, $6, $7)",
+        )
+        .bind(submission_id)
+        .bind(job.id)
+        .bind(score)
+        .bind(i64::from(passed))
+        .bind(grade_json)
+        .bind(replays_json)
+        .bind(now)
+        .execute(&mut *transaction)
+        .await?;
+        transaction.commit().await?;
+        Ok(true)
+    }
+
+    /// Gives up on a job (its program broke the grader too often, or the lesson cannot be graded): stored with the
+    /// reason, never taken again. False when the lease was lost.
+    pub async fn fail_job(&self, job: &ClaimedJob, error: &str) -> Result<bool, sqlx::Error> {
+        let done = sqlx::query(
+            "UPDATE jobs SET state = 'failed', error = $1, finished_ms = $2, lease_token = NULL WHERE id = $3 AND lease_token = $4 AND state = 'running'",
+        )
+        .bind(error)
+        .bind(now_ms())
+        .bind(job.id)
+        .bind(&job.lease_token)
+        .execute(self.pool())
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    /// Jobs by state: `(queued, running, done, failed)`.
+    pub async fn job_counts(&self) -> Result<(i64, i64, i64, i64), sqlx::Error> {
+        let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state").fetch_all(self.pool()).await?;
+        let mut counts = (0, 0, 0, 0);
+        for row in rows {
+            let n: i64 = row.try_get("n")?;
+            match row.try_get::<String, _>("state")?.as_str() {
+                "queued" => counts.0 = n,
+                "running" => counts.1 = n,
+                "done" => counts.2 = n,
+                _ => counts.3 += n,
+            }
+        }
+        Ok(counts)
+    }
+}

@@ -1,0 +1,154 @@
+//! Submissions and their grades. A submission is stored together with its grading job in one transaction, so an
+//! accepted submission is never without a job; a grade is stored once per submission (its primary key).
+
+use sqlx::Row as _;
+use sqlx::any::AnyRow;
+
+use super::{Store, now_ms};
+
+/// A submission, with its grade when it has one.
+#[derive(Clone, Debug)]
+pub struct SubmissionRow {
+    /// Its id.
+    pub id: i64,
+    /// The student who handed it in.
+    pub student_id: i64,
+    /// `PACK#LESSON`.
+    pub lesson: String,
+    /// The program.
+    pub python: String,
+    /// The blocks (Blockly JSON text), when made with blocks.
+    pub blocks: Option<String>,
+    /// The language of the grade's messages (`en`, `ja`).
+    pub language: String,
+    /// When it arrived.
+    pub created_ms: i64,
+    /// The grade, once graded.
+    pub grade: Option<GradeRow>,
+    /// Why it could not be graded (the job failed), when it could not.
+    pub error: Option<String>,
+}
+
+/// A stored grade.
+#[derive(Clone, Debug)]
+pub struct GradeRow {
+    /// 0–100.
+    pub score: i64,
+    /// Every check passed.
+    pub passed: bool,
+    /// The grade JSON, as `arena grade --json` prints it.
+    pub grade: String,
+    /// The replays of failed runs: JSON `[{ "check": i, "replay": … }]`.
+    pub replays: String,
+}
+
+/// A query for submissions with their grades (and why grading failed), ending with `$tail`.
+macro_rules! select_submissions {
+    ($tail:literal) => {
+        concat!(
+            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.language, s.created_ms, ",
+            "g.score, g.passed, g.grade, g.replays, j.error ",
+            "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
+            "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
+            $tail
+        )
+    };
+}
+
+fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
+    let score: Option<i64> = row.try_get("score")?;
+    let grade = match score {
+        Some(score) => Some(GradeRow {
+            score,
+            passed: row.try_get::<i64, _>("passed")? != 0,
+            grade: row.try_get("grade")?,
+            replays: row.try_get("replays")?,
+        }),
+        None => None,
+    };
+    Ok(SubmissionRow {
+        id: row.try_get("id")?,
+        student_id: row.try_get("student_id")?,
+        lesson: row.try_get("lesson")?,
+        python: row.try_get("python")?,
+        blocks: row.try_get("blocks")?,
+        language: row.try_get("language")?,
+        created_ms: row.try_get("created_ms")?,
+        grade,
+        error: row.try_get("error")?,
+    })
+}
+
+impl Store {
+    /// Stores a submission and queues its grading, in one transaction; the new submission's id.
+    pub async fn submit(
+        &self,
+        student_id: i64,
+        lesson: &str,
+        python: &str,
+        blocks: Option<&str>,
+        language: &str,
+    ) -> Result<i64, sqlx::Error> {
+        let now = now_ms();
+        let mut transaction = self.pool().begin().await?;
+        let id: i64 = sqlx::query(
+            "INSERT INTO submissions (student_id, lesson, python, blocks, language, created_ms) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
+        )
+        .bind(student_id)
+        .bind(lesson)
+        .bind(python)
+        .bind(blocks)
+        .bind(language)
+        .bind(now)
+        .fetch_one(&mut *transaction)
+        .await?
+        .try_get("id")?;
+        sqlx::query(
+            "INSERT INTO jobs (kind, submission_id, state, attempts, created_ms) VALUES ('grade', $1, 'queued', 0, $2)",
+        )
+        .bind(id)
+        .bind(now)
+        .execute(&mut *transaction)
+        .await?;
+        transaction.commit().await?;
+        Ok(id)
+    }
+
+    /// The submission with `id`.
+    pub async fn submission(&self, id: i64) -> Result<Option<SubmissionRow>, sqlx::Error> {
+        let row = sqlx::query(select_submissions!("WHERE s.id = $1")).bind(id).fetch_optional(self.pool()).await?;
+        row.as_ref().map(submission).transpose()
+    }
+
+    /// A student's submissions, newest first (all of them: resubmissions keep the history).
+    pub async fn submissions_of(&self, student_id: i64) -> Result<Vec<SubmissionRow>, sqlx::Error> {
+        let rows = sqlx::query(select_submissions!("WHERE s.student_id = $1 ORDER BY s.id DESC"))
+            .bind(student_id)
+            .fetch_all(self.pool())
+            .await?;
+        rows.iter().map(submission).collect()
+    }
+
+    /// Every submission of a class's students, oldest first.
+    pub async fn submissions_of_class(&self, class_id: i64) -> Result<Vec<SubmissionRow>, sqlx::Error> {
+        let rows = sqlx::query(select_submissions!(
+            "JOIN students st ON st.id = s.student_id WHERE st.class_id = $1 ORDER BY s.id"
+        ))
+        .bind(class_id)
+        .fetch_all(self.pool())
+        .await?;
+        rows.iter().map(submission).collect()
+    }
+
+    /// How many of a student's submissions wait for a grade.
+    pub async fn waiting_of(&self, student_id: i64) -> Result<i64, sqlx::Error> {
+        sqlx::query(
+            "SELECT COUNT(*) AS n FROM jobs j JOIN submissions s ON s.id = j.submission_id \
+             WHERE s.student_id = $1 AND j.state IN ('queued', 'running')",
+        )
+        .bind(student_id)
+        .fetch_one(self.pool())
+        .await?
+        .try_get("n")
+    }
+}

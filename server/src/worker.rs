@@ -1,0 +1,140 @@
+//! A worker: takes jobs from the store's queue, grades submissions with the same grader as `arena grade`, and
+//! stores the result — in its own process (`arena worker`), never in the server's, so a student program that
+//! brings the interpreter down takes only a worker with it; the server starts it again and the job goes back to
+//! the queue when its lease runs out. A job that brought [`MAX_ATTEMPTS`] workers down is failed with a message.
+
+use std::time::Duration;
+
+use anyhow::Context as _;
+use serde_json::json;
+
+use crate::auth::random_hex;
+use crate::store::{ClaimedJob, JobKind, Store, SubmissionRow};
+
+/// How many times a job is tried before it is given up.
+pub const MAX_ATTEMPTS: i64 = 3;
+
+/// How a worker runs.
+#[derive(Clone, Debug)]
+pub struct WorkerOptions {
+    /// Its name in the jobs table (host and process id by default).
+    pub name: String,
+    /// How long a taken job stays this worker's without a renewal.
+    pub lease_ms: i64,
+    /// How long to wait when the queue is empty.
+    pub idle_poll: Duration,
+    /// Stop when the queue is empty (for `arena worker --drain`).
+    pub drain: bool,
+}
+
+impl Default for WorkerOptions {
+    fn default() -> Self {
+        let host = std::env::var("HOSTNAME").unwrap_or_else(|_| "localhost".to_owned());
+        Self {
+            name: format!("{host}:{}", std::process::id()),
+            lease_ms: 20_000,
+            idle_poll: Duration::from_millis(150),
+            drain: false,
+        }
+    }
+}
+
+/// Takes and does jobs until the queue is empty (with `drain`) or for ever; the number of jobs done.
+pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> {
+    let mut done = 0;
+    loop {
+        let job = store.claim_job(&options.name, &random_hex(16), options.lease_ms).await.context("cannot take a job")?;
+        match job {
+            Some(job) => {
+                work(store, options, job).await?;
+                done += 1;
+            }
+            None if options.drain => return Ok(done),
+            None => tokio::time::sleep(options.idle_poll).await,
+        }
+    }
+}
+
+async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow::Result<()> {
+    if job.attempts > MAX_ATTEMPTS {
+        let message = format!(
+            "the grader stopped {MAX_ATTEMPTS} times on this submission (the program may use more memory or recursion than the grader allows): simplify it and hand it in again"
+        );
+        store.fail_job(&job, &message).await?;
+        return Ok(());
+    }
+    match job.kind {
+        JobKind::Grade => {
+            let Some(id) = job.submission_id else {
+                store.fail_job(&job, "a grading job without a submission").await?;
+                return Ok(());
+            };
+            let Some(submission) = store.submission(id).await? else {
+                store.fail_job(&job, "its submission is gone").await?;
+                return Ok(());
+            };
+            let graded = holding_lease(store, &job, options.lease_ms, move || grade(&submission)).await?;
+            match graded {
+                Some(Ok(graded)) => {
+                    let stored =
+                        store.finish_grade(&job, id, graded.score, graded.passed, &graded.grade, &graded.replays).await?;
+                    if !stored {
+                        eprintln!("worker {}: job {} was taken over before it finished; its grade is not stored twice", options.name, job.id);
+                    }
+                }
+                Some(Err(message)) => {
+                    store.fail_job(&job, &message).await?;
+                }
+                None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs `task` on a blocking thread, renewing the job's lease meanwhile; None when the lease was lost.
+async fn holding_lease<T: Send + 'static>(
+    store: &Store,
+    job: &ClaimedJob,
+    lease_ms: i64,
+    task: impl FnOnce() -> T + Send + 'static,
+) -> anyhow::Result<Option<T>> {
+    let mut handle = tokio::task::spawn_blocking(task);
+    let mut renew = tokio::time::interval(Duration::from_millis((lease_ms / 3).max(100) as u64));
+    renew.tick().await;
+    loop {
+        tokio::select! {
+            result = &mut handle => return Ok(Some(result.context("the grading thread stopped")?)),
+            _ = renew.tick() => {
+                if !store.renew_lease(job, lease_ms).await? {
+                    handle.abort();
+                    return Ok(None);
+                }
+            }
+        }
+    }
+}
+
+/// What a finished grading stores.
+struct Graded {
+    score: i64,
+    passed: bool,
+    grade: String,
+    replays: String,
+}
+
+/// Grades a submission exactly as `arena grade` does; an error message when its lesson cannot be graded.
+fn grade(submission: &SubmissionRow) -> Result<Graded, String> {
+    let (pack, lesson) = lessons::find(lessons::builtin_packs(), &submission.lesson).map_err(|e| e.to_string())?;
+    let blocks = submission.blocks.as_deref().and_then(|text| serde_json::from_str(text).ok());
+    let work = lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned() };
+    let report = lessons::grade(pack, lesson, &work, &submission.language).map_err(|e| e.to_string())?;
+    let replays: Vec<_> =
+        report.replays.iter().map(|(check, replay)| json!({ "check": check, "replay": replay })).collect();
+    Ok(Graded {
+        score: i64::from(report.grade.score),
+        passed: report.grade.passed,
+        grade: serde_json::to_string(&report.grade).map_err(|e| e.to_string())?,
+        replays: serde_json::to_string(&replays).map_err(|e| e.to_string())?,
+    })
+}
