@@ -12,7 +12,7 @@ use tokio::process::Command;
 use crate::api::{AppState, router};
 use crate::auth::{hash_password, random_code};
 use crate::limits::Limits;
-use crate::store::{Location, Store};
+use crate::store::{Dialect, Location, Store};
 
 /// The environment variable a worker process reads its database URL from (kept off the command line, where
 /// other users of the machine could read a password).
@@ -40,6 +40,12 @@ pub async fn serve(options: ServeOptions) -> anyhow::Result<()> {
     let url = options.location.url()?;
     let store = Store::open(&url).await?;
     first_teacher(&store).await?;
+    if store.dialect() == Dialect::Sqlite {
+        let requeued = store.requeue_running().await?;
+        if requeued > 0 {
+            println!("{requeued} submissions were being graded when the server stopped: they are graded again now.");
+        }
+    }
     let listener = tokio::net::TcpListener::bind(options.addr)
         .await
         .with_context(|| format!("cannot listen on {} (is another server running there?)", options.addr))?;

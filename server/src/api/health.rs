@@ -8,13 +8,13 @@ use super::{ApiError, AppState};
 
 /// `GET /api/health`.
 pub async fn health(State(state): State<AppState>) -> Result<Json<Value>, ApiError> {
-    let (queued, running, done, failed) = state.store.job_counts().await?;
+    let jobs = state.store.job_counts().await?;
     Ok(Json(json!({
         "status": "ok",
         "version": env!("CARGO_PKG_VERSION"),
         "engine": sim_core::ENGINE_VERSION,
         "database": state.store.dialect().name(),
-        "jobs": { "queued": queued, "running": running, "done": done, "failed": failed },
+        "jobs": jobs,
     })))
 }
 

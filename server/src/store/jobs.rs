@@ -24,6 +24,21 @@ impl JobKind {
     }
 }
 
+/// Jobs by state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct JobCounts {
+    /// Waiting for a worker.
+    pub queued: i64,
+    /// Being done.
+    pub running: i64,
+    /// Done.
+    pub done: i64,
+    /// Given up.
+    pub failed: i64,
+    /// Taken more than once (a worker stopped or lost its lease while on it).
+    pub retried: i64,
+}
+
 /// A job a worker holds.
 #[derive(Clone, Debug)]
 pub struct ClaimedJob {
@@ -149,19 +164,34 @@ impl Store {
         Ok(done.rows_affected() == 1)
     }
 
-    /// Jobs by state: `(queued, running, done, failed)`.
-    pub async fn job_counts(&self) -> Result<(i64, i64, i64, i64), sqlx::Error> {
-        let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state").fetch_all(self.pool()).await?;
-        let mut counts = (0, 0, 0, 0);
+    /// How many jobs there are in each state, and how many were taken more than once.
+    pub async fn job_counts(&self) -> Result<JobCounts, sqlx::Error> {
+        let rows = sqlx::query(
+            "SELECT state, COUNT(*) AS n, SUM(CASE WHEN attempts > 1 THEN 1 ELSE 0 END) AS retried FROM jobs GROUP BY state",
+        )
+        .fetch_all(self.pool())
+        .await?;
+        let mut counts = JobCounts::default();
         for row in rows {
             let n: i64 = row.try_get("n")?;
+            counts.retried += row.try_get::<Option<i64>, _>("retried")?.unwrap_or(0);
             match row.try_get::<String, _>("state")?.as_str() {
-                "queued" => counts.0 = n,
-                "running" => counts.1 = n,
-                "done" => counts.2 = n,
-                _ => counts.3 += n,
+                "queued" => counts.queued = n,
+                "running" => counts.running = n,
+                "done" => counts.done = n,
+                _ => counts.failed += n,
             }
         }
         Ok(counts)
+    }
+
+    /// Puts every running job back in the queue: on the start of a server whose store only its own workers use
+    /// (SQLite), nobody can be working on them any more. A worker that somehow still is cannot finish them: its
+    /// lease is gone.
+    pub async fn requeue_running(&self) -> Result<u64, sqlx::Error> {
+        let done = sqlx::query("UPDATE jobs SET state = 'queued', lease_token = NULL, lease_until_ms = NULL WHERE state = 'running'")
+            .execute(self.pool())
+            .await?;
+        Ok(done.rows_affected())
     }
 }

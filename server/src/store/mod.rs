@@ -14,7 +14,7 @@ use sqlx::any::{AnyPoolOptions, install_default_drivers};
 use sqlx::{AnyPool, Executor as _};
 
 pub use accounts::{ClassRow, StudentRow, TeacherRow};
-pub use jobs::{ClaimedJob, JobKind};
+pub use jobs::{ClaimedJob, JobCounts, JobKind};
 pub use submissions::{GradeRow, SubmissionRow};
 
 /// Which database the store talks to.

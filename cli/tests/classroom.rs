@@ -1,0 +1,400 @@
+//! The classroom server end to end over real HTTP on 127.0.0.1: `arena serve` as a process with its worker
+//! processes and an SQLite store in a temporary directory. A class of 30 joins and submits at once and gets the
+//! grades `arena grade` gives; the server is killed mid-grading and restarted without losing or re-grading
+//! anything; nobody reads what is not theirs; bad requests get clear 4xx answers.
+
+#![allow(clippy::unwrap_used)]
+
+use std::io::{BufRead as _, BufReader, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+const ARENA: &str = env!("CARGO_BIN_EXE_arena");
+
+/// A fresh directory for one test.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("arena-classroom-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A running `arena serve`.
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Server {
+    /// Starts `arena serve` on a free port with its data in `data`.
+    fn start(data: &Path) -> Self {
+        let mut child = Command::new(ARENA)
+            .args(["serve", "--addr", "127.0.0.1:0", "--workers", "2", "--rate", "10000", "--data"])
+            .arg(data)
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let mut lines = BufReader::new(stdout).lines();
+        let url = loop {
+            let line = lines.next().expect("arena serve stopped before it said where it listens").unwrap();
+            if let Some(rest) = line.split("server on ").nth(1) {
+                break rest.split('/').take(3).collect::<Vec<_>>().join("/");
+            }
+        };
+        // Keep reading its output so it never blocks on a full pipe.
+        std::thread::spawn(move || for _ in lines {});
+        Self { child, url }
+    }
+
+    /// Kills it at once (SIGKILL: no shutdown of any kind).
+    fn kill(mut self) {
+        self.child.kill().unwrap();
+        self.child.wait().unwrap();
+    }
+
+    fn call(&self, method: &str, path: &str, token: Option<&str>, body: Option<Value>) -> (u16, Value) {
+        let text = body.map(|b| b.to_string());
+        self.raw(method, path, token, text.as_deref(), "application/json")
+    }
+
+    fn raw(&self, method: &str, path: &str, token: Option<&str>, body: Option<&str>, content_type: &str) -> (u16, Value) {
+        let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+        let url = format!("{}{path}", self.url);
+        let request = ureq::http::Request::builder().method(method).uri(&url);
+        let request = match token {
+            Some(token) => request.header("Authorization", format!("Bearer {token}")),
+            None => request,
+        };
+        let mut response = match body {
+            Some(body) => agent.run(request.header("Content-Type", content_type).body(body.to_owned()).unwrap()),
+            None => agent.run(request.body(()).unwrap()),
+        }
+        .unwrap_or_else(|e| panic!("{method} {path}: {e}"));
+        let status = response.status().as_u16();
+        let text = response.body_mut().read_to_string().unwrap();
+        (status, serde_json::from_str(&text).unwrap_or(Value::String(text)))
+    }
+
+    fn ok(&self, method: &str, path: &str, token: Option<&str>, body: Option<Value>) -> Value {
+        let (status, value) = self.call(method, path, token, body);
+        assert!((200..300).contains(&status), "{method} {path}: {status} {value}");
+        value
+    }
+
+    /// Waits until submission `id` has a grade (or failed); its JSON.
+    fn graded(&self, id: i64, token: &str) -> Value {
+        let deadline = Instant::now() + Duration::from_secs(600);
+        loop {
+            let value = self.ok("GET", &format!("/api/submissions/{id}"), Some(token), None);
+            if value["status"] != "queued" {
+                return value;
+            }
+            assert!(Instant::now() < deadline, "submission {id} was not graded: {value}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Adds the teacher `name` to the store in `data`.
+fn add_teacher(data: &Path, name: &str, password: &str) {
+    let mut child = Command::new(ARENA)
+        .args(["teacher", "add", name, "--password-stdin", "--data"])
+        .arg(data)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    writeln!(child.stdin.take().unwrap(), "{password}").unwrap();
+    assert!(child.wait().unwrap().success());
+}
+
+/// A teacher's token and a new class's code.
+fn teacher_with_class(server: &Server, name: &str, password: &str) -> (String, String) {
+    let login = server.ok("POST", "/api/teachers/login", None, Some(json!({ "name": name, "password": password })));
+    let token = login["token"].as_str().unwrap().to_owned();
+    let class = server.ok("POST", "/api/classes", Some(&token), Some(json!({ "name": "5B robotics" })));
+    (token, class["code"].as_str().unwrap().to_owned())
+}
+
+/// A new student's token.
+fn join(server: &Server, code: &str, nickname: &str) -> String {
+    let joined = server.ok("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": nickname })));
+    joined["token"].as_str().unwrap().to_owned()
+}
+
+/// What `arena grade --json` says about `python` for `lesson` in `language`.
+fn native_grade(dir: &Path, lesson: &str, python: &str, language: &str) -> Value {
+    let file = dir.join(format!("native-{}.py", python.len()));
+    std::fs::write(&file, python).unwrap();
+    let output = Command::new(ARENA)
+        .args(["grade", "--lesson", lesson, "--json", "--language", language, "--submission"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&output.stderr)))
+}
+
+#[test]
+fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives() {
+    let dir = temp_dir("class");
+    add_teacher(&dir.join("data"), "ms-sato", "tea-time-42");
+    let server = Server::start(&dir.join("data"));
+    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    // Each student drives a different time, some with a syntax error or a function the lesson does not offer:
+    // grades from 0 to 100. Every third asks for Japanese messages.
+    let program = |i: usize| match i % 5 {
+        0 => format!("motors(50, 50)\nwait({}\nstop()\n", 1000 * i),
+        1 => format!("led(\"red\")\nmotors(50, 50)\nwait({})\nstop()\n", 4800 + 10 * i),
+        _ => format!("motors(50, 50)\nwait({})\nstop()\n", 3000 + 100 * i),
+    };
+    let language = |i: usize| if i % 3 == 0 { "ja" } else { "en" };
+    let graded: Vec<(usize, Value)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..30)
+            .map(|i| {
+                let server = &server;
+                let code = &code;
+                scope.spawn(move || {
+                    let token = join(server, code, &format!("student-{i:02}"));
+                    let body = json!({ "lesson": "first-steps#drive-forward", "python": program(i), "language": language(i) });
+                    let (status, submitted) = server.call("POST", "/api/submissions", Some(&token), Some(body));
+                    assert_eq!(status, 202, "{submitted}");
+                    (i, server.graded(submitted["id"].as_i64().unwrap(), &token))
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mut scores = std::collections::BTreeSet::new();
+    for (i, submission) in &graded {
+        assert_eq!(submission["status"], "graded", "{submission}");
+        let native = native_grade(&dir, "first-steps#drive-forward", &program(*i), language(*i));
+        assert_eq!(submission["grade"], native, "student {i}: the server's grade is arena grade's");
+        scores.insert(native["score"].as_u64().unwrap());
+    }
+    assert!(scores.len() >= 3, "the programs differ, so do the grades: {scores:?}");
+    assert!(scores.contains(&100));
+    let health = server.ok("GET", "/api/health", None, None);
+    assert_eq!(health["jobs"]["done"], 30, "{health}");
+    assert_eq!(health["database"], "sqlite");
+}
+
+/// The `arena worker` processes a server with process id `pid` started.
+fn workers_of(pid: u32) -> usize {
+    let marker = format!("-{pid}");
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|entry| std::fs::read(entry.ok()?.path().join("cmdline")).ok())
+        .filter(|cmdline| {
+            let text = String::from_utf8_lossy(cmdline).replace('\0', " ");
+            text.contains(" worker ") && text.contains(&format!("local-1{marker}")) || text.contains(&format!("local-2{marker}"))
+        })
+        .count()
+}
+
+#[test]
+fn a_server_killed_while_grading_loses_nothing_and_grades_nothing_twice() {
+    let dir = temp_dir("kill");
+    let data = dir.join("data");
+    add_teacher(&data, "mr-ito", "pass-word-7");
+    let server = Server::start(&data);
+    let (teacher, code) = teacher_with_class(&server, "mr-ito", "pass-word-7");
+    // Soccer lessons play several matches per grade: slow enough to be caught in the middle.
+    let goalie = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/soccer/goalie.py")).unwrap();
+    let programs = [goalie.clone(), "while True:\n    drive(0, 40, 0)\n    wait(50)\n".to_owned()];
+    let mut submitted = Vec::new();
+    for i in 0..6 {
+        let token = join(&server, &code, &format!("keeper-{i}"));
+        let body = json!({ "lesson": "soccer#goalie", "python": programs[i % 2] });
+        let id = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
+        submitted.push((id, token, i % 2));
+    }
+    // Kill it once some grades are stored and some are being worked on.
+    let deadline = Instant::now() + Duration::from_secs(300);
+    loop {
+        let jobs = server.ok("GET", "/api/health", None, None)["jobs"].clone();
+        if jobs["done"].as_i64().unwrap() >= 1 && jobs["running"].as_i64().unwrap() >= 1 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "grading never started: {jobs}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = server.child.id();
+    server.kill();
+    // Its workers stop with it (their pipe to the server closed).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while workers_of(pid) > 0 {
+        assert!(Instant::now() < deadline, "the workers outlived their server");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let server = Server::start(&data);
+    for (id, token, _) in &submitted {
+        let graded = server.graded(*id, token);
+        assert_eq!(graded["status"], "graded", "{graded}");
+    }
+    let health = server.ok("GET", "/api/health", None, None);
+    assert_eq!(health["jobs"]["done"], 6, "every submission graded once: {health}");
+    assert!(health["jobs"]["retried"].as_i64().unwrap() >= 1, "the job cut off by the kill was done again: {health}");
+    // Each student still has exactly one submission, graded as arena grade grades it.
+    let class = server.ok("GET", &format!("/api/classes/{code}"), Some(&teacher), None);
+    for student in class["students"].as_array().unwrap() {
+        assert_eq!(student["lessons"]["soccer#goalie"]["submissions"], 1, "{student}");
+    }
+    let natives: Vec<Value> = programs.iter().map(|p| native_grade(&dir, "soccer#goalie", p, "en")).collect();
+    for (id, token, program) in &submitted {
+        let graded = server.ok("GET", &format!("/api/submissions/{id}"), Some(token), None);
+        assert_eq!(graded["grade"], natives[*program]);
+    }
+}
+
+/// Every operation of the OpenAPI document: `(method, path template, access)`.
+fn operations() -> Vec<(String, String, String)> {
+    let doc: Value = serde_json::from_str(include_str!("../../server/openapi.json")).unwrap();
+    let mut list = Vec::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, operation) in item.as_object().unwrap().iter().filter(|(m, _)| *m != "parameters") {
+            list.push((method.to_uppercase(), path.clone(), operation["x-access"].as_str().unwrap().to_owned()));
+        }
+    }
+    list
+}
+
+/// A body that passes validation for `path`, so that only who calls decides the answer.
+fn valid_body(path: &str) -> Option<Value> {
+    Some(match path {
+        "/api/teachers/login" => json!({ "name": "nobody", "password": "x" }),
+        "/api/classes" => json!({ "name": "Another class" }),
+        "/api/classes/{code}/join" => json!({ "nickname": format!("visitor-{}", std::process::id()) }),
+        "/api/classes/{code}/login" => json!({ "nickname": "nobody", "pin": "000000" }),
+        "/api/submissions" => json!({ "lesson": "first-steps#drive-forward", "python": "stop()\n" }),
+        _ => return None,
+    })
+}
+
+#[test]
+fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
+    let dir = temp_dir("roles");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    add_teacher(&data, "mr-ito", "pass-word-7");
+    let server = Server::start(&data);
+    let (sato, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let (ito, _) = teacher_with_class(&server, "mr-ito", "pass-word-7");
+    let aiko = join(&server, &code, "aiko");
+    let ren = join(&server, &code, "ren");
+    let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
+    let aikos = server.ok("POST", "/api/submissions", Some(&aiko), Some(body))["id"].as_i64().unwrap();
+    let aiko_id = server.ok("GET", "/api/me", Some(&aiko), None)["id"].as_i64().unwrap();
+    let concrete = |path: &str| path.replace("{code}", &code).replace("{id}", &if path.contains("students") { aiko_id } else { aikos }.to_string());
+    let ops = operations();
+    assert!(ops.len() >= 15, "{ops:?}");
+    for (method, path, access) in &ops {
+        let url = concrete(path);
+        let call = |token: Option<&str>| server.call(method, &url, token, valid_body(path)).0;
+        if access != "public" {
+            assert_eq!(call(None), 401, "{method} {path} without logging in");
+        }
+        match access.as_str() {
+            "teacher" => {
+                assert_eq!(call(Some(&ren)), 403, "{method} {path} as a student");
+                if path.contains("{code}") {
+                    assert_eq!(call(Some(&ito)), 403, "{method} {path} as another class's teacher");
+                }
+            }
+            "student" => assert_eq!(call(Some(&sato)), 403, "{method} {path} as a teacher"),
+            "any" if path.contains("{id}") => {
+                assert_eq!(call(Some(&ren)), 404, "{method} {path}: another student's submission");
+                assert_eq!(call(Some(&ito)), 404, "{method} {path}: a submission of another teacher's class");
+                assert_eq!(call(Some(&aiko)), 200, "{method} {path}: her own");
+                assert_eq!(call(Some(&sato)), 200, "{method} {path}: her teacher");
+            }
+            _ => {}
+        }
+    }
+    // A student's list holds only her own work.
+    let mine = server.ok("GET", "/api/submissions", Some(&ren), None);
+    assert_eq!(mine["submissions"].as_array().unwrap().len(), 0);
+    // The cookie session needs the CSRF token for a change; with it, the change goes through.
+    let login = server.ok("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "tea-time-42" })));
+    let cookie = format!("arena_session={}", login["token"].as_str().unwrap());
+    let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+    let post = |csrf: Option<&str>| {
+        let request = agent.post(format!("{}/api/classes", server.url)).header("Cookie", &cookie);
+        let request = match csrf {
+            Some(csrf) => request.header("X-CSRF-Token", csrf),
+            None => request,
+        };
+        request.send_json(json!({ "name": "Cookie class" })).unwrap().status().as_u16()
+    };
+    assert_eq!(post(None), 403, "a change with the cookie and no CSRF token");
+    assert_eq!(post(Some("guess")), 403);
+    assert_eq!(post(login["csrf"].as_str()), 200);
+    assert_eq!(server.call("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "wrong" }))).0, 401);
+}
+
+#[test]
+fn oversized_and_malformed_requests_get_clear_errors() {
+    let dir = temp_dir("bad");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start(&data);
+    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let student = join(&server, &code, "aiko");
+    let submit = |body: &str| server.raw("POST", "/api/submissions", Some(&student), Some(body), "application/json");
+    let message = |answer: &(u16, Value)| answer.1["error"].as_str().unwrap_or_default().to_owned();
+    let broken = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": ");
+    assert_eq!(broken.0, 400, "{broken:?}");
+    assert!(message(&broken).contains("line 1"), "{broken:?}");
+    let wrong_type = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": 42}");
+    assert_eq!(wrong_type.0, 400);
+    assert!(message(&wrong_type).contains("python"), "{wrong_type:?}");
+    let unknown = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": \"\", \"colour\": 1}");
+    assert!(unknown.0 == 400 && message(&unknown).contains("colour"), "{unknown:?}");
+    let no_lesson = server.call("POST", "/api/submissions", Some(&student), Some(json!({ "lesson": "first-steps#fly", "python": "" })));
+    assert_eq!((no_lesson.0, no_lesson.1["field"].as_str()), (422, Some("lesson")), "{no_lesson:?}");
+    assert!(message(&no_lesson).contains("fly"));
+    let huge = json!({ "lesson": "first-steps#drive-forward", "python": "# x\n".repeat(30_000) });
+    let too_big = server.call("POST", "/api/submissions", Some(&student), Some(huge));
+    assert_eq!(too_big.0, 413, "{too_big:?}");
+    assert!(message(&too_big).contains("KiB"));
+    // Far over the request limit: the server answers 413 without reading it all (and may close the connection
+    // while the client still sends, which the client sees as a broken pipe).
+    let enormous = format!("{{\"lesson\": \"x\", \"python\": \"{}\"}}", "a".repeat(2_000_000));
+    let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+    let answer = agent
+        .post(format!("{}/api/submissions", server.url))
+        .header("Authorization", format!("Bearer {student}"))
+        .header("Content-Type", "application/json")
+        .send(&enormous);
+    match answer {
+        Ok(response) => assert_eq!(response.status().as_u16(), 413),
+        Err(ureq::Error::Io(e)) => assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}"),
+        Err(e) => panic!("{e}"),
+    }
+    let not_json = server.raw("POST", "/api/submissions", Some(&student), Some("lesson=x"), "text/plain");
+    assert!(not_json.0 == 415 || not_json.0 == 400, "{not_json:?}");
+    assert!(message(&not_json).contains("application/json"), "{not_json:?}");
+    let empty_name = server.call("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "  " })));
+    assert_eq!((empty_name.0, empty_name.1["field"].as_str()), (422, Some("nickname")));
+    let taken = server.call("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "aiko" })));
+    assert_eq!(taken.0, 409);
+    assert!(message(&taken).contains("PIN"), "{taken:?}");
+    let no_class = server.call("POST", "/api/classes/NOSUCH/join", None, Some(json!({ "nickname": "ren" })));
+    assert_eq!(no_class.0, 404);
+    assert_eq!(server.call("GET", "/api/nothing-here", None, None).0, 404);
+    // Five waiting submissions at most: the sixth is refused until grades come.
+    let statuses: Vec<u16> = (0..12)
+        .map(|_| server.call("POST", "/api/submissions", Some(&student), Some(json!({ "lesson": "soccer#goalie", "python": "stop()\n" }))).0)
+        .collect();
+    assert!(statuses.contains(&429), "{statuses:?}");
+}
