@@ -96,7 +96,10 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
     let workers = args.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     let site = match args.site {
         Some(dir) if !dir.join("index.html").is_file() => {
-            anyhow::bail!("--site {}: there is no index.html there (build the web app with `cargo xtask serve`)", dir.display())
+            anyhow::bail!(
+                "--site {}: there is no index.html there (build the web app with `cargo xtask serve`)",
+                dir.display()
+            )
         }
         other => other,
     };

@@ -61,7 +61,14 @@ impl Server {
         self.raw(method, path, token, text.as_deref(), "application/json")
     }
 
-    fn raw(&self, method: &str, path: &str, token: Option<&str>, body: Option<&str>, content_type: &str) -> (u16, Value) {
+    fn raw(
+        &self,
+        method: &str,
+        path: &str,
+        token: Option<&str>,
+        body: Option<&str>,
+        content_type: &str,
+    ) -> (u16, Value) {
         let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
         let url = format!("{}{path}", self.url);
         let request = ureq::http::Request::builder().method(method).uri(&url);
@@ -142,7 +149,8 @@ fn native_grade(dir: &Path, lesson: &str, python: &str, language: &str) -> Value
         .arg(&file)
         .output()
         .unwrap();
-    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&output.stderr)))
+    serde_json::from_slice(&output.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&output.stderr)))
 }
 
 #[test]
@@ -158,7 +166,7 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
         1 => format!("led(\"red\")\nmotors(50, 50)\nwait({})\nstop()\n", 4800 + 10 * i),
         _ => format!("motors(50, 50)\nwait({})\nstop()\n", 3000 + 100 * i),
     };
-    let language = |i: usize| if i % 3 == 0 { "ja" } else { "en" };
+    let language = |i: usize| if i.is_multiple_of(3) { "ja" } else { "en" };
     let graded: Vec<(usize, Value)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..30)
             .map(|i| {
@@ -166,7 +174,8 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
                 let code = &code;
                 scope.spawn(move || {
                     let token = join(server, code, &format!("student-{i:02}"));
-                    let body = json!({ "lesson": "first-steps#drive-forward", "python": program(i), "language": language(i) });
+                    let body =
+                        json!({ "lesson": "first-steps#drive-forward", "python": program(i), "language": language(i) });
                     let (status, submitted) = server.call("POST", "/api/submissions", Some(&token), Some(body));
                     assert_eq!(status, 202, "{submitted}");
                     (i, server.graded(submitted["id"].as_i64().unwrap(), &token))
@@ -197,7 +206,7 @@ fn workers_of(pid: u32) -> usize {
         .filter_map(|entry| std::fs::read(entry.ok()?.path().join("cmdline")).ok())
         .filter(|cmdline| {
             let text = String::from_utf8_lossy(cmdline).replace('\0', " ");
-            text.contains(" worker ") && text.contains(&format!("local-1{marker}")) || text.contains(&format!("local-2{marker}"))
+            text.contains(" worker ") && (1..=2).any(|n| text.contains(&format!("local-{n}{marker}")))
         })
         .count()
 }
@@ -295,7 +304,10 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
     let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
     let aikos = server.ok("POST", "/api/submissions", Some(&aiko), Some(body))["id"].as_i64().unwrap();
     let aiko_id = server.ok("GET", "/api/me", Some(&aiko), None)["id"].as_i64().unwrap();
-    let concrete = |path: &str| path.replace("{code}", &code).replace("{id}", &if path.contains("students") { aiko_id } else { aikos }.to_string());
+    let concrete = |path: &str| {
+        path.replace("{code}", &code)
+            .replace("{id}", &if path.contains("students") { aiko_id } else { aikos }.to_string())
+    };
     let ops = operations();
     assert!(ops.len() >= 15, "{ops:?}");
     for (method, path, access) in &ops {
@@ -325,7 +337,8 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
     let mine = server.ok("GET", "/api/submissions", Some(&ren), None);
     assert_eq!(mine["submissions"].as_array().unwrap().len(), 0);
     // The cookie session needs the CSRF token for a change; with it, the change goes through.
-    let login = server.ok("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "tea-time-42" })));
+    let login =
+        server.ok("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "tea-time-42" })));
     let cookie = format!("arena_session={}", login["token"].as_str().unwrap());
     let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
     let post = |csrf: Option<&str>| {
@@ -339,7 +352,10 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
     assert_eq!(post(None), 403, "a change with the cookie and no CSRF token");
     assert_eq!(post(Some("guess")), 403);
     assert_eq!(post(login["csrf"].as_str()), 200);
-    assert_eq!(server.call("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "wrong" }))).0, 401);
+    assert_eq!(
+        server.call("POST", "/api/teachers/login", None, Some(json!({ "name": "ms-sato", "password": "wrong" }))).0,
+        401
+    );
 }
 
 #[test]
@@ -356,11 +372,16 @@ fn oversized_and_malformed_requests_get_clear_errors() {
     assert_eq!(broken.0, 400, "{broken:?}");
     assert!(message(&broken).contains("line 1"), "{broken:?}");
     let wrong_type = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": 42}");
-    assert_eq!(wrong_type.0, 400);
+    assert_eq!(wrong_type.0, 422);
     assert!(message(&wrong_type).contains("python"), "{wrong_type:?}");
     let unknown = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": \"\", \"colour\": 1}");
-    assert!(unknown.0 == 400 && message(&unknown).contains("colour"), "{unknown:?}");
-    let no_lesson = server.call("POST", "/api/submissions", Some(&student), Some(json!({ "lesson": "first-steps#fly", "python": "" })));
+    assert!(unknown.0 == 422 && message(&unknown).contains("colour"), "{unknown:?}");
+    let no_lesson = server.call(
+        "POST",
+        "/api/submissions",
+        Some(&student),
+        Some(json!({ "lesson": "first-steps#fly", "python": "" })),
+    );
     assert_eq!((no_lesson.0, no_lesson.1["field"].as_str()), (422, Some("lesson")), "{no_lesson:?}");
     assert!(message(&no_lesson).contains("fly"));
     let huge = json!({ "lesson": "first-steps#drive-forward", "python": "# x\n".repeat(30_000) });
@@ -382,7 +403,7 @@ fn oversized_and_malformed_requests_get_clear_errors() {
         Err(e) => panic!("{e}"),
     }
     let not_json = server.raw("POST", "/api/submissions", Some(&student), Some("lesson=x"), "text/plain");
-    assert!(not_json.0 == 415 || not_json.0 == 400, "{not_json:?}");
+    assert_eq!(not_json.0, 415, "{not_json:?}");
     assert!(message(&not_json).contains("application/json"), "{not_json:?}");
     let empty_name = server.call("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "  " })));
     assert_eq!((empty_name.0, empty_name.1["field"].as_str()), (422, Some("nickname")));
@@ -394,7 +415,16 @@ fn oversized_and_malformed_requests_get_clear_errors() {
     assert_eq!(server.call("GET", "/api/nothing-here", None, None).0, 404);
     // Five waiting submissions at most: the sixth is refused until grades come.
     let statuses: Vec<u16> = (0..12)
-        .map(|_| server.call("POST", "/api/submissions", Some(&student), Some(json!({ "lesson": "soccer#goalie", "python": "stop()\n" }))).0)
+        .map(|_| {
+            server
+                .call(
+                    "POST",
+                    "/api/submissions",
+                    Some(&student),
+                    Some(json!({ "lesson": "soccer#goalie", "python": "stop()\n" })),
+                )
+                .0
+        })
         .collect();
     assert!(statuses.contains(&429), "{statuses:?}");
 }

@@ -110,7 +110,9 @@ impl FromRequestParts<AppState> for Caller {
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
         let Some((token, from_cookie)) = request_token(&parts.headers) else {
-            return Err(ApiError::unauthorized("log in first (send the session token as `Authorization: Bearer TOKEN`)"));
+            return Err(ApiError::unauthorized(
+                "log in first (send the session token as `Authorization: Bearer TOKEN`)",
+            ));
         };
         let Some(session) = state.store.session(&token_hash(&token)).await? else {
             return Err(ApiError::unauthorized("this session has ended or does not exist: log in again"));

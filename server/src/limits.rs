@@ -20,12 +20,20 @@ use crate::api::ApiError;
 /// The largest request body accepted.
 pub const BODY_LIMIT_BYTES: usize = 512 * 1024;
 
-/// The page's content-security policy: its own scripts and wasm (`wasm-unsafe-eval` compiles the simulator),
-/// inline styles (Blockly and CodeMirror set them), pictures from itself and `data:`/`blob:` URLs, workers from
-/// itself (the grader), nothing framed, no plugins.
-pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; \
-    style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; media-src 'self' blob:; connect-src 'self'; \
-    worker-src 'self' blob:; object-src 'none'; base-uri 'self'; form-action 'self'; frame-ancestors 'none'";
+/// The page's content-security policy: its own scripts and wasm (`wasm-unsafe-eval` compiles the simulator) and
+/// the one inline script of the judges' sheets (by its hash), inline styles (Blockly and CodeMirror set them),
+/// pictures from itself and `data:`/`blob:` URLs, workers from itself (the grader), nothing framed, no plugins.
+pub fn content_security_policy() -> String {
+    use base64::Engine as _;
+    use sha2::Digest as _;
+    let sheets = sha2::Sha256::digest(sim_core::dance::sheet_html::sheet_script().as_bytes());
+    let sheets = base64::engine::general_purpose::STANDARD.encode(sheets);
+    format!(
+        "default-src 'self'; script-src 'self' 'wasm-unsafe-eval' 'sha256-{sheets}'; style-src 'self' 'unsafe-inline'; \
+         img-src 'self' data: blob:; media-src 'self' blob:; connect-src 'self'; worker-src 'self' blob:; \
+         object-src 'none'; base-uri 'self'; form-action 'self'; frame-ancestors 'none'"
+    )
+}
 
 /// Sizes and rates.
 #[derive(Clone)]
@@ -75,11 +83,35 @@ async fn rate_limit(State(limits): State<Limits>, request: Request, next: Next) 
 
 /// `app` with the body limit, the rate limit and the security headers.
 pub fn apply(app: Router, limits: &Limits) -> Router {
-    let set = |name: HeaderName, value: &'static str| SetResponseHeaderLayer::if_not_present(name, HeaderValue::from_static(value));
+    let set = |name: HeaderName, value: &'static str| {
+        SetResponseHeaderLayer::if_not_present(name, HeaderValue::from_static(value))
+    };
+    let policy =
+        HeaderValue::from_str(&content_security_policy()).unwrap_or(HeaderValue::from_static("default-src 'self'"));
     app.layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
         .layer(middleware::from_fn_with_state(limits.clone(), rate_limit))
-        .layer(set(header::CONTENT_SECURITY_POLICY, CONTENT_SECURITY_POLICY))
+        .layer(SetResponseHeaderLayer::if_not_present(header::CONTENT_SECURITY_POLICY, policy))
         .layer(set(header::X_CONTENT_TYPE_OPTIONS, "nosniff"))
         .layer(set(header::X_FRAME_OPTIONS, "DENY"))
         .layer(set(header::REFERRER_POLICY, "same-origin"))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use base64::Engine as _;
+    use sha2::Digest as _;
+
+    #[test]
+    fn the_policy_allows_the_judges_sheets_script_exactly_as_the_page_has_it() {
+        let scenario = sim_core::builtin::scenario("dance-stage").unwrap().unwrap();
+        let world = sim_core::World::new(scenario.clone(), std::collections::BTreeMap::new()).unwrap();
+        let html = sim_core::dance::sheet_html::sheets_html("Stars", &scenario, &world.outcome(), 1);
+        let script = html.split("<script>").nth(1).unwrap().split("</script>").next().unwrap();
+        let hash = base64::engine::general_purpose::STANDARD.encode(sha2::Sha256::digest(script.as_bytes()));
+        assert!(super::content_security_policy().contains(&format!("'sha256-{hash}'")));
+        assert_eq!(html.matches("<script").count(), 1, "one script, no inline handlers");
+        assert!(!html.contains("onclick="));
+    }
 }

@@ -109,7 +109,10 @@ async fn keep_worker_running(program: PathBuf, url: String, index: usize) {
                 // Held, not dropped: `wait` would close it (and the worker would stop).
                 let _stdin = child.stdin.take();
                 let status = child.wait().await;
-                eprintln!("grading worker {index} stopped ({}); starting it again", status.map_or_else(|e| e.to_string(), |s| s.to_string()));
+                eprintln!(
+                    "grading worker {index} stopped ({}); starting it again",
+                    status.map_or_else(|e| e.to_string(), |s| s.to_string())
+                );
             }
             Err(e) => eprintln!("cannot start grading worker {index} ({}): {e}", program.display()),
         }

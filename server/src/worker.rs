@@ -43,7 +43,8 @@ impl Default for WorkerOptions {
 pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> {
     let mut done = 0;
     loop {
-        let job = store.claim_job(&options.name, &random_hex(16), options.lease_ms).await.context("cannot take a job")?;
+        let job =
+            store.claim_job(&options.name, &random_hex(16), options.lease_ms).await.context("cannot take a job")?;
         match job {
             Some(job) => {
                 work(store, options, job).await?;
@@ -76,10 +77,14 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
             let graded = holding_lease(store, &job, options.lease_ms, move || grade(&submission)).await?;
             match graded {
                 Some(Ok(graded)) => {
-                    let stored =
-                        store.finish_grade(&job, id, graded.score, graded.passed, &graded.grade, &graded.replays).await?;
+                    let stored = store
+                        .finish_grade(&job, id, graded.score, graded.passed, &graded.grade, &graded.replays)
+                        .await?;
                     if !stored {
-                        eprintln!("worker {}: job {} was taken over before it finished; its grade is not stored twice", options.name, job.id);
+                        eprintln!(
+                            "worker {}: job {} was taken over before it finished; its grade is not stored twice",
+                            options.name, job.id
+                        );
                     }
                 }
                 Some(Err(message)) => {

@@ -1,6 +1,6 @@
 //! Project automation. `cargo xtask <task>`:
 //!
-//! - `serve` — build the browser app and serve it on 127.0.0.1 (the Quick start).
+//! - `serve` — build the browser app and run the classroom server (`arena serve`) with it on 127.0.0.1 (the Quick start).
 //! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` headlessly.
 //! - `test`  — everything CI checks: formatting, clippy, all tests, native-vs-wasm determinism, browser tests.
 //! - `bench` — `arena bench` in release mode and the native frame-cost benchmark of the browser app.
@@ -69,11 +69,11 @@ fn bench() -> anyhow::Result<()> {
 fn serve(root: &Path) -> anyhow::Result<()> {
     let optimize = std::env::args().any(|a| a == "--optimize");
     web::build(root, optimize)?;
-    let port = std::env::var("PORT").ok().and_then(|p| p.parse().ok()).unwrap_or(8080);
-    let server = web::DevServer::bind(web::dist_dir(root), port)?;
-    println!("\nJunior Arena is ready: open {} in a browser (Ctrl+C stops the server).", server.url());
-    server.serve_forever();
-    Ok(())
+    let port = std::env::var("PORT").ok().and_then(|p| p.parse::<u16>().ok()).unwrap_or(8080);
+    // The classroom server with the app: its data (classes, submissions) in arena-data/ at the repository root.
+    let server = web::ClassroomServer::start(root, &format!("127.0.0.1:{port}"), &root.join("arena-data"), &[])?;
+    println!("\nJunior Arena is ready: open {} in a browser (Ctrl+C stops the server).", server.url);
+    server.wait()
 }
 
 fn demo(root: &Path) -> anyhow::Result<()> {

@@ -2,9 +2,9 @@
 //! (wasm-bindgen, the library at the exact version of the crate), the page's
 //! npm packages and bundle (esbuild), then a static server on 127.0.0.1.
 
-use std::io::{Read as _, Write as _};
+use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
 
 use anyhow::{Context, bail};
 
@@ -170,95 +170,57 @@ fn is_newer(derived: &Path, source: &Path) -> bool {
     matches!((modified(derived), modified(source)), (Some(d), Some(s)) if d >= s)
 }
 
-fn mime(path: &Path) -> &'static str {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("html") => "text/html; charset=utf-8",
-        Some("js") => "text/javascript; charset=utf-8",
-        Some("css") => "text/css; charset=utf-8",
-        Some("wasm") => "application/wasm",
-        Some("json") => "application/json",
-        Some("svg") => "image/svg+xml",
-        Some("png") => "image/png",
-        Some("mp3") => "audio/mpeg",
-        Some("ogg") => "audio/ogg",
-        Some("wav") => "audio/wav",
-        Some("cur") => "image/x-icon",
-        _ => "application/octet-stream",
-    }
+/// The classroom server (`arena serve`) serving `web/dist` on 127.0.0.1 with its data in `data`: what the Quick
+/// start runs, and what the browser tests talk to (so they see the real server's headers, its content-security
+/// policy included).
+pub struct ClassroomServer {
+    child: Child,
+    /// Its address, e.g. `http://127.0.0.1:8080/`.
+    pub url: String,
 }
 
-/// A static server for `dir` on 127.0.0.1, trying ports from `first_port` up.
-pub struct DevServer {
-    server: tiny_http::Server,
-    dir: PathBuf,
-}
-
-impl DevServer {
-    /// Binds the first free port from `first_port`.
-    pub fn bind(dir: PathBuf, first_port: u16) -> anyhow::Result<Self> {
-        for port in first_port..first_port.saturating_add(20) {
-            if let Ok(server) = tiny_http::Server::http(("127.0.0.1", port)) {
-                return Ok(Self { server, dir });
+impl ClassroomServer {
+    /// Builds `arena` and starts `arena serve` on `addr` (port 0: a free one) with `extra` arguments.
+    pub fn start(root: &Path, addr: &str, data: &Path, extra: &[&str]) -> anyhow::Result<Self> {
+        run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
+        let mut child = Command::new(root.join("target/release/arena"))
+            .args(["serve", "--addr", addr, "--site"])
+            .arg(dist_dir(root))
+            .arg("--data")
+            .arg(data)
+            .args(extra)
+            .stdout(Stdio::piped())
+            .spawn()
+            .context("cannot start arena serve")?;
+        let stdout = child.stdout.take().context("no output from arena serve")?;
+        let mut lines = BufReader::new(stdout).lines();
+        let url = loop {
+            let Some(line) = lines.next() else { bail!("arena serve stopped before it started listening") };
+            let line = line?;
+            println!("{line}");
+            if let Some(rest) = line.split("server on ").nth(1) {
+                break rest.split(' ').next().unwrap_or_default().to_owned();
             }
-        }
-        bail!("no free port between {first_port} and {}", first_port.saturating_add(19))
-    }
-
-    /// The URL it serves.
-    pub fn url(&self) -> String {
-        match self.server.server_addr().to_ip() {
-            Some(addr) => format!("http://{addr}/"),
-            None => "http://127.0.0.1/".to_owned(),
-        }
-    }
-
-    /// Serves requests until the process ends.
-    pub fn serve_forever(&self) {
-        for request in self.server.incoming_requests() {
-            self.respond(request);
-        }
-    }
-
-    fn respond(&self, request: tiny_http::Request) {
-        let url_path = request.url().split('?').next().unwrap_or("/").to_owned();
-        let relative = url_path.trim_start_matches('/');
-        let relative = if relative.is_empty() { "index.html" } else { relative };
-        let safe = !relative.split('/').any(|part| part == ".." || part.is_empty());
-        let path = self.dir.join(relative);
-        if !safe || !path.is_file() {
-            let _ = request.respond(tiny_http::Response::from_string("not found").with_status_code(404));
-            return;
-        }
-        let accepted = request
-            .headers()
-            .iter()
-            .filter(|h| h.field.equiv("Accept-Encoding"))
-            .map(|h| h.value.as_str().to_owned())
-            .collect::<Vec<_>>()
-            .join(",");
-        let accepts = |coding: &str| accepted.split(',').any(|c| c.split(';').next().map(str::trim) == Some(coding));
-        // Brotli where the browser takes it (Chromium does on 127.0.0.1), else gzip, else plain.
-        let (file, encoding) = [("br", ".br"), ("gzip", ".gz")]
-            .into_iter()
-            .map(|(coding, suffix)| (coding, with_suffix(&path, suffix)))
-            .find(|(coding, file)| accepts(coding) && file.is_file())
-            .map_or((path.clone(), None), |(coding, file)| (file, Some(coding)));
-        let Ok(body) = std::fs::read(&file) else {
-            let _ = request.respond(tiny_http::Response::from_string("cannot read file").with_status_code(500));
-            return;
         };
-        let mut response = tiny_http::Response::from_data(body);
-        let mut headers =
-            vec![("Content-Type", mime(&path)), ("Cache-Control", "no-cache"), ("Vary", "Accept-Encoding")];
-        if let Some(coding) = encoding {
-            headers.push(("Content-Encoding", coding));
-        }
-        for (name, value) in headers {
-            if let Ok(header) = tiny_http::Header::from_bytes(name.as_bytes(), value.as_bytes()) {
-                response.add_header(header);
+        std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                println!("{line}");
             }
-        }
-        let _ = request.respond(response);
+        });
+        Ok(Self { child, url })
+    }
+
+    /// Waits until it stops (Ctrl+C).
+    pub fn wait(mut self) -> anyhow::Result<()> {
+        self.child.wait()?;
+        Ok(())
+    }
+}
+
+impl Drop for ClassroomServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
 
@@ -297,9 +259,11 @@ pub fn browser_bench(root: &Path) -> anyhow::Result<()> {
 fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, String)]) -> anyhow::Result<()> {
     build(root, false)?;
     ensure_chromium()?;
-    let server = DevServer::bind(dist_dir(root), 18_080)?;
-    let url = server.url();
-    std::thread::spawn(move || server.serve_forever());
+    let data = root.join("target/browser-tests-data");
+    let _ = std::fs::remove_dir_all(&data);
+    // The tests load pages again and again from one address: no rate limit to speak of.
+    let server = ClassroomServer::start(root, "127.0.0.1:0", &data, &["--rate", "100000"])?;
+    let url = server.url.clone();
     step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
     let status = Command::new("node")
         .args(args)

@@ -2,8 +2,8 @@
 //! bad JSON, the size limit for a body too big) instead of axum's plain-text rejections.
 
 use axum::Json;
-use axum::extract::{FromRequest, Request};
 use axum::extract::rejection::JsonRejection;
+use axum::extract::{FromRequest, Request};
 use axum::http::StatusCode;
 use serde::de::DeserializeOwned;
 
@@ -23,7 +23,7 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for Body<T> {
                     "the request is too big (at most {} KiB): a program that long cannot be right",
                     crate::limits::BODY_LIMIT_BYTES / 1024
                 )),
-                _ => ApiError::bad_request(describe(&rejection)),
+                status => ApiError::new(status, describe(&rejection)),
             }),
         }
     }
@@ -31,7 +31,9 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for Body<T> {
 
 fn describe(rejection: &JsonRejection) -> String {
     match rejection {
-        JsonRejection::MissingJsonContentType(_) => "send the body as JSON with `Content-Type: application/json`".to_owned(),
+        JsonRejection::MissingJsonContentType(_) => {
+            "send the body as JSON with `Content-Type: application/json`".to_owned()
+        }
         other => other.body_text(),
     }
 }

@@ -27,7 +27,11 @@ pub struct NewClass {
 }
 
 /// `POST /api/classes` (teacher): a new class and its code.
-pub async fn create(State(state): State<AppState>, caller: Caller, Body(new): Body<NewClass>) -> Result<Json<Value>, ApiError> {
+pub async fn create(
+    State(state): State<AppState>,
+    caller: Caller,
+    Body(new): Body<NewClass>,
+) -> Result<Json<Value>, ApiError> {
     let teacher = caller.teacher()?;
     let name = checked_name("name", &new.name, 60)?;
     for _ in 0..10 {
@@ -58,16 +62,18 @@ pub async fn own_class(state: &AppState, caller: &Caller, code: &str) -> Result<
 }
 
 async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
-    state
-        .store
-        .class_by_code(&code.trim().to_ascii_uppercase())
-        .await?
-        .ok_or_else(|| ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher")))
+    state.store.class_by_code(&code.trim().to_ascii_uppercase()).await?.ok_or_else(|| {
+        ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher"))
+    })
 }
 
 /// `GET /api/classes/{code}` (its teacher): the class, its students with their PINs, and each student's best
 /// grade per lesson.
-pub async fn show(State(state): State<AppState>, caller: Caller, Path(code): Path<String>) -> Result<Json<Value>, ApiError> {
+pub async fn show(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(code): Path<String>,
+) -> Result<Json<Value>, ApiError> {
     let class = own_class(&state, &caller, &code).await?;
     let students = state.store.students_of(class.id).await?;
     let submissions = state.store.submissions_of_class(class.id).await?;
@@ -76,7 +82,11 @@ pub async fn show(State(state): State<AppState>, caller: Caller, Path(code): Pat
     for submission in &submissions {
         match &submission.grade {
             Some(grade) => {
-                let entry = best.entry((submission.student_id, submission.lesson.clone())).or_insert((grade.score, grade.passed, 0));
+                let entry = best.entry((submission.student_id, submission.lesson.clone())).or_insert((
+                    grade.score,
+                    grade.passed,
+                    0,
+                ));
                 if grade.score > entry.0 {
                     (entry.0, entry.1) = (grade.score, grade.passed);
                 }
@@ -91,7 +101,9 @@ pub async fn show(State(state): State<AppState>, caller: Caller, Path(code): Pat
         .map(|student| {
             let lessons: BTreeMap<&str, Value> = best
                 .range((student.id, String::new())..(student.id + 1, String::new()))
-                .map(|((_, lesson), (score, passed, tries))| (lesson.as_str(), json!({ "best": score, "passed": passed, "submissions": tries })))
+                .map(|((_, lesson), (score, passed, tries))| {
+                    (lesson.as_str(), json!({ "best": score, "passed": passed, "submissions": tries }))
+                })
                 .collect();
             json!({ "id": student.id, "nickname": student.nickname, "pin": student.pin, "lessons": lessons,
                     "waiting": waiting.get(&student.id).copied().unwrap_or(0) })
@@ -108,7 +120,11 @@ pub struct Join {
 
 /// `POST /api/classes/{code}/join`: a student joins with a nickname; the answer has the session token and the
 /// student's PIN (to log back in on another computer).
-pub async fn join(State(state): State<AppState>, Path(code): Path<String>, Body(join): Body<Join>) -> Result<impl IntoResponse, ApiError> {
+pub async fn join(
+    State(state): State<AppState>,
+    Path(code): Path<String>,
+    Body(join): Body<Join>,
+) -> Result<impl IntoResponse, ApiError> {
     let class = find_class(&state, &code).await?;
     let nickname = checked_name("nickname", &join.nickname, 30)?;
     let student = match state.store.add_student(class.id, &nickname, &random_pin(6)).await {
@@ -144,7 +160,11 @@ pub async fn student_login(
     }
 }
 
-async fn student_session(state: &AppState, class: &ClassRow, student: &StudentRow) -> Result<impl IntoResponse + use<>, ApiError> {
+async fn student_session(
+    state: &AppState,
+    class: &ClassRow,
+    student: &StudentRow,
+) -> Result<impl IntoResponse + use<>, ApiError> {
     let (token, _, _) = new_session(state, (None, Some(student.id))).await?;
     Ok(Json(json!({
         "token": token,
@@ -171,7 +191,11 @@ pub async fn new_pin(
 }
 
 /// `GET /api/classes/{code}/grades.csv` (its teacher): every graded submission, one row each.
-pub async fn grades_csv(State(state): State<AppState>, caller: Caller, Path(code): Path<String>) -> Result<impl IntoResponse, ApiError> {
+pub async fn grades_csv(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(code): Path<String>,
+) -> Result<impl IntoResponse, ApiError> {
     let class = own_class(&state, &caller, &code).await?;
     let nicknames: BTreeMap<i64, String> =
         state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
@@ -194,7 +218,10 @@ pub async fn grades_csv(State(state): State<AppState>, caller: Caller, Path(code
     let mut headers = HeaderMap::new();
     headers.insert(header::CONTENT_TYPE, header::HeaderValue::from_static("text/csv; charset=utf-8"));
     let disposition = format!("attachment; filename=\"{}-grades.csv\"", class.code);
-    headers.insert(header::CONTENT_DISPOSITION, header::HeaderValue::from_str(&disposition).map_err(|_| ApiError::internal())?);
+    headers.insert(
+        header::CONTENT_DISPOSITION,
+        header::HeaderValue::from_str(&disposition).map_err(|_| ApiError::internal())?,
+    );
     Ok((headers, csv))
 }
 

@@ -14,7 +14,7 @@ pub struct ApiError {
 }
 
 impl ApiError {
-    fn new(status: StatusCode, message: impl Into<String>) -> Self {
+    pub(crate) fn new(status: StatusCode, message: impl Into<String>) -> Self {
         Self { status, message: message.into(), field: None }
     }
 
@@ -60,7 +60,10 @@ impl ApiError {
 
     /// 500.
     pub fn internal() -> Self {
-        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "the server could not do this; try again, and tell the teacher if it keeps happening")
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the server could not do this; try again, and tell the teacher if it keeps happening",
+        )
     }
 }
 

@@ -50,8 +50,20 @@ pub fn router(state: AppState, site: Option<PathBuf>) -> Router {
         .fallback(errors::no_such_endpoint);
     let app = Router::new().nest("/api", api.with_state(state.clone()));
     let app = match site {
+        // Precompressed (brotli, gzip) as built; `no-cache` so that a new version is picked up at once (the browser
+        // still revalidates cheaply with Last-Modified).
         Some(dir) => app.fallback_service(
-            tower_http::services::ServeDir::new(&dir).precompressed_br().precompressed_gzip().append_index_html_on_directories(true),
+            tower::ServiceBuilder::new()
+                .layer(tower_http::set_header::SetResponseHeaderLayer::overriding(
+                    axum::http::header::CACHE_CONTROL,
+                    axum::http::HeaderValue::from_static("no-cache"),
+                ))
+                .service(
+                    tower_http::services::ServeDir::new(&dir)
+                        .precompressed_br()
+                        .precompressed_gzip()
+                        .append_index_html_on_directories(true),
+                ),
         ),
         None => app.fallback(errors::no_site),
     };

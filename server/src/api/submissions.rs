@@ -124,11 +124,16 @@ pub async fn show(State(state): State<AppState>, caller: Caller, Path(id): Path<
 }
 
 /// `GET /api/submissions/{id}/replays`: the replays of the runs its failed checks looked at.
-pub async fn replays(State(state): State<AppState>, caller: Caller, Path(id): Path<i64>) -> Result<Json<Value>, ApiError> {
+pub async fn replays(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<i64>,
+) -> Result<Json<Value>, ApiError> {
     let submission = visible(&state, &caller, id).await?;
-    let replays = submission.grade.as_ref().map_or(Value::Array(Vec::new()), |g| {
-        serde_json::from_str(&g.replays).unwrap_or(Value::Array(Vec::new()))
-    });
+    let replays = submission
+        .grade
+        .as_ref()
+        .map_or(Value::Array(Vec::new()), |g| serde_json::from_str(&g.replays).unwrap_or(Value::Array(Vec::new())));
     Ok(Json(json!({ "id": submission.id, "replays": replays })))
 }
 

@@ -20,7 +20,10 @@ pub struct Login {
 }
 
 /// A new session for `(teacher, student)`: the token, its CSRF token, and the cookie that carries it.
-pub async fn new_session(state: &AppState, owner: (Option<i64>, Option<i64>)) -> Result<(String, String, HeaderValue), ApiError> {
+pub async fn new_session(
+    state: &AppState,
+    owner: (Option<i64>, Option<i64>),
+) -> Result<(String, String, HeaderValue), ApiError> {
     let token = random_hex(32);
     let csrf = random_hex(16);
     state.store.create_session(&token_hash(&token), owner, &csrf, now_ms() + SESSION_MS).await?;
@@ -51,12 +54,19 @@ pub async fn login(State(state): State<AppState>, Body(login): Body<Login>) -> R
 }
 
 /// `POST /api/logout`: ends the caller's session.
-pub async fn logout(State(state): State<AppState>, _caller: Caller, headers: HeaderMap) -> Result<impl IntoResponse, ApiError> {
+pub async fn logout(
+    State(state): State<AppState>,
+    _caller: Caller,
+    headers: HeaderMap,
+) -> Result<impl IntoResponse, ApiError> {
     if let Some((token, _)) = request_token(&headers) {
         state.store.delete_session(&token_hash(&token)).await?;
     }
     let mut headers = HeaderMap::new();
-    headers.insert(header::SET_COOKIE, HeaderValue::from_static("arena_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0"));
+    headers.insert(
+        header::SET_COOKIE,
+        HeaderValue::from_static("arena_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0"),
+    );
     Ok((headers, Json(json!({ "ok": true }))))
 }
 

@@ -131,14 +131,16 @@ impl Store {
         csrf: &str,
         expires_ms: i64,
     ) -> Result<(), sqlx::Error> {
-        sqlx::query("INSERT INTO sessions (token_hash, teacher_id, student_id, csrf, expires_ms) VALUES ($1, $2, $3, $4, $5)")
-            .bind(token_hash)
-            .bind(owner.0)
-            .bind(owner.1)
-            .bind(csrf)
-            .bind(expires_ms)
-            .execute(self.pool())
-            .await?;
+        sqlx::query(
+            "INSERT INTO sessions (token_hash, teacher_id, student_id, csrf, expires_ms) VALUES ($1, $2, $3, $4, $5)",
+        )
+        .bind(token_hash)
+        .bind(owner.0)
+        .bind(owner.1)
+        .bind(csrf)
+        .bind(expires_ms)
+        .execute(self.pool())
+        .await?;
         Ok(())
     }
 
@@ -246,16 +248,21 @@ impl Store {
 
     /// The students of a class, by nickname.
     pub async fn students_of(&self, class_id: i64) -> Result<Vec<StudentRow>, sqlx::Error> {
-        let rows = sqlx::query("SELECT id, class_id, nickname, pin FROM students WHERE class_id = $1 ORDER BY nickname")
-            .bind(class_id)
-            .fetch_all(self.pool())
-            .await?;
+        let rows =
+            sqlx::query("SELECT id, class_id, nickname, pin FROM students WHERE class_id = $1 ORDER BY nickname")
+                .bind(class_id)
+                .fetch_all(self.pool())
+                .await?;
         rows.iter().map(student).collect()
     }
 
     /// Gives a student a new recovery PIN.
     pub async fn set_pin(&self, student_id: i64, pin: &str) -> Result<(), sqlx::Error> {
-        sqlx::query("UPDATE students SET pin = $1 WHERE id = $2").bind(pin).bind(student_id).execute(self.pool()).await?;
+        sqlx::query("UPDATE students SET pin = $1 WHERE id = $2")
+            .bind(pin)
+            .bind(student_id)
+            .execute(self.pool())
+            .await?;
         Ok(())
     }
 }

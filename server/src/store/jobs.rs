@@ -69,7 +69,12 @@ macro_rules! claim_sql {
 
 impl Store {
     /// Takes the next job for `worker`, leased for `lease_ms`.
-    pub async fn claim_job(&self, worker: &str, lease_token: &str, lease_ms: i64) -> Result<Option<ClaimedJob>, sqlx::Error> {
+    pub async fn claim_job(
+        &self,
+        worker: &str,
+        lease_token: &str,
+        lease_ms: i64,
+    ) -> Result<Option<ClaimedJob>, sqlx::Error> {
         let now = now_ms();
         let sql = match self.dialect() {
             Dialect::Postgres => claim_sql!(" FOR UPDATE SKIP LOCKED"),
@@ -87,7 +92,10 @@ impl Store {
         };
         let kind: String = row.try_get("kind")?;
         let Some(kind) = JobKind::parse(&kind) else {
-            return Err(sqlx::Error::Protocol(format!("job {} has an unknown kind '{kind}'", row.try_get::<i64, _>("id")?)));
+            return Err(sqlx::Error::Protocol(format!(
+                "job {} has an unknown kind '{kind}'",
+                row.try_get::<i64, _>("id")?
+            )));
         };
         Ok(Some(ClaimedJob {
             id: row.try_get("id")?,
@@ -100,12 +108,13 @@ impl Store {
 
     /// Extends a held lease; false when the lease was lost (the job went to another worker).
     pub async fn renew_lease(&self, job: &ClaimedJob, lease_ms: i64) -> Result<bool, sqlx::Error> {
-        let done = sqlx::query("UPDATE jobs SET lease_until_ms = $1 WHERE id = $2 AND lease_token = $3 AND state = 'running'")
-            .bind(now_ms() + lease_ms)
-            .bind(job.id)
-            .bind(&job.lease_token)
-            .execute(self.pool())
-            .await?;
+        let done =
+            sqlx::query("UPDATE jobs SET lease_until_ms = $1 WHERE id = $2 AND lease_token = $3 AND state = 'running'")
+                .bind(now_ms() + lease_ms)
+                .bind(job.id)
+                .bind(&job.lease_token)
+                .execute(self.pool())
+                .await?;
         Ok(done.rows_affected() == 1)
     }
 
@@ -189,9 +198,11 @@ impl Store {
     /// (SQLite), nobody can be working on them any more. A worker that somehow still is cannot finish them: its
     /// lease is gone.
     pub async fn requeue_running(&self) -> Result<u64, sqlx::Error> {
-        let done = sqlx::query("UPDATE jobs SET state = 'queued', lease_token = NULL, lease_until_ms = NULL WHERE state = 'running'")
-            .execute(self.pool())
-            .await?;
+        let done = sqlx::query(
+            "UPDATE jobs SET state = 'queued', lease_token = NULL, lease_until_ms = NULL WHERE state = 'running'",
+        )
+        .execute(self.pool())
+        .await?;
         Ok(done.rows_affected())
     }
 }

@@ -93,43 +93,52 @@ input.judge {{ width: 12em; font: inherit; }}
 @media print {{ body {{ margin: 10mm; }} .actions {{ display: none; }} input {{ border: none; border-bottom: 1px solid #000; }} }}
 </style></head><body data-team="{team}" data-duration="{duration}">
 <h1>OnStage performance sheets — {team}</h1>
-<p class="actions"><button onclick="window.print()">Print</button><button id="csv">Download CSV</button>
+<p class="actions"><button id="print">Print</button><button id="csv">Download CSV</button>
 Type each judge's marks below, or print the sheets and mark them by hand. <code>arena dance combine</code> reads the
 CSV (all sheets of all teams in one file) and gives each team its performance score.</p>
 <p>Automatic feedback from Junior Arena's run of the routine ({automatic} of 100). It is formative, for the judges'
 information only: the judges' marks below are the performance score.</p>
 <table>{feedback}</table>
 {pages}
-<script>
-const num = (el) => Number(el?.value || 0);
-function update(sheet) {{
-  const marks = [...sheet.querySelectorAll('input.mark')].reduce((s, el) => s + num(el), 0);
-  const off = {DEDUCTION} * [...sheet.querySelectorAll('input.count')].reduce((s, el) => s + num(el), 0);
-  sheet.querySelector('.deduct').textContent = off;
-  const short = Number(document.body.dataset.duration) < 90;
-  sheet.querySelector('.sum').textContent = short ? 0 : Math.max(0, marks - off);
-}}
-for (const sheet of document.querySelectorAll('.sheet')) {{
-  sheet.addEventListener('input', () => update(sheet));
-  update(sheet);
-}}
-document.getElementById('csv').addEventListener('click', () => {{
-  const q = (s) => /[",\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
-  const rows = ['team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs'];
-  for (const sheet of document.querySelectorAll('.sheet')) {{
-    const v = (name) => num(sheet.querySelector('[name=' + name + ']'));
-    rows.push([q(document.body.dataset.team), q(sheet.querySelector('[name=judge]').value), v('visual'), v('interaction'),
-      v('f1'), v('f2'), v('f3'), v('f4'), v('restarts'), v('interventions'), v('overtime_10s'), document.body.dataset.duration].join(','));
-  }}
-  const a = document.createElement('a');
-  a.href = URL.createObjectURL(new Blob([rows.join('\n') + '\n'], {{ type: 'text/csv' }}));
-  a.download = 'onstage-' + document.body.dataset.team.replace(/\W+/g, '-') + '.csv';
-  a.click();
-}});
-</script>
+<script>{script}</script>
 </body></html>
 "#,
         team = escape(team),
         automatic = score["automatic_total"],
+        script = sheet_script(),
     )
 }
+
+/// The sheets' script (fields that add up, Print, the CSV download): the one script of the page, so that a
+/// content-security policy can allow it by its hash while forbidding every other (the classroom server does).
+pub fn sheet_script() -> String {
+    SHEET_SCRIPT.replace("DEDUCTION_PLACEHOLDER", &DEDUCTION.to_string())
+}
+
+const SHEET_SCRIPT: &str = r#"const num = (el) => Number(el?.value || 0);
+function update(sheet) {
+  const marks = [...sheet.querySelectorAll('input.mark')].reduce((s, el) => s + num(el), 0);
+  const off = DEDUCTION_PLACEHOLDER * [...sheet.querySelectorAll('input.count')].reduce((s, el) => s + num(el), 0);
+  sheet.querySelector('.deduct').textContent = off;
+  const short = Number(document.body.dataset.duration) < 90;
+  sheet.querySelector('.sum').textContent = short ? 0 : Math.max(0, marks - off);
+}
+for (const sheet of document.querySelectorAll('.sheet')) {
+  sheet.addEventListener('input', () => update(sheet));
+  update(sheet);
+}
+document.getElementById('print').addEventListener('click', () => window.print());
+document.getElementById('csv').addEventListener('click', () => {
+  const q = (s) => /[",\n]/.test(s) ? '"' + s.replace(/"/g, '""') + '"' : s;
+  const rows = ['team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs'];
+  for (const sheet of document.querySelectorAll('.sheet')) {
+    const v = (name) => num(sheet.querySelector('[name=' + name + ']'));
+    rows.push([q(document.body.dataset.team), q(sheet.querySelector('[name=judge]').value), v('visual'), v('interaction'),
+      v('f1'), v('f2'), v('f3'), v('f4'), v('restarts'), v('interventions'), v('overtime_10s'), document.body.dataset.duration].join(','));
+  }
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([rows.join('\n') + '\n'], { type: 'text/csv' }));
+  a.download = 'onstage-' + document.body.dataset.team.replace(/\W+/g, '-') + '.csv';
+  a.click();
+});
+"#;
