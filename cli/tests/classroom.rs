@@ -29,11 +29,16 @@ struct Server {
 }
 
 impl Server {
-    /// Starts `arena serve` on a free port with its data in `data`.
+    /// Starts `arena serve` on a free port with its data in `data` and two workers.
     fn start(data: &Path) -> Self {
+        Self::start_with(&["--workers", "2", "--data", &data.to_string_lossy()])
+    }
+
+    /// Starts `arena serve` on a free port with `args`.
+    fn start_with(args: &[&str]) -> Self {
         let mut child = Command::new(ARENA)
-            .args(["serve", "--addr", "127.0.0.1:0", "--workers", "2", "--rate", "10000", "--data"])
-            .arg(data)
+            .args(["serve", "--addr", "127.0.0.1:0", "--rate", "10000"])
+            .args(args)
             .stdout(Stdio::piped())
             .spawn()
             .unwrap();
@@ -115,9 +120,14 @@ impl Drop for Server {
 
 /// Adds the teacher `name` to the store in `data`.
 fn add_teacher(data: &Path, name: &str, password: &str) {
+    add_teacher_to(&["--data", &data.to_string_lossy()], name, password);
+}
+
+/// Adds the teacher `name` to the store `store` names (`--data DIR` or `--database URL`).
+fn add_teacher_to(store: &[&str], name: &str, password: &str) {
     let mut child = Command::new(ARENA)
-        .args(["teacher", "add", name, "--password-stdin", "--data"])
-        .arg(data)
+        .args(["teacher", "add", name, "--password-stdin"])
+        .args(store)
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
         .spawn()
@@ -427,4 +437,127 @@ fn oversized_and_malformed_requests_get_clear_errors() {
         })
         .collect();
     assert!(statuses.contains(&429), "{statuses:?}");
+}
+
+/// A PostgreSQL server of Debian's `postgresql` package in a temporary directory, started for one test (as the
+/// `postgres` user when the tests run as root: PostgreSQL refuses to run as root) and stopped when dropped.
+struct Postgres {
+    bin: PathBuf,
+    dir: PathBuf,
+    port: u16,
+}
+
+impl Postgres {
+    /// Starts one, or None (the test is skipped) when PostgreSQL is not installed and ARENA_REQUIRE_POSTGRES is
+    /// not set (`cargo xtask test` sets it, after installing the package when missing).
+    fn start(name: &str) -> Option<Self> {
+        let bin = std::fs::read_dir("/usr/lib/postgresql")
+            .ok()
+            .and_then(|versions| versions.filter_map(|v| Some(v.ok()?.path().join("bin"))).filter(|b| b.join("initdb").exists()).max());
+        let Some(bin) = bin else {
+            assert!(
+                std::env::var_os("ARENA_REQUIRE_POSTGRES").is_none(),
+                "PostgreSQL is not installed (apt-get install -y postgresql)"
+            );
+            eprintln!("skipped: PostgreSQL is not installed (apt-get install -y postgresql)");
+            return None;
+        };
+        let dir = temp_dir(name);
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let server = Self { bin, dir, port };
+        if Self::as_root() {
+            assert!(Command::new("chown").args(["-R", "postgres"]).arg(&server.dir).status().unwrap().success());
+        }
+        let data = server.dir.join("data").to_string_lossy().into_owned();
+        server.run("initdb", &["-D", &data, "-U", "arena", "--auth=trust", "--no-sync", "-E", "UTF8"]);
+        let options = format!("-p {port} -c listen_addresses=127.0.0.1 -k {} -c fsync=off", server.dir.display());
+        let log = server.dir.join("postgres.log").to_string_lossy().into_owned();
+        server.run("pg_ctl", &["-D", &data, "-o", &options, "-l", &log, "-w", "start"]);
+        Some(server)
+    }
+
+    fn as_root() -> bool {
+        Command::new("id").arg("-u").output().is_ok_and(|o| o.stdout.starts_with(b"0\n"))
+    }
+
+    fn run(&self, program: &str, args: &[&str]) {
+        let path = self.bin.join(program);
+        let mut command = if Self::as_root() {
+            let mut command = Command::new("runuser");
+            command.args(["-u", "postgres", "--"]).arg(&path);
+            command
+        } else {
+            Command::new(&path)
+        };
+        let output = command.args(args).current_dir(&self.dir).output().unwrap();
+        assert!(output.status.success(), "{program}: {}", String::from_utf8_lossy(&output.stderr));
+    }
+
+    fn url(&self) -> String {
+        format!("postgres://arena@127.0.0.1:{}/postgres", self.port)
+    }
+}
+
+impl Drop for Postgres {
+    fn drop(&mut self) {
+        let data = self.dir.join("data").to_string_lossy().into_owned();
+        let _ = std::panic::catch_unwind(|| self.run("pg_ctl", &["-D", &data, "-m", "immediate", "stop"]));
+    }
+}
+
+#[test]
+fn with_postgres_two_workers_on_their_own_share_the_queue() {
+    let Some(postgres) = Postgres::start("postgres") else { return };
+    let url = postgres.url();
+    add_teacher_to(&["--database", &url], "ms-sato", "tea-time-42");
+    // The server runs no workers of its own: two `arena worker` processes (as on two other machines) do the work.
+    let server = Server::start_with(&["--workers", "0", "--database", &url]);
+    assert_eq!(server.ok("GET", "/api/health", None, None)["database"], "postgres");
+    let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let program = |i: usize| format!("motors(50, 50)\nwait({})\nstop()\n", 3000 + 250 * (i % 12));
+    let submitted: Vec<(i64, String, usize)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..30)
+            .map(|i| {
+                let (server, code) = (&server, &code);
+                scope.spawn(move || {
+                    let token = join(server, code, &format!("student-{i:02}"));
+                    let body = json!({ "lesson": "first-steps#drive-forward", "python": program(i) });
+                    (server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap(), token, i)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let workers: Vec<_> = ["north", "south"]
+        .iter()
+        .map(|name| {
+            Command::new(ARENA)
+                .args(["worker", "--drain", "--name", name])
+                .env("ARENA_DATABASE_URL", &url)
+                .stdout(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let done: Vec<u64> = workers
+        .into_iter()
+        .map(|worker| {
+            let output = worker.wait_with_output().unwrap();
+            assert!(output.status.success());
+            let text = String::from_utf8_lossy(&output.stdout).into_owned();
+            text.split_whitespace().next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("{text}"))
+        })
+        .collect();
+    assert_eq!(done.iter().sum::<u64>(), 30, "each job taken once: {done:?}");
+    assert!(done.iter().all(|&n| n > 0), "both workers took jobs from the queue: {done:?}");
+    let dir = temp_dir("postgres-native");
+    let mut natives = std::collections::BTreeMap::new();
+    for (id, token, i) in &submitted {
+        let graded = server.graded(*id, token);
+        let native = natives.entry(i % 12).or_insert_with(|| native_grade(&dir, "first-steps#drive-forward", &program(*i), "en"));
+        assert_eq!(&graded["grade"], native, "student {i}");
+    }
+    let class = server.ok("GET", &format!("/api/classes/{code}"), Some(&teacher), None);
+    assert_eq!(class["students"].as_array().unwrap().len(), 30);
+    assert_eq!(server.ok("GET", "/api/health", None, None)["jobs"]["done"], 30);
 }

@@ -109,7 +109,17 @@ fn demo(root: &Path) -> anyhow::Result<()> {
 fn test(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["fmt", "--all", "--check"])?;
     run("cargo", &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"])?;
-    run("cargo", &["test", "--workspace", "--release"])?;
+    // The classroom server is also tested against a real PostgreSQL server the test starts.
+    web::ensure_postgres()?;
+    step("cargo test --workspace --release (ARENA_REQUIRE_POSTGRES=1)");
+    let status = Command::new("cargo")
+        .args(["test", "--workspace", "--release"])
+        .env("ARENA_REQUIRE_POSTGRES", "1")
+        .status()
+        .context("cannot run cargo test")?;
+    if !status.success() {
+        bail!("cargo test failed");
+    }
     // Every lesson pack: translated, solutions passing, starters failing.
     run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "lessons", "check"])?;
     wasm::determinism(root)?;

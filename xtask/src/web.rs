@@ -226,15 +226,26 @@ impl Drop for ClassroomServer {
 
 /// Installs Debian's Chromium when `/usr/bin/chromium` is missing (the browser tests need it).
 pub fn ensure_chromium() -> anyhow::Result<()> {
-    if Path::new("/usr/bin/chromium").exists() {
+    ensure_debian_package(Path::new("/usr/bin/chromium").exists(), "chromium", "the browser tests")
+}
+
+/// Installs Debian's PostgreSQL when it is missing (the classroom server's Postgres test starts one).
+pub fn ensure_postgres() -> anyhow::Result<()> {
+    let installed = std::fs::read_dir("/usr/lib/postgresql")
+        .is_ok_and(|versions| versions.filter_map(Result::ok).any(|v| v.path().join("bin/initdb").exists()));
+    ensure_debian_package(installed, "postgresql", "the classroom server's PostgreSQL test")
+}
+
+fn ensure_debian_package(installed: bool, package: &str, for_what: &str) -> anyhow::Result<()> {
+    if installed {
         return Ok(());
     }
-    step("installing Chromium for the browser tests (apt-get install -y chromium)");
+    step(&format!("installing {package} for {for_what} (apt-get install -y {package})"));
     let update = Command::new("apt-get").args(["update", "-qq"]).status();
     if !update.is_ok_and(|s| s.success()) {
-        bail!("apt-get update failed; install Chromium by hand (Debian: apt-get install chromium)");
+        bail!("apt-get update failed; install {package} by hand (Debian: apt-get install {package})");
     }
-    run("apt-get", &["install", "-y", "-qq", "chromium"])
+    run("apt-get", &["install", "-y", "-qq", package])
 }
 
 /// Builds the site, serves it on a free port and runs `node --test web/tests/` against it.
