@@ -3,7 +3,8 @@
 //! - `serve` — build the browser app and run the classroom server (`arena serve`) with it on 127.0.0.1 (the Quick start).
 //! - `demo`  — build the `arena` CLI and run the line follower on `line-oval` headlessly.
 //! - `test`  — everything CI checks: formatting, clippy, all tests, native-vs-wasm determinism, browser tests.
-//! - `bench` — `arena bench` in release mode and the native frame-cost benchmark of the browser app.
+//! - `bench` — `arena bench` in release mode, the classroom server's load benchmark and the native frame-cost
+//!   benchmark of the browser app.
 //! - `bench-web` — the browser benchmark in headless Chromium (download size, frame CPU, in-page runs).
 //! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
 //! - `schemas` — regenerate `assets/schema/*.schema.json` and `lessons/schema/lesson-pack.schema.json`.
@@ -63,6 +64,8 @@ pub fn step(text: &str) {
 
 fn bench() -> anyhow::Result<()> {
     run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "bench"])?;
+    // The classroom server under a class's load, and grading throughput with 1 and 2 workers on PostgreSQL.
+    run("cargo", &["bench", "--quiet", "-p", "arena-cli", "--bench", "classroom"])?;
     run("cargo", &["bench", "--quiet", "-p", "arena-web"])
 }
 
