@@ -51,8 +51,12 @@ fn class_load() {
             scope.spawn(move || {
                 // Hand-ins spread evenly over 10 seconds.
                 std::thread::sleep(Duration::from_millis(i * 10_000 / 30));
-                let (_, joined) =
-                    timed("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": format!("s{i}") })));
+                let (_, joined) = timed(
+                    "POST",
+                    &format!("/api/classes/{code}/join"),
+                    None,
+                    Some(json!({ "nickname": format!("s{i}") })),
+                );
                 let token = joined["token"].as_str().unwrap().to_owned();
                 let lesson = LESSONS[i as usize % 3];
                 let body = json!({ "lesson": lesson, "python": solution(lesson) });
@@ -76,7 +80,11 @@ fn class_load() {
     latencies.sort();
     let last = last_graded.into_inner().unwrap();
     println!("SQLite, arena serve with 2 local workers, 30 students handing in over 10 s:");
-    println!("  every grade stored {:.1} s after the first hand-in ({:.1} s after the last)", last.as_secs_f64(), last.as_secs_f64() - 9.67);
+    println!(
+        "  every grade stored {:.1} s after the first hand-in ({:.1} s after the last)",
+        last.as_secs_f64(),
+        last.as_secs_f64() - 9.67
+    );
     println!(
         "  {} API requests: p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms",
         latencies.len(),
@@ -91,7 +99,12 @@ fn queue(server: &Server, code: &str, round: usize, count: usize) {
     for i in 0..count {
         let token = join(server, code, &format!("r{round}-{i}"));
         let lesson = LESSONS[i % 3];
-        server.ok("POST", "/api/submissions", Some(&token), Some(json!({ "lesson": lesson, "python": solution(lesson) })));
+        server.ok(
+            "POST",
+            "/api/submissions",
+            Some(&token),
+            Some(json!({ "lesson": lesson, "python": solution(lesson) })),
+        );
     }
 }
 
@@ -128,7 +141,10 @@ fn postgres_throughput() {
         if workers == 1 {
             single = per_minute;
         }
-        println!("  {workers} worker(s): {secs:.1} s, {per_minute:.0} grades a minute ({:.2}× one worker)", per_minute / single);
+        println!(
+            "  {workers} worker(s): {secs:.1} s, {per_minute:.0} grades a minute ({:.2}× one worker)",
+            per_minute / single
+        );
     }
 }
 

@@ -338,7 +338,9 @@ fn with_postgres_two_workers_on_their_own_share_the_queue() {
     let mut natives = std::collections::BTreeMap::new();
     for (id, token, i) in &submitted {
         let graded = server.graded(*id, token);
-        let native = natives.entry(i % 12).or_insert_with(|| native_grade(&dir, "first-steps#drive-forward", &program(*i), "en"));
+        let native = natives
+            .entry(i % 12)
+            .or_insert_with(|| native_grade(&dir, "first-steps#drive-forward", &program(*i), "en"));
         assert_eq!(&graded["grade"], native, "student {i}");
     }
     let class = server.ok("GET", &format!("/api/classes/{code}"), Some(&teacher), None);

@@ -8,8 +8,8 @@ use serde::Serialize;
 use sim_core::Scenario;
 
 use super::play::{Fixture, Played, play_all};
-use super::schedule::{bracket_order, pairing, round_name};
 use super::teams::Team;
+use competition::schedule::{bracket_order, pairing, round_name};
 
 /// Extra seeds a level knockout tie gets before the higher seed goes through.
 const EXTRA_SEEDS: u64 = 3;

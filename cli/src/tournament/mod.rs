@@ -7,8 +7,6 @@
 mod knockout;
 mod play;
 mod report;
-mod schedule;
-mod standings;
 mod teams;
 
 use std::path::PathBuf;
@@ -16,8 +14,8 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use crate::InputError;
+use competition::{Row, schedule, standings};
 use play::Played;
-use standings::Row;
 
 /// Tournament formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]

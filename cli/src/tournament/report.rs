@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::Results;
-use super::standings::Row;
+use competition::Row;
 
 /// Writes every file into `out`.
 pub fn write(out: &Path, results: &Results) -> anyhow::Result<()> {

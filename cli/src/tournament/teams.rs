@@ -32,13 +32,6 @@ pub struct Team {
     pub programs: Vec<Program>,
 }
 
-impl Team {
-    /// The program of the team's `k`-th robot (0-based).
-    pub fn program(&self, k: usize) -> Option<&Program> {
-        self.programs.get(k).or_else(|| self.programs.last())
-    }
-}
-
 /// Every team in `dir`, sorted by name, ignoring case (the seeding order of a knockout).
 pub fn load_teams(dir: &Path) -> Result<Vec<Team>, InputError> {
     let entries = std::fs::read_dir(dir)

@@ -173,9 +173,9 @@ impl Postgres {
     /// Starts one, or None (the test is skipped) when PostgreSQL is not installed and ARENA_REQUIRE_POSTGRES is
     /// not set (`cargo xtask test` sets it, after installing the package when missing).
     pub fn start(name: &str) -> Option<Self> {
-        let bin = std::fs::read_dir("/usr/lib/postgresql")
-            .ok()
-            .and_then(|versions| versions.filter_map(|v| Some(v.ok()?.path().join("bin"))).filter(|b| b.join("initdb").exists()).max());
+        let bin = std::fs::read_dir("/usr/lib/postgresql").ok().and_then(|versions| {
+            versions.filter_map(|v| Some(v.ok()?.path().join("bin"))).filter(|b| b.join("initdb").exists()).max()
+        });
         let Some(bin) = bin else {
             assert!(
                 std::env::var_os("ARENA_REQUIRE_POSTGRES").is_none(),

@@ -1,7 +1,7 @@
 //! Who plays whom: every pairing over N seeds with sides swapped (round robin,
 //! groups), and the knockout bracket with its seeding order.
 
-use super::play::Fixture;
+use crate::fixture::Fixture;
 
 /// Both matches (each team once yellow) of `a` against `b` for every seed in `seeds`.
 pub fn pairing(id: &str, stage: &str, a: usize, b: usize, seeds: impl Iterator<Item = u64>) -> Vec<Fixture> {

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::play::Played;
+use crate::fixture::Played;
 
 /// One team's line in a table.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -28,8 +28,9 @@ pub struct Row {
     pub goal_difference: i64,
     /// 3 per win, 1 per draw.
     pub points: u32,
+    /// The team's index in the competition's list.
     #[serde(skip)]
-    pub(super) index: usize,
+    pub index: usize,
 }
 
 impl Row {
