@@ -7,6 +7,7 @@
 
 mod support;
 
+use std::io::{BufRead as _, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -138,9 +139,12 @@ fn operations() -> Vec<(String, String, String)> {
     list
 }
 
-/// A body that passes validation for `path`, so that only who calls decides the answer.
-fn valid_body(path: &str) -> Option<Value> {
+/// A body that passes validation for `path` in class `code`, so that only who calls decides the answer.
+fn valid_body(path: &str, code: &str) -> Option<Value> {
     Some(match path {
+        "/api/competitions" => {
+            json!({ "class": code, "name": "Cup", "lesson": "first-steps#drive-forward", "scenario": "rescue-first-line" })
+        }
         "/api/teachers/login" => json!({ "name": "nobody", "password": "x" }),
         "/api/classes" => json!({ "name": "Another class" }),
         "/api/classes/{code}/join" => json!({ "nickname": format!("visitor-{}", std::process::id()) }),
@@ -158,21 +162,39 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
     add_teacher(&data, "mr-ito", "pass-word-7");
     let server = Server::start(&data);
     let (sato, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
-    let (ito, _) = teacher_with_class(&server, "mr-ito", "pass-word-7");
+    let (ito, itos_class) = teacher_with_class(&server, "mr-ito", "pass-word-7");
     let aiko = join(&server, &code, "aiko");
     let ren = join(&server, &code, "ren");
+    let kenji = join(&server, &itos_class, "kenji");
     let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
     let aikos = server.ok("POST", "/api/submissions", Some(&aiko), Some(body))["id"].as_i64().unwrap();
     let aiko_id = server.ok("GET", "/api/me", Some(&aiko), None)["id"].as_i64().unwrap();
+    // A competition of the class (a one-entry trial), played to the end.
+    server.graded(aikos, &aiko);
+    let trial = json!({ "class": code, "name": "Trial", "lesson": "first-steps#drive-forward", "scenario": "rescue-first-line", "duration_secs": 10 });
+    let (status, created) = server.call("POST", "/api/competitions", Some(&sato), Some(trial));
+    assert_eq!(status, 202, "{created}");
+    let competition = created["id"].as_i64().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while server.ok("GET", &format!("/api/competitions/{competition}"), Some(&sato), None)["finished"] != true {
+        assert!(Instant::now() < deadline, "the trial did not finish");
+        std::thread::sleep(Duration::from_millis(100));
+    }
     let concrete = |path: &str| {
-        path.replace("{code}", &code)
-            .replace("{id}", &if path.contains("students") { aiko_id } else { aikos }.to_string())
+        let id = if path.contains("students") {
+            aiko_id
+        } else if path.starts_with("/api/competitions/") {
+            competition
+        } else {
+            aikos
+        };
+        path.replace("{code}", &code).replace("{id}", &id.to_string()).replace("{fixture}", "run-01")
     };
     let ops = operations();
-    assert!(ops.len() >= 15, "{ops:?}");
+    assert!(ops.len() >= 20, "{ops:?}");
     for (method, path, access) in &ops {
         let url = concrete(path);
-        let call = |token: Option<&str>| server.call(method, &url, token, valid_body(path)).0;
+        let call = |token: Option<&str>| server.call(method, &url, token, valid_body(path, &code)).0;
         if access != "public" {
             assert_eq!(call(None), 401, "{method} {path} without logging in");
         }
@@ -184,6 +206,13 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
                 }
             }
             "student" => assert_eq!(call(Some(&sato)), 403, "{method} {path} as a teacher"),
+            // A competition is the class's: its students and its teacher see it, nobody else.
+            "any" if path.starts_with("/api/competitions/") => {
+                assert_eq!(call(Some(&ren)), 200, "{method} {path}: a student of the class");
+                assert_eq!(call(Some(&sato)), 200, "{method} {path}: its teacher");
+                assert_eq!(call(Some(&kenji)), 404, "{method} {path}: a student of another class");
+                assert_eq!(call(Some(&ito)), 404, "{method} {path}: another class's teacher");
+            }
             "any" if path.contains("{id}") => {
                 assert_eq!(call(Some(&ren)), 404, "{method} {path}: another student's submission");
                 assert_eq!(call(Some(&ito)), 404, "{method} {path}: a submission of another teacher's class");
@@ -346,4 +375,91 @@ fn with_postgres_two_workers_on_their_own_share_the_queue() {
     let class = server.ok("GET", &format!("/api/classes/{code}"), Some(&teacher), None);
     assert_eq!(class["students"].as_array().unwrap().len(), 30);
     assert_eq!(server.ok("GET", "/api/health", None, None)["jobs"]["done"], 30);
+}
+
+#[test]
+fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() {
+    let dir = temp_dir("cup");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start(&data);
+    let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let example = |name: &str| {
+        std::fs::read_to_string(format!("{}/../examples/soccer/{name}.py", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    };
+    let programs = [
+        ("aiko", example("striker")),
+        ("ren", example("chaser")),
+        ("kenji", "while True:\n    wait(100)\n".to_owned()),
+    ];
+    for (nickname, python) in &programs {
+        let token = join(&server, &code, nickname);
+        let id = server.ok(
+            "POST",
+            "/api/submissions",
+            Some(&token),
+            Some(json!({ "lesson": "soccer#beat-level1", "python": python })),
+        )["id"]
+            .as_i64()
+            .unwrap();
+        server.graded(id, &token);
+    }
+    let cup =
+        json!({ "class": code, "name": "Friday cup", "lesson": "soccer#beat-level1", "seeds": 1, "duration_secs": 60 });
+    let (status, created) = server.call("POST", "/api/competitions", Some(&teacher), Some(cup));
+    assert_eq!(status, 202, "{created}");
+    assert_eq!(
+        (created["kind"].as_str(), created["entries"].as_u64(), created["matches"].as_u64()),
+        (Some("soccer"), Some(3), Some(6))
+    );
+    let id = created["id"].as_i64().unwrap();
+    // The projector's live stream: a standings event at once and after every match, until the last.
+    let events =
+        ureq::get(format!("{}/api/competitions/{id}/events?access_token={teacher}", server.url)).call().unwrap();
+    assert!(events.headers()["content-type"].to_str().unwrap().starts_with("text/event-stream"));
+    let mut standings = Vec::new();
+    for line in BufReader::new(events.into_body().into_reader()).lines() {
+        let line = line.unwrap();
+        if let Some(data) = line.strip_prefix("data: ") {
+            standings.push(serde_json::from_str::<Value>(data).unwrap());
+        }
+    }
+    let progress: Vec<u64> = standings.iter().map(|s| s["progress"]["played"].as_u64().unwrap()).collect();
+    assert!(
+        progress.len() >= 3 && progress.windows(2).all(|w| w[0] < w[1]),
+        "standings as matches finish: {progress:?}"
+    );
+    let last = standings.last().unwrap();
+    assert_eq!((last["finished"].as_bool(), last["progress"]["played"].as_u64()), (Some(true), Some(6)));
+    let table = last["standings"].as_array().unwrap();
+    assert_eq!(table.len(), 3);
+    assert!(table.iter().all(|row| row["played"] == 4), "everyone played everyone twice: {table:?}");
+    assert_eq!(table[2]["team"], "kenji", "the robot that only waits comes last: {table:?}");
+    // Each match is what `arena run` gives for the same seed and duration, and its replay verifies.
+    let matches = last["matches"].as_array().unwrap();
+    let first = &matches[0];
+    let file = |name: &str| {
+        let path = dir.join(format!("{name}.py"));
+        std::fs::write(&path, &programs.iter().find(|(n, _)| *n == name).unwrap().1).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    let (yellow, blue) = (file(first["yellow"].as_str().unwrap()), file(first["blue"].as_str().unwrap()));
+    let seed = first["seed"].to_string();
+    let native = Command::new(ARENA)
+        .args(["run", "soccer-1v1", "--seed", &seed, "--duration", "60", "--json"])
+        .args(["--program", &format!("yellow1={yellow}"), "--program", &format!("blue1={blue}")])
+        .output()
+        .unwrap();
+    let native: Value = serde_json::from_slice(&native.stdout).unwrap();
+    assert_eq!(
+        (first["yellow_score"].as_u64(), first["blue_score"].as_u64()),
+        (native["score"]["yellow"].as_u64(), native["score"]["blue"].as_u64())
+    );
+    let replay = server.ok("GET", first["replay"].as_str().unwrap(), Some(&teacher), None);
+    let replay_file = dir.join("match.replay.json");
+    std::fs::write(&replay_file, replay.to_string()).unwrap();
+    let verified = Command::new(ARENA).args(["replay", "verify"]).arg(&replay_file).output().unwrap();
+    assert!(verified.status.success(), "{}", String::from_utf8_lossy(&verified.stdout));
+    let list = server.ok("GET", &format!("/api/classes/{code}/competitions"), Some(&teacher), None);
+    assert_eq!(list["competitions"][0]["progress"]["played"], 6);
 }

@@ -1,7 +1,8 @@
 //! Who is calling: teachers log in with a name and a password (argon2 hashes), students join a class with its code
 //! and a nickname; both get a session token. The browser keeps a teacher's token in an `HttpOnly` cookie, and a
 //! change made with that cookie must carry the session's CSRF token in `X-CSRF-Token`; API clients (and students'
-//! pages) send `Authorization: Bearer TOKEN`, which a browser never adds by itself, so it needs no CSRF token.
+//! pages) send `Authorization: Bearer TOKEN`, which a browser never adds by itself, so it needs no CSRF token; a GET
+//! may carry it as `?access_token=TOKEN` instead (for the page's live standings stream, which cannot set headers).
 
 use argon2::Argon2;
 use argon2::password_hash::phc::PasswordHash;
@@ -109,7 +110,13 @@ impl FromRequestParts<AppState> for Caller {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
-        let Some((token, from_cookie)) = request_token(&parts.headers) else {
+        // A browser's EventSource (the live standings) cannot send headers: a GET may carry `?access_token=`.
+        let from_query = || {
+            let query = parts.uri.query()?;
+            let token = query.split('&').find_map(|pair| pair.strip_prefix("access_token="))?;
+            (parts.method == Method::GET).then(|| (token.to_owned(), false))
+        };
+        let Some((token, from_cookie)) = request_token(&parts.headers).or_else(from_query) else {
             return Err(ApiError::unauthorized(
                 "log in first (send the session token as `Authorization: Bearer TOKEN`)",
             ));

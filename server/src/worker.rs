@@ -93,6 +93,41 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
                 None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
             }
         }
+        JobKind::Match => play_match(store, options, &job).await?,
+    }
+    Ok(())
+}
+
+/// Plays a competition match and stores its result.
+async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) -> anyhow::Result<()> {
+    let Some(played) = (match job.match_id {
+        Some(id) => store.match_by_id(id).await?,
+        None => None,
+    }) else {
+        store.fail_job(job, "a match job without its match").await?;
+        return Ok(());
+    };
+    let Some(competition) = store.competition(played.competition_id).await? else {
+        store.fail_job(job, "its competition is gone").await?;
+        return Ok(());
+    };
+    let mut entries = Vec::new();
+    for entry in store.entries(competition.id).await? {
+        let python = store.submission(entry.submission_id).await?.map(|s| s.python).unwrap_or_default();
+        entries.push((entry.nickname, python));
+    }
+    let match_id = played.id;
+    let outcome =
+        holding_lease(store, job, options.lease_ms, move || crate::matches::play(&competition, &entries, &played))
+            .await?;
+    match outcome {
+        Some(Ok(outcome)) => {
+            store.finish_match(job, match_id, outcome.scores, &outcome.result, &outcome.replay).await?;
+        }
+        Some(Err(message)) => {
+            store.fail_job(job, &message).await?;
+        }
+        None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
     }
     Ok(())
 }

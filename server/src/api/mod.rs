@@ -4,6 +4,7 @@
 
 mod body;
 mod classes;
+mod competitions;
 mod errors;
 mod health;
 pub mod openapi;
@@ -44,6 +45,11 @@ pub fn router(state: AppState, site: Option<PathBuf>) -> Router {
         .route("/classes/{code}/login", post(classes::student_login))
         .route("/classes/{code}/students/{id}/pin", post(classes::new_pin))
         .route("/classes/{code}/grades.csv", get(classes::grades_csv))
+        .route("/classes/{code}/competitions", get(competitions::of_class))
+        .route("/competitions", post(competitions::create))
+        .route("/competitions/{id}", get(competitions::show))
+        .route("/competitions/{id}/events", get(competitions::events))
+        .route("/competitions/{id}/replays/{fixture}", get(competitions::replay))
         .route("/submissions", post(submissions::submit).get(submissions::mine))
         .route("/submissions/{id}", get(submissions::show))
         .route("/submissions/{id}/replays", get(submissions::replays))

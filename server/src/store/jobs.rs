@@ -13,12 +13,15 @@ use super::{Dialect, Store, now_ms};
 pub enum JobKind {
     /// Grade a submission.
     Grade,
+    /// Play a competition's match.
+    Match,
 }
 
 impl JobKind {
     fn parse(text: &str) -> Option<Self> {
         match text {
             "grade" => Some(Self::Grade),
+            "match" => Some(Self::Match),
             _ => None,
         }
     }
@@ -48,6 +51,8 @@ pub struct ClaimedJob {
     pub kind: JobKind,
     /// The submission to grade (for [`JobKind::Grade`]).
     pub submission_id: Option<i64>,
+    /// The match to play (for [`JobKind::Match`]).
+    pub match_id: Option<i64>,
     /// How many times a worker has taken it, this time included.
     pub attempts: i64,
     /// The lease this worker holds it under.
@@ -62,7 +67,7 @@ macro_rules! claim_sql {
             "WHERE id = (SELECT id FROM jobs WHERE state = 'queued' OR (state = 'running' AND lease_until_ms < $4) ",
             "ORDER BY id LIMIT 1",
             $lock,
-            ") RETURNING id, kind, submission_id, attempts"
+            ") RETURNING id, kind, submission_id, match_id, attempts"
         )
     };
 }
@@ -101,6 +106,7 @@ impl Store {
             id: row.try_get("id")?,
             kind,
             submission_id: row.try_get("submission_id")?,
+            match_id: row.try_get("match_id")?,
             attempts: row.try_get("attempts")?,
             lease_token: lease_token.to_owned(),
         }))

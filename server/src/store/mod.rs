@@ -3,6 +3,7 @@
 //! one place they differ — taking a job — asks [`Dialect`]). Migrations are versioned in `server/migrations/`.
 
 pub(crate) mod accounts;
+mod competitions;
 mod jobs;
 mod submissions;
 
@@ -14,6 +15,7 @@ use sqlx::any::{AnyPoolOptions, install_default_drivers};
 use sqlx::{AnyPool, Executor as _};
 
 pub use accounts::{ClassRow, StudentRow, TeacherRow};
+pub use competitions::{CompetitionRow, EntryRow, MatchRow, NewMatch};
 pub use jobs::{ClaimedJob, JobCounts, JobKind};
 pub use submissions::{GradeRow, SubmissionRow};
 

@@ -1,0 +1,278 @@
+//! Competitions, their entries (a student's submission each) and their matches. A competition is stored with all
+//! its matches and one job per match in one transaction; a match result is stored once, under the job's lease.
+
+use sqlx::Row as _;
+use sqlx::any::AnyRow;
+
+use super::jobs::ClaimedJob;
+use super::{Store, now_ms};
+
+/// A competition.
+#[derive(Clone, Debug)]
+pub struct CompetitionRow {
+    /// Its id.
+    pub id: i64,
+    /// The class it is for.
+    pub class_id: i64,
+    /// Its name.
+    pub name: String,
+    /// `soccer`, `rescue` or `dance`.
+    pub kind: String,
+    /// The lesson whose submissions entered.
+    pub lesson: String,
+    /// The built-in scenario played.
+    pub scenario: String,
+    /// Seeds per pairing.
+    pub seeds: i64,
+    /// Simulated seconds per match or run, when shorter than the scenario's.
+    pub duration_secs: Option<i64>,
+}
+
+/// One entry: a student and the submission that plays for them.
+#[derive(Clone, Debug)]
+pub struct EntryRow {
+    /// Place in the competition's list.
+    pub index: i64,
+    /// The student.
+    pub student_id: i64,
+    /// Their nickname (as it was when the competition was made).
+    pub nickname: String,
+    /// The submission.
+    pub submission_id: i64,
+}
+
+/// A match (or, in a trial, one entry's run), played or not yet.
+#[derive(Clone, Debug)]
+pub struct MatchRow {
+    /// Its id.
+    pub id: i64,
+    /// The competition.
+    pub competition_id: i64,
+    /// The fixture id, e.g. `rr001-seed1-a`.
+    pub fixture: String,
+    /// The stage, e.g. `round-robin`.
+    pub stage: String,
+    /// The entry playing yellow (the one running, in a trial).
+    pub yellow: i64,
+    /// The entry playing blue; -1 in a trial.
+    pub blue: i64,
+    /// The seed.
+    pub seed: i64,
+    /// Yellow's goals (a trial's points); None until played.
+    pub yellow_score: Option<i64>,
+    /// Blue's goals.
+    pub blue_score: Option<i64>,
+    /// The result JSON (`competition::Played`, or a trial's run).
+    pub result: Option<String>,
+}
+
+/// A new match: `(fixture, stage, yellow, blue, seed)`.
+pub type NewMatch = (String, String, i64, i64, i64);
+
+fn competition(row: &AnyRow) -> Result<CompetitionRow, sqlx::Error> {
+    Ok(CompetitionRow {
+        id: row.try_get("id")?,
+        class_id: row.try_get("class_id")?,
+        name: row.try_get("name")?,
+        kind: row.try_get("kind")?,
+        lesson: row.try_get("lesson")?,
+        scenario: row.try_get("scenario")?,
+        seeds: row.try_get("seeds")?,
+        duration_secs: row.try_get("duration_secs")?,
+    })
+}
+
+fn match_row(row: &AnyRow) -> Result<MatchRow, sqlx::Error> {
+    Ok(MatchRow {
+        id: row.try_get("id")?,
+        competition_id: row.try_get("competition_id")?,
+        fixture: row.try_get("fixture")?,
+        stage: row.try_get("stage")?,
+        yellow: row.try_get("yellow")?,
+        blue: row.try_get("blue")?,
+        seed: row.try_get("seed")?,
+        yellow_score: row.try_get("yellow_score")?,
+        blue_score: row.try_get("blue_score")?,
+        result: row.try_get("result")?,
+    })
+}
+
+impl Store {
+    /// Stores a competition with its entries and matches, and queues a job per match; its id.
+    pub async fn create_competition(
+        &self,
+        competition: &CompetitionRow,
+        entries: &[EntryRow],
+        matches: &[NewMatch],
+    ) -> Result<i64, sqlx::Error> {
+        let now = now_ms();
+        let mut transaction = self.pool().begin().await?;
+        let id: i64 = sqlx::query(
+            "INSERT INTO competitions (class_id, name, kind, lesson, scenario, seeds, duration_secs, created_ms) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id",
+        )
+        .bind(competition.class_id)
+        .bind(&competition.name)
+        .bind(&competition.kind)
+        .bind(&competition.lesson)
+        .bind(&competition.scenario)
+        .bind(competition.seeds)
+        .bind(competition.duration_secs)
+        .bind(now)
+        .fetch_one(&mut *transaction)
+        .await?
+        .try_get("id")?;
+        for entry in entries {
+            sqlx::query("INSERT INTO entries (competition_id, idx, student_id, nickname, submission_id) VALUES ($1, $2, $3, $4, $5)")
+                .bind(id)
+                .bind(entry.index)
+                .bind(entry.student_id)
+                .bind(&entry.nickname)
+                .bind(entry.submission_id)
+                .execute(&mut *transaction)
+                .await?;
+        }
+        for (fixture, stage, yellow, blue, seed) in matches {
+            let match_id: i64 = sqlx::query(
+                "INSERT INTO matches (competition_id, fixture, stage, yellow, blue, seed) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
+            )
+            .bind(id)
+            .bind(fixture)
+            .bind(stage)
+            .bind(*yellow)
+            .bind(*blue)
+            .bind(*seed)
+            .fetch_one(&mut *transaction)
+            .await?
+            .try_get("id")?;
+            sqlx::query(
+                "INSERT INTO jobs (kind, match_id, state, attempts, created_ms) VALUES ('match', $1, 'queued', 0, $2)",
+            )
+            .bind(match_id)
+            .bind(now)
+            .execute(&mut *transaction)
+            .await?;
+        }
+        transaction.commit().await?;
+        Ok(id)
+    }
+
+    /// The competition with `id`.
+    pub async fn competition(&self, id: i64) -> Result<Option<CompetitionRow>, sqlx::Error> {
+        let row = sqlx::query(
+            "SELECT id, class_id, name, kind, lesson, scenario, seeds, duration_secs FROM competitions WHERE id = $1",
+        )
+        .bind(id)
+        .fetch_optional(self.pool())
+        .await?;
+        row.as_ref().map(competition).transpose()
+    }
+
+    /// A class's competitions, newest first.
+    pub async fn competitions_of(&self, class_id: i64) -> Result<Vec<CompetitionRow>, sqlx::Error> {
+        let rows = sqlx::query(
+            "SELECT id, class_id, name, kind, lesson, scenario, seeds, duration_secs FROM competitions WHERE class_id = $1 ORDER BY id DESC",
+        )
+        .bind(class_id)
+        .fetch_all(self.pool())
+        .await?;
+        rows.iter().map(competition).collect()
+    }
+
+    /// A competition's entries, in order.
+    pub async fn entries(&self, competition_id: i64) -> Result<Vec<EntryRow>, sqlx::Error> {
+        let rows = sqlx::query(
+            "SELECT idx, student_id, nickname, submission_id FROM entries WHERE competition_id = $1 ORDER BY idx",
+        )
+        .bind(competition_id)
+        .fetch_all(self.pool())
+        .await?;
+        rows.iter()
+            .map(|row| {
+                Ok(EntryRow {
+                    index: row.try_get("idx")?,
+                    student_id: row.try_get("student_id")?,
+                    nickname: row.try_get("nickname")?,
+                    submission_id: row.try_get("submission_id")?,
+                })
+            })
+            .collect()
+    }
+
+    /// A competition's matches, in schedule order.
+    pub async fn matches(&self, competition_id: i64) -> Result<Vec<MatchRow>, sqlx::Error> {
+        let sql = concat!(
+            "SELECT id, competition_id, fixture, stage, yellow, blue, seed, yellow_score, blue_score, result ",
+            "FROM matches WHERE competition_id = $1 ORDER BY id"
+        );
+        let rows = sqlx::query(sql).bind(competition_id).fetch_all(self.pool()).await?;
+        rows.iter().map(match_row).collect()
+    }
+
+    /// The match with `id`.
+    pub async fn match_by_id(&self, id: i64) -> Result<Option<MatchRow>, sqlx::Error> {
+        let sql = concat!(
+            "SELECT id, competition_id, fixture, stage, yellow, blue, seed, yellow_score, blue_score, result ",
+            "FROM matches WHERE id = $1"
+        );
+        let row = sqlx::query(sql).bind(id).fetch_optional(self.pool()).await?;
+        row.as_ref().map(match_row).transpose()
+    }
+
+    /// The replay JSON of a played match.
+    pub async fn match_replay(&self, competition_id: i64, fixture: &str) -> Result<Option<String>, sqlx::Error> {
+        let row = sqlx::query("SELECT replay FROM matches WHERE competition_id = $1 AND fixture = $2")
+            .bind(competition_id)
+            .bind(fixture)
+            .fetch_optional(self.pool())
+            .await?;
+        Ok(row.map(|row| row.try_get::<Option<String>, _>("replay")).transpose()?.flatten())
+    }
+
+    /// How many of a competition's matches are played.
+    pub async fn played_count(&self, competition_id: i64) -> Result<i64, sqlx::Error> {
+        sqlx::query("SELECT COUNT(*) AS n FROM matches WHERE competition_id = $1 AND finished_ms IS NOT NULL")
+            .bind(competition_id)
+            .fetch_one(self.pool())
+            .await?
+            .try_get("n")
+    }
+
+    /// Stores a match's result and finishes its job; false (nothing stored) when the lease was lost.
+    pub async fn finish_match(
+        &self,
+        job: &ClaimedJob,
+        match_id: i64,
+        scores: (i64, i64),
+        result_json: &str,
+        replay_json: &str,
+    ) -> Result<bool, sqlx::Error> {
+        let now = now_ms();
+        let mut transaction = self.pool().begin().await?;
+        let held = sqlx::query(
+            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
+        )
+        .bind(now)
+        .bind(job.id)
+        .bind(&job.lease_token)
+        .execute(&mut *transaction)
+        .await?;
+        if held.rows_affected() != 1 {
+            transaction.rollback().await?;
+            return Ok(false);
+        }
+        sqlx::query(
+            "UPDATE matches SET yellow_score = $1, blue_score = $2, result = $3, replay = $4, finished_ms = $5 WHERE id = $6",
+        )
+        .bind(scores.0)
+        .bind(scores.1)
+        .bind(result_json)
+        .bind(replay_json)
+        .bind(now)
+        .bind(match_id)
+        .execute(&mut *transaction)
+        .await?;
+        transaction.commit().await?;
+        Ok(true)
+    }
+}
