@@ -57,6 +57,24 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     let health = server.ok("GET", "/api/health", None, None);
     assert_eq!(health["jobs"]["done"], 30, "{health}");
     assert_eq!(health["database"], "sqlite");
+    // `arena backup` while the server runs: a complete store another server starts from.
+    let restored = dir.join("restored");
+    std::fs::create_dir_all(&restored).unwrap();
+    let backup = || {
+        Command::new(ARENA)
+            .arg("backup")
+            .arg(restored.join("arena.db"))
+            .arg("--data")
+            .arg(dir.join("data"))
+            .output()
+            .unwrap()
+    };
+    let first = backup();
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let again = backup();
+    assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("exists already"));
+    let copy = Server::start(&restored);
+    assert_eq!(copy.ok("GET", "/api/health", None, None)["jobs"]["done"], 30);
 }
 
 /// The `arena worker` processes a server with process id `pid` started.

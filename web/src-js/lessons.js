@@ -31,8 +31,9 @@ export class Lessons {
   /// `handle` is the wasm app and `packs` its lesson packs; `t` translates interface strings; `language()` is the
   /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now;
   /// `watch(replayJson, check)` shows the run behind a failed check in the simulator.
-  constructor({ handle, packs, t, language, open, close, work, watch, picker, panel }) {
-    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel });
+  /// `classroom` (the class session, when the page came from a classroom server) hands work in to the teacher.
+  constructor({ handle, packs, t, language, open, close, work, watch, picker, panel, classroom }) {
+    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom });
     this.current = null;
     this.filter = { pack: '', skill: '' };
   }
@@ -181,6 +182,13 @@ export class Lessons {
     q('#lesson-check').addEventListener('click', () => this.check());
     q('#lesson-export').textContent = t('lessons.export');
     q('#lesson-export').addEventListener('click', () => this.export());
+    if (this.classroom?.available && this.classroom.session()) {
+      const handIn = document.createElement('button');
+      handIn.id = 'lesson-hand-in';
+      handIn.textContent = t('lessons.hand_in');
+      handIn.addEventListener('click', () => this.handIn());
+      q('.lesson-actions').append(handIn);
+    }
     if (this.checking === this.current) this.showChecking();
     else if (this.lastGrade?.lesson === this.current && this.lastGrade.language === lang) this.showGrade(this.lastGrade);
   }
@@ -253,13 +261,7 @@ export class Lessons {
 
   /// Shows a graded run in the simulator, with a note under the results saying what the student sees.
   watchRun(replay) {
-    let note = this.panel.querySelector('.lesson-watching');
-    if (!note) {
-      note = document.createElement('p');
-      note.className = 'lesson-watching';
-      note.setAttribute('role', 'status');
-      this.panel.querySelector('#lesson-results').after(note);
-    }
+    const note = this.note('lesson-watching');
     try {
       this.watch(JSON.stringify(replay));
       note.textContent = this.t('lessons.watching');
@@ -295,6 +297,39 @@ export class Lessons {
       this.pending.set(id, { resolve, reject });
       this.worker.postMessage({ id, ...job });
     });
+  }
+
+  /// Hands the work in to the teacher through the classroom server and shows the grade its workers give.
+  async handIn() {
+    const lesson = this.current;
+    const { python, blocks } = this.work();
+    const note = this.note('lesson-handed-in');
+    const button = this.panel.querySelector('#lesson-hand-in');
+    button.disabled = true;
+    try {
+      const body = { lesson, python, language: this.language() };
+      if (blocks) body.blocks = blocks;
+      const submission = await this.classroom.handIn(body, (text) => { note.textContent = text; });
+      note.textContent = submission.status === 'graded'
+        ? this.t('lessons.handed_in_graded', { score: submission.grade.score })
+        : this.t('lessons.hand_in_failed', { error: submission.error ?? '' });
+    } catch (err) {
+      note.textContent = String(err.message ?? err);
+    } finally {
+      button.disabled = false;
+    }
+  }
+
+  /// The note with class `name` under the results (made when missing).
+  note(name) {
+    let note = this.panel.querySelector(`.${name}`);
+    if (!note) {
+      note = document.createElement('p');
+      note.className = `${name} lesson-note`;
+      note.setAttribute('role', 'status');
+      this.panel.querySelector('#lesson-results').after(note);
+    }
+    return note;
   }
 
   /// Saves the student's work and its grade as a `.submission.json` file the teacher can re-grade.

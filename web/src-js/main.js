@@ -10,6 +10,7 @@ import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
 import { Lessons, findLesson, localised } from './lessons.js';
+import { Classroom } from './classroom.js';
 import { download } from './download.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
@@ -498,8 +499,11 @@ async function main() {
     if (open) { courseEditor.refresh(); $('course-editor').focus(); }
   };
   $('open-course-editor').addEventListener('click', () => showCourseEditor($('course-editor').hidden));
+  // The classroom server, when the page came from one: join a class, hand in lessons.
+  const classroom = new Classroom({ t, panel: $('class-panel'), button: $('open-class') });
   // Lessons: the picker, and the open lesson above the editor.
   const lessons = new Lessons({
+    classroom,
     handle, t,
     packs: lessonPacks,
     language: () => language,
@@ -524,6 +528,9 @@ async function main() {
       loadScenario(scenarios.some((s) => s.name === back && !s.lesson) ? back : 'line-oval');
     },
   });
+  classroom.onChange = () => lessons.render();
+  // Before the page says it is ready: the Class button appears (or not) without moving the toolbar later.
+  await classroom.init();
   $('open-lessons').addEventListener('click', () => {
     if (!lessonOf(scenario)) localStorage.setItem('junior-arena:scenario-before-lesson', scenario);
     lessons.togglePicker();
@@ -599,6 +606,23 @@ async function main() {
 
   await handle.start($('arena-canvas'));
   loadScenario(scenario);
+  // A competition match from the classroom server's standings (`#replay=/api/competitions/…`): fetched with this
+  // browser's teacher or class session, then shown like an opened replay file.
+  const replayLink = new URLSearchParams(location.hash.slice(1)).get('replay');
+  if (replayLink?.startsWith('/api/')) {
+    let session = localStorage.getItem('junior-arena:teacher-session');
+    try { session ??= JSON.parse(localStorage.getItem('junior-arena:class-session'))?.token; } catch { /* no class session */ }
+    fetch(replayLink, { headers: session ? { Authorization: `Bearer ${session}` } : {} })
+      .then(async (response) => {
+        const text = await response.text();
+        if (!response.ok) throw new Error(JSON.parse(text).error ?? response.statusText);
+        handle.loadReplay(replayLink, text);
+        showConsole(JSON.parse(handle.state()).outcome);
+        handle.play();
+        $('status').textContent = t('replay.from_server', { file: replayLink.split('/').pop() });
+      })
+      .catch((err) => { $('status').textContent = String(err.message ?? err); });
+  }
 
   // The JS API, for automation and tests.
   window.juniorArena = {

@@ -499,6 +499,77 @@ test('a soccer lesson is graded in a worker: the page stays usable until the gra
   await page.close();
 });
 
+test('a class on the classroom server: the teacher makes it, students join and hand in, a cup plays live', async () => {
+  // A teacher account in the server's store (the one `cargo xtask test` gave it, or `cargo xtask serve`'s).
+  const arena = repo + 'target/release/arena';
+  const data = process.env.ARENA_DATA_DIR ?? repo + 'arena-data';
+  const added = spawnSync(arena, ['teacher', 'add', 'ms-sato', '--password-stdin', '--data', data], { input: 'tea-time-42\n', encoding: 'utf8' });
+  assert.equal(added.status, 0, added.stderr);
+  const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
+  const teacherContext = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+  const teacher = await teacherContext.newPage();
+  const problems = [];
+  teacher.on('pageerror', (e) => problems.push(e.message));
+  await teacher.goto(url + 'teacher.html');
+  await teacher.fill('input[name=name]', 'ms-sato');
+  await teacher.fill('input[name=password]', 'tea-time-42');
+  await teacher.click('button[type=submit]');
+  await teacher.waitForSelector('text=Make a class');
+  await teacher.fill('input[name=name]', '5B robotics');
+  await teacher.click('button[type=submit]');
+  await teacher.waitForSelector('.join-code strong');
+  const code = (await teacher.textContent('.join-code strong')).trim();
+  assert.match(code, /^[A-Z2-9]{6}$/);
+  // Two students, each in their own browser, join with the code and hand in a soccer lesson.
+  const striker = await readFile(repo + 'examples/soccer/striker.py', 'utf8');
+  const chaser = await readFile(repo + 'examples/soccer/chaser.py', 'utf8');
+  for (const [nickname, program] of [['aiko', striker], ['ren', chaser]]) {
+    const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+    const page = await context.newPage();
+    page.on('pageerror', (e) => problems.push(e.message));
+    await page.goto(url);
+    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+    await page.waitForSelector('#open-class:not([hidden])');
+    await page.click('#open-class');
+    await page.fill('#class-panel input[name=code]', code.toLowerCase());
+    await page.fill('#class-panel input[name=nickname]', nickname);
+    await page.click('#class-panel button[type=submit]');
+    await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
+    await page.evaluate(() => window.juniorArena.lessons.open('soccer#beat-level1'));
+    await page.evaluate((source) => window.juniorArena.setProgram(document.querySelector('#slot').value, source), program);
+    await page.click('#lesson-hand-in');
+    await page.waitForFunction(() => /Your teacher has your work: \d+ \/ 100/.test(document.querySelector('.lesson-handed-in')?.textContent ?? ''), null, { timeout: 120_000 });
+    if (nickname === 'aiko') await page.screenshot({ path: shots + '/class-hand-in.png' });
+    await context.close();
+  }
+  // The dashboard shows both students with their grade for the lesson.
+  await teacher.reload();
+  await teacher.click(`button[data-code="${code}"]`);
+  await teacher.waitForSelector('.progress-table');
+  const table = await teacher.textContent('.progress-table');
+  assert.match(table, /aiko/);
+  assert.match(table, /ren/);
+  assert.match(table, /Beat level 1|level 1/i);
+  await teacher.screenshot({ path: shots + '/teacher-dashboard.png' });
+  // A cup from their hand-ins: the standings fill in live on the projector.
+  await teacher.fill('input[name=name] >> nth=-1', 'Friday cup');
+  await teacher.fill('input[name=minutes]', '1');
+  await teacher.click('text=Start the competition');
+  await teacher.waitForSelector('.standings-table');
+  await teacher.waitForFunction(() => /All 2 matches played/.test(document.querySelector('.standings').textContent), null, { timeout: 120_000 });
+  assert.equal(await teacher.locator('.standings-table tbody tr').count(), 2);
+  await teacher.screenshot({ path: shots + '/standings.png' });
+  // Every match opens in the simulator from its replay.
+  const [match] = await Promise.all([teacherContext.waitForEvent('page'), teacher.click('.match-list a >> nth=0')]);
+  await match.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  await match.waitForFunction(() => {
+    const state = window.juniorArena.state();
+    return state.scenario === 'soccer-1v1' && state.tick === 6000 && state.shown_tick > 0;
+  }, null, { timeout: 60_000 });
+  assert.deepEqual(problems, []);
+  await teacherContext.close();
+});
+
 test('screenshot of the main screen for the README', async () => {
   const { page } = await openPage();
   await page.evaluate((src) => { window.juniorArena.load('line-oval'); window.juniorArena.setProgram('robot', src); }, follower);

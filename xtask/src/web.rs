@@ -55,8 +55,9 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     }
     npm_ci(root)?;
     let esbuild = root.join("web/node_modules/.bin/esbuild");
-    // The page, and the lesson grader's Web Worker (the same wasm, so the page stays responsive while it grades).
-    for (entry, out) in [("main.js", "app.js"), ("grader-worker.js", "grader.js")] {
+    // The page, the lesson grader's Web Worker (the same wasm, so the page stays responsive while it grades) and
+    // the teacher's dashboard of the classroom server.
+    for (entry, out) in [("main.js", "app.js"), ("grader-worker.js", "grader.js"), ("teacher.js", "teacher.js")] {
         run(
             &esbuild.to_string_lossy(),
             &[
@@ -69,7 +70,7 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
             ],
         )?;
     }
-    for file in ["index.html", "style.css"] {
+    for file in ["index.html", "teacher.html", "style.css"] {
         std::fs::copy(root.join("web").join(file), dist.join(file)).with_context(|| format!("copying {file}"))?;
     }
     // Blockly's icons and sounds, served locally so nothing is fetched from the internet.
@@ -275,6 +276,8 @@ fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, S
     // The tests load pages again and again from one address: no rate limit to speak of.
     let server = ClassroomServer::start(root, "127.0.0.1:0", &data, &["--rate", "100000"])?;
     let url = server.url.clone();
+    let mut env = env.to_vec();
+    env.push(("ARENA_DATA_DIR", data.to_string_lossy().into_owned()));
     step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
     let status = Command::new("node")
         .args(args)

@@ -248,19 +248,7 @@ impl Store {
         replay_json: &str,
     ) -> Result<bool, sqlx::Error> {
         let now = now_ms();
-        let mut transaction = self.pool().begin().await?;
-        let held = sqlx::query(
-            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
-        )
-        .bind(now)
-        .bind(job.id)
-        .bind(&job.lease_token)
-        .execute(&mut *transaction)
-        .await?;
-        if held.rows_affected() != 1 {
-            transaction.rollback().await?;
-            return Ok(false);
-        }
+        let Some(mut transaction) = self.begin_finishing(job, now).await? else { return Ok(false) };
         sqlx::query(
             "UPDATE matches SET yellow_score = $1, blue_score = $2, result = $3, replay = $4, finished_ms = $5 WHERE id = $6",
         )

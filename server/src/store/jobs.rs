@@ -135,19 +135,7 @@ impl Store {
         replays_json: &str,
     ) -> Result<bool, sqlx::Error> {
         let now = now_ms();
-        let mut transaction = self.pool().begin().await?;
-        let held = sqlx::query(
-            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
-        )
-        .bind(now)
-        .bind(job.id)
-        .bind(&job.lease_token)
-        .execute(&mut *transaction)
-        .await?;
-        if held.rows_affected() != 1 {
-            transaction.rollback().await?;
-            return Ok(false);
-        }
+        let Some(mut transaction) = self.begin_finishing(job, now).await? else { return Ok(false) };
         sqlx::query(
             "INSERT INTO grades (submission_id, job_id, score, passed, grade, replays, graded_ms) VALUES ($1, $2, $3, $4, $5, $6, $7)",
         )
@@ -162,6 +150,29 @@ impl Store {
         .await?;
         transaction.commit().await?;
         Ok(true)
+    }
+
+    /// Starts the transaction that finishes `job` (marked done at `now`), or None — and nothing changed — when the
+    /// worker no longer holds its lease (the job went to another worker, which finishes it instead).
+    pub(crate) async fn begin_finishing(
+        &self,
+        job: &ClaimedJob,
+        now: i64,
+    ) -> Result<Option<sqlx::Transaction<'static, sqlx::Any>>, sqlx::Error> {
+        let mut transaction = self.pool().begin().await?;
+        let held = sqlx::query(
+            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
+        )
+        .bind(now)
+        .bind(job.id)
+        .bind(&job.lease_token)
+        .execute(&mut *transaction)
+        .await?;
+        if held.rows_affected() != 1 {
+            transaction.rollback().await?;
+            return Ok(None);
+        }
+        Ok(Some(transaction))
     }
 
     /// Gives up on a job (its program broke the grader too often, or the lesson cannot be graded): stored with the

@@ -1,0 +1,117 @@
+// The student's side of the classroom server: join a class with its code and a nickname (or come back with the
+// PIN), and hand in a lesson's work to the teacher; the grade comes back from the server's workers. The session
+// is kept in this browser (localStorage); the teacher has the PIN for another computer.
+import { api, classroomServer } from './api.js';
+
+const SESSION_KEY = 'junior-arena:class-session';
+
+export class Classroom {
+  /// `t` translates; `panel` is the class box; `button` opens it.
+  constructor({ t, panel, button }) {
+    Object.assign(this, { t, panel, button });
+    this.available = false;
+  }
+
+  session() {
+    try { return JSON.parse(localStorage.getItem(SESSION_KEY)); } catch { return null; }
+  }
+
+  /// Shows the Class button when the page comes from a classroom server.
+  async init() {
+    this.available = await classroomServer();
+    this.button.hidden = !this.available;
+    this.button.addEventListener('click', () => this.toggle());
+    return this.available;
+  }
+
+  toggle(show = this.panel.hidden) {
+    this.panel.hidden = !show;
+    this.button.setAttribute('aria-expanded', String(show));
+    if (show) this.render();
+  }
+
+  render() {
+    const { t } = this;
+    const session = this.session();
+    this.panel.replaceChildren();
+    const title = document.createElement('h2');
+    this.panel.append(title);
+    const message = document.createElement('p');
+    message.className = 'class-message';
+    message.setAttribute('role', 'status');
+    if (!session) {
+      title.textContent = t('class.join_title');
+      const form = document.createElement('form');
+      form.className = 'class-form';
+      form.innerHTML = `<label><span></span><input name="code" autocomplete="off" maxlength="12" required></label>
+        <label><span></span><input name="nickname" autocomplete="nickname" maxlength="30" required></label>
+        <label><span></span><input name="pin" inputmode="numeric" maxlength="6"></label>
+        <button class="primary" type="submit"></button>`;
+      const [code, nickname, pin] = form.querySelectorAll('label span');
+      code.textContent = t('class.code');
+      nickname.textContent = t('class.nickname');
+      pin.textContent = t('class.pin_optional');
+      form.querySelector('button').textContent = t('class.join');
+      form.addEventListener('submit', async (e) => {
+        e.preventDefault();
+        const data = Object.fromEntries(new FormData(form));
+        const classCode = data.code.trim().toUpperCase();
+        try {
+          const joined = data.pin.trim()
+            ? await api('POST', `/api/classes/${encodeURIComponent(classCode)}/login`, { body: { nickname: data.nickname, pin: data.pin } })
+            : await api('POST', `/api/classes/${encodeURIComponent(classCode)}/join`, { body: { nickname: data.nickname } });
+          localStorage.setItem(SESSION_KEY, JSON.stringify({
+            token: joined.token, code: joined.class.code, className: joined.class.name, nickname: joined.student.nickname, pin: joined.pin,
+          }));
+          this.render();
+          this.onChange?.();
+        } catch (err) {
+          message.textContent = err.message;
+        }
+      });
+      const teacher = document.createElement('p');
+      teacher.innerHTML = '<a href="teacher.html"></a>';
+      teacher.firstChild.textContent = t('class.teacher_link');
+      this.panel.append(form, message, teacher);
+      return;
+    }
+    title.textContent = t('class.joined_title', { class: session.className, nickname: session.nickname });
+    const pin = document.createElement('p');
+    pin.textContent = t('class.your_pin', { pin: session.pin, code: session.code });
+    const list = document.createElement('ol');
+    list.className = 'class-submissions';
+    const leave = document.createElement('button');
+    leave.textContent = t('class.leave');
+    leave.addEventListener('click', () => {
+      localStorage.removeItem(SESSION_KEY);
+      this.render();
+      this.onChange?.();
+    });
+    this.panel.append(title, pin, list, message, leave);
+    api('GET', '/api/submissions', { token: session.token }).then(({ submissions }) => {
+      if (!submissions.length) list.replaceWith(Object.assign(document.createElement('p'), { textContent: t('class.none_yet') }));
+      for (const s of submissions) {
+        const li = document.createElement('li');
+        li.textContent = `${s.lesson} — ${s.status === 'graded' ? t('class.graded', { score: s.grade.score }) : t('class.status_' + s.status)}`;
+        list.append(li);
+      }
+    }).catch((err) => { message.textContent = err.message; });
+  }
+
+  /// Hands in `{ lesson, python, blocks, language }`; calls `progress(text)` while waiting; the graded submission
+  /// (the class box, when open, lists it).
+  async handIn(work, progress) {
+    const session = this.session();
+    if (!session) throw new Error(this.t('class.join_first'));
+    const { id } = await api('POST', '/api/submissions', { token: session.token, body: work });
+    progress(this.t('class.handed_in'));
+    for (;;) {
+      await new Promise((resolve) => setTimeout(resolve, 500));
+      const submission = await api('GET', `/api/submissions/${id}`, { token: session.token });
+      if (submission.status !== 'queued') {
+        if (!this.panel.hidden) this.render();
+        return submission;
+      }
+    }
+  }
+}

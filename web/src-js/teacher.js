@@ -1,0 +1,205 @@
+// The teacher's dashboard (teacher.html) on the classroom server: log in, make classes and show their codes, see
+// every student's progress per lesson with their PINs, download the grades as CSV, start competitions from the
+// class's hand-ins and show their standings live on the projector, every match one click from its replay.
+import { api } from './api.js';
+import { localised } from './lessons.js';
+import { download } from './download.js';
+import en from '../../assets/i18n/en.json';
+import ja from '../../assets/i18n/ja.json';
+
+const LANGUAGES = { en, ja };
+const SESSION_KEY = 'junior-arena:teacher-session';
+const $ = (id) => document.getElementById(id);
+let language = localStorage.getItem('junior-arena:language') || (navigator.language.startsWith('ja') ? 'ja' : 'en');
+const t = (key, vars = {}) => (LANGUAGES[language][key] ?? en[key] ?? key).replace(/\{(\w+)\}/g, (_, k) => vars[k] ?? '');
+const el = (tag, props = {}, ...children) => {
+  const node = Object.assign(document.createElement(tag), props);
+  node.append(...children);
+  return node;
+};
+const token = () => localStorage.getItem(SESSION_KEY);
+const call = (method, path, body) => api(method, path, { token: token(), body });
+let lessonTitles = {};
+let stream = null;
+let view = () => showClasses();
+
+function applyLanguage() {
+  document.documentElement.lang = language;
+  for (const node of document.querySelectorAll('[data-i18n]')) node.textContent = t(node.dataset.i18n);
+  $('language').value = language;
+  document.title = `${t('app.title')} — ${t('teacher.title')}`;
+}
+
+function failure(err) {
+  if (err.status === 401) {
+    localStorage.removeItem(SESSION_KEY);
+    return showLogin(t('teacher.session_ended'));
+  }
+  $('dashboard').prepend(el('p', { className: 'class-message', textContent: String(err.message ?? err) }));
+}
+
+function show(...nodes) {
+  stream?.close();
+  stream = null;
+  $('logout').hidden = !token();
+  $('dashboard').replaceChildren(...nodes);
+}
+
+function showLogin(message = '') {
+  view = () => showLogin();
+  const form = el('form', { className: 'class-form' },
+    el('label', {}, el('span', { textContent: t('teacher.name') }), el('input', { name: 'name', autocomplete: 'username', required: true })),
+    el('label', {}, el('span', { textContent: t('teacher.password') }), el('input', { name: 'password', type: 'password', autocomplete: 'current-password', required: true })),
+    el('button', { className: 'primary', type: 'submit', textContent: t('teacher.login') }));
+  const note = el('p', { className: 'class-message', role: 'status', textContent: message });
+  form.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    try {
+      const login = await api('POST', '/api/teachers/login', { body: Object.fromEntries(new FormData(form)) });
+      localStorage.setItem(SESSION_KEY, login.token);
+      showClasses();
+    } catch (err) {
+      note.textContent = err.message;
+    }
+  });
+  show(el('h2', { textContent: t('teacher.login_title') }), form, note, el('p', { className: 'muted', textContent: t('teacher.first_start') }));
+}
+
+async function showClasses() {
+  view = () => showClasses();
+  const { classes } = await call('GET', '/api/classes');
+  const form = el('form', { className: 'class-form' },
+    el('label', {}, el('span', { textContent: t('teacher.class_name') }), el('input', { name: 'name', required: true, maxLength: 60 })),
+    el('button', { className: 'primary', type: 'submit', textContent: t('teacher.new_class') }));
+  form.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    const made = await call('POST', '/api/classes', Object.fromEntries(new FormData(form))).catch(failure);
+    if (made) showClass(made.code);
+  });
+  const list = el('ul', { className: 'class-list' }, ...classes.map((c) => {
+    const open = el('button', { className: 'link', textContent: `${c.name} (${c.code})` });
+    open.dataset.code = c.code;
+    open.addEventListener('click', () => showClass(c.code));
+    return el('li', {}, open);
+  }));
+  show(el('h2', { textContent: t('teacher.classes') }), classes.length ? list : el('p', { textContent: t('teacher.no_classes') }), form);
+}
+
+async function showClass(code) {
+  view = () => showClass(code);
+  const [{ class: klass, students }, { competitions }] = await Promise.all([
+    call('GET', `/api/classes/${code}`), call('GET', `/api/classes/${code}/competitions`)]);
+  const lessons = [...new Set(students.flatMap((s) => Object.keys(s.lessons)))].sort();
+  const head = el('tr', {}, el('th', { textContent: t('teacher.student') }), el('th', { textContent: 'PIN' }),
+    ...lessons.map((id) => el('th', { textContent: lessonTitles[id] ?? id, title: id })), el('th', { textContent: t('teacher.waiting') }));
+  const rows = students.map((s) => {
+    const pin = el('td', {}, el('code', { textContent: s.pin }), ' ');
+    const renew = el('button', { className: 'small', textContent: t('teacher.new_pin') });
+    renew.addEventListener('click', async () => {
+      const fresh = await call('POST', `/api/classes/${code}/students/${s.id}/pin`).catch(failure);
+      if (fresh) pin.firstChild.textContent = fresh.pin;
+    });
+    pin.append(renew);
+    return el('tr', {}, el('td', { textContent: s.nickname }), pin,
+      ...lessons.map((id) => {
+        const result = s.lessons[id];
+        const cell = el('td', { className: result?.passed ? 'passed' : '' });
+        cell.textContent = result ? `${result.passed ? '✓ ' : ''}${result.best} (${result.submissions}×)` : '—';
+        return cell;
+      }),
+      el('td', { textContent: String(s.waiting) }));
+  });
+  const csv = el('button', { textContent: t('teacher.download_csv') });
+  csv.addEventListener('click', async () => {
+    const response = await fetch(`/api/classes/${code}/grades.csv`, { headers: { Authorization: `Bearer ${token()}` } });
+    download(`${code}-grades.csv`, await response.text(), 'text/csv');
+  });
+  const back = el('button', { className: 'link', textContent: `← ${t('teacher.classes')}` });
+  back.addEventListener('click', () => showClasses());
+  const join = el('p', { className: 'join-code' }, t('teacher.join_here', { url: location.origin + '/' }), ' ', el('strong', { textContent: klass.code }));
+  const cup = competitionForm(code, lessons);
+  const cups = el('ul', {}, ...competitions.map((c) => {
+    const open = el('button', { className: 'link', textContent: `${c.name} — ${c.kind}, ${c.progress.played}/${c.progress.total}` });
+    open.addEventListener('click', () => showCompetition(c.id, code));
+    return el('li', {}, open);
+  }));
+  show(back, el('h2', { textContent: klass.name }), join,
+    students.length ? el('table', { className: 'progress-table' }, el('thead', {}, head), el('tbody', {}, ...rows)) : el('p', { textContent: t('teacher.no_students') }),
+    csv, el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+}
+
+function competitionForm(code, lessons) {
+  const lesson = el('select', { name: 'lesson', required: true }, ...lessons.map((id) => el('option', { value: id, textContent: lessonTitles[id] ?? id })));
+  const form = el('form', { className: 'class-form' },
+    el('label', {}, el('span', { textContent: t('teacher.competition_name') }), el('input', { name: 'name', required: true, maxLength: 60 })),
+    el('label', {}, el('span', { textContent: t('teacher.competition_lesson') }), lesson),
+    el('label', {}, el('span', { textContent: t('teacher.seeds') }), el('input', { name: 'seeds', type: 'number', min: 1, max: 5, value: 1 })),
+    el('label', {}, el('span', { textContent: t('teacher.minutes') }), el('input', { name: 'minutes', type: 'number', min: 1, max: 20, value: 2 })),
+    el('button', { className: 'primary', type: 'submit', textContent: t('teacher.start_competition'), disabled: !lessons.length }));
+  form.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    const data = Object.fromEntries(new FormData(form));
+    const body = { class: code, name: data.name, lesson: data.lesson, seeds: Number(data.seeds), duration_secs: Number(data.minutes) * 60 };
+    const made = await call('POST', '/api/competitions', body).catch(failure);
+    if (made) showCompetition(made.id, code);
+  });
+  return form;
+}
+
+/// The standings for the projector, updated live as matches finish.
+async function showCompetition(id, code) {
+  view = () => showCompetition(id, code);
+  const back = el('button', { className: 'link', textContent: `← ${t('teacher.back_to_class')}` });
+  back.addEventListener('click', () => showClass(code));
+  const board = el('section', { className: 'standings' });
+  show(back, board);
+  const draw = (c) => {
+    const soccer = c.kind === 'soccer';
+    const head = soccer
+      ? ['#', t('teacher.team'), 'P', 'W', 'D', 'L', 'GF', 'GA', 'GD', 'Pts']
+      : ['#', t('teacher.team'), t('teacher.points'), t('teacher.seconds')];
+    const rows = c.standings.map((r) => soccer
+      ? [r.rank, r.team, r.played, r.won, r.drawn, r.lost, r.goals_for, r.goals_against, r.goal_difference, r.points]
+      : [r.rank, r.team, r.points, r.secs.toFixed(1)]);
+    const table = el('table', { className: 'standings-table' },
+      el('thead', {}, el('tr', {}, ...head.map((h) => el('th', { textContent: h })))),
+      el('tbody', {}, ...rows.map((r) => el('tr', {}, ...r.map((v) => el('td', { textContent: String(v) }))))));
+    const bar = el('progress', { max: c.progress.total, value: c.progress.played });
+    const matches = el('ol', { className: 'match-list' }, ...c.matches.map((m) => {
+      const what = soccer ? `${m.yellow} ${m.yellow_score ?? '–'} : ${m.blue_score ?? '–'} ${m.blue}` : `${m.yellow}: ${m.yellow_score ?? '…'}`;
+      const item = el('li', { textContent: `${what} (${m.stage}, seed ${m.seed}) ` });
+      if (m.replay) item.append(el('a', { href: `./#replay=${encodeURIComponent(m.replay)}`, target: '_blank', textContent: t('teacher.watch') }));
+      return item;
+    }));
+    board.replaceChildren(el('h2', { textContent: c.name }),
+      el('p', { className: 'progress-line' }, bar, ' ', t(c.finished ? 'teacher.finished' : 'teacher.playing', { played: c.progress.played, total: c.progress.total })),
+      table, el('h3', { textContent: t('teacher.matches') }), matches);
+  };
+  draw(await call('GET', `/api/competitions/${id}`));
+  stream = new EventSource(`/api/competitions/${id}/events?access_token=${encodeURIComponent(token())}`);
+  stream.addEventListener('standings', (e) => draw(JSON.parse(e.data)));
+  stream.onerror = () => { if (stream?.readyState === EventSource.CLOSED) stream = null; };
+}
+
+async function main() {
+  applyLanguage();
+  $('language').addEventListener('change', (e) => {
+    language = e.target.value;
+    localStorage.setItem('junior-arena:language', language);
+    applyLanguage();
+    view();
+  });
+  $('logout').addEventListener('click', async () => {
+    await call('POST', '/api/logout').catch(() => {});
+    localStorage.removeItem(SESSION_KEY);
+    showLogin();
+  });
+  try {
+    const packs = await api('GET', '/api/lessons');
+    for (const pack of packs) for (const l of pack.lessons) lessonTitles[`${pack.id}#${l.id}`] = localised(l.title, language);
+  } catch { lessonTitles = {}; }
+  if (!token()) return showLogin();
+  try { await showClasses(); } catch (err) { failure(err); }
+}
+
+main().then(() => { document.body.dataset.ready = 'true'; });
