@@ -19,7 +19,7 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     let dir = temp_dir("class");
     add_teacher(&dir.join("data"), "ms-sato", "tea-time-42");
     let server = Server::start(&dir.join("data"));
-    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     // Each student drives a different time, some with a syntax error or a function the lesson does not offer:
     // grades from 0 to 100. Every third asks for Japanese messages.
     let program = |i: usize| match i % 5 {
@@ -57,6 +57,15 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     let health = server.ok("GET", "/api/health", None, None);
     assert_eq!(health["jobs"]["done"], 30, "{health}");
     assert_eq!(health["database"], "sqlite");
+    // The teacher sees where the class is stuck: the checks most students fail, with how many.
+    let class = server.ok("GET", &format!("/api/classes/{code}"), Some(&teacher), None);
+    let stuck = class["problems"]["first-steps#drive-forward"].as_array().unwrap();
+    let failed_end = graded.iter().filter(|(_, s)| s["grade"]["checks"][0]["passed"] == false).count();
+    assert_eq!(
+        (stuck[0]["kind"].as_str(), stuck[0]["failed"].as_u64(), stuck[0]["of"].as_u64()),
+        (Some("end_in"), Some(failed_end as u64), Some(30)),
+        "{stuck:?}"
+    );
     // `arena backup` while the server runs: a complete store another server starts from.
     let restored = dir.join("restored");
     std::fs::create_dir_all(&restored).unwrap();

@@ -87,7 +87,7 @@ async function showClasses() {
 
 async function showClass(code) {
   view = () => showClass(code);
-  const [{ class: klass, students }, { competitions }] = await Promise.all([
+  const [{ class: klass, students, problems }, { competitions }] = await Promise.all([
     call('GET', `/api/classes/${code}`), call('GET', `/api/classes/${code}/competitions`)]);
   const lessons = [...new Set(students.flatMap((s) => Object.keys(s.lessons)))].sort();
   const head = el('tr', {}, el('th', { textContent: t('teacher.student') }), el('th', { textContent: 'PIN' }),
@@ -125,7 +125,16 @@ async function showClass(code) {
   }));
   show(back, el('h2', { textContent: klass.name }), join,
     students.length ? el('table', { className: 'progress-table' }, el('thead', {}, head), el('tbody', {}, ...rows)) : el('p', { textContent: t('teacher.no_students') }),
-    csv, el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+    csv, problemList(problems), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+}
+
+/// Where the class is stuck: per lesson, the checks most of its latest hand-ins fail.
+function problemList(problems) {
+  const lessons = Object.entries(problems ?? {});
+  if (!lessons.length) return el('span');
+  return el('section', { className: 'problems' }, el('h3', { textContent: t('teacher.problems') }),
+    ...lessons.map(([lesson, checks]) => el('div', {}, el('strong', { textContent: lessonTitles[lesson] ?? lesson }),
+      el('ul', {}, ...checks.slice(0, 3).map((c) => el('li', { textContent: t('teacher.problem', { goal: c.goal, failed: c.failed, of: c.of }) }))))));
 }
 
 function competitionForm(code, lessons) {

@@ -550,6 +550,7 @@ test('a class on the classroom server: the teacher makes it, students join and h
   assert.match(table, /aiko/);
   assert.match(table, /ren/);
   assert.match(table, /Beat level 1|level 1/i);
+  assert.match(await teacher.textContent('.problems'), /not yet for \d of 2/, 'where the class is stuck');
   await teacher.screenshot({ path: shots + '/teacher-dashboard.png' });
   // A cup from their hand-ins: the standings fill in live on the projector.
   await teacher.fill('input[name=name] >> nth=-1', 'Friday cup');

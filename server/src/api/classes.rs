@@ -67,8 +67,8 @@ async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> 
     })
 }
 
-/// `GET /api/classes/{code}` (its teacher): the class, its students with their PINs, and each student's best
-/// grade per lesson.
+/// `GET /api/classes/{code}` (its teacher): the class, its students with their PINs, each student's best grade per
+/// lesson, and the checks the class fails most per lesson.
 pub async fn show(
     State(state): State<AppState>,
     caller: Caller,
@@ -109,7 +109,60 @@ pub async fn show(
                     "waiting": waiting.get(&student.id).copied().unwrap_or(0) })
         })
         .collect();
-    Ok(Json(json!({ "class": class_json(&class), "students": students })))
+    Ok(Json(json!({ "class": class_json(&class), "students": students, "problems": common_problems(&submissions) })))
+}
+
+/// How a class did on one check of a lesson.
+#[derive(Default)]
+struct CheckTally {
+    kind: String,
+    /// In the words of the first submission that failed it.
+    goal: String,
+    failed: u32,
+    of: u32,
+}
+
+/// Where the class is stuck: per lesson, the checks that students' latest graded submissions fail, most failed
+/// first — `{ lesson: [{ check, kind, goal, failed, of }] }`.
+fn common_problems(submissions: &[crate::store::SubmissionRow]) -> Value {
+    let mut latest: BTreeMap<(String, i64), &crate::store::GradeRow> = BTreeMap::new();
+    for submission in submissions {
+        if let Some(grade) = &submission.grade {
+            latest.insert((submission.lesson.clone(), submission.student_id), grade);
+        }
+    }
+    let mut tally: BTreeMap<&str, BTreeMap<usize, CheckTally>> = BTreeMap::new();
+    for ((lesson, _), grade) in &latest {
+        let Ok(grade) = serde_json::from_str::<Value>(&grade.grade) else { continue };
+        for (index, check) in grade["checks"].as_array().into_iter().flatten().enumerate() {
+            let text = |key: &str| check[key].as_str().unwrap_or_default().to_owned();
+            let entry = tally.entry(lesson.as_str()).or_default().entry(index).or_default();
+            entry.of += 1;
+            if entry.kind.is_empty() {
+                entry.kind = text("kind");
+            }
+            if check["passed"] != true {
+                entry.failed += 1;
+                if entry.goal.is_empty() {
+                    entry.goal = text("goal");
+                }
+            }
+        }
+    }
+    let mut problems = serde_json::Map::new();
+    for (lesson, checks) in tally {
+        let mut failing: Vec<(usize, CheckTally)> = checks.into_iter().filter(|(_, c)| c.failed > 0).collect();
+        if failing.is_empty() {
+            continue;
+        }
+        failing.sort_by(|a, b| b.1.failed.cmp(&a.1.failed).then(a.0.cmp(&b.0)));
+        let list = failing
+            .into_iter()
+            .map(|(index, c)| json!({ "check": index, "kind": c.kind, "goal": c.goal, "failed": c.failed, "of": c.of }))
+            .collect();
+        problems.insert(lesson.to_owned(), Value::Array(list));
+    }
+    Value::Object(problems)
 }
 
 #[derive(Deserialize)]

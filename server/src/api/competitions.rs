@@ -280,8 +280,10 @@ pub async fn events(
                 if played != last {
                     let view = view(&state, &competition).await.unwrap_or(Value::Null);
                     let finished = view["finished"].as_bool().unwrap_or(true);
+                    // What the view counted: a match may have finished between the count and the view.
+                    let shown = view["progress"]["played"].as_i64().unwrap_or(played);
                     let event = Event::default().event("standings").data(view.to_string());
-                    return Some((Ok(event), (state, competition, played, finished)));
+                    return Some((Ok(event), (state, competition, shown, finished)));
                 }
                 tokio::time::sleep(Duration::from_millis(400)).await;
             }
