@@ -61,6 +61,11 @@ pub async fn own_class(state: &AppState, caller: &Caller, code: &str) -> Result<
     Ok(class)
 }
 
+/// Whether teacher `teacher_id` teaches the class `class_id`.
+pub async fn teaches(state: &AppState, teacher_id: i64, class_id: i64) -> Result<bool, ApiError> {
+    Ok(state.store.classes_of(teacher_id).await?.iter().any(|c| c.id == class_id))
+}
+
 async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
     state.store.class_by_code(&code.trim().to_ascii_uppercase()).await?.ok_or_else(|| {
         ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher"))

@@ -16,7 +16,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::body::Body;
-use super::classes::own_class;
+use super::classes::{own_class, teaches};
 use super::{ApiError, AppState};
 use crate::auth::Caller;
 use crate::store::{CompetitionRow, EntryRow, MatchRow, NewMatch};
@@ -166,9 +166,7 @@ async fn visible(state: &AppState, caller: &Caller, id: i64) -> Result<Competiti
     let competition = state.store.competition(id).await?.ok_or_else(not_found)?;
     let allowed = match caller {
         Caller::Student(student) => student.class_id == competition.class_id,
-        Caller::Teacher(teacher) => {
-            state.store.classes_of(teacher.id).await?.iter().any(|c| c.id == competition.class_id)
-        }
+        Caller::Teacher(teacher) => teaches(state, teacher.id, competition.class_id).await?,
     };
     if allowed { Ok(competition) } else { Err(not_found()) }
 }
@@ -276,7 +274,7 @@ pub async fn events(
                 return None;
             }
             loop {
-                let played = state.store.played_count(competition.id).await.unwrap_or(last);
+                let played = state.store.match_counts(competition.id).await.map_or(last, |(played, _)| played);
                 if played != last {
                     let view = view(&state, &competition).await.unwrap_or(Value::Null);
                     let finished = view["finished"].as_bool().unwrap_or(true);
@@ -314,8 +312,7 @@ pub async fn of_class(
     let class = own_class(&state, &caller, &code).await?;
     let mut list = Vec::new();
     for competition in state.store.competitions_of(class.id).await? {
-        let total = state.store.matches(competition.id).await?.len();
-        let played = state.store.played_count(competition.id).await?;
+        let (played, total) = state.store.match_counts(competition.id).await?;
         list.push(json!({ "id": competition.id, "name": competition.name, "kind": competition.kind, "lesson": competition.lesson,
                           "progress": { "played": played, "total": total } }));
     }

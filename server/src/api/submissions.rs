@@ -9,6 +9,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::body::Body;
+use super::classes::teaches;
 use super::{ApiError, AppState};
 use crate::auth::Caller;
 use crate::store::SubmissionRow;
@@ -78,7 +79,7 @@ async fn visible(state: &AppState, caller: &Caller, id: i64) -> Result<Submissio
     let allowed = match caller {
         Caller::Student(student) => student.id == submission.student_id,
         Caller::Teacher(teacher) => match state.store.student(submission.student_id).await? {
-            Some(student) => state.store.classes_of(teacher.id).await?.iter().any(|c| c.id == student.class_id),
+            Some(student) => teaches(state, teacher.id, student.class_id).await?,
             None => false,
         },
     };

@@ -229,13 +229,16 @@ impl Store {
         Ok(row.map(|row| row.try_get::<Option<String>, _>("replay")).transpose()?.flatten())
     }
 
-    /// How many of a competition's matches are played.
-    pub async fn played_count(&self, competition_id: i64) -> Result<i64, sqlx::Error> {
-        sqlx::query("SELECT COUNT(*) AS n FROM matches WHERE competition_id = $1 AND finished_ms IS NOT NULL")
-            .bind(competition_id)
-            .fetch_one(self.pool())
-            .await?
-            .try_get("n")
+    /// `(played, total)`: how many of a competition's matches are played, of how many.
+    pub async fn match_counts(&self, competition_id: i64) -> Result<(i64, i64), sqlx::Error> {
+        let row = sqlx::query(
+            "SELECT SUM(CASE WHEN finished_ms IS NOT NULL THEN 1 ELSE 0 END) AS played, COUNT(*) AS total \
+             FROM matches WHERE competition_id = $1",
+        )
+        .bind(competition_id)
+        .fetch_one(self.pool())
+        .await?;
+        Ok((row.try_get::<Option<i64>, _>("played")?.unwrap_or(0), row.try_get("total")?))
     }
 
     /// Stores a match's result and finishes its job; false (nothing stored) when the lease was lost.
