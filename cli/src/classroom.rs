@@ -45,6 +45,10 @@ pub struct ServeArgs {
     /// Requests per second each client may make.
     #[arg(long, default_value_t = 30)]
     pub rate: u32,
+    /// Seconds a job stays its worker's without a renewal (renewed every third of it while grading): after a
+    /// worker dies, its job goes to another this much later.
+    #[arg(long, value_name = "SECS", default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=3600))]
+    pub lease: u32,
 }
 
 /// Arguments of `arena worker`.
@@ -58,6 +62,9 @@ pub struct WorkerArgs {
     /// Stop when the queue is empty instead of waiting for more jobs.
     #[arg(long)]
     pub drain: bool,
+    /// Seconds a job stays this worker's without a renewal (see `arena serve --lease`).
+    #[arg(long, value_name = "SECS", default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=3600))]
+    pub lease: u32,
     /// Stop when stdin closes (how `arena serve` runs its local workers).
     #[arg(long, hide = true)]
     pub exit_with_stdin: bool,
@@ -110,6 +117,7 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
         workers,
         worker_program: std::env::current_exe().context("cannot find the arena program to start workers with")?,
         limits: Limits::new(64 * 1024, 5, args.rate, args.rate.saturating_mul(4)),
+        lease_secs: args.lease,
     };
     runtime()?.block_on(server::serve(options))
 }
@@ -123,7 +131,8 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             std::process::exit(0);
         });
     }
-    let mut options = WorkerOptions { drain: args.drain, ..WorkerOptions::default() };
+    let mut options =
+        WorkerOptions { drain: args.drain, lease_ms: i64::from(args.lease) * 1000, ..WorkerOptions::default() };
     if let Some(name) = args.name {
         options.name = name;
     }

@@ -154,6 +154,57 @@ fn a_server_killed_while_grading_loses_nothing_and_grades_nothing_twice() {
     }
 }
 
+/// Kills (SIGKILL) every worker process of the server with process id `pid`; how many.
+fn kill_workers_of(pid: u32) -> usize {
+    let marker = format!("-{pid}");
+    let mut killed = 0;
+    for entry in std::fs::read_dir("/proc").unwrap().filter_map(Result::ok) {
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let text = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        if text.contains(" worker ") && (1..=2).any(|n| text.contains(&format!("local-{n}{marker} "))) {
+            let worker = entry.file_name().to_string_lossy().into_owned();
+            killed += usize::from(Command::new("kill").args(["-KILL", &worker]).status().is_ok_and(|s| s.success()));
+        }
+    }
+    killed
+}
+
+#[test]
+fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_goes_on() {
+    let dir = temp_dir("crash");
+    let data = dir.join("data");
+    let server = Server::start_with(&["--workers", "2", "--lease", "1", "--data", &data.to_string_lossy()]);
+    let code = {
+        add_teacher(&data, "ms-kato", "crash-course");
+        teacher_with_class(&server, "ms-kato", "crash-course").1
+    };
+    let token = join(&server, &code, "tester");
+    // A program as a student might write it, graded over several full matches: it takes a while.
+    let body = json!({ "lesson": "soccer#goalie", "python": "while True:\n    drive(0, 40, 0)\n    wait(50)\n" });
+    let id = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
+    // Every worker that takes the job dies (as if the program brought the interpreter down), until it is given up.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let pid = server.child.id();
+    let failed = loop {
+        kill_workers_of(pid);
+        let now = server.ok("GET", &format!("/api/submissions/{id}"), Some(&token), None);
+        if now["status"] != "queued" {
+            break now;
+        }
+        assert!(Instant::now() < deadline, "the job was never given up: {now}");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(failed["status"], "failed", "{failed}");
+    let message = failed["error"].as_str().unwrap();
+    assert!(message.contains("stopped 3 times") && message.contains("hand it in again"), "{message}");
+    // The server started its workers again, and the next submission is graded as usual.
+    let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
+    let next = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
+    assert_eq!(server.graded(next, &token)["status"], "graded");
+    let health = server.ok("GET", "/api/health", None, None);
+    assert_eq!((health["jobs"]["failed"].as_i64(), health["jobs"]["done"].as_i64()), (Some(1), Some(1)), "{health}");
+}
+
 /// Every operation of the OpenAPI document: `(method, path template, access)`.
 fn operations() -> Vec<(String, String, String)> {
     let doc: Value = serde_json::from_str(include_str!("../../server/openapi.json")).unwrap();
@@ -489,4 +540,127 @@ fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() 
     assert!(verified.status.success(), "{}", String::from_utf8_lossy(&verified.stdout));
     let list = server.ok("GET", &format!("/api/classes/{code}/competitions"), Some(&teacher), None);
     assert_eq!(list["competitions"][0]["progress"]["played"], 6);
+}
+
+/// Starts competition `body` and follows its live stream to the end; the last standings.
+fn play_to_the_end(server: &Server, teacher: &str, body: Value) -> Value {
+    let (status, created) = server.call("POST", "/api/competitions", Some(teacher), Some(body));
+    assert_eq!(status, 202, "{created}");
+    let id = created["id"].as_i64().unwrap();
+    let events =
+        ureq::get(format!("{}/api/competitions/{id}/events?access_token={teacher}", server.url)).call().unwrap();
+    let mut last = Value::Null;
+    for line in BufReader::new(events.into_body().into_reader()).lines() {
+        if let Some(data) = line.unwrap().strip_prefix("data: ") {
+            last = serde_json::from_str(data).unwrap();
+        }
+    }
+    assert_eq!(last["finished"], true, "{last}");
+    last
+}
+
+#[test]
+fn a_knockout_plays_round_after_round_and_friendship_games_mix_the_class() {
+    let dir = temp_dir("ko-friendship");
+    let data = dir.join("data");
+    add_teacher(&data, "mr-ito", "bracket-time");
+    let server = Server::start(&data);
+    let (teacher, code) = teacher_with_class(&server, "mr-ito", "bracket-time");
+    let example = |name: &str| {
+        std::fs::read_to_string(format!("{}/../examples/soccer/{name}.py", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    };
+    let programs = [
+        ("aiko", example("striker")),
+        ("ren", example("chaser")),
+        ("mai", example("level2")),
+        ("yuki", example("level1")),
+        ("kenji", "while True:\n    wait(100)\n".to_owned()),
+    ];
+    for (nickname, python) in &programs {
+        let token = join(&server, &code, nickname);
+        let body = json!({ "lesson": "soccer#beat-level1", "python": python });
+        let id = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
+        server.graded(id, &token);
+    }
+
+    // A knockout of five: three byes in the quarter-finals, then semi-finals and the final, queued as they come.
+    let cup = json!({ "class": code, "name": "Knockout cup", "lesson": "soccer#beat-level1", "format": "knockout",
+                      "duration_secs": 30 });
+    let done = play_to_the_end(&server, &teacher, cup);
+    let rounds = done["bracket"].as_array().unwrap();
+    let names: Vec<&str> = rounds.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["quarter-final", "semi-final", "final"]);
+    let byes = rounds[0]["ties"].as_array().unwrap().iter().filter(|t| t["decided_by"] == "bye").count();
+    assert_eq!(byes, 3);
+    let played: Vec<&Value> = done["matches"].as_array().unwrap().iter().collect();
+    assert!(played.iter().all(|m| m["status"] == "played" && m["replay"].is_string()));
+    for tie in rounds.iter().flat_map(|r| r["ties"].as_array().unwrap()) {
+        // Each tie's winner is the side with more goals over its matches (or the higher seed when level).
+        let (home, away) = (tie["home"].as_str().unwrap(), tie["away"].as_str());
+        let Some(away) = away else { continue };
+        let goals = |team: &str| -> u64 {
+            tie["matches"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|id| played.iter().find(|m| &m["fixture"] == id).unwrap())
+                .map(|m| if m["yellow"] == team { m["yellow_score"].as_u64() } else { m["blue_score"].as_u64() })
+                .map(Option::unwrap)
+                .sum()
+        };
+        let expected = match goals(home).cmp(&goals(away)) {
+            std::cmp::Ordering::Less => away,
+            _ => home,
+        };
+        assert_eq!(tie["winner"], expected, "{tie}");
+    }
+    assert_eq!(done["champion"], rounds[2]["ties"][0]["winner"]);
+    assert_ne!(done["champion"], "kenji", "the robot that only waits does not win the cup");
+    assert_eq!(done["progress"]["played"], done["progress"]["total"]);
+
+    // Friendship games: two rounds; five students make a match of three (and a house robot) and one of two.
+    let friendly = json!({ "class": code, "name": "Friendship games", "lesson": "soccer#beat-level1",
+                           "format": "friendship", "seeds": 2, "duration_secs": 30 });
+    let done = play_to_the_end(&server, &teacher, friendly);
+    let matches = done["matches"].as_array().unwrap();
+    assert_eq!(matches.len(), 4);
+    assert!(matches.iter().all(|m| m["yellow"].as_str().unwrap().contains(" & ")));
+    let table = done["standings"].as_array().unwrap();
+    assert_eq!(table.len(), 5);
+    assert!(table.iter().all(|row| row["played"] == 2), "everyone plays once a round: {table:?}");
+    // A match is what `arena run soccer-friendship` gives with the same four robots.
+    let with_house = matches.iter().find(|m| m["blue"].as_str().unwrap().contains("house robot")).unwrap();
+    let program = |name: &str| -> String {
+        if name == "house robot" {
+            return "bot:level2".to_owned();
+        }
+        let path = dir.join(format!("{name}.py"));
+        std::fs::write(&path, &programs.iter().find(|(n, _)| *n == name).unwrap().1).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    let side =
+        |m: &Value, colour: &str| -> Vec<String> { m[colour].as_str().unwrap().split(" & ").map(program).collect() };
+    let (yellow, blue) = (side(with_house, "yellow"), side(with_house, "blue"));
+    let native = Command::new(ARENA)
+        .args(["run", "soccer-friendship", "--seed", &with_house["seed"].to_string(), "--duration", "30", "--json"])
+        .args(["--program", &format!("yellow1={}", yellow[0]), "--program", &format!("yellow2={}", yellow[1])])
+        .args(["--program", &format!("blue1={}", blue[0]), "--program", &format!("blue2={}", blue[1])])
+        .output()
+        .unwrap();
+    let native: Value = serde_json::from_slice(&native.stdout).unwrap();
+    assert_eq!(
+        (with_house["yellow_score"].as_u64(), with_house["blue_score"].as_u64()),
+        (native["score"]["yellow"].as_u64(), native["score"]["blue"].as_u64())
+    );
+
+    // Formats are checked.
+    let bad = json!({ "class": code, "name": "x", "lesson": "soccer#beat-level1", "format": "swiss" });
+    let (status, error) = server.call("POST", "/api/competitions", Some(&teacher), Some(bad));
+    assert_eq!(status, 422);
+    assert!(error["error"].as_str().unwrap().contains("round-robin, knockout or friendship"), "{error}");
+    let one_a_side = json!({ "class": code, "name": "x", "lesson": "soccer#beat-level1", "format": "friendship",
+                             "scenario": "soccer-1v1" });
+    let (status, error) = server.call("POST", "/api/competitions", Some(&teacher), Some(one_a_side));
+    assert_eq!(status, 422);
+    assert!(error["error"].as_str().unwrap().contains("two robots a side"), "{error}");
 }

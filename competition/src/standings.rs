@@ -50,6 +50,38 @@ impl Row {
     }
 }
 
+impl Row {
+    /// Counts one match this team scored `scored` and conceded `conceded` in.
+    pub fn add(&mut self, scored: u32, conceded: u32) {
+        self.played += 1;
+        self.goals_for += scored;
+        self.goals_against += conceded;
+        match scored.cmp(&conceded) {
+            std::cmp::Ordering::Greater => self.won += 1,
+            std::cmp::Ordering::Equal => self.drawn += 1,
+            std::cmp::Ordering::Less => self.lost += 1,
+        }
+        self.points = 3 * self.won + self.drawn;
+        self.goal_difference = i64::from(self.goals_for) - i64::from(self.goals_against);
+    }
+}
+
+/// Sorts `rows` by points, goal difference, goals for, then `tie_break` (less is better), then the name, and
+/// numbers their places.
+pub fn rank(rows: &mut [Row], tie_break: impl Fn(&Row, &Row) -> std::cmp::Ordering) {
+    rows.sort_by(|a, b| {
+        b.points
+            .cmp(&a.points)
+            .then(b.goal_difference.cmp(&a.goal_difference))
+            .then(b.goals_for.cmp(&a.goals_for))
+            .then(tie_break(a, b))
+            .then(a.team.cmp(&b.team))
+    });
+    for (place, row) in rows.iter_mut().enumerate() {
+        row.rank = place + 1;
+    }
+}
+
 /// The table of `members` (team indices) from `matches` between them.
 pub fn table(members: &[usize], names: &[String], matches: &[Played]) -> Vec<Row> {
     let mut rows: Vec<Row> =
@@ -59,20 +91,10 @@ pub fn table(members: &[usize], names: &[String], matches: &[Played]) -> Vec<Row
         for (team, scored, conceded) in
             [(m.yellow_index, m.yellow_goals, m.blue_goals), (m.blue_index, m.blue_goals, m.yellow_goals)]
         {
-            let Some(row) = rows.iter_mut().find(|r| r.index == team) else { continue };
-            row.played += 1;
-            row.goals_for += scored;
-            row.goals_against += conceded;
-            match scored.cmp(&conceded) {
-                std::cmp::Ordering::Greater => row.won += 1,
-                std::cmp::Ordering::Equal => row.drawn += 1,
-                std::cmp::Ordering::Less => row.lost += 1,
+            if let Some(row) = rows.iter_mut().find(|r| r.index == team) {
+                row.add(scored, conceded);
             }
         }
-    }
-    for row in &mut rows {
-        row.points = 3 * row.won + row.drawn;
-        row.goal_difference = i64::from(row.goals_for) - i64::from(row.goals_against);
     }
     let head_to_head = |a: usize, b: usize| -> i64 {
         matches
@@ -89,16 +111,6 @@ pub fn table(members: &[usize], names: &[String], matches: &[Played]) -> Vec<Row
             })
             .sum()
     };
-    rows.sort_by(|a, b| {
-        b.points
-            .cmp(&a.points)
-            .then(b.goal_difference.cmp(&a.goal_difference))
-            .then(b.goals_for.cmp(&a.goals_for))
-            .then(head_to_head(b.index, a.index).cmp(&head_to_head(a.index, b.index)))
-            .then(a.team.cmp(&b.team))
-    });
-    for (place, row) in rows.iter_mut().enumerate() {
-        row.rank = place + 1;
-    }
+    rank(&mut rows, |a, b| head_to_head(b.index, a.index).cmp(&head_to_head(a.index, b.index)));
     rows
 }

@@ -1,5 +1,5 @@
 //! Playing one competition match in a worker: a soccer fixture between two entries (`competition::play`, as
-//! `arena tournament` plays it), or one entry's run in a Rescue time trial or a Dance showcase, scored by the
+//! `arena tournament` plays it), a friendship match of two robots a side, or one entry's run in a Rescue time trial or a Dance showcase, scored by the
 //! scenario's own referee.
 
 use std::collections::BTreeMap;
@@ -54,14 +54,42 @@ pub fn play(
             .ok_or_else(|| format!("match {} names entry {i}, which does not exist", played.id))
     };
     if competition.kind == "soccer" {
-        let names: Vec<String> = entries.iter().map(|(nickname, _)| nickname.clone()).collect();
-        let teams: Vec<Vec<Program>> = entries.iter().map(|entry| vec![program(entry)]).collect();
-        let fixture = competition::Fixture {
-            id: played.fixture.clone(),
-            stage: played.stage.clone(),
-            yellow: index(played.yellow)?,
-            blue: index(played.blue)?,
-            seed: played.seed as u64,
+        let (names, teams, fixture) = if let (Some(yellow2), Some(blue2)) = (played.yellow2, played.blue2) {
+            // Friendship: two sides of two robots, each a student's program or a house robot.
+            let robot = |e: i64| -> Result<(String, Program), String> {
+                if e == crate::tables::HOUSE {
+                    let bot = crate::tables::HOUSE_BOT.to_owned();
+                    return Ok(("house robot".to_owned(), Program::Builtin { name: bot }));
+                }
+                let entry = &entries[index(e)?];
+                Ok((entry.0.clone(), program(entry)))
+            };
+            let mut names = Vec::new();
+            let mut teams = Vec::new();
+            for (first, second) in [(played.yellow, yellow2), (played.blue, blue2)] {
+                let (a, b) = (robot(first)?, robot(second)?);
+                names.push(format!("{} & {}", a.0, b.0));
+                teams.push(vec![a.1, b.1]);
+            }
+            let fixture = competition::Fixture {
+                id: played.fixture.clone(),
+                stage: played.stage.clone(),
+                yellow: 0,
+                blue: 1,
+                seed: played.seed as u64,
+            };
+            (names, teams, fixture)
+        } else {
+            let names: Vec<String> = entries.iter().map(|(nickname, _)| nickname.clone()).collect();
+            let teams: Vec<Vec<Program>> = entries.iter().map(|entry| vec![program(entry)]).collect();
+            let fixture = competition::Fixture {
+                id: played.fixture.clone(),
+                stage: played.stage.clone(),
+                yellow: index(played.yellow)?,
+                blue: index(played.blue)?,
+                seed: played.seed as u64,
+            };
+            (names, teams, fixture)
         };
         let (result, replay) = competition::play(&scenario, &names, &teams, &fixture).map_err(|e| e.to_string())?;
         return Ok(MatchOutcome {

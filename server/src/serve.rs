@@ -33,6 +33,8 @@ pub struct ServeOptions {
     pub worker_program: PathBuf,
     /// Sizes and rates.
     pub limits: Limits,
+    /// Seconds a job stays its worker's without a renewal.
+    pub lease_secs: u32,
 }
 
 /// Runs the server until Ctrl+C.
@@ -52,7 +54,8 @@ pub async fn serve(options: ServeOptions) -> anyhow::Result<()> {
     let addr = listener.local_addr()?;
     let mut workers = Vec::new();
     for index in 0..options.workers {
-        workers.push(tokio::spawn(keep_worker_running(options.worker_program.clone(), url.clone(), index + 1)));
+        let (program, url) = (options.worker_program.clone(), url.clone());
+        workers.push(tokio::spawn(keep_worker_running(program, url, index + 1, options.lease_secs)));
     }
     let where_data = match &options.location {
         Location::DataDir(dir) => format!("data in {}", dir.display()),
@@ -96,10 +99,11 @@ async fn first_teacher(store: &Store) -> anyhow::Result<()> {
 
 /// Runs worker `index` as a child process and starts it again whenever it stops. Its stdin is a pipe this task
 /// holds: when the server goes away (even killed), the pipe closes and the worker stops.
-async fn keep_worker_running(program: PathBuf, url: String, index: usize) {
+async fn keep_worker_running(program: PathBuf, url: String, index: usize, lease_secs: u32) {
+    let name = format!("local-{index}-{}", std::process::id());
     loop {
         let child = Command::new(&program)
-            .args(["worker", "--name", &format!("local-{index}-{}", std::process::id()), "--exit-with-stdin"])
+            .args(["worker", "--name", &name, "--lease", &lease_secs.to_string(), "--exit-with-stdin"])
             .env(DATABASE_ENV, &url)
             .stdin(Stdio::piped())
             .kill_on_drop(true)

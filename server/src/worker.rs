@@ -11,6 +11,9 @@ use serde_json::json;
 use crate::auth::random_hex;
 use crate::store::{ClaimedJob, JobKind, Store, SubmissionRow};
 
+/// How often an idle worker looks for knockouts that stalled between two rounds.
+const STALL_CHECK: Duration = Duration::from_secs(3);
+
 /// How many times a job is tried before it is given up.
 pub const MAX_ATTEMPTS: i64 = 3;
 
@@ -42,6 +45,7 @@ impl Default for WorkerOptions {
 /// Takes and does jobs until the queue is empty (with `drain`) or for ever; the number of jobs done.
 pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> {
     let mut done = 0;
+    let mut last_stall_check = std::time::Instant::now();
     loop {
         let job =
             store.claim_job(&options.name, &random_hex(16), options.lease_ms).await.context("cannot take a job")?;
@@ -50,7 +54,14 @@ pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> 
                 work(store, options, job).await?;
                 done += 1;
             }
-            None if options.drain => return Ok(done),
+            None if last_stall_check.elapsed() >= STALL_CHECK || options.drain => {
+                last_stall_check = std::time::Instant::now();
+                if crate::bracket::advance_stalled(store).await.context("cannot advance a knockout")? == 0
+                    && options.drain
+                {
+                    return Ok(done);
+                }
+            }
             None => tokio::time::sleep(options.idle_poll).await,
         }
     }
@@ -116,13 +127,15 @@ async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) ->
         let python = store.submission(entry.submission_id).await?.map(|s| s.python).unwrap_or_default();
         entries.push((entry.nickname, python));
     }
-    let match_id = played.id;
+    let (match_id, competition_id) = (played.id, competition.id);
     let outcome =
         holding_lease(store, job, options.lease_ms, move || crate::matches::play(&competition, &entries, &played))
             .await?;
     match outcome {
         Some(Ok(outcome)) => {
-            store.finish_match(job, match_id, outcome.scores, &outcome.result, &outcome.replay).await?;
+            if store.finish_match(job, match_id, outcome.scores, &outcome.result, &outcome.replay).await? {
+                crate::bracket::advance(store, competition_id).await?;
+            }
         }
         Some(Err(message)) => {
             store.fail_job(job, &message).await?;

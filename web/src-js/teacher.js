@@ -20,6 +20,7 @@ const el = (tag, props = {}, ...children) => {
 const token = () => localStorage.getItem(SESSION_KEY);
 const call = (method, path, body) => api(method, path, { token: token(), body });
 let lessonTitles = {};
+let lessonChallenges = {};
 let stream = null;
 let view = () => showClasses();
 
@@ -119,7 +120,7 @@ async function showClass(code) {
   const join = el('p', { className: 'join-code' }, t('teacher.join_here', { url: location.origin + '/' }), ' ', el('strong', { textContent: klass.code }));
   const cup = competitionForm(code, lessons);
   const cups = el('ul', {}, ...competitions.map((c) => {
-    const open = el('button', { className: 'link', textContent: `${c.name} — ${c.kind}, ${c.progress.played}/${c.progress.total}` });
+    const open = el('button', { className: 'link', textContent: `${c.name} — ${c.format === 'trial' ? c.kind : t(`teacher.format_${c.format}`)}, ${c.progress.played}/${c.progress.total}` });
     open.addEventListener('click', () => showCompetition(c.id, code));
     return el('li', {}, open);
   }));
@@ -139,20 +140,57 @@ function problemList(problems) {
 
 function competitionForm(code, lessons) {
   const lesson = el('select', { name: 'lesson', required: true }, ...lessons.map((id) => el('option', { value: id, textContent: lessonTitles[id] ?? id })));
+  const format = el('select', { name: 'format' },
+    ...['round-robin', 'knockout', 'friendship'].map((f) => el('option', { value: f, textContent: t(`teacher.format_${f}`) })));
+  const formatLabel = el('label', {}, el('span', { textContent: t('teacher.format') }), format);
+  const seedsLabel = el('span', { textContent: t('teacher.seeds') });
   const form = el('form', { className: 'class-form' },
     el('label', {}, el('span', { textContent: t('teacher.competition_name') }), el('input', { name: 'name', required: true, maxLength: 60 })),
     el('label', {}, el('span', { textContent: t('teacher.competition_lesson') }), lesson),
-    el('label', {}, el('span', { textContent: t('teacher.seeds') }), el('input', { name: 'seeds', type: 'number', min: 1, max: 5, value: 1 })),
+    formatLabel,
+    el('label', {}, seedsLabel, el('input', { name: 'seeds', type: 'number', min: 1, max: 5, value: 1 })),
     el('label', {}, el('span', { textContent: t('teacher.minutes') }), el('input', { name: 'minutes', type: 'number', min: 1, max: 20, value: 2 })),
     el('button', { className: 'primary', type: 'submit', textContent: t('teacher.start_competition'), disabled: !lessons.length }));
+  // Formats are for soccer; in friendship games "seeds" are rounds.
+  const update = () => {
+    const soccer = (lessonChallenges[lesson.value] ?? 'soccer') === 'soccer';
+    formatLabel.hidden = !soccer;
+    seedsLabel.textContent = t(soccer && format.value === 'friendship' ? 'teacher.rounds' : 'teacher.seeds');
+  };
+  lesson.addEventListener('change', update);
+  format.addEventListener('change', update);
+  update();
   form.addEventListener('submit', async (e) => {
     e.preventDefault();
     const data = Object.fromEntries(new FormData(form));
     const body = { class: code, name: data.name, lesson: data.lesson, seeds: Number(data.seeds), duration_secs: Number(data.minutes) * 60 };
+    if (!formatLabel.hidden) body.format = data.format;
     const made = await call('POST', '/api/competitions', body).catch(failure);
     if (made) showCompetition(made.id, code);
   });
   return form;
+}
+
+/// A knockout round's name in the page's language: final, semi-final, quarter-final, round of N.
+function roundName(name) {
+  const of = name.match(/^round of (\d+)$/);
+  if (of) return t('teacher.round_of', { n: of[1] });
+  return t(`teacher.round_${name.replace('-', '_')}`);
+}
+
+/// A knockout bracket: a column per round, a box per tie with the aggregate goals and who went through.
+function bracketView(c) {
+  const rounds = c.bracket.map((round) => el('div', { className: 'bracket-round' },
+    el('h4', { textContent: roundName(round.name) }),
+    ...round.ties.map((tie) => {
+      const line = (team, goals) => el('div', { className: team && team === tie.winner ? 'winner' : '' },
+        el('span', { textContent: team ?? t('teacher.bye') }), el('b', { textContent: tie.away != null && tie.matches.length ? String(goals) : '' }));
+      const how = tie.decided_by === 'goals' || tie.decided_by === 'bye' ? '' : t(`teacher.decided_${tie.decided_by.replace(' ', '_')}`);
+      return el('div', { className: `bracket-tie ${tie.decided_by === 'playing' ? 'playing' : ''}` },
+        line(tie.home, tie.home_goals), line(tie.away, tie.away_goals), el('small', { textContent: how }));
+    })));
+  const champion = c.champion ? el('p', { className: 'champion', textContent: t('teacher.champion', { team: c.champion }) }) : el('span');
+  return el('div', {}, el('div', { className: 'bracket' }, ...rounds), champion);
 }
 
 /// The standings for the projector, updated live as matches finish.
@@ -170,7 +208,7 @@ async function showCompetition(id, code) {
     const rows = c.standings.map((r) => soccer
       ? [r.rank, r.team, r.played, r.won, r.drawn, r.lost, r.goals_for, r.goals_against, r.goal_difference, r.points]
       : [r.rank, r.team, r.points, r.secs.toFixed(1)]);
-    const table = el('table', { className: 'standings-table' },
+    const table = c.format === 'knockout' ? bracketView(c) : el('table', { className: 'standings-table' },
       el('thead', {}, el('tr', {}, ...head.map((h) => el('th', { textContent: h })))),
       el('tbody', {}, ...rows.map((r) => el('tr', {}, ...r.map((v) => el('td', { textContent: String(v) }))))));
     const bar = el('progress', { max: c.progress.total, value: c.progress.played });
@@ -205,7 +243,12 @@ async function main() {
   });
   try {
     const packs = await api('GET', '/api/lessons');
-    for (const pack of packs) for (const l of pack.lessons) lessonTitles[`${pack.id}#${l.id}`] = localised(l.title, language);
+    for (const pack of packs) {
+      for (const l of pack.lessons) {
+        lessonTitles[`${pack.id}#${l.id}`] = localised(l.title, language);
+        lessonChallenges[`${pack.id}#${l.id}`] = l.challenge;
+      }
+    }
   } catch { lessonTitles = {}; }
   if (!token()) return showLogin();
   try { await showClasses(); } catch (err) { failure(err); }

@@ -567,6 +567,33 @@ test('a class on the classroom server: the teacher makes it, students join and h
     const state = window.juniorArena.state();
     return state.scenario === 'soccer-1v1' && state.tick === 6000 && state.shown_tick > 0;
   }, null, { timeout: 60_000 });
+  // Three more students hand in over the API (as a script would), so the knockout has byes and three rounds.
+  const post = async (path, body, token) => {
+    const response = await fetch(url + path.slice(1), { method: 'POST', body: JSON.stringify(body),
+      headers: { 'content-type': 'application/json', ...(token ? { authorization: `Bearer ${token}` } : {}) } });
+    if (!response.ok) assert.fail(`${path}: ${response.status} ${await response.text()}`);
+    return response.json();
+  };
+  for (const [nickname, example] of [['mai', 'level2'], ['yuki', 'level1'], ['kenji', 'goalie']]) {
+    const { token } = await post(`/api/classes/${code}/join`, { nickname });
+    const python = await readFile(repo + `examples/soccer/${example}.py`, 'utf8');
+    const { id } = await post('/api/submissions', { lesson: 'soccer#beat-level1', python }, token);
+    for (let status = 'queued'; status === 'queued'; await new Promise((r) => setTimeout(r, 200))) {
+      ({ status } = await (await fetch(`${url}api/submissions/${id}`, { headers: { authorization: `Bearer ${token}` } })).json());
+    }
+  }
+  // A knockout: the bracket fills in as ties are decided, and names the champion.
+  await teacher.click('text=Back to the class');
+  await teacher.waitForSelector('select[name=format]');
+  await teacher.fill('input[name=name] >> nth=-1', 'Knockout cup');
+  await teacher.selectOption('select[name=format]', 'knockout');
+  await teacher.fill('input[name=minutes]', '1');
+  await teacher.click('text=Start the competition');
+  await teacher.waitForSelector('.bracket');
+  await teacher.waitForFunction(() => /Champion: \w+/.test(document.querySelector('.standings').textContent), null, { timeout: 180_000 });
+  const rounds = await teacher.locator('.bracket-round h4').allTextContents();
+  assert.deepEqual(rounds, ['Quarter-finals', 'Semi-finals', 'Final']);
+  await teacher.screenshot({ path: shots + '/bracket.png' });
   assert.deepEqual(problems, []);
   await teacherContext.close();
 });

@@ -123,7 +123,7 @@ fn html(results: &Results) -> String {
                             tie.home_goals,
                             tie.away_goals,
                             esc(away),
-                            esc(&tie.winner),
+                            esc(tie.winner.as_deref().unwrap_or("?")),
                             esc(&tie.decided_by)
                         );
                     }
@@ -200,7 +200,12 @@ pub fn summary(results: &Results, out: &Path) -> String {
                     let _ = writeln!(
                         s,
                         "  {} {} – {} {}  → {} ({})",
-                        tie.home, tie.home_goals, tie.away_goals, away, tie.winner, tie.decided_by
+                        tie.home,
+                        tie.home_goals,
+                        tie.away_goals,
+                        away,
+                        tie.winner.as_deref().unwrap_or("?"),
+                        tie.decided_by
                     );
                 }
                 None => {

@@ -1,7 +1,9 @@
 //! Competitions: a teacher starts one for a class from its students' latest graded submissions of a lesson —
-//! a soccer round robin (every pairing over some seeds, sides swapped), a Rescue time trial or a Dance showcase
-//! (each entry's run, ranked by points) — the workers play the matches, and the standings update as they finish:
-//! `GET /api/competitions/{id}`, or live as server-sent events for the projector.
+//! soccer as a round robin (every pairing over some seeds, sides swapped), a knockout (seeded by lesson grade;
+//! later rounds are added as earlier ones finish) or friendship games (two students a side, partners changing every
+//! round), a Rescue time trial or a Dance showcase (each entry's run, ranked by points) — the workers play the
+//! matches, and the standings update as they finish: `GET /api/competitions/{id}`, or live as server-sent events
+//! for the projector.
 
 use std::collections::BTreeMap;
 use std::convert::Infallible;
@@ -19,7 +21,8 @@ use super::body::Body;
 use super::classes::{own_class, teaches};
 use super::{ApiError, AppState};
 use crate::auth::Caller;
-use crate::store::{CompetitionRow, EntryRow, MatchRow, NewMatch};
+use crate::store::{CompetitionRow, EntryRow, NewMatch};
+use crate::tables;
 
 /// The most matches one competition may have (40 entries over 1 seed is 1 560).
 const MAX_MATCHES: usize = 2000;
@@ -37,7 +40,11 @@ pub struct NewCompetition {
     /// `rescue-championship`, `dance-stage`).
     #[serde(default)]
     scenario: Option<String>,
-    /// Seeds per soccer pairing (each played with sides swapped): 1–5, default 1.
+    /// Soccer only: `round-robin` (the default), `knockout` or `friendship`.
+    #[serde(default)]
+    format: Option<String>,
+    /// Seeds per soccer pairing or knockout tie (each played with sides swapped), or friendship rounds: 1–5,
+    /// default 1.
     #[serde(default = "one")]
     seeds: u64,
     /// Simulated seconds per match or run, to play a shorter competition in class (the scenario's own otherwise).
@@ -73,7 +80,9 @@ pub async fn create(
     let (_, lesson) =
         lessons::find(lessons::builtin_packs(), &new.lesson).map_err(|e| ApiError::invalid("lesson", e.to_string()))?;
     // By default the lesson's own built-in scenario, else one for its challenge.
+    let friendship = new.format.as_deref() == Some("friendship");
     let scenario_name = new.scenario.clone().unwrap_or_else(|| match &lesson.scenario {
+        _ if friendship => "soccer-friendship".to_owned(),
         lessons::pack::ScenarioRef::Named(name) => name.clone(),
         lessons::pack::ScenarioRef::Inline(_) => match lesson.challenge {
             lessons::pack::Challenge::RescueLine => "rescue-championship",
@@ -92,26 +101,60 @@ pub async fn create(
             format!("{scenario_name} is not a soccer, Rescue Line or Dance scenario"),
         ));
     };
+    let format = match (kind, new.format.as_deref()) {
+        ("soccer", None | Some("round-robin")) => "round-robin",
+        ("soccer", Some("knockout")) => "knockout",
+        ("soccer", Some("friendship")) => "friendship",
+        ("soccer", Some(other)) => {
+            return Err(ApiError::invalid(
+                "format",
+                format!("'{other}' is not a format: round-robin, knockout or friendship"),
+            ));
+        }
+        (_, None | Some("trial")) => "trial",
+        (_, Some(other)) => {
+            return Err(ApiError::invalid(
+                "format",
+                format!("'{other}' is for soccer; a {kind} competition is a trial: leave the format out"),
+            ));
+        }
+    };
+    let per_side = scenario.robots.iter().filter(|r| r.slot.starts_with("yellow")).count();
+    if format == "friendship" && per_side < 2 {
+        return Err(ApiError::invalid(
+            "scenario",
+            format!("friendship games need two robots a side; {scenario_name} has {per_side} (try soccer-friendship)"),
+        ));
+    }
     if !(1..=5).contains(&new.seeds) {
-        return Err(ApiError::invalid("seeds", "seeds per pairing: 1 to 5"));
+        return Err(ApiError::invalid("seeds", "seeds per pairing (rounds, in friendship games): 1 to 5"));
     }
     // Each student's latest graded submission of the lesson.
     let nicknames: BTreeMap<i64, String> =
         state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
-    let mut latest: BTreeMap<i64, i64> = BTreeMap::new();
+    // student → (latest graded submission, its score)
+    let mut latest: BTreeMap<i64, (i64, i64)> = BTreeMap::new();
     for submission in state.store.submissions_of_class(class.id).await? {
-        if submission.lesson == new.lesson && submission.grade.is_some() {
-            latest.insert(submission.student_id, submission.id);
+        if let (true, Some(grade)) = (submission.lesson == new.lesson, &submission.grade) {
+            latest.insert(submission.student_id, (submission.id, grade.score));
         }
     }
-    let entries: Vec<EntryRow> = latest
+    // Seeded by lesson grade, best first (a knockout's seeding), then by nickname.
+    let mut ranked: Vec<(i64, String, i64, i64)> = latest
         .iter()
+        .map(|(&student, &(submission, score))| {
+            (score, nicknames.get(&student).cloned().unwrap_or_default(), student, submission)
+        })
+        .collect();
+    ranked.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    let entries: Vec<EntryRow> = ranked
+        .into_iter()
         .enumerate()
-        .map(|(index, (student_id, submission_id))| EntryRow {
+        .map(|(index, (_, nickname, student_id, submission_id))| EntryRow {
             index: index as i64,
-            student_id: *student_id,
-            nickname: nicknames.get(student_id).cloned().unwrap_or_default(),
-            submission_id: *submission_id,
+            student_id,
+            nickname,
+            submission_id,
         })
         .collect();
     let needed = if kind == "soccer" { 2 } else { 1 };
@@ -125,17 +168,40 @@ pub async fn create(
             ),
         ));
     }
-    let matches: Vec<NewMatch> = if kind == "soccer" {
-        let members: Vec<usize> = (0..entries.len()).collect();
-        competition::schedule::round_robin("rr", "round-robin", &members, new.seeds)
+    let members: Vec<usize> = (0..entries.len()).collect();
+    let matches: Vec<NewMatch> = match format {
+        "round-robin" => competition::schedule::round_robin("rr", "round-robin", &members, new.seeds)
             .into_iter()
-            .map(|f| (f.id, f.stage, f.yellow as i64, f.blue as i64, f.seed as i64))
-            .collect()
-    } else {
-        let stage = if kind == "rescue" { "time trial" } else { "showcase" };
-        (0..entries.len())
-            .map(|i| (format!("run-{:02}", i + 1), stage.to_owned(), i as i64, -1, scenario.seed as i64))
-            .collect()
+            .map(NewMatch::from)
+            .collect(),
+        "knockout" => crate::tables::first_round(&entries, new.seeds),
+        "friendship" => {
+            let entry = |e: Option<usize>| e.map_or(crate::tables::HOUSE, |e| e as i64);
+            competition::friendship::schedule(entries.len(), new.seeds)
+                .into_iter()
+                .map(|m| NewMatch {
+                    fixture: m.id,
+                    stage: m.stage,
+                    yellow: entry(m.yellow[0]),
+                    blue: entry(m.blue[0]),
+                    second: Some((entry(m.yellow[1]), entry(m.blue[1]))),
+                    seed: m.seed as i64,
+                })
+                .collect()
+        }
+        _ => {
+            let stage = if kind == "rescue" { "time trial" } else { "showcase" };
+            (0..entries.len())
+                .map(|i| NewMatch {
+                    fixture: format!("run-{:02}", i + 1),
+                    stage: stage.to_owned(),
+                    yellow: i as i64,
+                    blue: -1,
+                    second: None,
+                    seed: scenario.seed as i64,
+                })
+                .collect()
+        }
     };
     if matches.len() > MAX_MATCHES {
         return Err(ApiError::invalid(
@@ -152,11 +218,12 @@ pub async fn create(
         scenario: scenario_name,
         seeds: new.seeds as i64,
         duration_secs: new.duration_secs.map(i64::from),
+        format: format.to_owned(),
     };
     let id = state.store.create_competition(&row, &entries, &matches).await?;
     Ok((
         StatusCode::ACCEPTED,
-        Json(json!({ "id": id, "kind": kind, "entries": entries.len(), "matches": matches.len() })),
+        Json(json!({ "id": id, "kind": kind, "format": format, "entries": entries.len(), "matches": matches.len() })),
     ))
 }
 
@@ -171,85 +238,42 @@ async fn visible(state: &AppState, caller: &Caller, id: i64) -> Result<Competiti
     if allowed { Ok(competition) } else { Err(not_found()) }
 }
 
-/// The standings of a soccer round robin from its played matches.
-fn soccer_standings(entries: &[EntryRow], matches: &[MatchRow]) -> Value {
-    let names: Vec<String> = entries.iter().map(|e| e.nickname.clone()).collect();
-    let played: Vec<competition::Played> = matches
-        .iter()
-        .filter_map(|m| {
-            let (yellow_goals, blue_goals) = (m.yellow_score?, m.blue_score?);
-            Some(competition::Played {
-                id: m.fixture.clone(),
-                stage: m.stage.clone(),
-                yellow: names.get(m.yellow as usize).cloned().unwrap_or_default(),
-                blue: names.get(m.blue as usize).cloned().unwrap_or_default(),
-                seed: m.seed as u64,
-                yellow_goals: yellow_goals as u32,
-                blue_goals: blue_goals as u32,
-                state_hash: String::new(),
-                replay: String::new(),
-                crashes: Vec::new(),
-                yellow_index: m.yellow as usize,
-                blue_index: m.blue as usize,
-            })
-        })
-        .collect();
-    let members: Vec<usize> = (0..entries.len()).collect();
-    serde_json::to_value(competition::table(&members, &names, &played)).unwrap_or(Value::Null)
-}
-
-/// A trial's ranking: points, then the shorter run, then the name.
-fn trial_ranking(entries: &[EntryRow], matches: &[MatchRow]) -> Value {
-    let mut runs: Vec<(f64, f64, &str)> = matches
-        .iter()
-        .filter_map(|m| {
-            let result: Value = serde_json::from_str(m.result.as_deref()?).ok()?;
-            let entry = entries.get(m.yellow as usize)?;
-            Some((
-                result["points"].as_f64().unwrap_or(0.0),
-                result["sim_secs"].as_f64().unwrap_or(0.0),
-                entry.nickname.as_str(),
-            ))
-        })
-        .collect();
-    runs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(b.2)));
-    Value::Array(
-        runs.iter()
-            .enumerate()
-            .map(|(place, (points, secs, name))| json!({ "rank": place + 1, "team": name, "points": points, "secs": secs }))
-            .collect(),
-    )
-}
-
 /// The competition as JSON: entries, every match (played or not), standings and progress.
 async fn view(state: &AppState, competition: &CompetitionRow) -> Result<Value, ApiError> {
     let entries = state.store.entries(competition.id).await?;
     let matches = state.store.matches(competition.id).await?;
     let played = matches.iter().filter(|m| m.yellow_score.is_some()).count();
-    let name = |i: i64| entries.get(i as usize).map_or(Value::Null, |e| e.nickname.as_str().into());
-    let standings = if competition.kind == "soccer" {
-        soccer_standings(&entries, &matches)
+    let (played, total) = tables::progress(competition, entries.len(), played as i64, matches.len() as i64);
+    let (bracket, champion, finished) = if competition.format == "knockout" {
+        let progress = tables::bracket(competition, &entries, &matches);
+        let champion = progress.champion.and_then(|c| entries.get(c)).map(|e| e.nickname.clone());
+        let finished = champion.is_some();
+        (serde_json::to_value(&progress.rounds).unwrap_or(Value::Null), champion, finished)
     } else {
-        trial_ranking(&entries, &matches)
+        (Value::Null, None, played == total)
     };
     Ok(json!({
         "id": competition.id,
         "name": competition.name,
         "kind": competition.kind,
+        "format": competition.format,
         "lesson": competition.lesson,
         "scenario": competition.scenario,
         "seeds": competition.seeds,
         "duration_secs": competition.duration_secs,
         "entries": entries.iter().map(|e| json!({ "index": e.index, "nickname": e.nickname, "submission": e.submission_id })).collect::<Vec<_>>(),
         "matches": matches.iter().map(|m| json!({
-            "fixture": m.fixture, "stage": m.stage, "yellow": name(m.yellow), "blue": name(m.blue), "seed": m.seed,
+            "fixture": m.fixture, "stage": m.stage, "seed": m.seed,
+            "yellow": tables::side_name(&entries, m.yellow, m.yellow2), "blue": tables::side_name(&entries, m.blue, m.blue2),
             "status": if m.yellow_score.is_some() { "played" } else { "waiting" },
             "yellow_score": m.yellow_score, "blue_score": m.blue_score,
             "replay": m.yellow_score.map(|_| format!("/api/competitions/{}/replays/{}", competition.id, m.fixture)),
         })).collect::<Vec<_>>(),
-        "standings": standings,
-        "progress": { "played": played, "total": matches.len() },
-        "finished": played == matches.len(),
+        "standings": tables::standings(competition, &entries, &matches),
+        "bracket": bracket,
+        "champion": champion,
+        "progress": { "played": played, "total": total },
+        "finished": finished,
     }))
 }
 
@@ -313,7 +337,10 @@ pub async fn of_class(
     let mut list = Vec::new();
     for competition in state.store.competitions_of(class.id).await? {
         let (played, total) = state.store.match_counts(competition.id).await?;
-        list.push(json!({ "id": competition.id, "name": competition.name, "kind": competition.kind, "lesson": competition.lesson,
+        let entries = state.store.entries(competition.id).await?.len();
+        let (played, total) = tables::progress(&competition, entries, played, total);
+        list.push(json!({ "id": competition.id, "name": competition.name, "kind": competition.kind,
+                          "format": competition.format, "lesson": competition.lesson,
                           "progress": { "played": played, "total": total } }));
     }
     Ok(Json(json!({ "competitions": list })))

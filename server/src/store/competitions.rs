@@ -26,6 +26,8 @@ pub struct CompetitionRow {
     pub seeds: i64,
     /// Simulated seconds per match or run, when shorter than the scenario's.
     pub duration_secs: Option<i64>,
+    /// `round-robin`, `knockout` or `friendship` (soccer); `trial` (Rescue, Dance).
+    pub format: String,
 }
 
 /// One entry: a student and the submission that plays for them.
@@ -56,6 +58,10 @@ pub struct MatchRow {
     pub yellow: i64,
     /// The entry playing blue; -1 in a trial.
     pub blue: i64,
+    /// Yellow's second robot in a friendship match (-1: a house robot); None otherwise.
+    pub yellow2: Option<i64>,
+    /// Blue's second robot in a friendship match.
+    pub blue2: Option<i64>,
     /// The seed.
     pub seed: i64,
     /// Yellow's goals (a trial's points); None until played.
@@ -66,8 +72,56 @@ pub struct MatchRow {
     pub result: Option<String>,
 }
 
-/// A new match: `(fixture, stage, yellow, blue, seed)`.
-pub type NewMatch = (String, String, i64, i64, i64);
+/// A match to add to a competition.
+#[derive(Clone, Debug)]
+pub struct NewMatch {
+    /// The fixture id, unique in the competition.
+    pub fixture: String,
+    /// The stage.
+    pub stage: String,
+    /// The entry playing yellow (running, in a trial); -1 for a house robot.
+    pub yellow: i64,
+    /// The entry playing blue; -1 in a trial or for a house robot.
+    pub blue: i64,
+    /// Second robots of a friendship match.
+    pub second: Option<(i64, i64)>,
+    /// The seed.
+    pub seed: i64,
+}
+
+impl From<competition::Fixture> for NewMatch {
+    fn from(f: competition::Fixture) -> Self {
+        Self {
+            fixture: f.id,
+            stage: f.stage,
+            yellow: f.yellow as i64,
+            blue: f.blue as i64,
+            second: None,
+            seed: f.seed as i64,
+        }
+    }
+}
+
+/// `SELECT` of a competition row's columns, then `$tail`.
+macro_rules! select_competitions {
+    ($tail:literal) => {
+        concat!(
+            "SELECT id, class_id, name, kind, lesson, scenario, seeds, duration_secs, format FROM competitions ",
+            $tail
+        )
+    };
+}
+
+/// `SELECT` of a match row's columns, then `$tail`.
+macro_rules! select_matches {
+    ($tail:literal) => {
+        concat!(
+            "SELECT id, competition_id, fixture, stage, yellow, blue, yellow2, blue2, seed, yellow_score, blue_score, ",
+            "result FROM matches ",
+            $tail
+        )
+    };
+}
 
 fn competition(row: &AnyRow) -> Result<CompetitionRow, sqlx::Error> {
     Ok(CompetitionRow {
@@ -79,6 +133,7 @@ fn competition(row: &AnyRow) -> Result<CompetitionRow, sqlx::Error> {
         scenario: row.try_get("scenario")?,
         seeds: row.try_get("seeds")?,
         duration_secs: row.try_get("duration_secs")?,
+        format: row.try_get("format")?,
     })
 }
 
@@ -90,6 +145,8 @@ fn match_row(row: &AnyRow) -> Result<MatchRow, sqlx::Error> {
         stage: row.try_get("stage")?,
         yellow: row.try_get("yellow")?,
         blue: row.try_get("blue")?,
+        yellow2: row.try_get("yellow2")?,
+        blue2: row.try_get("blue2")?,
         seed: row.try_get("seed")?,
         yellow_score: row.try_get("yellow_score")?,
         blue_score: row.try_get("blue_score")?,
@@ -108,8 +165,8 @@ impl Store {
         let now = now_ms();
         let mut transaction = self.pool().begin().await?;
         let id: i64 = sqlx::query(
-            "INSERT INTO competitions (class_id, name, kind, lesson, scenario, seeds, duration_secs, created_ms) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id",
+            "INSERT INTO competitions (class_id, name, kind, lesson, scenario, seeds, duration_secs, created_ms, format) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id",
         )
         .bind(competition.class_id)
         .bind(&competition.name)
@@ -119,6 +176,7 @@ impl Store {
         .bind(competition.seeds)
         .bind(competition.duration_secs)
         .bind(now)
+        .bind(&competition.format)
         .fetch_one(&mut *transaction)
         .await?
         .try_get("id")?;
@@ -132,50 +190,54 @@ impl Store {
                 .execute(&mut *transaction)
                 .await?;
         }
-        for (fixture, stage, yellow, blue, seed) in matches {
-            let match_id: i64 = sqlx::query(
-                "INSERT INTO matches (competition_id, fixture, stage, yellow, blue, seed) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
-            )
-            .bind(id)
-            .bind(fixture)
-            .bind(stage)
-            .bind(*yellow)
-            .bind(*blue)
-            .bind(*seed)
-            .fetch_one(&mut *transaction)
-            .await?
-            .try_get("id")?;
-            sqlx::query(
-                "INSERT INTO jobs (kind, match_id, state, attempts, created_ms) VALUES ('match', $1, 'queued', 0, $2)",
-            )
-            .bind(match_id)
-            .bind(now)
-            .execute(&mut *transaction)
-            .await?;
-        }
+        insert_matches(&mut transaction, id, matches, now).await?;
         transaction.commit().await?;
         Ok(id)
     }
 
+    /// Adds `matches` (those not there yet, by fixture id) to competition `id` with a job each; how many were
+    /// new. Safe to call twice with the same matches, from two workers at once too.
+    pub async fn add_matches(&self, id: i64, matches: &[NewMatch]) -> Result<usize, sqlx::Error> {
+        let mut transaction = self.pool().begin().await?;
+        let added = insert_matches(&mut transaction, id, matches, now_ms()).await?;
+        transaction.commit().await?;
+        Ok(added)
+    }
+
+    /// Marks a competition finished (a knockout with its champion).
+    pub async fn finish_competition(&self, id: i64) -> Result<(), sqlx::Error> {
+        sqlx::query("UPDATE competitions SET finished_ms = $1 WHERE id = $2 AND finished_ms IS NULL")
+            .bind(now_ms())
+            .bind(id)
+            .execute(self.pool())
+            .await?;
+        Ok(())
+    }
+
+    /// Knockouts without a champion whose every match is played: a worker stopped between storing a result and
+    /// adding the next round's matches.
+    pub async fn stalled_knockouts(&self) -> Result<Vec<i64>, sqlx::Error> {
+        let rows = sqlx::query(
+            "SELECT c.id FROM competitions c WHERE c.format = 'knockout' AND c.finished_ms IS NULL \
+             AND NOT EXISTS (SELECT 1 FROM matches m WHERE m.competition_id = c.id AND m.finished_ms IS NULL)",
+        )
+        .fetch_all(self.pool())
+        .await?;
+        rows.iter().map(|row| row.try_get("id")).collect()
+    }
+
     /// The competition with `id`.
     pub async fn competition(&self, id: i64) -> Result<Option<CompetitionRow>, sqlx::Error> {
-        let row = sqlx::query(
-            "SELECT id, class_id, name, kind, lesson, scenario, seeds, duration_secs FROM competitions WHERE id = $1",
-        )
-        .bind(id)
-        .fetch_optional(self.pool())
-        .await?;
+        let row = sqlx::query(select_competitions!("WHERE id = $1")).bind(id).fetch_optional(self.pool()).await?;
         row.as_ref().map(competition).transpose()
     }
 
     /// A class's competitions, newest first.
     pub async fn competitions_of(&self, class_id: i64) -> Result<Vec<CompetitionRow>, sqlx::Error> {
-        let rows = sqlx::query(
-            "SELECT id, class_id, name, kind, lesson, scenario, seeds, duration_secs FROM competitions WHERE class_id = $1 ORDER BY id DESC",
-        )
-        .bind(class_id)
-        .fetch_all(self.pool())
-        .await?;
+        let rows = sqlx::query(select_competitions!("WHERE class_id = $1 ORDER BY id DESC"))
+            .bind(class_id)
+            .fetch_all(self.pool())
+            .await?;
         rows.iter().map(competition).collect()
     }
 
@@ -201,21 +263,16 @@ impl Store {
 
     /// A competition's matches, in schedule order.
     pub async fn matches(&self, competition_id: i64) -> Result<Vec<MatchRow>, sqlx::Error> {
-        let sql = concat!(
-            "SELECT id, competition_id, fixture, stage, yellow, blue, seed, yellow_score, blue_score, result ",
-            "FROM matches WHERE competition_id = $1 ORDER BY id"
-        );
-        let rows = sqlx::query(sql).bind(competition_id).fetch_all(self.pool()).await?;
+        let rows = sqlx::query(select_matches!("WHERE competition_id = $1 ORDER BY id"))
+            .bind(competition_id)
+            .fetch_all(self.pool())
+            .await?;
         rows.iter().map(match_row).collect()
     }
 
     /// The match with `id`.
     pub async fn match_by_id(&self, id: i64) -> Result<Option<MatchRow>, sqlx::Error> {
-        let sql = concat!(
-            "SELECT id, competition_id, fixture, stage, yellow, blue, seed, yellow_score, blue_score, result ",
-            "FROM matches WHERE id = $1"
-        );
-        let row = sqlx::query(sql).bind(id).fetch_optional(self.pool()).await?;
+        let row = sqlx::query(select_matches!("WHERE id = $1")).bind(id).fetch_optional(self.pool()).await?;
         row.as_ref().map(match_row).transpose()
     }
 
@@ -266,4 +323,41 @@ impl Store {
         transaction.commit().await?;
         Ok(true)
     }
+}
+
+/// Inserts the `matches` competition `id` does not have yet, each with a queued job; how many were new.
+async fn insert_matches(
+    transaction: &mut sqlx::Transaction<'_, sqlx::Any>,
+    id: i64,
+    matches: &[NewMatch],
+    now: i64,
+) -> Result<usize, sqlx::Error> {
+    let mut added = 0;
+    for m in matches {
+        let inserted = sqlx::query(
+            "INSERT INTO matches (competition_id, fixture, stage, yellow, blue, yellow2, blue2, seed) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) ON CONFLICT (competition_id, fixture) DO NOTHING RETURNING id",
+        )
+        .bind(id)
+        .bind(&m.fixture)
+        .bind(&m.stage)
+        .bind(m.yellow)
+        .bind(m.blue)
+        .bind(m.second.map(|s| s.0))
+        .bind(m.second.map(|s| s.1))
+        .bind(m.seed)
+        .fetch_optional(&mut **transaction)
+        .await?;
+        let Some(row) = inserted else { continue };
+        let match_id: i64 = row.try_get("id")?;
+        sqlx::query(
+            "INSERT INTO jobs (kind, match_id, state, attempts, created_ms) VALUES ('match', $1, 'queued', 0, $2)",
+        )
+        .bind(match_id)
+        .bind(now)
+        .execute(&mut **transaction)
+        .await?;
+        added += 1;
+    }
+    Ok(added)
 }
