@@ -217,6 +217,11 @@ fn operations() -> Vec<(String, String, String)> {
     list
 }
 
+/// The example lesson pack a teacher publishes to a class.
+fn class_pack() -> Value {
+    serde_json::from_str(include_str!("../../examples/lesson-pack/class-extras.json")).unwrap()
+}
+
 /// A body that passes validation for `path` in class `code`, so that only who calls decides the answer.
 fn valid_body(path: &str, code: &str) -> Option<Value> {
     Some(match path {
@@ -228,6 +233,7 @@ fn valid_body(path: &str, code: &str) -> Option<Value> {
         "/api/classes/{code}/join" => json!({ "nickname": format!("visitor-{}", std::process::id()) }),
         "/api/classes/{code}/login" => json!({ "nickname": "nobody", "pin": "000000" }),
         "/api/submissions" => json!({ "lesson": "first-steps#drive-forward", "python": "stop()\n" }),
+        "/api/classes/{code}/packs" => class_pack(),
         _ => return None,
     })
 }
@@ -266,7 +272,10 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
         } else {
             aikos
         };
-        path.replace("{code}", &code).replace("{id}", &id.to_string()).replace("{fixture}", "run-01")
+        path.replace("{code}", &code)
+            .replace("{id}", &id.to_string())
+            .replace("{fixture}", "run-01")
+            .replace("{pack}", "class-extras")
     };
     let ops = operations();
     assert!(ops.len() >= 20, "{ops:?}");
@@ -284,6 +293,13 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
                 }
             }
             "student" => assert_eq!(call(Some(&sato)), 403, "{method} {path} as a teacher"),
+            // The class's own: its students and its teacher, nobody else.
+            "class" => {
+                assert_eq!(call(Some(&ren)), 200, "{method} {path}: a student of the class");
+                assert_eq!(call(Some(&sato)), 200, "{method} {path}: its teacher");
+                assert_eq!(call(Some(&kenji)), 403, "{method} {path}: a student of another class");
+                assert_eq!(call(Some(&ito)), 403, "{method} {path}: another class's teacher");
+            }
             // A competition is the class's: its students and its teacher see it, nobody else.
             "any" if path.starts_with("/api/competitions/") => {
                 assert_eq!(call(Some(&ren)), 200, "{method} {path}: a student of the class");
@@ -663,4 +679,59 @@ fn a_knockout_plays_round_after_round_and_friendship_games_mix_the_class() {
     let (status, error) = server.call("POST", "/api/competitions", Some(&teacher), Some(one_a_side));
     assert_eq!(status, 422);
     assert!(error["error"].as_str().unwrap().contains("two robots a side"), "{error}");
+}
+
+#[test]
+fn a_teacher_publishes_a_lesson_pack_of_their_own_and_only_that_class_hands_it_in() {
+    let dir = temp_dir("packs");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start(&data);
+    let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let (_, other_class) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let aiko = join(&server, &code, "aiko");
+    let kenji = join(&server, &other_class, "kenji");
+    let packs = format!("/api/classes/{code}/packs");
+    // A pack with mistakes: every problem is named with where it is.
+    let mut broken = class_pack();
+    broken["lessons"][0]["checks"][0]["wieght"] = json!(3);
+    let (status, error) = server.call("PUT", &packs, Some(&teacher), Some(broken));
+    assert_eq!(status, 422);
+    let message = error["error"].as_str().unwrap();
+    assert!(message.contains("lessons[0].checks[0]") && message.contains("wieght"), "{message}");
+    let mut builtin_id = class_pack();
+    builtin_id["id"] = json!("first-steps");
+    let (status, error) = server.call("PUT", &packs, Some(&teacher), Some(builtin_id));
+    assert_eq!(status, 422);
+    assert!(error["error"].as_str().unwrap().contains("built-in pack"), "{error}");
+    // Published: the class sees it, another class does not.
+    let published = server.ok("PUT", &packs, Some(&teacher), Some(class_pack()));
+    assert_eq!((published["id"].as_str(), published["lessons"].as_u64()), (Some("class-extras"), Some(1)));
+    assert_eq!(server.ok("PUT", &packs, Some(&teacher), Some(class_pack()))["replaced"], true);
+    let seen = server.ok("GET", &packs, Some(&aiko), None);
+    assert_eq!(seen["packs"][0], class_pack());
+    // Its lessons are handed in and graded as `arena grade --pack` grades them.
+    let lesson = "class-extras#drive-to-the-far-spot";
+    let solution = "motors(50, 50)\nwait(7000)\nstop()\n";
+    let body = json!({ "lesson": lesson, "python": solution });
+    let id = server.ok("POST", "/api/submissions", Some(&aiko), Some(body.clone()))["id"].as_i64().unwrap();
+    let graded = server.graded(id, &aiko);
+    let file = dir.join("far-spot.py");
+    std::fs::write(&file, solution).unwrap();
+    let pack_file = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/lesson-pack/class-extras.json");
+    let native = Command::new(ARENA)
+        .args(["grade", "--pack", pack_file, "--lesson", lesson, "--json", "--submission"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let native: Value = serde_json::from_slice(&native.stdout).unwrap();
+    assert_eq!(graded["grade"], native, "{graded}");
+    assert_eq!(graded["grade"]["passed"], true);
+    let (status, error) = server.call("POST", "/api/submissions", Some(&kenji), Some(body.clone()));
+    assert_eq!(status, 422, "another class has no such lesson: {error}");
+    // Taken off again: the grade stays, new hand-ins are refused.
+    server.ok("DELETE", &format!("{packs}/class-extras"), Some(&teacher), None);
+    assert!(server.ok("GET", &packs, Some(&aiko), None)["packs"].as_array().unwrap().is_empty());
+    assert_eq!(server.call("POST", "/api/submissions", Some(&aiko), Some(body)).0, 422);
+    assert_eq!(server.ok("GET", &format!("/api/submissions/{id}"), Some(&aiko), None)["status"], "graded");
 }

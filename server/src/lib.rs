@@ -2,7 +2,8 @@
 //! with a class code, submissions graded by worker processes from a durable job queue in SQLite (the embedded
 //! default) or PostgreSQL, and the web app. Modules: `store` (the tables and the queue), `auth` (passwords,
 //! sessions, CSRF), `api` (the HTTP JSON API, `/api/openapi.json`), `limits` (sizes, rates, security headers),
-//! `worker` (grading and match jobs), `matches` (playing one competition match), `tables` (standings and brackets
+//! `worker` (grading and match jobs), `matches` (playing one competition match), `packs` (built-in lessons and
+//! packs published to a class), `tables` (standings and brackets
 //! from stored results), `bracket` (a knockout's next rounds, added as matches finish), `serve` (the server and its
 //! local workers).
 
@@ -11,6 +12,7 @@ pub mod auth;
 pub mod bracket;
 pub mod limits;
 pub mod matches;
+pub mod packs;
 pub mod serve;
 pub mod store;
 pub mod tables;

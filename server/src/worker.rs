@@ -85,7 +85,15 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
                 store.fail_job(&job, "its submission is gone").await?;
                 return Ok(());
             };
-            let graded = holding_lease(store, &job, options.lease_ms, move || grade(&submission)).await?;
+            let owner = crate::packs::Owner::Student(submission.student_id);
+            let pack = match crate::packs::find(store, owner, &submission.lesson).await? {
+                Ok(pack) => pack.into_owned(),
+                Err(message) => {
+                    store.fail_job(&job, &message).await?;
+                    return Ok(());
+                }
+            };
+            let graded = holding_lease(store, &job, options.lease_ms, move || grade(&pack, &submission)).await?;
             match graded {
                 Some(Ok(graded)) => {
                     let stored = store
@@ -176,9 +184,10 @@ struct Graded {
     replays: String,
 }
 
-/// Grades a submission exactly as `arena grade` does; an error message when its lesson cannot be graded.
-fn grade(submission: &SubmissionRow) -> Result<Graded, String> {
-    let (pack, lesson) = lessons::find(lessons::builtin_packs(), &submission.lesson).map_err(|e| e.to_string())?;
+/// Grades a submission with its lesson's `pack` exactly as `arena grade` does; an error message when its lesson
+/// cannot be graded.
+fn grade(pack: &lessons::LessonPack, submission: &SubmissionRow) -> Result<Graded, String> {
+    let (pack, lesson) = lessons::find(std::slice::from_ref(pack), &submission.lesson)?;
     let blocks = submission.blocks.as_deref().and_then(|text| serde_json::from_str(text).ok());
     let work = lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned() };
     let report = lessons::grade(pack, lesson, &work, &submission.language).map_err(|e| e.to_string())?;

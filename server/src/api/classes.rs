@@ -66,7 +66,8 @@ pub async fn teaches(state: &AppState, teacher_id: i64, class_id: i64) -> Result
     Ok(state.store.classes_of(teacher_id).await?.iter().any(|c| c.id == class_id))
 }
 
-async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
+/// The class with `code`; 404 when there is none.
+pub async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
     state.store.class_by_code(&code.trim().to_ascii_uppercase()).await?.ok_or_else(|| {
         ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher"))
     })

@@ -77,8 +77,11 @@ pub async fn create(
     if name.is_empty() || name.chars().count() > 60 {
         return Err(ApiError::invalid("name", "give the competition a name of 1–60 characters"));
     }
-    let (_, lesson) =
-        lessons::find(lessons::builtin_packs(), &new.lesson).map_err(|e| ApiError::invalid("lesson", e.to_string()))?;
+    let pack = crate::packs::find(&state.store, crate::packs::Owner::Class(class.id), &new.lesson)
+        .await?
+        .map_err(|message| ApiError::invalid("lesson", message))?;
+    let (_, lesson) = lessons::find(std::slice::from_ref(pack.as_ref()), &new.lesson)
+        .map_err(|message| ApiError::invalid("lesson", message))?;
     // By default the lesson's own built-in scenario, else one for its challenge.
     let friendship = new.format.as_deref() == Some("friendship");
     let scenario_name = new.scenario.clone().unwrap_or_else(|| match &lesson.scenario {

@@ -8,13 +8,14 @@ mod competitions;
 mod errors;
 mod health;
 pub mod openapi;
+mod packs;
 mod submissions;
 mod teachers;
 
 use std::path::PathBuf;
 
 use axum::Router;
-use axum::routing::{get, post};
+use axum::routing::{delete, get, post};
 
 pub use errors::ApiError;
 
@@ -46,6 +47,8 @@ pub fn router(state: AppState, site: Option<PathBuf>) -> Router {
         .route("/classes/{code}/students/{id}/pin", post(classes::new_pin))
         .route("/classes/{code}/grades.csv", get(classes::grades_csv))
         .route("/classes/{code}/competitions", get(competitions::of_class))
+        .route("/classes/{code}/packs", get(packs::list).put(packs::publish))
+        .route("/classes/{code}/packs/{pack}", delete(packs::unpublish))
         .route("/competitions", post(competitions::create))
         .route("/competitions/{id}", get(competitions::show))
         .route("/competitions/{id}/events", get(competitions::events))

@@ -12,6 +12,7 @@ use super::body::Body;
 use super::classes::teaches;
 use super::{ApiError, AppState};
 use crate::auth::Caller;
+use crate::packs::Owner;
 use crate::store::SubmissionRow;
 
 #[derive(Deserialize)]
@@ -40,8 +41,8 @@ pub async fn submit(
     Body(new): Body<NewSubmission>,
 ) -> Result<(StatusCode, Json<Value>), ApiError> {
     let student = caller.student()?;
-    if let Err(e) = lessons::find(lessons::builtin_packs(), &new.lesson) {
-        return Err(ApiError::invalid("lesson", e.to_string()));
+    if let Err(message) = crate::packs::find(&state.store, Owner::Student(student.id), &new.lesson).await? {
+        return Err(ApiError::invalid("lesson", message));
     }
     let limit = state.limits.program_bytes;
     if new.python.len() > limit {

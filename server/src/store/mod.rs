@@ -5,6 +5,7 @@
 pub(crate) mod accounts;
 mod competitions;
 mod jobs;
+mod packs;
 mod submissions;
 
 use std::path::Path;
