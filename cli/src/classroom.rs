@@ -45,6 +45,10 @@ pub struct ServeArgs {
     /// Requests per second each client may make.
     #[arg(long, default_value_t = 30)]
     pub rate: u32,
+    /// Count clients for the rate limit by the address a reverse proxy (nginx, Caddy) appends to X-Forwarded-For:
+    /// set it when the server is reachable only through that proxy (see docs/DEPLOY.md).
+    #[arg(long)]
+    pub behind_proxy: bool,
     /// Seconds a job stays its worker's without a renewal (renewed every third of it while grading): after a
     /// worker dies, its job goes to another this much later.
     #[arg(long, value_name = "SECS", default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=3600))]
@@ -116,7 +120,7 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
         site,
         workers,
         worker_program: std::env::current_exe().context("cannot find the arena program to start workers with")?,
-        limits: Limits::new(64 * 1024, 5, args.rate, args.rate.saturating_mul(4)),
+        limits: Limits::new(64 * 1024, 5, args.rate, args.rate.saturating_mul(4)).with_proxy(args.behind_proxy),
         lease_secs: args.lease,
     };
     runtime()?.block_on(server::serve(options))

@@ -46,6 +46,9 @@ pub struct Limits {
     pub requests_per_second: u32,
     /// The burst.
     pub burst: u32,
+    /// Behind a reverse proxy every request comes from the proxy: count each client by the address the proxy
+    /// appended to `X-Forwarded-For` instead.
+    pub behind_proxy: bool,
     limiter: Arc<DefaultKeyedRateLimiter<IpAddr>>,
 }
 
@@ -55,8 +58,31 @@ impl Limits {
         let per_second = NonZeroU32::new(requests_per_second.max(1)).unwrap_or(NonZeroU32::MIN);
         let burst_size = NonZeroU32::new(burst.max(1)).unwrap_or(NonZeroU32::MIN);
         let limiter = Arc::new(RateLimiter::keyed(Quota::per_second(per_second).allow_burst(burst_size)));
-        Self { program_bytes, waiting_per_student, requests_per_second, burst, limiter }
+        Self { program_bytes, waiting_per_student, requests_per_second, burst, behind_proxy: false, limiter }
     }
+
+    /// The same limits, counting clients by `X-Forwarded-For` when `behind_proxy`.
+    pub fn with_proxy(self, behind_proxy: bool) -> Self {
+        Self { behind_proxy, ..self }
+    }
+}
+
+/// The address a request's client is counted under: the connection's, or behind a proxy the last address in
+/// `X-Forwarded-For` — the one the proxy itself appended (whatever a client writes there comes before it).
+fn client_address(request: &Request, behind_proxy: bool) -> Option<IpAddr> {
+    let connection = request.extensions().get::<ConnectInfo<SocketAddr>>().map(|info| info.0.ip());
+    if !behind_proxy {
+        return connection;
+    }
+    let forwarded = request
+        .headers()
+        .get_all("x-forwarded-for")
+        .iter()
+        .filter_map(|value| value.to_str().ok())
+        .flat_map(|value| value.split(','))
+        .filter_map(|address| address.trim().parse::<IpAddr>().ok())
+        .next_back();
+    forwarded.or(connection)
 }
 
 impl Default for Limits {
@@ -68,8 +94,7 @@ impl Default for Limits {
 }
 
 async fn rate_limit(State(limits): State<Limits>, request: Request, next: Next) -> Response {
-    let client = request.extensions().get::<ConnectInfo<SocketAddr>>().map(|info| info.0.ip());
-    if let Some(ip) = client
+    if let Some(ip) = client_address(&request, limits.behind_proxy)
         && limits.limiter.check_key(&ip).is_err()
     {
         return ApiError::too_many(format!(
@@ -102,6 +127,28 @@ mod tests {
 
     use base64::Engine as _;
     use sha2::Digest as _;
+
+    #[test]
+    fn behind_a_proxy_clients_are_counted_by_the_address_the_proxy_appended() {
+        let request = |forwarded: &[&str]| {
+            let mut builder = axum::http::Request::builder().uri("/api/health");
+            for value in forwarded {
+                builder = builder.header("x-forwarded-for", *value);
+            }
+            let mut request = builder.body(axum::body::Body::empty()).unwrap();
+            let proxy: std::net::SocketAddr = "127.0.0.1:50000".parse().unwrap();
+            request.extensions_mut().insert(axum::extract::ConnectInfo(proxy));
+            request
+        };
+        let ip = |text: &str| text.parse::<std::net::IpAddr>().unwrap();
+        // A client's own (possibly made-up) entries come first; the proxy's is last.
+        let spoofed = request(&["6.6.6.6, 10.0.0.7"]);
+        assert_eq!(super::client_address(&spoofed, true), Some(ip("10.0.0.7")));
+        assert_eq!(super::client_address(&spoofed, false), Some(ip("127.0.0.1")), "not behind a proxy: ignored");
+        assert_eq!(super::client_address(&request(&["1.2.3.4", "10.0.0.8"]), true), Some(ip("10.0.0.8")));
+        assert_eq!(super::client_address(&request(&["not an address"]), true), Some(ip("127.0.0.1")));
+        assert_eq!(super::client_address(&request(&[]), true), Some(ip("127.0.0.1")));
+    }
 
     #[test]
     fn the_policy_allows_the_judges_sheets_script_exactly_as_the_page_has_it() {

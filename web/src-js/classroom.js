@@ -1,9 +1,15 @@
 // The student's side of the classroom server: join a class with its code and a nickname (or come back with the
-// PIN), and hand in a lesson's work to the teacher; the grade comes back from the server's workers. The session
+// PIN), get the lesson packs the teacher published to the class, and hand in a lesson's work to the teacher; the grade comes back from the server's workers. The session
 // is kept in this browser (localStorage); the teacher has the PIN for another computer.
 import { api, classroomServer } from './api.js';
 
 const SESSION_KEY = 'junior-arena:class-session';
+const PACKS_KEY = 'junior-arena:class-packs';
+
+/// The lesson packs the class had when the page last asked (so a class lesson opens at once after a reload).
+export function cachedClassPacks() {
+  try { return JSON.parse(localStorage.getItem(PACKS_KEY)) ?? []; } catch { return []; }
+}
 
 export class Classroom {
   /// `t` translates; `panel` is the class box; `button` opens it.
@@ -96,6 +102,21 @@ export class Classroom {
         list.append(li);
       }
     }).catch((err) => { message.textContent = err.message; });
+  }
+
+  /// The lesson packs the teacher published to the class (none without a class); remembered for the next visit.
+  async classPacks() {
+    const session = this.session();
+    let packs = [];
+    if (session && this.available) {
+      try {
+        ({ packs } = await api('GET', `/api/classes/${encodeURIComponent(session.code)}/packs`, { token: session.token }));
+      } catch {
+        return cachedClassPacks();
+      }
+    }
+    localStorage.setItem(PACKS_KEY, JSON.stringify(packs));
+    return packs;
   }
 
   /// Hands in `{ lesson, python, blocks, language }`; calls `progress(text)` while waiting; the graded submission

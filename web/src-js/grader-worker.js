@@ -1,6 +1,7 @@
 // The lesson grader in a Web Worker: the same wasm as the page (its free `gradeLesson` function), so grading a
-// lesson with several soccer matches does not freeze the page. Messages: `{ id, lesson, python, blocks, language }`
-// in, `{ id, result }` (the JSON `gradeLesson` returns: the grade and the replays of failed runs) or `{ id, error }` out.
+// lesson with several soccer matches does not freeze the page. Messages: `{ id, lesson, python, blocks, language,
+// pack? }` in (`pack`: the JSON of a pack that is not built in, one the teacher published to the class),
+// `{ id, result }` (the JSON `gradeLesson` returns: the grade and the replays of failed runs) or `{ id, error }` out.
 import init, { gradeLesson } from '../dist/pkg/arena_web.js';
 
 let ready = null;
@@ -10,7 +11,7 @@ self.onmessage = async ({ data }) => {
     ready ??= init({ module_or_path: 'pkg/arena_web_bg.wasm' });
     await ready;
     const blocks = data.blocks ? JSON.stringify(data.blocks) : undefined;
-    self.postMessage({ id: data.id, result: gradeLesson(data.lesson, data.python, blocks, data.language) });
+    self.postMessage({ id: data.id, result: gradeLesson(data.lesson, data.python, blocks, data.language, data.pack) });
   } catch (err) {
     self.postMessage({ id: data.id, error: String(err?.message ?? err) });
   }

@@ -32,8 +32,8 @@ export class Lessons {
   /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now;
   /// `watch(replayJson, check)` shows the run behind a failed check in the simulator.
   /// `classroom` (the class session, when the page came from a classroom server) hands work in to the teacher.
-  constructor({ handle, packs, t, language, open, close, work, watch, picker, panel, classroom }) {
-    Object.assign(this, { handle, packs, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom });
+  constructor({ handle, packs, packJson, t, language, open, close, work, watch, picker, panel, classroom }) {
+    Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom });
     this.current = null;
     this.filter = { pack: '', skill: '' };
   }
@@ -288,14 +288,16 @@ export class Lessons {
         this.worker = null;
       }
     }
+    // A lesson of a pack the class was given (not built in) is graded with that pack.
+    const pack = this.packJson?.(job.lesson);
     if (!this.worker) {
       const blocks = job.blocks ? JSON.stringify(job.blocks) : undefined;
-      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language));
+      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language, pack));
     }
     const id = (this.nextJob = (this.nextJob ?? 0) + 1);
     return new Promise((resolve, reject) => {
       this.pending.set(id, { resolve, reject });
-      this.worker.postMessage({ id, ...job });
+      this.worker.postMessage({ id, ...job, pack });
     });
   }
 

@@ -10,7 +10,7 @@ import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
 import { Lessons, findLesson, localised } from './lessons.js';
-import { Classroom } from './classroom.js';
+import { Classroom, cachedClassPacks } from './classroom.js';
 import { download } from './download.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
@@ -59,6 +59,19 @@ async function main() {
   // An open lesson runs as the scenario `lesson:PACK#LESSON`, with its own saved work per lesson.
   const LESSON = 'lesson:';
   const lessonPacks = JSON.parse(handle.lessonPacks());
+  // Beside the built-in packs, those the teacher published to the student's class (the wasm gets their JSON).
+  const builtinPacks = new Set(lessonPacks.map((p) => p.id));
+  const setClassPacks = (packs) => {
+    lessonPacks.splice(0, lessonPacks.length, ...lessonPacks.filter((p) => builtinPacks.has(p.id)), ...packs.filter((p) => !builtinPacks.has(p.id)));
+  };
+  const packJson = (id) => {
+    const packId = id.split('#')[0];
+    if (builtinPacks.has(packId)) return undefined;
+    const pack = lessonPacks.find((p) => p.id === packId);
+    return pack ? JSON.stringify(pack) : undefined;
+  };
+  const loadLesson = (id) => handle.loadLesson(id, packJson(id));
+  setClassPacks(cachedClassPacks());
   const lessonOf = (name) => (name?.startsWith(LESSON) ? findLesson(lessonPacks, name.slice(LESSON.length))?.lesson ?? null : null);
   const lessonEntry = (name, slot) => {
     const lesson = lessonOf(name);
@@ -68,7 +81,7 @@ async function main() {
   };
   let scenario = localStorage.getItem('junior-arena:scenario') || 'line-oval';
   if (lessonOf(scenario)) {
-    try { lessonEntry(scenario, handle.loadLesson(scenario.slice(LESSON.length))); } catch { scenario = 'line-oval'; }
+    try { lessonEntry(scenario, loadLesson(scenario.slice(LESSON.length))); } catch { scenario = 'line-oval'; }
   }
   if (!scenarios.some((s) => s.name === scenario)) scenario = scenarios[0].name;
   // The robot the editors program: the scenario's first slot unless another was picked (a duet's robot2, say).
@@ -191,7 +204,7 @@ async function main() {
     scenario = name;
     localStorage.setItem('junior-arena:scenario', name);
     if (name === CUSTOM) handle.loadCourse(localStorage.getItem('junior-arena:my-course'));
-    else if (lessonOf(name)) lessonEntry(name, handle.loadLesson(name.slice(LESSON.length)));
+    else if (lessonOf(name)) lessonEntry(name, loadLesson(name.slice(LESSON.length)));
     else handle.load(name);
     const lesson = lessonOf(name);
     blocks.setAllowed(lesson?.allowed ?? null);
@@ -506,6 +519,7 @@ async function main() {
     classroom,
     handle, t,
     packs: lessonPacks,
+    packJson,
     language: () => language,
     picker: $('lesson-picker'),
     panel: $('lesson-panel'),
@@ -528,9 +542,14 @@ async function main() {
       loadScenario(scenarios.some((s) => s.name === back && !s.lesson) ? back : 'line-oval');
     },
   });
-  classroom.onChange = () => lessons.render();
-  // Before the page says it is ready: the Class button appears (or not) without moving the toolbar later.
-  await classroom.init();
+  const refreshClassPacks = async () => {
+    setClassPacks(await classroom.classPacks());
+    if (!$('lesson-picker').hidden) lessons.renderPicker();
+  };
+  classroom.onChange = () => { lessons.render(); refreshClassPacks(); };
+  // Before the page says it is ready: the Class button appears (or not) without moving the toolbar later, and the
+  // class's own lesson packs are in the picker.
+  if (await classroom.init()) await refreshClassPacks();
   $('open-lessons').addEventListener('click', () => {
     if (!lessonOf(scenario)) localStorage.setItem('junior-arena:scenario-before-lesson', scenario);
     lessons.togglePicker();

@@ -88,8 +88,14 @@ async function showClasses() {
 
 async function showClass(code) {
   view = () => showClass(code);
-  const [{ class: klass, students, problems }, { competitions }] = await Promise.all([
-    call('GET', `/api/classes/${code}`), call('GET', `/api/classes/${code}/competitions`)]);
+  const [{ class: klass, students, problems }, { competitions }, { packs }] = await Promise.all([
+    call('GET', `/api/classes/${code}`), call('GET', `/api/classes/${code}/competitions`), call('GET', `/api/classes/${code}/packs`)]);
+  for (const pack of packs) {
+    for (const l of pack.lessons) {
+      lessonTitles[`${pack.id}#${l.id}`] = localised(l.title, language);
+      lessonChallenges[`${pack.id}#${l.id}`] = l.challenge;
+    }
+  }
   const lessons = [...new Set(students.flatMap((s) => Object.keys(s.lessons)))].sort();
   const head = el('tr', {}, el('th', { textContent: t('teacher.student') }), el('th', { textContent: 'PIN' }),
     ...lessons.map((id) => el('th', { textContent: lessonTitles[id] ?? id, title: id })), el('th', { textContent: t('teacher.waiting') }));
@@ -126,7 +132,35 @@ async function showClass(code) {
   }));
   show(back, el('h2', { textContent: klass.name }), join,
     students.length ? el('table', { className: 'progress-table' }, el('thead', {}, head), el('tbody', {}, ...rows)) : el('p', { textContent: t('teacher.no_students') }),
-    csv, problemList(problems), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+    csv, problemList(problems), packSection(code, packs), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+}
+
+/// The lesson packs published to the class: each with a button to take it off, and a file picker to publish one
+/// (the server checks it and names every problem).
+function packSection(code, packs) {
+  const list = el('ul', { className: 'pack-list' }, ...packs.map((pack) => {
+    const off = el('button', { className: 'small', textContent: t('teacher.unpublish') });
+    off.addEventListener('click', async () => {
+      if (await call('DELETE', `/api/classes/${code}/packs/${encodeURIComponent(pack.id)}`).catch(failure)) showClass(code);
+    });
+    const what = t('teacher.pack_line', { title: localised(pack.title, language), id: pack.id, lessons: pack.lessons.length });
+    return el('li', {}, what, ' ', off);
+  }));
+  const file = el('input', { type: 'file', name: 'pack', accept: '.json,application/json' });
+  file.addEventListener('change', async () => {
+    const chosen = file.files[0];
+    if (!chosen) return;
+    let pack;
+    try {
+      pack = JSON.parse(await chosen.text());
+    } catch (err) {
+      return failure(new Error(t('teacher.pack_not_json', { file: chosen.name, error: err.message })));
+    }
+    if (await call('PUT', `/api/classes/${code}/packs`, pack).catch(failure)) showClass(code);
+  });
+  return el('section', { className: 'packs' }, el('h3', { textContent: t('teacher.packs') }),
+    packs.length ? list : el('p', { className: 'muted', textContent: t('teacher.no_packs') }),
+    el('label', { className: 'publish-pack' }, el('span', { textContent: t('teacher.publish_pack') }), file));
 }
 
 /// Where the class is stuck: per lesson, the checks most of its latest hand-ins fail.

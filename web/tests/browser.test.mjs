@@ -551,9 +551,40 @@ test('a class on the classroom server: the teacher makes it, students join and h
   assert.match(table, /ren/);
   assert.match(table, /Beat level 1|level 1/i);
   assert.match(await teacher.textContent('.problems'), /not yet for \d of 2/, 'where the class is stuck');
+  // The teacher publishes a lesson pack of her own; a student of the class finds it among the lessons, checks her
+  // solution in the page and hands it in, graded by the server with the same pack.
+  await teacher.setInputFiles('input[name=pack]', repo + 'examples/lesson-pack/class-extras.json');
+  await teacher.waitForFunction(() => /Our class's extras \(class-extras\) — lessons: 1/.test(document.querySelector('.packs')?.textContent ?? ''));
   await teacher.screenshot({ path: shots + '/teacher-dashboard.png' });
+  {
+    const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+    const page = await context.newPage();
+    page.on('pageerror', (e) => problems.push(e.message));
+    await page.goto(url);
+    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+    await page.click('#open-class');
+    await page.fill('#class-panel input[name=code]', code);
+    await page.fill('#class-panel input[name=nickname]', 'sora');
+    await page.click('#class-panel button[type=submit]');
+    await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
+    await page.click('#open-class');
+    await page.click('#open-lessons');
+    await page.click('.lesson-card[data-lesson="class-extras#drive-to-the-far-spot"]');
+    assert.match(await page.textContent('#lesson-title'), /Drive to the far spot/);
+    await page.evaluate(() => window.juniorArena.setProgram('robot', 'motors(50, 50)\nwait(7000)\nstop()\n'));
+    await page.click('#lesson-check');
+    await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent), null, { timeout: 60_000 });
+    await page.click('#lesson-hand-in');
+    await page.waitForFunction(() => /Your teacher has your work: 100 \/ 100/.test(document.querySelector('.lesson-handed-in')?.textContent ?? ''), null, { timeout: 120_000 });
+    // After a reload the class lesson is still open.
+    await page.reload();
+    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+    assert.match(await page.textContent('#lesson-title'), /Drive to the far spot/);
+    await context.close();
+  }
   // A cup from their hand-ins: the standings fill in live on the projector.
   await teacher.fill('input[name=name] >> nth=-1', 'Friday cup');
+  await teacher.selectOption('select[name=lesson]', 'soccer#beat-level1');
   await teacher.fill('input[name=minutes]', '1');
   await teacher.click('text=Start the competition');
   await teacher.waitForSelector('.standings-table');
@@ -584,8 +615,9 @@ test('a class on the classroom server: the teacher makes it, students join and h
   }
   // A knockout: the bracket fills in as ties are decided, and names the champion.
   await teacher.click('text=Back to the class');
-  await teacher.waitForSelector('select[name=format]');
+  await teacher.waitForSelector('select[name=lesson]');
   await teacher.fill('input[name=name] >> nth=-1', 'Knockout cup');
+  await teacher.selectOption('select[name=lesson]', 'soccer#beat-level1');
   await teacher.selectOption('select[name=format]', 'knockout');
   await teacher.fill('input[name=minutes]', '1');
   await teacher.click('text=Start the competition');

@@ -1,5 +1,6 @@
 //! The lesson API of `WebHandle`: the built-in packs, opening a lesson in the simulator and grading the
-//! student's program with the same grader as `arena grade`.
+//! student's program with the same grader as `arena grade`. A lesson of a pack that is not built in (one the
+//! teacher published to the class) comes with its pack's JSON.
 
 use wasm_bindgen::prelude::*;
 
@@ -18,13 +19,15 @@ impl WebHandle {
         to_json(&lessons::builtin_packs())
     }
 
-    /// Opens lesson `PACK#LESSON` in the simulator (as the scenario `lesson:PACK#LESSON`); returns the slot the
-    /// student programs.
+    /// Opens lesson `PACK#LESSON` (of the built-in packs, or of the pack `pack_json` when given) in the simulator
+    /// (as the scenario `lesson:PACK#LESSON`); returns the slot the student programs.
     #[wasm_bindgen(js_name = loadLesson)]
-    pub fn load_lesson(&self, id: &str) -> Result<String, JsValue> {
-        let (_, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
-        let scenario = lesson.scenario().map_err(js_error)?;
-        let slot = lesson.slot_in(&scenario).map_err(js_error)?;
+    pub fn load_lesson(&self, id: &str, pack_json: Option<String>) -> Result<String, JsValue> {
+        let (scenario, slot) = with_lesson(id, pack_json, |_, lesson| {
+            let scenario = lesson.scenario().map_err(js_error)?;
+            let slot = lesson.slot_in(&scenario).map_err(js_error)?;
+            Ok((scenario, slot))
+        })?;
         self.session.borrow_mut().load_scenario(&scenario_name(id), scenario).map_err(js_error)?;
         self.repaint();
         Ok(slot)
@@ -38,23 +41,50 @@ impl WebHandle {
         python: &str,
         blocks_json: Option<String>,
         language: &str,
+        pack_json: Option<String>,
     ) -> Result<String, JsValue> {
-        grade_lesson(id, python, blocks_json, language)
+        grade_lesson(id, python, blocks_json, language, pack_json)
     }
 }
 
-/// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON`, with messages
-/// in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
+/// Calls `f` with lesson `id` and its pack: a built-in one, or the pack `pack_json` (checked as on load).
+fn with_lesson<T>(
+    id: &str,
+    pack_json: Option<String>,
+    f: impl FnOnce(&lessons::LessonPack, &lessons::Lesson) -> Result<T, JsValue>,
+) -> Result<T, JsValue> {
+    match pack_json {
+        Some(text) => {
+            let pack = lessons::parse_pack("the class's lesson pack", &text).map_err(|e| js_error(e.to_string()))?;
+            let (pack, lesson) = lessons::find(std::slice::from_ref(&pack), id).map_err(js_error)?;
+            f(pack, lesson)
+        }
+        None => {
+            let (pack, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
+            f(pack, lesson)
+        }
+    }
+}
+
+/// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON` (of the
+/// built-in packs, or of `pack_json` when given), with messages in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
 /// `arena grade --json` prints it, and a replay (the `arena run --replay` format) of each run a failed check
 /// looked at, under the index of the first check that failed on it, so the page can show the student that run.
 /// A free function, so the page's grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app
 /// or a canvas.
 #[wasm_bindgen(js_name = gradeLesson)]
-pub fn grade_lesson(id: &str, python: &str, blocks_json: Option<String>, language: &str) -> Result<String, JsValue> {
-    let (pack, lesson) = lessons::find(lessons::builtin_packs(), id).map_err(js_error)?;
+pub fn grade_lesson(
+    id: &str,
+    python: &str,
+    blocks_json: Option<String>,
+    language: &str,
+    pack_json: Option<String>,
+) -> Result<String, JsValue> {
     let blocks = blocks_json.and_then(|text| serde_json::from_str(&text).ok());
     let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
-    let report = lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))?;
+    let report = with_lesson(id, pack_json, |pack, lesson| {
+        lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))
+    })?;
     let replays: Vec<_> =
         report.replays.iter().map(|(check, replay)| serde_json::json!({ "check": check, "replay": replay })).collect();
     to_json(&serde_json::json!({ "grade": report.grade, "replays": replays }))
