@@ -174,10 +174,8 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     let dir = temp_dir("crash");
     let data = dir.join("data");
     let server = Server::start_with(&["--workers", "2", "--lease", "1", "--data", &data.to_string_lossy()]);
-    let code = {
-        add_teacher(&data, "ms-kato", "crash-course");
-        teacher_with_class(&server, "ms-kato", "crash-course").1
-    };
+    add_teacher(&data, "ms-kato", "crash-course");
+    let (teacher, code) = teacher_with_class(&server, "ms-kato", "crash-course");
     let token = join(&server, &code, "tester");
     // A program as a student might write it, graded over several full matches: it takes a while.
     let body = json!({ "lesson": "soccer#goalie", "python": "while True:\n    drive(0, 40, 0)\n    wait(50)\n" });
@@ -203,6 +201,33 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     assert_eq!(server.graded(next, &token)["status"], "graded");
     let health = server.ok("GET", "/api/health", None, None);
     assert_eq!((health["jobs"]["failed"].as_i64(), health["jobs"]["done"].as_i64()), (Some(1), Some(1)), "{health}");
+    // A match that brings three workers down counts 0–0 with the reason, and the competition still finishes.
+    for nickname in ["waiter-a", "waiter-b"] {
+        let token = join(&server, &code, nickname);
+        let body = json!({ "lesson": "soccer#beat-level1", "python": "while True:\n    wait(100)\n" });
+        let id = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
+        assert_eq!(server.graded(id, &token)["status"], "graded");
+    }
+    let cup = json!({ "class": code, "name": "Crash cup", "lesson": "soccer#beat-level1" });
+    let (status, created) = server.call("POST", "/api/competitions", Some(&teacher), Some(cup));
+    assert_eq!(status, 202, "{created}");
+    let path = format!("/api/competitions/{}", created["id"]);
+    let deadline = Instant::now() + Duration::from_secs(180);
+    let done = loop {
+        kill_workers_of(pid);
+        let now = server.ok("GET", &path, Some(&teacher), None);
+        if now["finished"] == true {
+            break now;
+        }
+        assert!(Instant::now() < deadline, "the competition never finished: {now}");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    for m in done["matches"].as_array().unwrap() {
+        assert_eq!((m["status"].as_str(), m["yellow_score"].as_u64()), (Some("failed"), Some(0)), "{m}");
+        assert!(m["error"].as_str().unwrap().contains("counts 0–0") && m["replay"].is_null(), "{m}");
+    }
+    let table = done["standings"].as_array().unwrap();
+    assert!(table.iter().all(|row| row["drawn"] == 2 && row["points"] == 2), "{table:?}");
 }
 
 /// Every operation of the OpenAPI document: `(method, path template, access)`.

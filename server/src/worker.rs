@@ -69,6 +69,12 @@ pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> 
 
 async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow::Result<()> {
     if job.attempts > MAX_ATTEMPTS {
+        if let (JobKind::Match, Some(match_id)) = (job.kind, job.match_id) {
+            let message = format!(
+                "the simulator stopped {MAX_ATTEMPTS} times on this match (a program may use more memory or recursion than it allows): it counts 0–0"
+            );
+            return give_up_match(store, &job, match_id, &message).await;
+        }
         let message = format!(
             "the grader stopped {MAX_ATTEMPTS} times on this submission (the program may use more memory or recursion than the grader allows): simplify it and hand it in again"
         );
@@ -145,10 +151,19 @@ async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) ->
                 crate::bracket::advance(store, competition_id).await?;
             }
         }
-        Some(Err(message)) => {
-            store.fail_job(job, &message).await?;
-        }
+        Some(Err(message)) => give_up_match(store, job, match_id, &message).await?,
         None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
+    }
+    Ok(())
+}
+
+/// Fails a match job that cannot be played: the match counts 0–0 with `message` (so standings and brackets go on
+/// without it), and a knockout gets its next fixtures.
+async fn give_up_match(store: &Store, job: &ClaimedJob, match_id: i64, message: &str) -> anyhow::Result<()> {
+    if store.fail_match(job, match_id, message).await?
+        && let Some(played) = store.match_by_id(match_id).await?
+    {
+        crate::bracket::advance(store, played.competition_id).await?;
     }
     Ok(())
 }

@@ -250,6 +250,7 @@ async function showCompetition(id, code) {
       const what = soccer ? `${m.yellow} ${m.yellow_score ?? '–'} : ${m.blue_score ?? '–'} ${m.blue}` : `${m.yellow}: ${m.yellow_score ?? '…'}`;
       const item = el('li', { textContent: `${what} (${m.stage}, seed ${m.seed}) ` });
       if (m.replay) item.append(el('a', { href: `./#replay=${encodeURIComponent(m.replay)}`, target: '_blank', textContent: t('teacher.watch') }));
+      if (m.error) item.append(el('span', { className: 'muted', textContent: m.error, title: m.error }));
       return item;
     }));
     board.replaceChildren(el('h2', { textContent: c.name }),

@@ -265,13 +265,22 @@ async fn view(state: &AppState, competition: &CompetitionRow) -> Result<Value, A
         "seeds": competition.seeds,
         "duration_secs": competition.duration_secs,
         "entries": entries.iter().map(|e| json!({ "index": e.index, "nickname": e.nickname, "submission": e.submission_id })).collect::<Vec<_>>(),
-        "matches": matches.iter().map(|m| json!({
-            "fixture": m.fixture, "stage": m.stage, "seed": m.seed,
-            "yellow": tables::side_name(&entries, m.yellow, m.yellow2), "blue": tables::side_name(&entries, m.blue, m.blue2),
-            "status": if m.yellow_score.is_some() { "played" } else { "waiting" },
-            "yellow_score": m.yellow_score, "blue_score": m.blue_score,
-            "replay": m.yellow_score.map(|_| format!("/api/competitions/{}/replays/{}", competition.id, m.fixture)),
-        })).collect::<Vec<_>>(),
+        "matches": matches.iter().map(|m| {
+            // A match that could not be played counts 0–0 and says why.
+            let error = m.result.as_deref().and_then(|r| serde_json::from_str::<Value>(r).ok()).and_then(|r| r.get("error").cloned());
+            let status = match (m.yellow_score, &error) {
+                (Some(_), None) => "played",
+                (Some(_), Some(_)) => "failed",
+                (None, _) => "waiting",
+            };
+            json!({
+                "fixture": m.fixture, "stage": m.stage, "seed": m.seed,
+                "yellow": tables::side_name(&entries, m.yellow, m.yellow2), "blue": tables::side_name(&entries, m.blue, m.blue2),
+                "status": status, "error": error,
+                "yellow_score": m.yellow_score, "blue_score": m.blue_score,
+                "replay": (status == "played").then(|| format!("/api/competitions/{}/replays/{}", competition.id, m.fixture)),
+            })
+        }).collect::<Vec<_>>(),
         "standings": tables::standings(competition, &entries, &matches),
         "bracket": bracket,
         "champion": champion,

@@ -135,7 +135,7 @@ impl Store {
         replays_json: &str,
     ) -> Result<bool, sqlx::Error> {
         let now = now_ms();
-        let Some(mut transaction) = self.begin_finishing(job, now).await? else { return Ok(false) };
+        let Some(mut transaction) = self.begin_finishing(job, now, None).await? else { return Ok(false) };
         sqlx::query(
             "INSERT INTO grades (submission_id, job_id, score, passed, grade, replays, graded_ms) VALUES ($1, $2, $3, $4, $5, $6, $7)",
         )
@@ -152,17 +152,21 @@ impl Store {
         Ok(true)
     }
 
-    /// Starts the transaction that finishes `job` (marked done at `now`), or None — and nothing changed — when the
-    /// worker no longer holds its lease (the job went to another worker, which finishes it instead).
+    /// Starts the transaction that finishes `job` at `now` — done, or failed with `error` — or None, and nothing
+    /// changed, when the worker no longer holds its lease (the job went to another worker, which finishes it).
     pub(crate) async fn begin_finishing(
         &self,
         job: &ClaimedJob,
         now: i64,
+        error: Option<&str>,
     ) -> Result<Option<sqlx::Transaction<'static, sqlx::Any>>, sqlx::Error> {
         let mut transaction = self.pool().begin().await?;
         let held = sqlx::query(
-            "UPDATE jobs SET state = 'done', finished_ms = $1, lease_token = NULL WHERE id = $2 AND lease_token = $3 AND state = 'running'",
+            "UPDATE jobs SET state = $1, error = $2, finished_ms = $3, lease_token = NULL \
+             WHERE id = $4 AND lease_token = $5 AND state = 'running'",
         )
+        .bind(if error.is_some() { "failed" } else { "done" })
+        .bind(error)
         .bind(now)
         .bind(job.id)
         .bind(&job.lease_token)
@@ -178,16 +182,9 @@ impl Store {
     /// Gives up on a job (its program broke the grader too often, or the lesson cannot be graded): stored with the
     /// reason, never taken again. False when the lease was lost.
     pub async fn fail_job(&self, job: &ClaimedJob, error: &str) -> Result<bool, sqlx::Error> {
-        let done = sqlx::query(
-            "UPDATE jobs SET state = 'failed', error = $1, finished_ms = $2, lease_token = NULL WHERE id = $3 AND lease_token = $4 AND state = 'running'",
-        )
-        .bind(error)
-        .bind(now_ms())
-        .bind(job.id)
-        .bind(&job.lease_token)
-        .execute(self.pool())
-        .await?;
-        Ok(done.rows_affected() == 1)
+        let Some(transaction) = self.begin_finishing(job, now_ms(), Some(error)).await? else { return Ok(false) };
+        transaction.commit().await?;
+        Ok(true)
     }
 
     /// How many jobs there are in each state, and how many were taken more than once.
