@@ -66,6 +66,9 @@ pub struct WorkerArgs {
     /// Stop when the queue is empty instead of waiting for more jobs.
     #[arg(long)]
     pub drain: bool,
+    /// Stop after this many jobs (to recycle workers from a process supervisor, or to step through a queue).
+    #[arg(long, value_name = "N")]
+    pub max_jobs: Option<u64>,
     /// Seconds a job stays this worker's without a renewal (see `arena serve --lease`).
     #[arg(long, value_name = "SECS", default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=3600))]
     pub lease: u32,
@@ -135,16 +138,20 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             std::process::exit(0);
         });
     }
-    let mut options =
-        WorkerOptions { drain: args.drain, lease_ms: i64::from(args.lease) * 1000, ..WorkerOptions::default() };
+    let mut options = WorkerOptions {
+        drain: args.drain,
+        max_jobs: args.max_jobs,
+        lease_ms: i64::from(args.lease) * 1000,
+        ..WorkerOptions::default()
+    };
     if let Some(name) = args.name {
         options.name = name;
     }
     runtime()?.block_on(async {
         let store = Store::open_at(&args.store.location()).await?;
         let done = server::run_worker(&store, &options).await?;
-        if args.drain {
-            println!("{done} jobs done; the queue is empty");
+        if args.drain || args.max_jobs.is_some() {
+            println!("{done} jobs done");
         }
         Ok(())
     })

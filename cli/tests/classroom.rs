@@ -106,9 +106,11 @@ fn a_server_killed_while_grading_loses_nothing_and_grades_nothing_twice() {
     add_teacher(&data, "mr-ito", "pass-word-7");
     let server = Server::start(&data);
     let (teacher, code) = teacher_with_class(&server, "mr-ito", "pass-word-7");
-    // Soccer lessons play several matches per grade: slow enough to be caught in the middle.
+    // Soccer lessons play several matches per grade; the second program also thinks hard every 10 ms, so its grade
+    // takes seconds and the kill surely finds one being worked on.
     let goalie = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/soccer/goalie.py")).unwrap();
-    let programs = [goalie.clone(), "while True:\n    drive(0, 40, 0)\n    wait(50)\n".to_owned()];
+    let thinker = "while True:\n    x = sum(range(2000))\n    drive(0, 40, 0)\n    wait(10)\n";
+    let programs = [goalie.clone(), thinker.to_owned()];
     let mut submitted = Vec::new();
     for i in 0..6 {
         let token = join(&server, &code, &format!("keeper-{i}"));
@@ -177,8 +179,10 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     add_teacher(&data, "ms-kato", "crash-course");
     let (teacher, code) = teacher_with_class(&server, "ms-kato", "crash-course");
     let token = join(&server, &code, "tester");
-    // A program as a student might write it, graded over several full matches: it takes a while.
-    let body = json!({ "lesson": "soccer#goalie", "python": "while True:\n    drive(0, 40, 0)\n    wait(50)\n" });
+    // A program that thinks hard every 10 ms, graded over several matches: seconds of work, so every worker that
+    // takes it is caught in the middle (the kill comes within 100 ms).
+    let python = "while True:\n    x = sum(range(20000))\n    drive(0, 40, 0)\n    wait(10)\n";
+    let body = json!({ "lesson": "soccer#goalie", "python": python });
     let id = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
     // Every worker that takes the job dies (as if the program brought the interpreter down), until it is given up.
     let deadline = Instant::now() + Duration::from_secs(120);
@@ -201,7 +205,8 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     assert_eq!(server.graded(next, &token)["status"], "graded");
     let health = server.ok("GET", "/api/health", None, None);
     assert_eq!((health["jobs"]["failed"].as_i64(), health["jobs"]["done"].as_i64()), (Some(1), Some(1)), "{health}");
-    // A match that brings three workers down counts 0–0 with the reason, and the competition still finishes.
+    // A match that brings three workers down counts 0–0 with the reason, and the competition still finishes. (A
+    // full 20-minute match takes a worker far longer than the 20 ms between kills.)
     for nickname in ["waiter-a", "waiter-b"] {
         let token = join(&server, &code, nickname);
         let body = json!({ "lesson": "soccer#beat-level1", "python": "while True:\n    wait(100)\n" });
@@ -501,7 +506,12 @@ fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() 
     let dir = temp_dir("cup");
     let data = dir.join("data");
     add_teacher(&data, "ms-sato", "tea-time-42");
-    let server = Server::start(&data);
+    // No workers of its own: the test runs them one job at a time, so every match's standings event is seen.
+    let server = Server::start_with(&["--workers", "0", "--data", &data.to_string_lossy()]);
+    let worker = |args: &[&str]| {
+        let status = Command::new(ARENA).args(["worker", "--data"]).arg(&data).args(args).output().unwrap();
+        assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    };
     let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     let example = |name: &str| {
         std::fs::read_to_string(format!("{}/../examples/soccer/{name}.py", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -521,6 +531,7 @@ fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() 
         )["id"]
             .as_i64()
             .unwrap();
+        worker(&["--drain"]);
         server.graded(id, &token);
     }
     let cup =
@@ -536,18 +547,26 @@ fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() 
     let events =
         ureq::get(format!("{}/api/competitions/{id}/events?access_token={teacher}", server.url)).call().unwrap();
     assert!(events.headers()["content-type"].to_str().unwrap().starts_with("text/event-stream"));
-    let mut standings = Vec::new();
-    for line in BufReader::new(events.into_body().into_reader()).lines() {
-        let line = line.unwrap();
-        if let Some(data) = line.strip_prefix("data: ") {
-            standings.push(serde_json::from_str::<Value>(data).unwrap());
+    let mut lines = BufReader::new(events.into_body().into_reader()).lines();
+    let mut next_event = || -> Value {
+        loop {
+            let line = lines.next().expect("the stream ended early").unwrap();
+            if let Some(data) = line.strip_prefix("data: ") {
+                return serde_json::from_str(data).unwrap();
+            }
         }
+    };
+    let mut standings = vec![next_event()];
+    for played in 1..=6 {
+        worker(&["--max-jobs", "1"]);
+        let event = next_event();
+        assert_eq!(event["progress"]["played"], played, "an event after each match");
+        standings.push(event);
     }
+    let rest: Vec<String> = lines.map(Result::unwrap).collect();
+    assert!(!rest.iter().any(|line| line.starts_with("data: ")), "the stream ends with the last match: {rest:?}");
     let progress: Vec<u64> = standings.iter().map(|s| s["progress"]["played"].as_u64().unwrap()).collect();
-    assert!(
-        progress.len() >= 3 && progress.windows(2).all(|w| w[0] < w[1]),
-        "standings as matches finish: {progress:?}"
-    );
+    assert_eq!(progress, [0, 1, 2, 3, 4, 5, 6]);
     let last = standings.last().unwrap();
     assert_eq!((last["finished"].as_bool(), last["progress"]["played"].as_u64()), (Some(true), Some(6)));
     let table = last["standings"].as_array().unwrap();

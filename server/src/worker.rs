@@ -28,6 +28,8 @@ pub struct WorkerOptions {
     pub idle_poll: Duration,
     /// Stop when the queue is empty (for `arena worker --drain`).
     pub drain: bool,
+    /// Stop after this many jobs (for `arena worker --max-jobs`).
+    pub max_jobs: Option<u64>,
 }
 
 impl Default for WorkerOptions {
@@ -38,15 +40,20 @@ impl Default for WorkerOptions {
             lease_ms: 20_000,
             idle_poll: Duration::from_millis(150),
             drain: false,
+            max_jobs: None,
         }
     }
 }
 
-/// Takes and does jobs until the queue is empty (with `drain`) or for ever; the number of jobs done.
+/// Takes and does jobs until the queue is empty (with `drain`), `max_jobs` are done, or for ever; the number of
+/// jobs done.
 pub async fn run(store: &Store, options: &WorkerOptions) -> anyhow::Result<u64> {
     let mut done = 0;
     let mut last_stall_check = std::time::Instant::now();
     loop {
+        if options.max_jobs.is_some_and(|max| done >= max) {
+            return Ok(done);
+        }
         let job =
             store.claim_job(&options.name, &random_hex(16), options.lease_ms).await.context("cannot take a job")?;
         match job {
@@ -136,11 +143,7 @@ async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) ->
         store.fail_job(job, "its competition is gone").await?;
         return Ok(());
     };
-    let mut entries = Vec::new();
-    for entry in store.entries(competition.id).await? {
-        let python = store.submission(entry.submission_id).await?.map(|s| s.python).unwrap_or_default();
-        entries.push((entry.nickname, python));
-    }
+    let entries = store.entry_programs(competition.id).await?;
     let (match_id, competition_id) = (played.id, competition.id);
     let outcome =
         holding_lease(store, job, options.lease_ms, move || crate::matches::play(&competition, &entries, &played))

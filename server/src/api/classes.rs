@@ -15,7 +15,7 @@ use super::teachers::new_session;
 use super::{ApiError, AppState};
 use crate::auth::{Caller, random_code, random_pin};
 use crate::store::accounts::is_unique_violation;
-use crate::store::{ClassRow, StudentRow};
+use crate::store::{ClassRow, StudentRow, SubmissionStatus};
 
 /// Characters in a class code.
 const CODE_LENGTH: usize = 6;
@@ -86,8 +86,8 @@ pub async fn show(
     let mut best: BTreeMap<(i64, String), (i64, bool, usize)> = BTreeMap::new();
     let mut waiting: BTreeMap<i64, usize> = BTreeMap::new();
     for submission in &submissions {
-        match &submission.grade {
-            Some(grade) => {
+        match submission.status() {
+            SubmissionStatus::Graded(grade) => {
                 let entry = best.entry((submission.student_id, submission.lesson.clone())).or_insert((
                     grade.score,
                     grade.passed,
@@ -98,8 +98,8 @@ pub async fn show(
                 }
                 entry.2 += 1;
             }
-            None if submission.error.is_none() => *waiting.entry(submission.student_id).or_default() += 1,
-            None => {}
+            SubmissionStatus::Queued => *waiting.entry(submission.student_id).or_default() += 1,
+            SubmissionStatus::Failed(_) => {}
         }
     }
     let students: Vec<Value> = students
@@ -260,11 +260,12 @@ pub async fn grades_csv(
         state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
     let mut csv = String::from("submission,student,lesson,submitted_ms,status,score,passed\n");
     for submission in state.store.submissions_of_class(class.id).await? {
-        let (status, score, passed) = match &submission.grade {
-            Some(grade) => ("graded", grade.score.to_string(), grade.passed.to_string()),
-            None if submission.error.is_some() => ("failed", String::new(), String::new()),
-            None => ("waiting", String::new(), String::new()),
+        let status = submission.status();
+        let (score, passed) = match status {
+            SubmissionStatus::Graded(grade) => (grade.score.to_string(), grade.passed.to_string()),
+            _ => (String::new(), String::new()),
         };
+        let status = status.name();
         let nickname = nicknames.get(&submission.student_id).map_or("", String::as_str);
         csv.push_str(&format!(
             "{},{},{},{},{status},{score},{passed}\n",

@@ -13,7 +13,7 @@ use super::classes::teaches;
 use super::{ApiError, AppState};
 use crate::auth::Caller;
 use crate::packs::Owner;
-use crate::store::SubmissionRow;
+use crate::store::{SubmissionRow, SubmissionStatus};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -99,16 +99,12 @@ fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
         "student_id": submission.student_id,
         "submitted_ms": submission.created_ms,
     });
-    match (&submission.grade, &submission.error) {
-        (Some(grade), _) => {
-            value["status"] = "graded".into();
-            value["grade"] = serde_json::from_str(&grade.grade).unwrap_or(Value::Null);
-        }
-        (None, Some(error)) => {
-            value["status"] = "failed".into();
-            value["error"] = error.as_str().into();
-        }
-        (None, None) => value["status"] = "queued".into(),
+    let status = submission.status();
+    value["status"] = status.name().into();
+    match status {
+        SubmissionStatus::Graded(grade) => value["grade"] = serde_json::from_str(&grade.grade).unwrap_or(Value::Null),
+        SubmissionStatus::Failed(error) => value["error"] = error.into(),
+        SubmissionStatus::Queued => {}
     }
     if with_program {
         value["python"] = submission.python.as_str().into();

@@ -261,6 +261,19 @@ impl Store {
             .collect()
     }
 
+    /// Each entry's nickname and program (its submission's Python), in entry order: what a worker needs to play
+    /// a match, in one query.
+    pub async fn entry_programs(&self, competition_id: i64) -> Result<Vec<(String, String)>, sqlx::Error> {
+        let rows = sqlx::query(
+            "SELECT e.nickname, s.python FROM entries e JOIN submissions s ON s.id = e.submission_id \
+             WHERE e.competition_id = $1 ORDER BY e.idx",
+        )
+        .bind(competition_id)
+        .fetch_all(self.pool())
+        .await?;
+        rows.iter().map(|row| Ok((row.try_get("nickname")?, row.try_get("python")?))).collect()
+    }
+
     /// A competition's matches, in schedule order.
     pub async fn matches(&self, competition_id: i64) -> Result<Vec<MatchRow>, sqlx::Error> {
         let rows = sqlx::query(select_matches!("WHERE competition_id = $1 ORDER BY id"))

@@ -29,6 +29,39 @@ pub struct SubmissionRow {
     pub error: Option<String>,
 }
 
+/// Where a submission is: waiting for a worker, graded, or given up.
+#[derive(Clone, Copy, Debug)]
+pub enum SubmissionStatus<'a> {
+    /// Waiting for (or being graded by) a worker.
+    Queued,
+    /// Graded.
+    Graded(&'a GradeRow),
+    /// It could not be graded, and why.
+    Failed(&'a str),
+}
+
+impl SubmissionStatus<'_> {
+    /// `queued`, `graded` or `failed`, as the API and the CSV say it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Queued => "queued",
+            Self::Graded(_) => "graded",
+            Self::Failed(_) => "failed",
+        }
+    }
+}
+
+impl SubmissionRow {
+    /// Where it is: a grade wins over an error (a retried job that then succeeded).
+    pub fn status(&self) -> SubmissionStatus<'_> {
+        match (&self.grade, &self.error) {
+            (Some(grade), _) => SubmissionStatus::Graded(grade),
+            (None, Some(error)) => SubmissionStatus::Failed(error),
+            (None, None) => SubmissionStatus::Queued,
+        }
+    }
+}
+
 /// A stored grade.
 #[derive(Clone, Debug)]
 pub struct GradeRow {
