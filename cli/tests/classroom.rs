@@ -379,6 +379,15 @@ fn oversized_and_malformed_requests_get_clear_errors() {
     let server = Server::start(&data);
     let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     let student = join(&server, &code, "aiko");
+    // The refusals a student meets carry a code and its values, so the page can say them in the student's language.
+    let (status, wrong_code) = server.call("POST", "/api/classes/QQQQQQ/join", None, Some(json!({ "nickname": "x" })));
+    assert_eq!(
+        (status, &wrong_code["code"], &wrong_code["params"]["code"]),
+        (404, &json!("class_not_found"), &json!("QQQQQQ"))
+    );
+    let (status, taken) =
+        server.call("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "aiko" })));
+    assert_eq!((status, &taken["code"], &taken["params"]["nickname"]), (409, &json!("nickname_taken"), &json!("aiko")));
     let submit = |body: &str| server.raw("POST", "/api/submissions", Some(&student), Some(body), "application/json");
     let message = |answer: &(u16, Value)| answer.1["error"].as_str().unwrap_or_default().to_owned();
     let broken = submit("{\"lesson\": \"first-steps#drive-forward\", \"python\": ");

@@ -122,7 +122,8 @@ impl FromRequestParts<AppState> for Caller {
             ));
         };
         let Some(session) = state.store.session(&token_hash(&token)).await? else {
-            return Err(ApiError::unauthorized("this session has ended or does not exist: log in again"));
+            return Err(ApiError::unauthorized("this session has ended or does not exist: log in again")
+                .with_code("session_ended", serde_json::Value::Null));
         };
         let changes = !matches!(parts.method, Method::GET | Method::HEAD | Method::OPTIONS);
         if from_cookie && changes {

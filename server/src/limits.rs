@@ -101,6 +101,7 @@ async fn rate_limit(State(limits): State<Limits>, request: Request, next: Next) 
             "too many requests from this computer (more than {} a second): wait a moment and try again",
             limits.requests_per_second
         ))
+        .with_code("rate_limited", serde_json::json!({ "rate": limits.requests_per_second }))
         .into_response();
     }
     next.run(request).await

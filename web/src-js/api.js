@@ -12,9 +12,22 @@ export async function api(method, path, { token, body } = {}) {
   if (!response.ok) {
     const error = new Error(answer?.error ?? `${response.status} ${response.statusText}`);
     error.status = response.status;
+    error.code = answer?.code;
+    error.params = answer?.params;
     throw error;
   }
   return answer;
+}
+
+/// A refusal in the page's language: the server's `code` translated by `t` (key `api.CODE`, with the values the
+/// server sent; a `field` is translated too, key `api.field_NAME`), or its English sentence when there is no
+/// translation (or for anything that is not a server error).
+export function explainError(err, t) {
+  if (!err?.code) return String(err?.message ?? err);
+  const params = { ...(err.params ?? {}) };
+  if (params.field && t(`api.field_${params.field}`) !== `api.field_${params.field}`) params.field = t(`api.field_${params.field}`);
+  const text = t(`api.${err.code}`, params);
+  return text === `api.${err.code}` ? err.message : text;
 }
 
 /// Whether the page was served by a classroom server (`arena serve`), which answers `/api/health`.

@@ -1,7 +1,7 @@
 // The student's side of the classroom server: join a class with its code and a nickname (or come back with the
 // PIN), get the lesson packs the teacher published to the class, and hand in a lesson's work to the teacher; the grade comes back from the server's workers. The session
 // is kept in this browser (localStorage); the teacher has the PIN for another computer.
-import { api, classroomServer } from './api.js';
+import { api, classroomServer, explainError } from './api.js';
 
 const SESSION_KEY = 'junior-arena:class-session';
 const PACKS_KEY = 'junior-arena:class-packs';
@@ -72,7 +72,7 @@ export class Classroom {
           this.render();
           this.onChange?.();
         } catch (err) {
-          message.textContent = err.message;
+          message.textContent = explainError(err, t);
         }
       });
       const teacher = document.createElement('p');
@@ -101,7 +101,7 @@ export class Classroom {
         li.textContent = `${s.lesson} — ${s.status === 'graded' ? t('class.graded', { score: s.grade.score }) : t('class.status_' + s.status)}`;
         list.append(li);
       }
-    }).catch((err) => { message.textContent = err.message; });
+    }).catch((err) => { message.textContent = explainError(err, t); });
   }
 
   /// The lesson packs the teacher published to the class (none without a class); remembered for the next visit.

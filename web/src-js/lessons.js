@@ -2,6 +2,7 @@
 // in it, hints one at a time, the report question), "Check my solution" (the grader in wasm, the same as
 // `arena grade`: every check with a tick or a cross), progress kept in the browser, and the student's work and
 // grade exported as a file that `arena grade` re-grades to the same result.
+import { explainError } from './api.js';
 import { marked } from 'marked';
 import { download } from './download.js';
 
@@ -316,7 +317,7 @@ export class Lessons {
         ? this.t('lessons.handed_in_graded', { score: submission.grade.score })
         : this.t('lessons.hand_in_failed', { error: submission.error ?? '' });
     } catch (err) {
-      note.textContent = String(err.message ?? err);
+      note.textContent = explainError(err, this.t);
     } finally {
       button.disabled = false;
     }

@@ -542,6 +542,21 @@ test('a class on the classroom server: the teacher makes it, students join and h
     if (nickname === 'aiko') await page.screenshot({ path: shots + '/class-hand-in.png' });
     await context.close();
   }
+  // A refusal is in the student's language: a wrong class code, in Japanese.
+  {
+    const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+    await context.addInitScript(() => localStorage.setItem('junior-arena:language', 'ja'));
+    const page = await context.newPage();
+    page.on('pageerror', (e) => problems.push(e.message));
+    await page.goto(url);
+    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+    await page.click('#open-class');
+    await page.fill('#class-panel input[name=code]', 'QQQQQQ');
+    await page.fill('#class-panel input[name=nickname]', 'hana');
+    await page.click('#class-panel button[type=submit]');
+    await page.waitForFunction(() => /コード QQQQQQ のクラスはありません/.test(document.querySelector('#class-panel .class-message').textContent));
+    await context.close();
+  }
   // The dashboard shows both students with their grade for the lesson.
   await teacher.reload();
   await teacher.click(`button[data-code="${code}"]`);

@@ -70,6 +70,7 @@ pub async fn teaches(state: &AppState, teacher_id: i64, class_id: i64) -> Result
 pub async fn find_class(state: &AppState, code: &str) -> Result<ClassRow, ApiError> {
     state.store.class_by_code(&code.trim().to_ascii_uppercase()).await?.ok_or_else(|| {
         ApiError::not_found(format!("there is no class with the code {code}: check it with your teacher"))
+            .with_code("class_not_found", json!({ "code": code }))
     })
 }
 
@@ -191,7 +192,8 @@ pub async fn join(
         Err(e) if is_unique_violation(&e) => {
             return Err(ApiError::conflict(format!(
                 "someone in this class is already called {nickname}: pick another nickname, or if it is you, log in with your PIN (your teacher has it)"
-            )));
+            ))
+            .with_code("nickname_taken", json!({ "nickname": nickname })));
         }
         Err(e) => return Err(e.into()),
     };
@@ -215,7 +217,8 @@ pub async fn student_login(
     let student = state.store.student_by_nickname(class.id, login.nickname.trim()).await?;
     match student {
         Some(student) if student.pin == login.pin.trim() => student_session(&state, &class, &student).await,
-        _ => Err(ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")),
+        _ => Err(ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")
+            .with_code("wrong_pin", Value::Null)),
     }
 }
 
@@ -295,13 +298,15 @@ fn csv_field(text: &str) -> String {
 fn checked_name(field: &'static str, text: &str, max: usize) -> Result<String, ApiError> {
     let text = text.trim();
     if text.is_empty() {
-        return Err(ApiError::invalid(field, format!("{field} is empty")));
+        return Err(ApiError::invalid(field, format!("{field} is empty")).with_code("empty", json!({ "field": field })));
     }
     if text.chars().count() > max {
-        return Err(ApiError::invalid(field, format!("{field} is longer than {max} characters")));
+        return Err(ApiError::invalid(field, format!("{field} is longer than {max} characters"))
+            .with_code("too_long", json!({ "field": field, "max": max })));
     }
     if text.chars().any(char::is_control) {
-        return Err(ApiError::invalid(field, format!("{field} has a control character in it")));
+        return Err(ApiError::invalid(field, format!("{field} has a control character in it"))
+            .with_code("control_character", json!({ "field": field })));
     }
     Ok(text.to_owned())
 }

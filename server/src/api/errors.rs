@@ -1,4 +1,6 @@
-//! API errors: a status and a JSON body `{ "error": "what went wrong and what to do", "field": "…" }`. Database
+//! API errors: a status and a JSON body `{ "error": "what went wrong and what to do", "field": "…", "code": "…",
+//! "params": {…} }`. The errors a student can meet carry a stable `code` (and the values its sentence needs), so
+//! the page says them in the student's language; `error` is the English sentence. Database
 //! failures are logged on the server (without the request's data) and reach the client as a plain 500.
 
 use axum::Json;
@@ -11,11 +13,19 @@ pub struct ApiError {
     status: StatusCode,
     message: String,
     field: Option<&'static str>,
+    code: Option<&'static str>,
+    params: serde_json::Value,
 }
 
 impl ApiError {
     pub(crate) fn new(status: StatusCode, message: impl Into<String>) -> Self {
-        Self { status, message: message.into(), field: None }
+        Self { status, message: message.into(), field: None, code: None, params: serde_json::Value::Null }
+    }
+
+    /// The same error with a stable `code` for the page to translate, and the values its sentence names.
+    #[must_use]
+    pub fn with_code(self, code: &'static str, params: serde_json::Value) -> Self {
+        Self { code: Some(code), params, ..self }
     }
 
     /// 400: the request is malformed.
@@ -64,6 +74,7 @@ impl ApiError {
             StatusCode::INTERNAL_SERVER_ERROR,
             "the server could not do this; try again, and tell the teacher if it keeps happening",
         )
+        .with_code("internal", serde_json::Value::Null)
     }
 }
 
@@ -79,6 +90,12 @@ impl IntoResponse for ApiError {
         let mut body = serde_json::json!({ "error": self.message });
         if let Some(field) = self.field {
             body["field"] = field.into();
+        }
+        if let Some(code) = self.code {
+            body["code"] = code.into();
+            if !self.params.is_null() {
+                body["params"] = self.params;
+            }
         }
         (self.status, Json(body)).into_response()
     }

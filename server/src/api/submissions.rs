@@ -42,15 +42,15 @@ pub async fn submit(
 ) -> Result<(StatusCode, Json<Value>), ApiError> {
     let student = caller.student()?;
     if let Err(message) = crate::packs::find(&state.store, Owner::Student(student.id), &new.lesson).await? {
-        return Err(ApiError::invalid("lesson", message));
+        return Err(ApiError::invalid("lesson", message).with_code("no_such_lesson", json!({ "lesson": new.lesson })));
     }
     let limit = state.limits.program_bytes;
     if new.python.len() > limit {
+        let (size, limit) = (new.python.len() / 1024, limit / 1024);
         return Err(ApiError::too_large(format!(
-            "the program is {} KiB; at most {} KiB is accepted (is something pasted twice?)",
-            new.python.len() / 1024,
-            limit / 1024
-        )));
+            "the program is {size} KiB; at most {limit} KiB is accepted (is something pasted twice?)"
+        ))
+        .with_code("program_too_large", json!({ "size": size, "limit": limit })));
     }
     let blocks = new.blocks.as_ref().map(Value::to_string);
     if blocks.as_ref().is_some_and(|b| b.len() > limit * 4) {
@@ -67,7 +67,8 @@ pub async fn submit(
     if waiting >= state.limits.waiting_per_student {
         return Err(ApiError::too_many(format!(
             "you have {waiting} submissions waiting for their grade: wait for them before handing in again"
-        )));
+        ))
+        .with_code("too_many_waiting", json!({ "waiting": waiting })));
     }
     let id = state.store.submit(student.id, &new.lesson, &new.python, blocks.as_deref(), &new.language).await?;
     Ok((StatusCode::ACCEPTED, Json(json!({ "id": id, "status": "queued" }))))
