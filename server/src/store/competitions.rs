@@ -320,8 +320,30 @@ impl Store {
         result_json: &str,
         replay_json: &str,
     ) -> Result<bool, sqlx::Error> {
+        self.close_match(job, match_id, scores, result_json, Some(replay_json), None).await
+    }
+
+    /// Gives up on a match that could not be played (its programs stopped the simulator too often): the job fails
+    /// with `error`, and the match counts 0–0 with the reason as its result, so the competition still finishes.
+    /// False when the lease was lost.
+    pub async fn fail_match(&self, job: &ClaimedJob, match_id: i64, error: &str) -> Result<bool, sqlx::Error> {
+        let result = serde_json::json!({ "error": error }).to_string();
+        self.close_match(job, match_id, (0, 0), &result, None, Some(error)).await
+    }
+
+    /// Stores a match's scores, result and replay and finishes its job (failed with `error`, when given) in one
+    /// transaction under the job's lease; false, and nothing stored, when the lease was lost.
+    async fn close_match(
+        &self,
+        job: &ClaimedJob,
+        match_id: i64,
+        scores: (i64, i64),
+        result_json: &str,
+        replay_json: Option<&str>,
+        error: Option<&str>,
+    ) -> Result<bool, sqlx::Error> {
         let now = now_ms();
-        let Some(mut transaction) = self.begin_finishing(job, now, None).await? else { return Ok(false) };
+        let Some(mut transaction) = self.begin_finishing(job, now, error).await? else { return Ok(false) };
         sqlx::query(
             "UPDATE matches SET yellow_score = $1, blue_score = $2, result = $3, replay = $4, finished_ms = $5 WHERE id = $6",
         )
@@ -373,26 +395,4 @@ async fn insert_matches(
         added += 1;
     }
     Ok(added)
-}
-
-impl Store {
-    /// Gives up on a match that could not be played (its programs stopped the simulator too often): the job fails
-    /// with `error`, and the match counts 0–0 with the reason as its result, so the competition still finishes.
-    /// False when the lease was lost.
-    pub async fn fail_match(&self, job: &ClaimedJob, match_id: i64, error: &str) -> Result<bool, sqlx::Error> {
-        let now = now_ms();
-        let Some(mut transaction) = self.begin_finishing(job, now, Some(error)).await? else { return Ok(false) };
-        let result = serde_json::json!({ "error": error }).to_string();
-        sqlx::query(
-            "UPDATE matches SET yellow_score = 0, blue_score = 0, result = $1, finished_ms = $2 \
-             WHERE id = $3 AND finished_ms IS NULL",
-        )
-        .bind(result)
-        .bind(now)
-        .bind(match_id)
-        .execute(&mut *transaction)
-        .await?;
-        transaction.commit().await?;
-        Ok(true)
-    }
 }
