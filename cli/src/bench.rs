@@ -63,6 +63,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let wanderer = include_str!("../../examples/wanderer.py");
     // Robot API calls cost 1 ms of robot time each: this loop makes 1000 calls per simulated second.
     let tight_loop = "while True:\n    light(0)\n";
+    // The least a soccer brain can do: three robot calls and a 20 ms wait per loop (about 175 calls per
+    // simulated second). Four of them bound what any four Python soccer brains can reach.
+    let minimal_soccer =
+        "while True:\n    seen = ball()\n    drive(seen[0] if seen else 180, 60, -heading())\n    wait(20)\n";
     let robot = |program: Program| BTreeMap::from([("robot".to_owned(), program)]);
     let team = |programs: [(&str, Program); 4]| programs.into_iter().map(|(s, p)| (s.to_owned(), p)).collect();
     let (striker, goalie, chaser) = (
@@ -97,6 +101,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 ("blue2", bot("goalie")),
             ]),
             "bot:striker, bot:goalie, bot:chaser, bot:goalie",
+        ),
+        (
+            "soccer 2 v 2, four minimal Python brains",
+            "soccer-2v2",
+            team(["yellow1", "yellow2", "blue1", "blue2"].map(|slot| (slot, python("minimal.py", minimal_soccer)))),
+            "while True: ball(), drive(), heading(), wait(20)",
         ),
         (
             "Rescue championship, line_pro.py (Python)",

@@ -17,7 +17,7 @@
 use std::borrow::Cow;
 use std::time::Duration;
 
-use monty::{FunctionCall, MontyRun, OsCall, RunProgress};
+use monty::{FunctionCall, MontyRun, RunProgress};
 use monty_types::{
     CallArgs, CompileOptions, DateTimeSource, ExcType, ExtFunctionResult, MontyException, MontyObject,
     NameLookupResult, ObjectRef, OsFunctionCall, OsPolicy, PrintWriter, PrintWriterCallback, RandomSeed, RandomStart,
@@ -126,29 +126,15 @@ impl PrintWriterCallback for Host {
     }
 }
 
-/// A suspended call whose answer is ready.
-enum Pending {
-    Call(FunctionCall),
-    Os(OsCall),
-}
-
-impl Pending {
-    fn resume(self, answer: ExtFunctionResult, host: &mut Host) -> Result<RunProgress, MontyException> {
-        match self {
-            Self::Call(call) => call.resume(answer, PrintWriter::Callback(host)),
-            Self::Os(call) => call.resume(answer, PrintWriter::Callback(host)),
-        }
-    }
-}
-
+/// Where the program is.
 enum State {
     /// Compiled, not yet started.
     Ready(Box<MontyRun>),
-    /// Suspended (at an API call, name lookup, …).
-    Suspended(Box<RunProgress>),
-    /// An API call has been carried out, but its robot time (a `wait`, say)
-    /// reaches past the current tick: resume once the world catches up.
-    Answered(Box<Pending>, ExtFunctionResult),
+    /// Suspended (at an API call, name lookup, …); the interpreter is in [`PythonBrain::suspended`].
+    Suspended,
+    /// The suspended API call has been carried out, but its robot time (a `wait`, say)
+    /// reaches past the current tick: resume with this answer once the world catches up.
+    Answered(ExtFunctionResult),
     /// Failed to compile; reported on the first run.
     CompileError(Box<MontyException>),
     /// Finished or failed.
@@ -158,6 +144,9 @@ enum State {
 /// A Python program driving one robot.
 pub struct PythonBrain {
     state: State,
+    /// The interpreter while suspended. One allocation for the whole run: the suspended
+    /// state is about 2 KB and is handed back at every robot call.
+    suspended: Box<Option<RunProgress>>,
     host: Host,
     /// Lines of the dance-move helpers put before the program (0 when it uses none); error lines are the program's.
     prelude_lines: u32,
@@ -175,6 +164,7 @@ impl PythonBrain {
         };
         Self {
             state,
+            suspended: Box::new(None),
             host: Host {
                 limits,
                 lines: Vec::new(),
@@ -225,107 +215,146 @@ impl PythonBrain {
     }
 }
 
+/// What one step of [`PythonBrain::run_until`] leads to.
+enum Step {
+    /// The interpreter ran on to its next suspension.
+    Ran,
+    /// Robot time has reached the end of the tick: let the world move first.
+    WaitForWorld,
+    /// The program ended normally.
+    Finished,
+    /// The program stopped with this failure.
+    Failed(ProgramFailure),
+}
+
+impl PythonBrain {
+    /// Answers the suspended interpreter and runs it on, unless the answer's robot time reaches past `until_us`.
+    fn step(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Step {
+        let waiting = match &*self.suspended {
+            Some(RunProgress::FunctionCall(_)) => true,
+            _ => matches!(self.state, State::Answered(_)),
+        };
+        if waiting && api.clock_us() >= until_us {
+            return Step::WaitForWorld;
+        }
+        match std::mem::replace(&mut self.state, State::Done) {
+            State::Done => Step::Finished,
+            State::CompileError(exc) => Step::Failed(self.fail(api, &exc)),
+            State::Ready(run) => {
+                let run = run.with_os_policy(self.policy());
+                let inputs = api_names().map(|name| MontyObject::function(name, None)).collect();
+                let tracker = self.tracker();
+                let started = run.start(inputs, tracker, PrintWriter::Callback(&mut self.host));
+                self.ran(api, started)
+            }
+            State::Answered(answer) => self.resume(api, answer),
+            State::Suspended => self.answer_suspended(api, until_us),
+        }
+    }
+
+    /// Carries out the call the interpreter is suspended at.
+    fn answer_suspended(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Step {
+        let answer = match self.suspended.as_ref() {
+            Some(RunProgress::FunctionCall(call)) => {
+                if let Some(fault) = self.host.fault {
+                    // Over budget and the student caught the error: stop for good.
+                    return self.abort(api, fault.exception(), None);
+                }
+                self.host.checkpoints = 0;
+                match answer_call(api, call) {
+                    Answer::Value(value) => ExtFunctionResult::Return(value),
+                    Answer::Raise(exc) => ExtFunctionResult::Error(exc),
+                    Answer::Abort(exc, code) => return self.abort(api, exc, Some(code)),
+                }
+            }
+            // `time.sleep(s)` is treated as `wait(s * 1000)`.
+            Some(RunProgress::OsCall(call)) => match &call.function_call {
+                OsFunctionCall::Sleep(duration) => match api.wait(duration.as_secs_f64() * 1000.0) {
+                    Ok(()) => ExtFunctionResult::Return(MontyObject::none()),
+                    Err(err) => {
+                        ExtFunctionResult::Error(MontyException::new(ExcType::ValueError, Some(err.to_string())))
+                    }
+                },
+                other => ExtFunctionResult::Error(MontyException::new(
+                    ExcType::OSError,
+                    Some(format!(
+                        "'{}' is not available on the robot: it has no files, network or operating system",
+                        <&'static str>::from(other)
+                    )),
+                )),
+            },
+            Some(RunProgress::NameLookup(_)) => {
+                let Some(RunProgress::NameLookup(lookup)) = self.suspended.take() else { unreachable!() };
+                let resumed = lookup.resume(NameLookupResult::Undefined, PrintWriter::Callback(&mut self.host));
+                return self.ran(api, resumed);
+            }
+            Some(RunProgress::ResolveFutures(_)) => {
+                let Some(RunProgress::ResolveFutures(futures)) = self.suspended.take() else { unreachable!() };
+                let exc = MontyException::new(
+                    ExcType::NotImplementedError,
+                    Some("async/await is not supported in robot programs".to_owned()),
+                );
+                let exc = futures.abort(exc.clone(), PrintWriter::Callback(&mut self.host)).err().unwrap_or(exc);
+                let mut failure = self.fail(api, &exc);
+                failure.code = ErrorCode::Unsupported;
+                return Step::Failed(failure);
+            }
+            Some(RunProgress::Complete(_)) | None => {
+                self.flush_console(api);
+                return Step::Finished;
+            }
+        };
+        if api.clock_us() >= until_us {
+            self.state = State::Answered(answer);
+            return Step::WaitForWorld;
+        }
+        self.resume(api, answer)
+    }
+
+    /// Resumes the suspended call with its answer.
+    fn resume(&mut self, api: &mut RobotApi<'_>, answer: ExtFunctionResult) -> Step {
+        let print = PrintWriter::Callback(&mut self.host);
+        let resumed = match self.suspended.take() {
+            Some(RunProgress::FunctionCall(call)) => call.resume(answer, print),
+            Some(RunProgress::OsCall(call)) => call.resume(answer, print),
+            _ => Err(MontyException::new(ExcType::RuntimeError, Some("no robot call to answer".to_owned()))),
+        };
+        self.ran(api, resumed)
+    }
+
+    /// Keeps the interpreter where it suspended next, or stops the program with its exception.
+    fn ran(&mut self, api: &mut RobotApi<'_>, result: Result<RunProgress, MontyException>) -> Step {
+        match result {
+            Ok(progress) => {
+                self.flush_console(api);
+                *self.suspended = Some(progress);
+                self.state = State::Suspended;
+                Step::Ran
+            }
+            Err(exc) => Step::Failed(self.fail(api, &exc)),
+        }
+    }
+
+    /// Stops the program at the suspended call with an uncatchable `exc`; `code`, when given, is the failure's code.
+    fn abort(&mut self, api: &mut RobotApi<'_>, exc: MontyException, code: Option<ErrorCode>) -> Step {
+        let Some(RunProgress::FunctionCall(call)) = self.suspended.take() else { unreachable!() };
+        let exc = call.abort(exc.clone(), PrintWriter::Callback(&mut self.host)).err().unwrap_or(exc);
+        let mut failure = self.fail(api, &exc);
+        if let Some(code) = code {
+            failure.code = code;
+        }
+        Step::Failed(failure)
+    }
+}
+
 impl Brain for PythonBrain {
     fn run_until(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Result<BrainStatus, ProgramFailure> {
         loop {
-            let progress = match std::mem::replace(&mut self.state, State::Done) {
-                State::Done => return Ok(BrainStatus::Finished),
-                State::CompileError(exc) => return Err(self.fail(api, &exc)),
-                State::Ready(run) => {
-                    let run = run.with_os_policy(self.policy());
-                    let inputs = api_names().map(|name| MontyObject::function(name, None)).collect();
-                    let tracker = self.tracker();
-                    run.start(inputs, tracker, PrintWriter::Callback(&mut self.host))
-                }
-                State::Answered(call, answer) => {
-                    if api.clock_us() >= until_us {
-                        self.state = State::Answered(call, answer);
-                        return Ok(BrainStatus::Running);
-                    }
-                    call.resume(answer, &mut self.host)
-                }
-                State::Suspended(progress) => match *progress {
-                    RunProgress::FunctionCall(call) => {
-                        if api.clock_us() >= until_us {
-                            self.state = State::Suspended(Box::new(RunProgress::FunctionCall(call)));
-                            return Ok(BrainStatus::Running);
-                        }
-                        if let Some(fault) = self.host.fault {
-                            // Over budget and the student caught the error: stop for good.
-                            let result = call.abort(fault.exception(), PrintWriter::Callback(&mut self.host));
-                            let exc = result.err().unwrap_or_else(|| fault.exception());
-                            return Err(self.fail(api, &exc));
-                        }
-                        self.host.checkpoints = 0;
-                        let answer = match answer_call(api, &call) {
-                            Answer::Value(value) => ExtFunctionResult::Return(value),
-                            Answer::Raise(exc) => ExtFunctionResult::Error(exc),
-                            Answer::Abort(exc, code) => {
-                                let exc = call
-                                    .abort(exc, PrintWriter::Callback(&mut self.host))
-                                    .err()
-                                    .unwrap_or_else(|| MontyException::new(ExcType::RuntimeError, None));
-                                let mut failure = self.fail(api, &exc);
-                                failure.code = code;
-                                return Err(failure);
-                            }
-                        };
-                        if api.clock_us() >= until_us {
-                            self.state = State::Answered(Box::new(Pending::Call(call)), answer);
-                            return Ok(BrainStatus::Running);
-                        }
-                        call.resume(answer, PrintWriter::Callback(&mut self.host))
-                    }
-                    RunProgress::NameLookup(lookup) => {
-                        lookup.resume(NameLookupResult::Undefined, PrintWriter::Callback(&mut self.host))
-                    }
-                    RunProgress::OsCall(call) => {
-                        let answer = match &call.function_call {
-                            // `time.sleep(s)` is treated as `wait(s * 1000)`.
-                            OsFunctionCall::Sleep(duration) => match api.wait(duration.as_secs_f64() * 1000.0) {
-                                Ok(()) => ExtFunctionResult::Return(MontyObject::none()),
-                                Err(err) => ExtFunctionResult::Error(MontyException::new(
-                                    ExcType::ValueError,
-                                    Some(err.to_string()),
-                                )),
-                            },
-                            other => ExtFunctionResult::Error(MontyException::new(
-                                ExcType::OSError,
-                                Some(format!(
-                                    "'{}' is not available on the robot: it has no files, network or operating system",
-                                    <&'static str>::from(other)
-                                )),
-                            )),
-                        };
-                        if api.clock_us() >= until_us {
-                            self.state = State::Answered(Box::new(Pending::Os(call)), answer);
-                            return Ok(BrainStatus::Running);
-                        }
-                        call.resume(answer, PrintWriter::Callback(&mut self.host))
-                    }
-                    RunProgress::ResolveFutures(futures) => {
-                        let exc = MontyException::new(
-                            ExcType::NotImplementedError,
-                            Some("async/await is not supported in robot programs".to_owned()),
-                        );
-                        let exc =
-                            futures.abort(exc.clone(), PrintWriter::Callback(&mut self.host)).err().unwrap_or(exc);
-                        let mut failure = self.fail(api, &exc);
-                        failure.code = ErrorCode::Unsupported;
-                        return Err(failure);
-                    }
-                    RunProgress::Complete(_) => {
-                        self.flush_console(api);
-                        return Ok(BrainStatus::Finished);
-                    }
-                },
-            };
-            match progress {
-                Ok(progress) => {
-                    self.flush_console(api);
-                    self.state = State::Suspended(Box::new(progress));
-                }
-                Err(exc) => return Err(self.fail(api, &exc)),
+            match self.step(api, until_us) {
+                Step::Ran => {}
+                Step::WaitForWorld => return Ok(BrainStatus::Running),
+                Step::Finished => return Ok(BrainStatus::Finished),
+                Step::Failed(failure) => return Err(failure),
             }
         }
     }
