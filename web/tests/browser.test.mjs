@@ -520,20 +520,26 @@ test('a class on the classroom server: the teacher makes it, students join and h
   await teacher.waitForSelector('.join-code strong');
   const code = (await teacher.textContent('.join-code strong')).trim();
   assert.match(code, /^[A-Z2-9]{6}$/);
-  // Two students, each in their own browser, join with the code and hand in a soccer lesson.
-  const striker = await readFile(repo + 'examples/soccer/striker.py', 'utf8');
-  const chaser = await readFile(repo + 'examples/soccer/chaser.py', 'utf8');
-  for (const [nickname, program] of [['aiko', striker], ['ren', chaser]]) {
+  // A student in a browser of her own (in `language`, if given) opens Class and joins with `classCode`.
+  const joinClass = async (classCode, nickname, { language } = {}) => {
     const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+    if (language) await context.addInitScript((lang) => localStorage.setItem('junior-arena:language', lang), language);
     const page = await context.newPage();
     page.on('pageerror', (e) => problems.push(e.message));
     await page.goto(url);
     await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
     await page.waitForSelector('#open-class:not([hidden])');
     await page.click('#open-class');
-    await page.fill('#class-panel input[name=code]', code.toLowerCase());
+    await page.fill('#class-panel input[name=code]', classCode);
     await page.fill('#class-panel input[name=nickname]', nickname);
     await page.click('#class-panel button[type=submit]');
+    return { context, page };
+  };
+  // Two students, each in their own browser, join with the code and hand in a soccer lesson.
+  const striker = await readFile(repo + 'examples/soccer/striker.py', 'utf8');
+  const chaser = await readFile(repo + 'examples/soccer/chaser.py', 'utf8');
+  for (const [nickname, program] of [['aiko', striker], ['ren', chaser]]) {
+    const { context, page } = await joinClass(code.toLowerCase(), nickname);
     await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
     await page.evaluate(() => window.juniorArena.lessons.open('soccer#beat-level1'));
     await page.evaluate((source) => window.juniorArena.setProgram(document.querySelector('#slot').value, source), program);
@@ -544,16 +550,7 @@ test('a class on the classroom server: the teacher makes it, students join and h
   }
   // A refusal is in the student's language: a wrong class code, in Japanese.
   {
-    const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
-    await context.addInitScript(() => localStorage.setItem('junior-arena:language', 'ja'));
-    const page = await context.newPage();
-    page.on('pageerror', (e) => problems.push(e.message));
-    await page.goto(url);
-    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
-    await page.click('#open-class');
-    await page.fill('#class-panel input[name=code]', 'QQQQQQ');
-    await page.fill('#class-panel input[name=nickname]', 'hana');
-    await page.click('#class-panel button[type=submit]');
+    const { context, page } = await joinClass('QQQQQQ', 'hana', { language: 'ja' });
     await page.waitForFunction(() => /コード QQQQQQ のクラスはありません/.test(document.querySelector('#class-panel .class-message').textContent));
     await context.close();
   }
@@ -572,15 +569,7 @@ test('a class on the classroom server: the teacher makes it, students join and h
   await teacher.waitForFunction(() => /Our class's extras \(class-extras\) — lessons: 1/.test(document.querySelector('.packs')?.textContent ?? ''));
   await teacher.screenshot({ path: shots + '/teacher-dashboard.png' });
   {
-    const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
-    const page = await context.newPage();
-    page.on('pageerror', (e) => problems.push(e.message));
-    await page.goto(url);
-    await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
-    await page.click('#open-class');
-    await page.fill('#class-panel input[name=code]', code);
-    await page.fill('#class-panel input[name=nickname]', 'sora');
-    await page.click('#class-panel button[type=submit]');
+    const { context, page } = await joinClass(code, 'sora');
     await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
     await page.click('#open-class');
     await page.click('#open-lessons');

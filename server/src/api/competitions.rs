@@ -82,18 +82,8 @@ pub async fn create(
         .map_err(|message| ApiError::invalid("lesson", message))?;
     let (_, lesson) = lessons::find(std::slice::from_ref(pack.as_ref()), &new.lesson)
         .map_err(|message| ApiError::invalid("lesson", message))?;
-    // By default the lesson's own built-in scenario, else one for its challenge.
     let friendship = new.format.as_deref() == Some("friendship");
-    let scenario_name = new.scenario.clone().unwrap_or_else(|| match &lesson.scenario {
-        _ if friendship => "soccer-friendship".to_owned(),
-        lessons::pack::ScenarioRef::Named(name) => name.clone(),
-        lessons::pack::ScenarioRef::Inline(_) => match lesson.challenge {
-            lessons::pack::Challenge::RescueLine => "rescue-championship",
-            lessons::pack::Challenge::Dance => "dance-stage",
-            _ => "soccer-1v1",
-        }
-        .to_owned(),
-    });
+    let scenario_name = new.scenario.clone().unwrap_or_else(|| default_scenario(lesson, friendship));
     let mut scenario = crate::matches::scenario(&scenario_name).map_err(|e| ApiError::invalid("scenario", e))?;
     scenario
         .override_run(None, new.duration_secs.map(|secs| secs as f32))
@@ -104,24 +94,7 @@ pub async fn create(
             format!("{scenario_name} is not a soccer, Rescue Line or Dance scenario"),
         ));
     };
-    let format = match (kind, new.format.as_deref()) {
-        ("soccer", None | Some("round-robin")) => "round-robin",
-        ("soccer", Some("knockout")) => "knockout",
-        ("soccer", Some("friendship")) => "friendship",
-        ("soccer", Some(other)) => {
-            return Err(ApiError::invalid(
-                "format",
-                format!("'{other}' is not a format: round-robin, knockout or friendship"),
-            ));
-        }
-        (_, None | Some("trial")) => "trial",
-        (_, Some(other)) => {
-            return Err(ApiError::invalid(
-                "format",
-                format!("'{other}' is for soccer; a {kind} competition is a trial: leave the format out"),
-            ));
-        }
-    };
+    let format = format_of(kind, new.format.as_deref())?;
     let per_side = scenario.robots.iter().filter(|r| r.slot.starts_with("yellow")).count();
     if format == "friendship" && per_side < 2 {
         return Err(ApiError::invalid(
@@ -132,34 +105,7 @@ pub async fn create(
     if !(1..=5).contains(&new.seeds) {
         return Err(ApiError::invalid("seeds", "seeds per pairing (rounds, in friendship games): 1 to 5"));
     }
-    // Each student's latest graded submission of the lesson.
-    let nicknames: BTreeMap<i64, String> =
-        state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
-    // student → (latest graded submission, its score)
-    let mut latest: BTreeMap<i64, (i64, i64)> = BTreeMap::new();
-    for submission in state.store.submissions_of_class(class.id).await? {
-        if let (true, Some(grade)) = (submission.lesson == new.lesson, &submission.grade) {
-            latest.insert(submission.student_id, (submission.id, grade.score));
-        }
-    }
-    // Seeded by lesson grade, best first (a knockout's seeding), then by nickname.
-    let mut ranked: Vec<(i64, String, i64, i64)> = latest
-        .iter()
-        .map(|(&student, &(submission, score))| {
-            (score, nicknames.get(&student).cloned().unwrap_or_default(), student, submission)
-        })
-        .collect();
-    ranked.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    let entries: Vec<EntryRow> = ranked
-        .into_iter()
-        .enumerate()
-        .map(|(index, (_, nickname, student_id, submission_id))| EntryRow {
-            index: index as i64,
-            student_id,
-            nickname,
-            submission_id,
-        })
-        .collect();
+    let entries = entries(&state, class.id, &new.lesson).await?;
     let needed = if kind == "soccer" { 2 } else { 1 };
     if entries.len() < needed {
         return Err(ApiError::invalid(
@@ -171,41 +117,7 @@ pub async fn create(
             ),
         ));
     }
-    let members: Vec<usize> = (0..entries.len()).collect();
-    let matches: Vec<NewMatch> = match format {
-        "round-robin" => competition::schedule::round_robin("rr", "round-robin", &members, new.seeds)
-            .into_iter()
-            .map(NewMatch::from)
-            .collect(),
-        "knockout" => crate::tables::first_round(&entries, new.seeds),
-        "friendship" => {
-            let entry = |e: Option<usize>| e.map_or(crate::tables::HOUSE, |e| e as i64);
-            competition::friendship::schedule(entries.len(), new.seeds)
-                .into_iter()
-                .map(|m| NewMatch {
-                    fixture: m.id,
-                    stage: m.stage,
-                    yellow: entry(m.yellow[0]),
-                    blue: entry(m.blue[0]),
-                    second: Some((entry(m.yellow[1]), entry(m.blue[1]))),
-                    seed: m.seed as i64,
-                })
-                .collect()
-        }
-        _ => {
-            let stage = if kind == "rescue" { "time trial" } else { "showcase" };
-            (0..entries.len())
-                .map(|i| NewMatch {
-                    fixture: format!("run-{:02}", i + 1),
-                    stage: stage.to_owned(),
-                    yellow: i as i64,
-                    blue: -1,
-                    second: None,
-                    seed: scenario.seed as i64,
-                })
-                .collect()
-        }
-    };
+    let matches = schedule(format, kind, &entries, new.seeds, scenario.seed);
     if matches.len() > MAX_MATCHES {
         return Err(ApiError::invalid(
             "seeds",
@@ -228,6 +140,111 @@ pub async fn create(
         StatusCode::ACCEPTED,
         Json(json!({ "id": id, "kind": kind, "format": format, "entries": entries.len(), "matches": matches.len() })),
     ))
+}
+
+/// The scenario a competition of `lesson` plays by default: the lesson's own built-in one, else one for its
+/// challenge (`soccer-friendship` for friendship games).
+fn default_scenario(lesson: &lessons::pack::Lesson, friendship: bool) -> String {
+    match &lesson.scenario {
+        _ if friendship => "soccer-friendship".to_owned(),
+        lessons::pack::ScenarioRef::Named(name) => name.clone(),
+        lessons::pack::ScenarioRef::Inline(_) => match lesson.challenge {
+            lessons::pack::Challenge::RescueLine => "rescue-championship",
+            lessons::pack::Challenge::Dance => "dance-stage",
+            _ => "soccer-1v1",
+        }
+        .to_owned(),
+    }
+}
+
+/// The format a `kind` competition is played in: the `requested` one (soccer: round-robin by default, knockout,
+/// friendship), or a trial (Rescue Line, Dance).
+fn format_of(kind: &str, requested: Option<&str>) -> Result<&'static str, ApiError> {
+    match (kind, requested) {
+        ("soccer", None | Some("round-robin")) => Ok("round-robin"),
+        ("soccer", Some("knockout")) => Ok("knockout"),
+        ("soccer", Some("friendship")) => Ok("friendship"),
+        ("soccer", Some(other)) => {
+            Err(ApiError::invalid("format", format!("'{other}' is not a format: round-robin, knockout or friendship")))
+        }
+        (_, None | Some("trial")) => Ok("trial"),
+        (_, Some(other)) => Err(ApiError::invalid(
+            "format",
+            format!("'{other}' is for soccer; a {kind} competition is a trial: leave the format out"),
+        )),
+    }
+}
+
+/// The entries: each student's latest graded submission of `lesson`, seeded by its grade (best first, a
+/// knockout's seeding), then by nickname.
+async fn entries(state: &AppState, class_id: i64, lesson: &str) -> Result<Vec<EntryRow>, ApiError> {
+    let nicknames: BTreeMap<i64, String> =
+        state.store.students_of(class_id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
+    // student → (latest graded submission, its score)
+    let mut latest: BTreeMap<i64, (i64, i64)> = BTreeMap::new();
+    for submission in state.store.submissions_of_class(class_id).await? {
+        if let (true, Some(grade)) = (submission.lesson == lesson, &submission.grade) {
+            latest.insert(submission.student_id, (submission.id, grade.score));
+        }
+    }
+    let mut ranked: Vec<(i64, String, i64, i64)> = latest
+        .iter()
+        .map(|(&student, &(submission, score))| {
+            (score, nicknames.get(&student).cloned().unwrap_or_default(), student, submission)
+        })
+        .collect();
+    ranked.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    Ok(ranked
+        .into_iter()
+        .enumerate()
+        .map(|(index, (_, nickname, student_id, submission_id))| EntryRow {
+            index: index as i64,
+            student_id,
+            nickname,
+            submission_id,
+        })
+        .collect())
+}
+
+/// The matches to queue when the competition starts (a knockout's first round; later rounds follow its results).
+fn schedule(format: &str, kind: &str, entries: &[EntryRow], seeds: u64, scenario_seed: u64) -> Vec<NewMatch> {
+    match format {
+        "round-robin" => {
+            let members: Vec<usize> = (0..entries.len()).collect();
+            competition::schedule::round_robin("rr", "round-robin", &members, seeds)
+                .into_iter()
+                .map(NewMatch::from)
+                .collect()
+        }
+        "knockout" => crate::tables::first_round(entries, seeds),
+        "friendship" => {
+            let entry = |e: Option<usize>| e.map_or(crate::tables::HOUSE, |e| e as i64);
+            competition::friendship::schedule(entries.len(), seeds)
+                .into_iter()
+                .map(|m| NewMatch {
+                    fixture: m.id,
+                    stage: m.stage,
+                    yellow: entry(m.yellow[0]),
+                    blue: entry(m.blue[0]),
+                    second: Some((entry(m.yellow[1]), entry(m.blue[1]))),
+                    seed: m.seed as i64,
+                })
+                .collect()
+        }
+        _ => {
+            let stage = if kind == "rescue" { "time trial" } else { "showcase" };
+            (0..entries.len())
+                .map(|i| NewMatch {
+                    fixture: format!("run-{:02}", i + 1),
+                    stage: stage.to_owned(),
+                    yellow: i as i64,
+                    blue: -1,
+                    second: None,
+                    seed: scenario_seed as i64,
+                })
+                .collect()
+        }
+    }
 }
 
 /// The competition `id` if the caller may see it: its class's teacher, or a student of the class.
