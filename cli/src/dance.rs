@@ -3,10 +3,10 @@
 //! combined into each team's performance score (`sim_core::dance::sheet`).
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use lessons::export::spreadsheet_safe;
 use sim_core::World;
 use sim_core::dance::sheet::{self, JudgeSheet};
 
@@ -116,23 +116,26 @@ fn combine(file: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
         });
     }
     let results = sheet::combine(&sheets).map_err(|err| InputError(format!("{}: {err}", file.display())))?;
-    let mut table = String::from("rank,team,judges,performance\n");
+    let mut table = csv::Writer::from_writer(Vec::new());
+    table.write_record(["rank", "team", "judges", "performance"])?;
     println!("{:<5} {:<24} {:>7} {:>12}", "rank", "team", "judges", "performance");
     for (rank, team) in results.iter().enumerate() {
         println!("{:<5} {:<24} {:>7} {:>12.2}", rank + 1, team.team, team.judges.len(), team.performance);
-        let _ = writeln!(table, "{},{},{},{:.2}", rank + 1, csv_field(&team.team), team.judges.len(), team.performance);
+        table.write_record([
+            (rank + 1).to_string().as_str(),
+            &spreadsheet_safe(&team.team),
+            &team.judges.len().to_string(),
+            &format!("{:.2}", team.performance),
+        ])?;
     }
     let per_judge: BTreeMap<&str, usize> = results.iter().map(|t| (t.team.as_str(), t.judges.len())).collect();
     if per_judge.values().collect::<std::collections::BTreeSet<_>>().len() > 1 {
         eprintln!("note: teams were marked by different numbers of judges: {per_judge:?}");
     }
     if let Some(out) = out {
+        let table = table.into_inner().map_err(|err| anyhow::anyhow!("{err}"))?;
         std::fs::write(out, table).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", out.display()))?;
         println!("Results written to {}", out.display());
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n']) { format!("\"{}\"", text.replace('"', "\"\"")) } else { text.to_owned() }
 }

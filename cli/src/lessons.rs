@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use lessons::LessonPack;
+use lessons::export::spreadsheet_safe;
 use lessons::pack::localised;
 
 use crate::InputError;
@@ -279,8 +280,8 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
                 let missing: Vec<&str> = grade.checks.iter().filter(|c| !c.passed).map(|c| c.goal.as_str()).collect();
                 let why = grade.checks.iter().find(|c| !c.passed).map_or("", |c| c.result.as_str());
                 csv.write_record([
-                    student.as_str(),
-                    file_name.as_str(),
+                    spreadsheet_safe(&student).as_ref(),
+                    &spreadsheet_safe(&file_name),
                     grade.lesson.as_str(),
                     &grade.score.to_string(),
                     if grade.passed { "yes" } else { "no" },
@@ -294,8 +295,8 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
             Err(err) => {
                 // Nothing is lost on bad input: the student gets a row saying what is wrong with the file.
                 csv.write_record([
-                    stem.as_str(),
-                    file_name.as_str(),
+                    spreadsheet_safe(&stem).as_ref(),
+                    &spreadsheet_safe(&file_name),
                     args.lesson.as_deref().unwrap_or(""),
                     "0",
                     "no",

@@ -28,13 +28,15 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
         _ => format!("motors(50, 50)\nwait({})\nstop()\n", 3000 + 100 * i),
     };
     let language = |i: usize| if i.is_multiple_of(3) { "ja" } else { "en" };
+    // One nickname a spreadsheet would run as a formula, were it written as it is.
+    let nickname = |i: usize| if i == 29 { "=1+1, or \"more\"".to_owned() } else { format!("student-{i:02}") };
     let graded: Vec<(usize, Value)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..30)
             .map(|i| {
                 let server = &server;
                 let code = &code;
                 scope.spawn(move || {
-                    let token = join(server, code, &format!("student-{i:02}"));
+                    let token = join(server, code, &nickname(i));
                     let body =
                         json!({ "lesson": "first-steps#drive-forward", "python": program(i), "language": language(i) });
                     let (status, submitted) = server.call("POST", "/api/submissions", Some(&token), Some(body));
@@ -66,6 +68,21 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
         (Some("end_in"), Some(failed_end as u64), Some(30)),
         "{stuck:?}"
     );
+    // The grades for a spreadsheet: a row per submission, the formula-like nickname shown as text.
+    let csv = server.ok("GET", &format!("/api/classes/{code}/grades.csv"), Some(&teacher), None);
+    let mut rows = csv::Reader::from_reader(csv.as_str().unwrap().as_bytes());
+    let header: Vec<String> = rows.headers().unwrap().iter().map(str::to_owned).collect();
+    assert_eq!(header, ["submission", "student", "lesson", "submitted_ms", "status", "score", "passed"]);
+    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 30);
+    for (i, submission) in &graded {
+        let id = submission["id"].as_i64().unwrap();
+        let row = rows.iter().find(|r| r[0].parse() == Ok(id)).unwrap();
+        let shown = if *i == 29 { format!("'{}", nickname(29)) } else { nickname(*i) };
+        assert_eq!(&row[1], shown, "{row:?}");
+        assert_eq!((&row[2], &row[4]), ("first-steps#drive-forward", "graded"));
+        assert_eq!(row[5], submission["grade"]["score"].to_string());
+    }
     // `arena backup` while the server runs: a complete store another server starts from.
     let restored = dir.join("restored");
     std::fs::create_dir_all(&restored).unwrap();
@@ -86,17 +103,24 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     assert_eq!(copy.ok("GET", "/api/health", None, None)["jobs"]["done"], 30);
 }
 
-/// The `arena worker` processes a server with process id `pid` started.
-fn workers_of(pid: u32) -> usize {
-    let marker = format!("-{pid}");
+/// Process ids of the `arena worker` processes the server with process id `pid` started (their worker ids are
+/// `local-N-{pid}`). The id must end there: a server whose process id only starts with the same digits is another.
+fn worker_pids_of(pid: u32) -> Vec<String> {
     std::fs::read_dir("/proc")
         .unwrap()
-        .filter_map(|entry| std::fs::read(entry.ok()?.path().join("cmdline")).ok())
-        .filter(|cmdline| {
-            let text = String::from_utf8_lossy(cmdline).replace('\0', " ");
-            text.contains(" worker ") && (1..=2).any(|n| text.contains(&format!("local-{n}{marker}")))
+        .filter_map(Result::ok)
+        .filter(|entry| {
+            let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { return false };
+            let text = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+            text.contains(" worker ") && (1..=2).any(|n| text.contains(&format!("local-{n}-{pid} ")))
         })
-        .count()
+        .map(|entry| entry.file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+/// How many worker processes the server with process id `pid` has running.
+fn workers_of(pid: u32) -> usize {
+    worker_pids_of(pid).len()
 }
 
 #[test]
@@ -158,17 +182,10 @@ fn a_server_killed_while_grading_loses_nothing_and_grades_nothing_twice() {
 
 /// Kills (SIGKILL) every worker process of the server with process id `pid`; how many.
 fn kill_workers_of(pid: u32) -> usize {
-    let marker = format!("-{pid}");
-    let mut killed = 0;
-    for entry in std::fs::read_dir("/proc").unwrap().filter_map(Result::ok) {
-        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
-        let text = String::from_utf8_lossy(&cmdline).replace('\0', " ");
-        if text.contains(" worker ") && (1..=2).any(|n| text.contains(&format!("local-{n}{marker} "))) {
-            let worker = entry.file_name().to_string_lossy().into_owned();
-            killed += usize::from(Command::new("kill").args(["-KILL", &worker]).status().is_ok_and(|s| s.success()));
-        }
-    }
-    killed
+    worker_pids_of(pid)
+        .iter()
+        .filter(|worker| Command::new("kill").args(["-KILL", worker]).status().is_ok_and(|s| s.success()))
+        .count()
 }
 
 #[test]

@@ -11,6 +11,7 @@
 #![forbid(unsafe_code)]
 
 pub mod check;
+pub mod export;
 pub mod expression;
 pub mod grade;
 pub mod messages;

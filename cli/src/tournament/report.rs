@@ -7,6 +7,7 @@ use std::path::Path;
 
 use super::Results;
 use competition::Row;
+use lessons::export::spreadsheet_safe;
 
 /// Writes every file into `out`.
 pub fn write(out: &Path, results: &Results) -> anyhow::Result<()> {
@@ -15,14 +16,10 @@ pub fn write(out: &Path, results: &Results) -> anyhow::Result<()> {
             .map_err(|err| anyhow::anyhow!("cannot write {}: {err}", out.join(name).display()))
     };
     write("results.json", serde_json::to_string_pretty(results)?)?;
-    write("standings.csv", standings_csv(results))?;
-    write("matches.csv", matches_csv(results))?;
+    write("standings.csv", standings_csv(results)?)?;
+    write("matches.csv", matches_csv(results)?)?;
     write("report.html", html(results))?;
     Ok(())
-}
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n']) { format!("\"{}\"", text.replace('"', "\"\"")) } else { text.to_owned() }
 }
 
 fn tables(results: &Results) -> Vec<(String, &[Row])> {
@@ -36,38 +33,60 @@ fn tables(results: &Results) -> Vec<(String, &[Row])> {
     tables
 }
 
-fn standings_csv(results: &Results) -> String {
-    let mut csv = "group,rank,team,played,won,drawn,lost,goals_for,goals_against,goal_difference,points\n".to_owned();
-    for (group, rows) in tables(results) {
-        for r in rows {
-            let figures: Vec<String> = r.figures().iter().map(i64::to_string).collect();
-            let _ = writeln!(csv, "{group},{},{},{}", r.rank, csv_field(&r.team), figures.join(","));
-        }
+/// A CSV file from its header and rows; names in it are [`spreadsheet_safe`].
+fn csv_text(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> anyhow::Result<String> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(header)?;
+    for row in rows {
+        csv.write_record(&row)?;
     }
-    csv
+    Ok(String::from_utf8(csv.into_inner().map_err(|err| anyhow::anyhow!("{err}"))?)?)
 }
 
-fn matches_csv(results: &Results) -> String {
-    let mut csv = "id,stage,yellow,blue,seed,yellow_goals,blue_goals,state_hash,replay,crashes\n".to_owned();
-    for m in &results.matches {
+fn standings_csv(results: &Results) -> anyhow::Result<String> {
+    let header = [
+        "group",
+        "rank",
+        "team",
+        "played",
+        "won",
+        "drawn",
+        "lost",
+        "goals_for",
+        "goals_against",
+        "goal_difference",
+        "points",
+    ];
+    let rows = tables(results).into_iter().flat_map(|(group, rows)| {
+        rows.iter().map(move |r| {
+            let mut row = vec![group.clone(), r.rank.to_string(), spreadsheet_safe(&r.team).into_owned()];
+            row.extend(r.figures().iter().map(i64::to_string));
+            row
+        })
+    });
+    csv_text(&header, rows)
+}
+
+fn matches_csv(results: &Results) -> anyhow::Result<String> {
+    let header =
+        ["id", "stage", "yellow", "blue", "seed", "yellow_goals", "blue_goals", "state_hash", "replay", "crashes"];
+    let rows = results.matches.iter().map(|m| {
         let crashes: Vec<String> =
             m.crashes.iter().map(|c| format!("{} ({}): {}", c.team, c.slot, c.message)).collect();
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{}",
-            m.id,
-            csv_field(&m.stage),
-            csv_field(&m.yellow),
-            csv_field(&m.blue),
-            m.seed,
-            m.yellow_goals,
-            m.blue_goals,
-            m.state_hash,
-            m.replay,
-            csv_field(&crashes.join("; "))
-        );
-    }
-    csv
+        vec![
+            m.id.clone(),
+            m.stage.clone(),
+            spreadsheet_safe(&m.yellow).into_owned(),
+            spreadsheet_safe(&m.blue).into_owned(),
+            m.seed.to_string(),
+            m.yellow_goals.to_string(),
+            m.blue_goals.to_string(),
+            m.state_hash.clone(),
+            m.replay.clone(),
+            spreadsheet_safe(&crashes.join("; ")).into_owned(),
+        ]
+    });
+    csv_text(&header, rows)
 }
 
 fn esc(text: &str) -> String {

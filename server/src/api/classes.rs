@@ -7,6 +7,7 @@ use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::{HeaderMap, header};
 use axum::response::IntoResponse;
+use lessons::export::spreadsheet_safe;
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -261,23 +262,29 @@ pub async fn grades_csv(
     let class = own_class(&state, &caller, &code).await?;
     let nicknames: BTreeMap<i64, String> =
         state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
-    let mut csv = String::from("submission,student,lesson,submitted_ms,status,score,passed\n");
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let internal = |_| ApiError::internal();
+    csv.write_record(["submission", "student", "lesson", "submitted_ms", "status", "score", "passed"])
+        .map_err(internal)?;
     for submission in state.store.submissions_of_class(class.id).await? {
         let status = submission.status();
         let (score, passed) = match status {
             SubmissionStatus::Graded(grade) => (grade.score.to_string(), grade.passed.to_string()),
             _ => (String::new(), String::new()),
         };
-        let status = status.name();
         let nickname = nicknames.get(&submission.student_id).map_or("", String::as_str);
-        csv.push_str(&format!(
-            "{},{},{},{},{status},{score},{passed}\n",
-            submission.id,
-            csv_field(nickname),
-            csv_field(&submission.lesson),
-            submission.created_ms
-        ));
+        csv.write_record([
+            submission.id.to_string().as_str(),
+            &spreadsheet_safe(nickname),
+            &spreadsheet_safe(&submission.lesson),
+            &submission.created_ms.to_string(),
+            status.name(),
+            &score,
+            &passed,
+        ])
+        .map_err(internal)?;
     }
+    let csv = csv.into_inner().map_err(|_| ApiError::internal())?;
     let mut headers = HeaderMap::new();
     headers.insert(header::CONTENT_TYPE, header::HeaderValue::from_static("text/csv; charset=utf-8"));
     let disposition = format!("attachment; filename=\"{}-grades.csv\"", class.code);
@@ -286,12 +293,6 @@ pub async fn grades_csv(
         header::HeaderValue::from_str(&disposition).map_err(|_| ApiError::internal())?,
     );
     Ok((headers, csv))
-}
-
-/// A CSV field, quoted when it needs to be (and never starting with a formula character a spreadsheet would run).
-fn csv_field(text: &str) -> String {
-    let text = if text.starts_with(['=', '+', '-', '@']) { format!("'{text}") } else { text.to_owned() };
-    if text.contains([',', '"', '\n']) { format!("\"{}\"", text.replace('"', "\"\"")) } else { text }
 }
 
 /// `text` trimmed, 1–`max` characters, no control characters.
