@@ -185,10 +185,15 @@ function competitionForm(code, lessons) {
     el('label', {}, seedsLabel, el('input', { name: 'seeds', type: 'number', min: 1, max: 5, value: 1 })),
     el('label', {}, el('span', { textContent: t('teacher.minutes') }), el('input', { name: 'minutes', type: 'number', min: 1, max: 20, value: 2 })),
     el('button', { className: 'primary', type: 'submit', textContent: t('teacher.start_competition'), disabled: !lessons.length }));
+  // What the chosen format means, on a line of its own below the fields.
+  const about = el('p', { className: 'muted format-about' });
+  form.append(about);
   // Formats are for soccer; in friendship games "seeds" are rounds.
   const update = () => {
     const soccer = (lessonChallenges[lesson.value] ?? 'soccer') === 'soccer';
     formatLabel.hidden = !soccer;
+    about.hidden = !soccer;
+    about.textContent = t(`teacher.format_about_${format.value}`);
     seedsLabel.textContent = t(soccer && format.value === 'friendship' ? 'teacher.rounds' : 'teacher.seeds');
   };
   lesson.addEventListener('change', update);
