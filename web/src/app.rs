@@ -209,10 +209,10 @@ impl ArenaApp {
         });
     }
 
-    /// The clock and the sensor readings at the tick on screen. Only numbers and code
-    /// (`light(0) 48`) are drawn in the canvas, so it needs no fonts beyond Latin; the
-    /// translated texts (status, score) are the page's DOM.
-    fn hud_ui(&self, ui: &mut egui::Ui) {
+    /// The clock and the focused robot's sensor readings at the tick on screen, as text (colours by name, not
+    /// only by hue). Only numbers and code (`light(0) 48`) are drawn in the canvas, so it needs no fonts beyond
+    /// Latin; the translated texts (status, score) are the page's DOM.
+    fn hud_text(&self) -> String {
         let session = self.session.borrow();
         let world = session.world();
         let shown = session.shown_tick();
@@ -220,18 +220,33 @@ impl ArenaApp {
         if shown != world.tick() {
             text.push_str(&format!(" / {:.2} s", world.sim_secs()));
         }
-        // The focused robot's sensor readings at the tick on screen, as text (colours by name, not only by hue).
         let focus = self.focus_slot(&session);
         text.push_str(&format!("\n{focus}:"));
         for (_, call, reading) in session.history().readings_at(shown as usize).filter(|(slot, _, _)| *slot == focus) {
             text.push_str(&format!(" {call} {reading}"));
         }
-        // Long readings wrap within the HUD's half of the view.
-        ui.set_max_width(ui.available_width().max(260.0));
-        egui::Frame::new().fill(Color32::from_black_alpha(170)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
-            ui.add(egui::Label::new(RichText::new(text).color(Color32::WHITE).monospace()).wrap());
-        });
+        text
     }
+}
+
+/// Inner margin of the readings box, in points.
+const HUD_MARGIN_PX: f32 = 6.0;
+
+/// The readings box's text, laid out to wrap at `wrap_width` (the box's outer width).
+fn hud_galley(
+    painter: &egui::Painter,
+    font: &egui::FontId,
+    text: &str,
+    wrap_width: f32,
+) -> std::sync::Arc<egui::Galley> {
+    painter.layout(text.to_owned(), font.clone(), Color32::WHITE, (wrap_width - 2.0 * HUD_MARGIN_PX).max(40.0))
+}
+
+/// Draws the readings box in `rect` (its size from [`hud_galley`] at `rect`'s width).
+fn hud_ui(painter: &egui::Painter, font: &egui::FontId, text: &str, rect: egui::Rect) {
+    let galley = hud_galley(painter, font, text, rect.width());
+    painter.rect_filled(rect, 4.0, Color32::from_black_alpha(170));
+    painter.galley(rect.min + egui::Vec2::splat(HUD_MARGIN_PX), galley, Color32::WHITE);
 }
 
 impl ArenaApp {
@@ -254,15 +269,13 @@ impl ArenaApp {
         });
         egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
             let options = *self.options.borrow();
-            let rect = ui.max_rect();
-            simulator_ui(ui, &self.session.borrow(), &mut self.camera, options);
-            // Bottom right, in the strip the view keeps free under the arena (soccer robots that are off wait
-            // bottom left).
-            let area = rect.shrink(8.0);
-            let hud_rect = egui::Rect::from_min_max(egui::pos2(area.center().x + 20.0, area.top()), area.max);
-            let mut hud = ui
-                .new_child(egui::UiBuilder::new().max_rect(hud_rect).layout(egui::Layout::bottom_up(egui::Align::Max)));
-            self.hud_ui(&mut hud);
+            let text = self.hud_text();
+            let (painter, font) = (ui.painter().clone(), egui::TextStyle::Monospace.resolve(ui.style()));
+            // The box as wide as its longest line (up to the width offered), as tall as its wrapped text.
+            let hud_size =
+                |width: f32| hud_galley(&painter, &font, &text, width).size() + egui::Vec2::splat(2.0 * HUD_MARGIN_PX);
+            let hud_rect = simulator_ui(ui, &self.session.borrow(), &mut self.camera, options, &hud_size);
+            hud_ui(&painter, &font, &text, hud_rect);
         });
         if self.session.borrow().is_playing() {
             ui.ctx().request_repaint();

@@ -9,8 +9,11 @@ use sim_core::telemetry::RobotView;
 
 use crate::session::Session;
 
-/// Height of the strip kept free at the bottom of the view for the readings box (app.rs), in points.
-const HUD_STRIP_PX: f32 = 60.0;
+/// Gap between the readings box and the view's edge or the arena, in points.
+const HUD_GAP_PX: f32 = 8.0;
+
+/// Widest the readings box gets beside the arena, in points.
+const HUD_BESIDE_MAX_PX: f32 = 320.0;
 
 /// Height of the strip below a soccer field where robots that are off wait, in cm.
 const BENCH_STRIP_CM: f32 = 45.0;
@@ -77,7 +80,44 @@ impl Transform {
 }
 
 /// Draws the session into the available space.
-pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, options: ViewOptions) {
+/// Where the readings box (app.rs) goes and how the arena fits around it.
+struct Layout {
+    /// Points per cm before the user's zoom.
+    fit: f32,
+    /// The arena's centre, moved from the view's centre to leave room for the box.
+    shift: EVec2,
+    /// The box's rectangle.
+    hud: Rect,
+}
+
+/// Puts the readings box beside the arena (right) when the view is wide, under it (bottom right) when tall: the
+/// side where the arena stays larger, so the box never covers the field. `hud_size(wrap_width)` is the box's size
+/// with its text wrapped at that width.
+fn layout(rect: Rect, arena_cm: EVec2, hud_size: &dyn Fn(f32) -> EVec2) -> Layout {
+    let margin = 20.0;
+    let beside = hud_size((rect.width() * 0.4).min(HUD_BESIDE_MAX_PX));
+    let below = hud_size(rect.width() / 2.0 - 2.0 * HUD_GAP_PX);
+    let fit_beside =
+        ((rect.width() - margin - beside.x - HUD_GAP_PX) / arena_cm.x).min((rect.height() - margin) / arena_cm.y);
+    let fit_below =
+        ((rect.width() - margin) / arena_cm.x).min((rect.height() - margin - below.y - HUD_GAP_PX) / arena_cm.y);
+    if fit_beside > fit_below {
+        let hud = Rect::from_min_size(rect.right_top() + EVec2::new(-HUD_GAP_PX - beside.x, HUD_GAP_PX), beside);
+        Layout { fit: fit_beside.max(0.1), shift: EVec2::new(-(beside.x + HUD_GAP_PX) / 2.0, 0.0), hud }
+    } else {
+        let hud = Rect::from_min_size(rect.right_bottom() - below - EVec2::splat(HUD_GAP_PX), below);
+        Layout { fit: fit_below.max(0.1), shift: EVec2::new(0.0, -(below.y + HUD_GAP_PX) / 2.0), hud }
+    }
+}
+
+/// Draws the arena and everything on it; returns where the readings box goes (`hud_size` as for [`layout`]).
+pub fn simulator_ui(
+    ui: &mut egui::Ui,
+    session: &Session,
+    camera: &mut Camera,
+    options: ViewOptions,
+    hud_size: &dyn Fn(f32) -> EVec2,
+) -> Rect {
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
     let rect = response.rect;
     if response.dragged() {
@@ -95,12 +135,9 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
     let arena = &session.scenario().arena;
     // Soccer robots that are off wait beside the field (below it): keep that strip in view.
     let bench_cm = if arena.soccer.is_some() { BENCH_STRIP_CM } else { 0.0 };
-    // The readings box sits in a strip under the arena, so it never hides the field.
-    let fit = ((rect.width() - 20.0) / arena.width_cm)
-        .min((rect.height() - 20.0 - HUD_STRIP_PX) / (arena.height_cm + bench_cm))
-        .max(0.1);
-    let scale = fit * camera.zoom;
-    let shift = EVec2::new(0.0, -bench_cm / 2.0 * scale - HUD_STRIP_PX / 2.0);
+    let placed = layout(rect, EVec2::new(arena.width_cm, arena.height_cm + bench_cm), hud_size);
+    let scale = placed.fit * camera.zoom;
+    let shift = placed.shift + EVec2::new(0.0, -bench_cm / 2.0 * scale);
     let t = Transform { centre: rect.center() + camera.pan + shift, scale };
     painter.rect_filled(rect, 0.0, Color32::from_rgb(60, 64, 72));
     draw_floor(&painter, &t, session);
@@ -138,6 +175,7 @@ pub fn simulator_ui(ui: &mut egui::Ui, session: &Session, camera: &mut Camera, o
             crate::props::draw(&painter, &to_screen, t.scale, prop, pose);
         }
     }
+    placed.hud
 }
 
 fn draw_floor(painter: &egui::Painter, t: &Transform, session: &Session) {
