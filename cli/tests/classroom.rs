@@ -216,6 +216,8 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     assert_eq!(failed["status"], "failed", "{failed}");
     let message = failed["error"].as_str().unwrap();
     assert!(message.contains("stopped 3 times") && message.contains("hand it in again"), "{message}");
+    // … and in a form the page says in the student's language.
+    assert_eq!((&failed["error_code"], &failed["error_params"]), (&json!("grader_stopped"), &json!({ "attempts": 3 })));
     // The server started its workers again, and the next submission is graded as usual.
     let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
     let next = server.ok("POST", "/api/submissions", Some(&token), Some(body))["id"].as_i64().unwrap();
@@ -527,6 +529,12 @@ fn with_postgres_two_workers_on_their_own_share_the_queue() {
     assert_eq!(server.ok("GET", "/api/health", None, None)["jobs"]["done"], 30);
 }
 
+/// Runs `arena worker` on the store in `data` with `args` (`--drain`, `--max-jobs N`) until it stops.
+fn run_worker(data: &std::path::Path, args: &[&str]) {
+    let status = Command::new(ARENA).args(["worker", "--data"]).arg(data).args(args).output().unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+}
+
 #[test]
 fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() {
     let dir = temp_dir("cup");
@@ -534,10 +542,7 @@ fn a_class_competition_is_played_by_the_workers_and_its_standings_arrive_live() 
     add_teacher(&data, "ms-sato", "tea-time-42");
     // No workers of its own: the test runs them one job at a time, so every match's standings event is seen.
     let server = Server::start_with(&["--workers", "0", "--data", &data.to_string_lossy()]);
-    let worker = |args: &[&str]| {
-        let status = Command::new(ARENA).args(["worker", "--data"]).arg(&data).args(args).output().unwrap();
-        assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
-    };
+    let worker = |args: &[&str]| run_worker(&data, args);
     let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     let example = |name: &str| {
         std::fs::read_to_string(format!("{}/../examples/soccer/{name}.py", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -756,7 +761,8 @@ fn a_teacher_publishes_a_lesson_pack_of_their_own_and_only_that_class_hands_it_i
     let dir = temp_dir("packs");
     let data = dir.join("data");
     add_teacher(&data, "ms-sato", "tea-time-42");
-    let server = Server::start(&data);
+    // The test grades with `arena worker --drain`, so a hand-in can wait while its pack is taken off.
+    let server = Server::start_with(&["--workers", "0", "--data", &data.to_string_lossy()]);
     let (teacher, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     let (_, other_class) = teacher_with_class(&server, "ms-sato", "tea-time-42");
     let aiko = join(&server, &code, "aiko");
@@ -785,6 +791,7 @@ fn a_teacher_publishes_a_lesson_pack_of_their_own_and_only_that_class_hands_it_i
     let solution = "motors(50, 50)\nwait(7000)\nstop()\n";
     let body = json!({ "lesson": lesson, "python": solution });
     let id = server.ok("POST", "/api/submissions", Some(&aiko), Some(body.clone()))["id"].as_i64().unwrap();
+    run_worker(&data, &["--drain"]);
     let graded = server.graded(id, &aiko);
     let file = dir.join("far-spot.py");
     std::fs::write(&file, solution).unwrap();
@@ -799,9 +806,18 @@ fn a_teacher_publishes_a_lesson_pack_of_their_own_and_only_that_class_hands_it_i
     assert_eq!(graded["grade"]["passed"], true);
     let (status, error) = server.call("POST", "/api/submissions", Some(&kenji), Some(body.clone()));
     assert_eq!(status, 422, "another class has no such lesson: {error}");
-    // Taken off again: the grade stays, new hand-ins are refused.
+    // Taken off again: the grade stays, new hand-ins are refused, and one still waiting says why it is not graded
+    // (with a code the page translates).
+    let waiting = server.ok("POST", "/api/submissions", Some(&aiko), Some(body.clone()))["id"].as_i64().unwrap();
     server.ok("DELETE", &format!("{packs}/class-extras"), Some(&teacher), None);
     assert!(server.ok("GET", &packs, Some(&aiko), None)["packs"].as_array().unwrap().is_empty());
     assert_eq!(server.call("POST", "/api/submissions", Some(&aiko), Some(body)).0, 422);
     assert_eq!(server.ok("GET", &format!("/api/submissions/{id}"), Some(&aiko), None)["status"], "graded");
+    run_worker(&data, &["--drain"]);
+    let failed = server.graded(waiting, &aiko);
+    assert_eq!(failed["status"], "failed", "{failed}");
+    assert_eq!(
+        (&failed["error_code"], &failed["error_params"]),
+        (&json!("no_such_lesson"), &json!({ "lesson": lesson }))
+    );
 }

@@ -9,7 +9,7 @@ use anyhow::Context as _;
 use serde_json::json;
 
 use crate::auth::random_hex;
-use crate::store::{ClaimedJob, JobKind, Store, SubmissionRow};
+use crate::store::{ClaimedJob, JobFailure, JobKind, Store, SubmissionRow};
 
 /// How often an idle worker looks for knockouts that stalled between two rounds.
 const STALL_CHECK: Duration = Duration::from_secs(3);
@@ -85,24 +85,27 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
         let message = format!(
             "the grader stopped {MAX_ATTEMPTS} times on this submission (the program may use more memory or recursion than the grader allows): simplify it and hand it in again"
         );
-        store.fail_job(&job, &message).await?;
+        let failure = JobFailure::coded(message, "grader_stopped", json!({ "attempts": MAX_ATTEMPTS }));
+        store.fail_job(&job, &failure).await?;
         return Ok(());
     }
     match job.kind {
         JobKind::Grade => {
             let Some(id) = job.submission_id else {
-                store.fail_job(&job, "a grading job without a submission").await?;
+                store.fail_job(&job, &JobFailure::text("a grading job without a submission")).await?;
                 return Ok(());
             };
             let Some(submission) = store.submission(id).await? else {
-                store.fail_job(&job, "its submission is gone").await?;
+                store.fail_job(&job, &JobFailure::text("its submission is gone")).await?;
                 return Ok(());
             };
             let owner = crate::packs::Owner::Student(submission.student_id);
             let pack = match crate::packs::find(store, owner, &submission.lesson).await? {
                 Ok(pack) => pack.into_owned(),
+                // The lesson's pack was taken off the class after the hand-in.
                 Err(message) => {
-                    store.fail_job(&job, &message).await?;
+                    let failure = JobFailure::coded(message, "no_such_lesson", json!({ "lesson": submission.lesson }));
+                    store.fail_job(&job, &failure).await?;
                     return Ok(());
                 }
             };
@@ -120,7 +123,7 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
                     }
                 }
                 Some(Err(message)) => {
-                    store.fail_job(&job, &message).await?;
+                    store.fail_job(&job, &JobFailure::text(message)).await?;
                 }
                 None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
             }
@@ -136,11 +139,11 @@ async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) ->
         Some(id) => store.match_by_id(id).await?,
         None => None,
     }) else {
-        store.fail_job(job, "a match job without its match").await?;
+        store.fail_job(job, &JobFailure::text("a match job without its match")).await?;
         return Ok(());
     };
     let Some(competition) = store.competition(played.competition_id).await? else {
-        store.fail_job(job, "its competition is gone").await?;
+        store.fail_job(job, &JobFailure::text("its competition is gone")).await?;
         return Ok(());
     };
     let entries = store.entry_programs(competition.id).await?;

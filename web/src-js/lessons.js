@@ -315,7 +315,7 @@ export class Lessons {
       const submission = await this.classroom.handIn(body, (text) => { note.textContent = text; });
       note.textContent = submission.status === 'graded'
         ? this.t('lessons.handed_in_graded', { score: submission.grade.score })
-        : this.t('lessons.hand_in_failed', { error: submission.error ?? '' });
+        : this.t('lessons.hand_in_failed', { error: explainError({ code: submission.error_code, params: submission.error_params, message: submission.error ?? '' }, this.t) });
     } catch (err) {
       note.textContent = explainError(err, this.t);
     } finally {

@@ -104,7 +104,15 @@ fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
     value["status"] = status.name().into();
     match status {
         SubmissionStatus::Graded(grade) => value["grade"] = serde_json::from_str(&grade.grade).unwrap_or(Value::Null),
-        SubmissionStatus::Failed(error) => value["error"] = error.into(),
+        SubmissionStatus::Failed(error) => {
+            value["error"] = error.message.as_str().into();
+            // The page says it in the student's language when it knows the code (as for the API's refusals).
+            if let Some(code) = &error.code {
+                value["error_code"] = code.as_str().into();
+                value["error_params"] =
+                    error.params.as_deref().and_then(|p| serde_json::from_str(p).ok()).unwrap_or_else(|| json!({}));
+            }
+        }
         SubmissionStatus::Queued => {}
     }
     if with_program {

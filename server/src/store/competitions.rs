@@ -4,7 +4,7 @@
 use sqlx::Row as _;
 use sqlx::any::AnyRow;
 
-use super::jobs::ClaimedJob;
+use super::jobs::{ClaimedJob, JobFailure};
 use super::{Store, now_ms};
 
 /// A competition.
@@ -328,7 +328,7 @@ impl Store {
     /// False when the lease was lost.
     pub async fn fail_match(&self, job: &ClaimedJob, match_id: i64, error: &str) -> Result<bool, sqlx::Error> {
         let result = serde_json::json!({ "error": error }).to_string();
-        self.close_match(job, match_id, (0, 0), &result, None, Some(error)).await
+        self.close_match(job, match_id, (0, 0), &result, None, Some(&JobFailure::text(error))).await
     }
 
     /// Stores a match's scores, result and replay and finishes its job (failed with `error`, when given) in one
@@ -340,7 +340,7 @@ impl Store {
         scores: (i64, i64),
         result_json: &str,
         replay_json: Option<&str>,
-        error: Option<&str>,
+        error: Option<&JobFailure>,
     ) -> Result<bool, sqlx::Error> {
         let now = now_ms();
         let Some(mut transaction) = self.begin_finishing(job, now, error).await? else { return Ok(false) };

@@ -27,6 +27,29 @@ impl JobKind {
     }
 }
 
+/// Why a job was given up: the English text (logs, and failures the page has no words for) and, when the page can
+/// say it in the student's language, a code with its values, as the API's refusals have (`api.{code}` in
+/// `assets/i18n/`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JobFailure {
+    /// What went wrong, in English.
+    pub message: String,
+    /// The translatable form: code and values.
+    pub code: Option<(&'static str, serde_json::Value)>,
+}
+
+impl JobFailure {
+    /// A failure the page shows as it is.
+    pub fn text(message: impl Into<String>) -> Self {
+        Self { message: message.into(), code: None }
+    }
+
+    /// A failure the page translates (`code` with `params`); `message` for everyone else.
+    pub fn coded(message: impl Into<String>, code: &'static str, params: serde_json::Value) -> Self {
+        Self { message: message.into(), code: Some((code, params)) }
+    }
+}
+
 /// Jobs by state.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct JobCounts {
@@ -158,15 +181,18 @@ impl Store {
         &self,
         job: &ClaimedJob,
         now: i64,
-        error: Option<&str>,
+        error: Option<&JobFailure>,
     ) -> Result<Option<sqlx::Transaction<'static, sqlx::Any>>, sqlx::Error> {
         let mut transaction = self.pool().begin().await?;
+        let code = error.and_then(|e| e.code.as_ref());
         let held = sqlx::query(
-            "UPDATE jobs SET state = $1, error = $2, finished_ms = $3, lease_token = NULL \
-             WHERE id = $4 AND lease_token = $5 AND state = 'running'",
+            "UPDATE jobs SET state = $1, error = $2, error_code = $3, error_params = $4, finished_ms = $5, \
+             lease_token = NULL WHERE id = $6 AND lease_token = $7 AND state = 'running'",
         )
         .bind(if error.is_some() { "failed" } else { "done" })
-        .bind(error)
+        .bind(error.map(|e| e.message.as_str()))
+        .bind(code.map(|(code, _)| *code))
+        .bind(code.map(|(_, params)| params.to_string()))
         .bind(now)
         .bind(job.id)
         .bind(&job.lease_token)
@@ -181,7 +207,7 @@ impl Store {
 
     /// Gives up on a job (its program broke the grader too often, or the lesson cannot be graded): stored with the
     /// reason, never taken again. False when the lease was lost.
-    pub async fn fail_job(&self, job: &ClaimedJob, error: &str) -> Result<bool, sqlx::Error> {
+    pub async fn fail_job(&self, job: &ClaimedJob, error: &JobFailure) -> Result<bool, sqlx::Error> {
         let Some(transaction) = self.begin_finishing(job, now_ms(), Some(error)).await? else { return Ok(false) };
         transaction.commit().await?;
         Ok(true)

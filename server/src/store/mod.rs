@@ -17,8 +17,8 @@ use sqlx::{AnyPool, Executor as _};
 
 pub use accounts::{ClassRow, StudentRow, TeacherRow};
 pub use competitions::{CompetitionRow, EntryRow, MatchRow, NewMatch};
-pub use jobs::{ClaimedJob, JobCounts, JobKind};
-pub use submissions::{GradeRow, SubmissionRow, SubmissionStatus};
+pub use jobs::{ClaimedJob, JobCounts, JobFailure, JobKind};
+pub use submissions::{GradeRow, SubmissionError, SubmissionRow, SubmissionStatus};
 
 /// Which database the store talks to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -26,7 +26,18 @@ pub struct SubmissionRow {
     /// The grade, once graded.
     pub grade: Option<GradeRow>,
     /// Why it could not be graded (the job failed), when it could not.
-    pub error: Option<String>,
+    pub error: Option<SubmissionError>,
+}
+
+/// Why a submission could not be graded, as stored (see [`super::jobs::JobFailure`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SubmissionError {
+    /// In English.
+    pub message: String,
+    /// The code the page translates, when there is one.
+    pub code: Option<String>,
+    /// The code's values (JSON text).
+    pub params: Option<String>,
 }
 
 /// Where a submission is: waiting for a worker, graded, or given up.
@@ -37,7 +48,7 @@ pub enum SubmissionStatus<'a> {
     /// Graded.
     Graded(&'a GradeRow),
     /// It could not be graded, and why.
-    Failed(&'a str),
+    Failed(&'a SubmissionError),
 }
 
 impl SubmissionStatus<'_> {
@@ -80,7 +91,7 @@ macro_rules! select_submissions {
     ($tail:literal) => {
         concat!(
             "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.language, s.created_ms, ",
-            "g.score, g.passed, g.grade, g.replays, j.error ",
+            "g.score, g.passed, g.grade, g.replays, j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
             $tail
@@ -108,7 +119,14 @@ fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
         language: row.try_get("language")?,
         created_ms: row.try_get("created_ms")?,
         grade,
-        error: row.try_get("error")?,
+        error: match row.try_get::<Option<String>, _>("error")? {
+            Some(message) => Some(SubmissionError {
+                message,
+                code: row.try_get("error_code")?,
+                params: row.try_get("error_params")?,
+            }),
+            None => None,
+        },
     })
 }
 
