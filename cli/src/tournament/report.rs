@@ -8,6 +8,7 @@ use std::path::Path;
 use super::Results;
 use competition::Row;
 use lessons::export::spreadsheet_safe;
+use unicode_width::UnicodeWidthStr as _;
 
 /// Writes every file into `out`.
 pub fn write(out: &Path, results: &Results) -> anyhow::Result<()> {
@@ -183,23 +184,39 @@ fn html(results: &Results) -> String {
     h
 }
 
+/// `text` followed by spaces up to `width` terminal columns.
+fn padded(text: &str, width: usize) -> String {
+    format!("{text}{}", " ".repeat(width.saturating_sub(text.width())))
+}
+
 /// The text printed at the end.
 pub fn summary(results: &Results, out: &Path) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{} matches of {} played.", results.matches.len(), results.scenario);
     for (group, rows) in tables(results) {
         let _ = writeln!(s, "\n{}", if group.is_empty() { "Standings".to_owned() } else { format!("Group {group}") });
+        // The team column as wide as the longest name as a terminal shows it (a Japanese character takes two).
+        let width = rows.iter().map(|r| r.team.width()).max().unwrap_or(0).max(24);
         let _ = writeln!(
             s,
-            "  {:>2}  {:<24} {:>3} {:>3} {:>3} {:>3} {:>4} {:>4} {:>5} {:>4}",
-            "#", "team", "P", "W", "D", "L", "GF", "GA", "GD", "Pts"
+            "  {:>2}  {} {:>3} {:>3} {:>3} {:>3} {:>4} {:>4} {:>5} {:>4}",
+            "#",
+            padded("team", width),
+            "P",
+            "W",
+            "D",
+            "L",
+            "GF",
+            "GA",
+            "GD",
+            "Pts"
         );
         for r in rows {
             let _ = writeln!(
                 s,
-                "  {:>2}  {:<24} {:>3} {:>3} {:>3} {:>3} {:>4} {:>4} {:>+5} {:>4}",
+                "  {:>2}  {} {:>3} {:>3} {:>3} {:>3} {:>4} {:>4} {:>+5} {:>4}",
                 r.rank,
-                r.team,
+                padded(&r.team, width),
                 r.played,
                 r.won,
                 r.drawn,
@@ -244,4 +261,18 @@ pub fn summary(results: &Results, out: &Path) -> String {
         out.join("report.html").display()
     );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::padded;
+    use unicode_width::UnicodeWidthStr as _;
+
+    #[test]
+    fn team_names_are_padded_to_the_same_terminal_width_in_any_script() {
+        for name in ["Rockets", "ロボ部チーム", "Team 09 (striker+striker)"] {
+            assert_eq!(padded(name, 26).width(), 26, "{name}");
+        }
+        assert_eq!(padded("ロボ", 2), "ロボ", "never cut");
+    }
 }
