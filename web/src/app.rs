@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::rc::Rc;
 
 use egui::{Color32, RichText};
-use egui_plot::{Legend, Line, Plot};
+use egui_plot::{Line, Plot};
 
 use crate::session::Session;
 use crate::view::{Camera, ROBOT_COLOURS, ViewOptions, simulator_ui};
@@ -181,10 +181,19 @@ impl ArenaApp {
                     self.focus = Some(chosen);
                 }
             }
+            // A plotted value's button starts with a dot in its line's colour: the key to the plot, so the plot
+            // needs no legend over its lines.
+            let font = egui::TextStyle::Button.resolve(ui.style());
             for channel in history.channels().iter().filter(|c| c.slot == focus) {
                 let title = channel.title();
                 let mut on = self.plotted.contains(&title);
-                if ui.toggle_value(&mut on, channel.label.as_str()).changed() {
+                let mut label = egui::text::LayoutJob::default();
+                if let Some(i) = self.plotted.iter().position(|t| *t == title) {
+                    label.append("● ", 0.0, egui::TextFormat::simple(font.clone(), plot_colour(i)));
+                }
+                // The placeholder colour is the button's own text colour.
+                label.append(&channel.label, 0.0, egui::TextFormat::simple(font.clone(), Color32::PLACEHOLDER));
+                if ui.toggle_value(&mut on, label).changed() {
                     if on {
                         self.plotted.insert(title);
                     } else {
@@ -196,14 +205,14 @@ impl ArenaApp {
         let shown = session.shown_tick() as f64 / 100.0;
         // At most ~MAX_PLOT_POINTS points per line keep the plot cheap however long the run.
         let step = history.len().div_ceil(MAX_PLOT_POINTS).max(1);
-        Plot::new("sensor-plot").height(ui.available_height().max(60.0)).legend(Legend::default()).show(ui, |plot| {
+        Plot::new("sensor-plot").height(ui.available_height().max(60.0)).show(ui, |plot| {
             for (i, title) in self.plotted.iter().enumerate() {
                 let Some(channel) = history.channel_index(title) else { continue };
                 let points: Vec<[f64; 2]> = (0..history.len())
                     .step_by(step)
                     .filter_map(|tick| history.value(tick, channel).map(|v| [history.secs_at(tick), f64::from(v)]))
                     .collect();
-                plot.line(Line::new(title.clone(), points).color(ROBOT_COLOURS[i % ROBOT_COLOURS.len()]));
+                plot.line(Line::new(title.clone(), points).color(plot_colour(i)));
             }
             plot.vline(egui_plot::VLine::new("now", shown).color(Color32::GRAY));
         });
@@ -227,6 +236,11 @@ impl ArenaApp {
         }
         text
     }
+}
+
+/// The colour of the `i`th plotted line (and of its button's text).
+fn plot_colour(i: usize) -> Color32 {
+    ROBOT_COLOURS[i % ROBOT_COLOURS.len()]
 }
 
 /// Inner margin of the readings box, in points.

@@ -17,7 +17,7 @@ pub struct Channel {
 }
 
 impl Channel {
-    /// `slot · label`, as the plot's legend and toggles show it.
+    /// `slot · label`: the name of its line in the plot.
     pub fn title(&self) -> String {
         format!("{} · {}", self.slot, self.label)
     }
