@@ -249,6 +249,7 @@ fn a_job_that_brings_three_workers_down_is_failed_with_a_message_and_the_queue_g
     for m in done["matches"].as_array().unwrap() {
         assert_eq!((m["status"].as_str(), m["yellow_score"].as_u64()), (Some("failed"), Some(0)), "{m}");
         assert!(m["error"].as_str().unwrap().contains("counts 0–0") && m["replay"].is_null(), "{m}");
+        assert_eq!((&m["error_code"], &m["error_params"]), (&json!("match_stopped"), &json!({ "attempts": 3 })));
     }
     let table = done["standings"].as_array().unwrap();
     assert!(table.iter().all(|row| row["drawn"] == 2 && row["points"] == 2), "{table:?}");

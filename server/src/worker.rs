@@ -80,7 +80,8 @@ async fn work(store: &Store, options: &WorkerOptions, job: ClaimedJob) -> anyhow
             let message = format!(
                 "the simulator stopped {MAX_ATTEMPTS} times on this match (a program may use more memory or recursion than it allows): it counts 0–0"
             );
-            return give_up_match(store, &job, match_id, &message).await;
+            let failure = JobFailure::coded(message, "match_stopped", json!({ "attempts": MAX_ATTEMPTS }));
+            return give_up_match(store, &job, match_id, &failure).await;
         }
         let message = format!(
             "the grader stopped {MAX_ATTEMPTS} times on this submission (the program may use more memory or recursion than the grader allows): simplify it and hand it in again"
@@ -157,16 +158,16 @@ async fn play_match(store: &Store, options: &WorkerOptions, job: &ClaimedJob) ->
                 crate::bracket::advance(store, competition_id).await?;
             }
         }
-        Some(Err(message)) => give_up_match(store, job, match_id, &message).await?,
+        Some(Err(message)) => give_up_match(store, job, match_id, &JobFailure::text(message)).await?,
         None => eprintln!("worker {}: lost the lease of job {}", options.name, job.id),
     }
     Ok(())
 }
 
-/// Fails a match job that cannot be played: the match counts 0–0 with `message` (so standings and brackets go on
-/// without it), and a knockout gets its next fixtures.
-async fn give_up_match(store: &Store, job: &ClaimedJob, match_id: i64, message: &str) -> anyhow::Result<()> {
-    if store.fail_match(job, match_id, message).await?
+/// Fails a match job that cannot be played: the match counts 0–0 with `failure` as its reason (so standings and
+/// brackets go on without it), and a knockout gets its next fixtures.
+async fn give_up_match(store: &Store, job: &ClaimedJob, match_id: i64, failure: &JobFailure) -> anyhow::Result<()> {
+    if store.fail_match(job, match_id, failure).await?
         && let Some(played) = store.match_by_id(match_id).await?
     {
         crate::bracket::advance(store, played.competition_id).await?;

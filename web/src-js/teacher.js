@@ -1,7 +1,7 @@
 // The teacher's dashboard (teacher.html) on the classroom server: log in, make classes and show their codes, see
 // every student's progress per lesson with their PINs, download the grades as CSV, start competitions from the
 // class's hand-ins and show their standings live on the projector, every match one click from its replay.
-import { api } from './api.js';
+import { api, explainError } from './api.js';
 import { localised } from './lessons.js';
 import { download } from './download.js';
 import en from '../../assets/i18n/en.json';
@@ -255,7 +255,10 @@ async function showCompetition(id, code) {
       const what = soccer ? `${m.yellow} ${m.yellow_score ?? '–'} : ${m.blue_score ?? '–'} ${m.blue}` : `${m.yellow}: ${m.yellow_score ?? '…'}`;
       const item = el('li', { textContent: `${what} (${m.stage}, seed ${m.seed}) ` });
       if (m.replay) item.append(el('a', { href: `./#replay=${encodeURIComponent(m.replay)}`, target: '_blank', textContent: t('teacher.watch') }));
-      if (m.error) item.append(el('span', { className: 'muted', textContent: m.error, title: m.error }));
+      if (m.error) {
+        const why = explainError({ code: m.error_code, params: m.error_params, message: m.error }, t);
+        item.append(el('span', { className: 'muted', textContent: why, title: why }));
+      }
       return item;
     }));
     board.replaceChildren(el('h2', { textContent: c.name }),

@@ -283,8 +283,11 @@ async fn view(state: &AppState, competition: &CompetitionRow) -> Result<Value, A
         "duration_secs": competition.duration_secs,
         "entries": entries.iter().map(|e| json!({ "index": e.index, "nickname": e.nickname, "submission": e.submission_id })).collect::<Vec<_>>(),
         "matches": matches.iter().map(|m| {
-            // A match that could not be played counts 0–0 and says why.
-            let error = m.result.as_deref().and_then(|r| serde_json::from_str::<Value>(r).ok()).and_then(|r| r.get("error").cloned());
+            // A match that could not be played counts 0–0 and says why (with a code the page translates, if any).
+            let result = m.result.as_deref().and_then(|r| serde_json::from_str::<Value>(r).ok());
+            let error = result.as_ref().and_then(|r| r.get("error").cloned());
+            let error_code = result.as_ref().and_then(|r| r.get("code").cloned());
+            let error_params = result.as_ref().and_then(|r| r.get("params").cloned());
             let status = match (m.yellow_score, &error) {
                 (Some(_), None) => "played",
                 (Some(_), Some(_)) => "failed",
@@ -293,7 +296,7 @@ async fn view(state: &AppState, competition: &CompetitionRow) -> Result<Value, A
             json!({
                 "fixture": m.fixture, "stage": m.stage, "seed": m.seed,
                 "yellow": tables::side_name(&entries, m.yellow, m.yellow2), "blue": tables::side_name(&entries, m.blue, m.blue2),
-                "status": status, "error": error,
+                "status": status, "error": error, "error_code": error_code, "error_params": error_params,
                 "yellow_score": m.yellow_score, "blue_score": m.blue_score,
                 "replay": (status == "played").then(|| format!("/api/competitions/{}/replays/{}", competition.id, m.fixture)),
             })

@@ -324,11 +324,15 @@ impl Store {
     }
 
     /// Gives up on a match that could not be played (its programs stopped the simulator too often): the job fails
-    /// with `error`, and the match counts 0–0 with the reason as its result, so the competition still finishes.
-    /// False when the lease was lost.
-    pub async fn fail_match(&self, job: &ClaimedJob, match_id: i64, error: &str) -> Result<bool, sqlx::Error> {
-        let result = serde_json::json!({ "error": error }).to_string();
-        self.close_match(job, match_id, (0, 0), &result, None, Some(&JobFailure::text(error))).await
+    /// with `error`, and the match counts 0–0 with the reason (and its code, if any) as its result, so the
+    /// competition still finishes. False when the lease was lost.
+    pub async fn fail_match(&self, job: &ClaimedJob, match_id: i64, error: &JobFailure) -> Result<bool, sqlx::Error> {
+        let mut result = serde_json::json!({ "error": error.message });
+        if let Some((code, params)) = &error.code {
+            result["code"] = (*code).into();
+            result["params"] = params.clone();
+        }
+        self.close_match(job, match_id, (0, 0), &result.to_string(), None, Some(error)).await
     }
 
     /// Stores a match's scores, result and replay and finishes its job (failed with `error`, when given) in one
