@@ -217,6 +217,16 @@ function roundName(name) {
   return t(`teacher.round_${name.replace('-', '_')}`);
 }
 
+/// A match's stage in the page's language (the server names stages in English: round-robin, final, round 2, …).
+function stageName(stage) {
+  const round = stage.match(/^round (\d+)$/);
+  if (round) return t('teacher.stage_round', { n: round[1] });
+  const named = { 'round-robin': 'teacher.format_round-robin', 'time trial': 'teacher.stage_time_trial', showcase: 'teacher.stage_showcase' }[stage];
+  if (named) return t(named);
+  const knockout = roundName(stage);
+  return knockout.startsWith('teacher.') ? stage : knockout;
+}
+
 /// A knockout bracket: a column per round, a box per tie with the aggregate goals and who went through.
 function bracketView(c) {
   const rounds = c.bracket.map((round) => el('div', { className: 'bracket-round' },
@@ -253,7 +263,7 @@ async function showCompetition(id, code) {
     const bar = el('progress', { max: c.progress.total, value: c.progress.played });
     const matches = el('ol', { className: 'match-list' }, ...c.matches.map((m) => {
       const what = soccer ? `${m.yellow} ${m.yellow_score ?? '–'} : ${m.blue_score ?? '–'} ${m.blue}` : `${m.yellow}: ${m.yellow_score ?? '…'}`;
-      const item = el('li', { textContent: `${what} (${m.stage}, seed ${m.seed}) ` });
+      const item = el('li', { textContent: `${what} (${stageName(m.stage)}, ${t('teacher.match_seed', { seed: m.seed })}) ` });
       if (m.replay) item.append(el('a', { href: `./#replay=${encodeURIComponent(m.replay)}`, target: '_blank', textContent: t('teacher.watch') }));
       if (m.error) {
         const why = explainError({ code: m.error_code, params: m.error_params, message: m.error }, t);
