@@ -10,7 +10,7 @@ use egui::{Color32, RichText};
 use egui_plot::{Line, Plot};
 
 use crate::session::Session;
-use crate::view::{Camera, ROBOT_COLOURS, ViewOptions, simulator_ui};
+use crate::view::{Camera, HudSpot, ROBOT_COLOURS, ViewOptions, simulator_ui};
 
 /// Ticks one frame may run when playing "as fast as possible" (about 4 ms of work natively).
 const FAST_TICKS_PER_FRAME: u32 = 300;
@@ -256,11 +256,11 @@ fn hud_galley(
     painter.layout(text.to_owned(), font.clone(), Color32::WHITE, (wrap_width - 2.0 * HUD_MARGIN_PX).max(40.0))
 }
 
-/// Draws the readings box in `rect` (its size from [`hud_galley`] at `rect`'s width).
-fn hud_ui(painter: &egui::Painter, font: &egui::FontId, text: &str, rect: egui::Rect) {
-    let galley = hud_galley(painter, font, text, rect.width());
-    painter.rect_filled(rect, 4.0, Color32::from_black_alpha(170));
-    painter.galley(rect.min + egui::Vec2::splat(HUD_MARGIN_PX), galley, Color32::WHITE);
+/// Draws the readings box where the view put it, wrapped as it was measured.
+fn hud_ui(painter: &egui::Painter, font: &egui::FontId, text: &str, spot: HudSpot) {
+    let galley = hud_galley(painter, font, text, spot.wrap_width);
+    painter.rect_filled(spot.rect, 4.0, Color32::from_black_alpha(170));
+    painter.galley(spot.rect.min + egui::Vec2::splat(HUD_MARGIN_PX), galley, Color32::WHITE);
 }
 
 impl ArenaApp {
@@ -288,8 +288,8 @@ impl ArenaApp {
             // The box as wide as its longest line (up to the width offered), as tall as its wrapped text.
             let hud_size =
                 |width: f32| hud_galley(&painter, &font, &text, width).size() + egui::Vec2::splat(2.0 * HUD_MARGIN_PX);
-            let hud_rect = simulator_ui(ui, &self.session.borrow(), &mut self.camera, options, &hud_size);
-            hud_ui(&painter, &font, &text, hud_rect);
+            let spot = simulator_ui(ui, &self.session.borrow(), &mut self.camera, options, &hud_size);
+            hud_ui(&painter, &font, &text, spot);
         });
         if self.session.borrow().is_playing() {
             ui.ctx().request_repaint();

@@ -79,15 +79,24 @@ impl Transform {
     }
 }
 
-/// Draws the session into the available space.
 /// Where the readings box (app.rs) goes and how the arena fits around it.
 struct Layout {
     /// Points per cm before the user's zoom.
     fit: f32,
     /// The arena's centre, moved from the view's centre to leave room for the box.
     shift: EVec2,
+    /// Where the box goes.
+    hud: HudSpot,
+}
+
+/// Where the readings box goes: its rectangle, and the width its text was measured wrapped at (draw it wrapped
+/// there too, so it fills the rectangle exactly).
+#[derive(Clone, Copy, Debug)]
+pub struct HudSpot {
     /// The box's rectangle.
-    hud: Rect,
+    pub rect: Rect,
+    /// The width passed to `hud_size` for it.
+    pub wrap_width: f32,
 }
 
 /// Puts the readings box beside the arena (right) when the view is wide, under it (bottom right) when tall: the
@@ -95,17 +104,20 @@ struct Layout {
 /// with its text wrapped at that width.
 fn layout(rect: Rect, arena_cm: EVec2, hud_size: &dyn Fn(f32) -> EVec2) -> Layout {
     let margin = 20.0;
-    let beside = hud_size((rect.width() * 0.4).min(HUD_BESIDE_MAX_PX));
-    let below = hud_size(rect.width() / 2.0 - 2.0 * HUD_GAP_PX);
+    let (beside_wrap, below_wrap) =
+        ((rect.width() * 0.4).min(HUD_BESIDE_MAX_PX), rect.width() / 2.0 - 2.0 * HUD_GAP_PX);
+    let (beside, below) = (hud_size(beside_wrap), hud_size(below_wrap));
     let fit_beside =
         ((rect.width() - margin - beside.x - HUD_GAP_PX) / arena_cm.x).min((rect.height() - margin) / arena_cm.y);
     let fit_below =
         ((rect.width() - margin) / arena_cm.x).min((rect.height() - margin - below.y - HUD_GAP_PX) / arena_cm.y);
     if fit_beside > fit_below {
-        let hud = Rect::from_min_size(rect.right_top() + EVec2::new(-HUD_GAP_PX - beside.x, HUD_GAP_PX), beside);
+        let rect = Rect::from_min_size(rect.right_top() + EVec2::new(-HUD_GAP_PX - beside.x, HUD_GAP_PX), beside);
+        let hud = HudSpot { rect, wrap_width: beside_wrap };
         Layout { fit: fit_beside.max(0.1), shift: EVec2::new(-(beside.x + HUD_GAP_PX) / 2.0, 0.0), hud }
     } else {
-        let hud = Rect::from_min_size(rect.right_bottom() - below - EVec2::splat(HUD_GAP_PX), below);
+        let rect = Rect::from_min_size(rect.right_bottom() - below - EVec2::splat(HUD_GAP_PX), below);
+        let hud = HudSpot { rect, wrap_width: below_wrap };
         Layout { fit: fit_below.max(0.1), shift: EVec2::new(0.0, -(below.y + HUD_GAP_PX) / 2.0), hud }
     }
 }
@@ -117,7 +129,7 @@ pub fn simulator_ui(
     camera: &mut Camera,
     options: ViewOptions,
     hud_size: &dyn Fn(f32) -> EVec2,
-) -> Rect {
+) -> HudSpot {
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
     let rect = response.rect;
     if response.dragged() {

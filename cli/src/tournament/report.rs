@@ -34,7 +34,7 @@ fn tables(results: &Results) -> Vec<(String, &[Row])> {
     tables
 }
 
-/// A CSV file from its header and rows; names in it are [`spreadsheet_safe`].
+/// A CSV file from its header and rows (the callers make names [`spreadsheet_safe`]).
 fn csv_text(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> anyhow::Result<String> {
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record(header)?;
