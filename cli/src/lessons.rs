@@ -128,7 +128,7 @@ fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
     bar.finish_and_clear();
     if problems.is_empty() {
         println!(
-            "{} packs, {total} lessons: all fine (every solution passes, every starter fails a check).",
+            "{} packs, {total} lessons: all fine (every solution and alternative passes in every condition; every starter, do-nothing program and adversarial submission fails).",
             loaded.len()
         );
         Ok(std::process::ExitCode::SUCCESS)
@@ -205,19 +205,19 @@ fn grade_one(args: &GradeArgs, packs: &[LessonPack], file: &Path) -> anyhow::Res
     Ok(std::process::ExitCode::SUCCESS)
 }
 
-/// A grade as lines a teacher reads: the score, then each check with a tick or a cross.
+/// A grade as lines a teacher reads, in the grade's language: the score, then each check with a tick or a cross.
 fn describe(grade: &lessons::Grade) -> String {
-    let mut out = format!(
-        "{}: {} / 100 — {}\n",
-        grade.lesson,
-        grade.score,
-        if grade.passed { "passed" } else { "not passed yet" }
-    );
+    let say = |key: &str, params: &[(&str, String)]| lessons::messages::say(&grade.language, key, params);
+    let verdict = say(if grade.passed { "grade.report.passed" } else { "grade.report.not_passed" }, &[]);
+    let mut out = format!("{}: {} / 100 — {verdict}\n", grade.lesson, grade.score);
+    if let Some(cap) = grade.capped_at {
+        out.push_str(&format!("  {}\n", say("grade.capped", &[("cap", cap.to_string())])));
+    }
     for check in &grade.checks {
         let mark = if check.passed { "✓" } else { "✗" };
-        let line = check.line.map_or_else(String::new, |l| format!(" [line {l}]"));
+        let line = check.line.map_or_else(String::new, |l| say("grade.report.line", &[("line", l.to_string())]));
         let seed = match (check.passed, check.seed) {
-            (false, Some(seed)) => format!(" [seed {seed}]"),
+            (false, Some(seed)) => say("grade.report.seed", &[("seed", seed.to_string())]),
             _ => String::new(),
         };
         out.push_str(&format!("  {mark} {}\n      {}{line}{seed}\n", check.goal, check.result));

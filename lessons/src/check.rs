@@ -27,10 +27,25 @@ pub struct Check {
     /// How long the run lasts, in seconds (the scenario's when left out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration_secs: Option<f32>,
+    /// Whether the lesson is not done without this check: when a required check fails the grade is capped, and
+    /// the checks that are not required earn only the share of the required ones earned. Left out: the checks of
+    /// what the robot does are required (`reach`, `end_in`, `travel`, `on_line`, `laps`, `rescue`, `soccer`,
+    /// `dance`, `expression`), the checks of how the program is written are not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub required: Option<bool>,
+}
+
+impl Check {
+    /// Whether the lesson is not done without this check (see [`Check::required`]).
+    pub fn is_required(&self) -> bool {
+        self.required.unwrap_or(
+            self.kind.needs_a_run() && !matches!(self.kind, CheckKind::WallHits { .. } | CheckKind::NoErrors),
+        )
+    }
 }
 
 /// The fields every check may have beside its kind's.
-const COMMON_FIELDS: [&str; 5] = ["weight", "message", "scenario", "seed", "duration_secs"];
+const COMMON_FIELDS: [&str; 6] = ["weight", "message", "scenario", "seed", "duration_secs", "required"];
 
 /// Strict: serde cannot refuse unknown fields next to a flattened enum, so the common fields are taken out first
 /// and the rest must be exactly one kind's fields.
@@ -50,9 +65,10 @@ impl<'de> Deserialize<'de> for Check {
         let scenario = take(COMMON_FIELDS[2]).map(|v| parse(COMMON_FIELDS[2], v)).transpose()?;
         let seed = take(COMMON_FIELDS[3]).map(|v| parse(COMMON_FIELDS[3], v)).transpose()?;
         let duration_secs = take(COMMON_FIELDS[4]).map(|v| parse(COMMON_FIELDS[4], v)).transpose()?;
+        let required = take(COMMON_FIELDS[5]).map(|v| parse(COMMON_FIELDS[5], v)).transpose()?;
         let kind = CheckKind::deserialize(serde_json::Value::Object(fields))
             .map_err(|e| D::Error::custom(format!("{e} (every check may also have: {})", COMMON_FIELDS.join(", "))))?;
-        Ok(Self { kind, weight, message, scenario, seed, duration_secs })
+        Ok(Self { kind, weight, message, scenario, seed, duration_secs, required })
     }
 }
 
@@ -76,10 +92,40 @@ pub enum CheckKind {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         within_secs: Option<f32>,
     },
+    /// The robot gets to the ball (the scenario's first): its centre within `within_cm` of the ball's centre, within
+    /// a time. Unlike `reach`, the target is wherever the ball is, so a condition that moves the ball tells
+    /// looking from driving a fixed route.
+    ReachBall {
+        /// How near the centres must come, in cm (a Lightweight robot touching the IR ball: about 15).
+        within_cm: f32,
+        /// Seconds it may take (the whole run when left out).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        within_secs: Option<f32>,
+    },
     /// The robot is inside a zone when the run ends (parked in a garage, back at the start).
     EndIn {
         /// The zone.
         zone: Zone,
+    },
+    /// The robot's centre stays inside a zone for at least a share of the run (a goalkeeper near its goal).
+    StayIn {
+        /// The zone.
+        zone: Zone,
+        /// Percent of the run, 0–100.
+        min_pct: f32,
+    },
+    /// Dance: the robot moves as the mirror image of another robot across the stage's centre line (left and right
+    /// swapped): from their starts, its sideways moves are the other's reversed, its forward and back moves the
+    /// same, and its turns the other's the other way round. Measured from the robots' positions and headings, so a
+    /// copy that is not mirrored fails whatever the beat metrics say.
+    Mirror {
+        /// The robot to mirror, e.g. `robot1`.
+        of: String,
+        /// Percent of the run the two must be mirror images, 0–100.
+        min_pct: f32,
+        /// How far off a mirror image may be, in cm (10 when left out); headings may be off by 20°.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        within_cm: Option<f32>,
     },
     /// The robot drives at least this far.
     Travel {
@@ -90,6 +136,12 @@ pub enum CheckKind {
     OnLine {
         /// Percent of the run, 0–100.
         min_pct: f32,
+    },
+    /// Line following: the robot goes round the line's centre (the scenario's `lap_center`) this many times;
+    /// part of a lap earns part of the check, so a robot that sits on the line earns nothing.
+    Laps {
+        /// Laps, e.g. 1 or 0.5 (half way round).
+        min: f32,
     },
     /// Rescue Line: the run's score and lack of progress.
     Rescue {
@@ -115,6 +167,9 @@ pub enum CheckKind {
         /// Matches won, at least.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         min_wins: Option<u32>,
+        /// Goals let in over all matches, at most (a goalkeeper is judged on what it keeps out).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_conceded: Option<u32>,
     },
     /// Dance: one of the routine's feedback metrics reaches a value.
     Dance {
@@ -133,12 +188,20 @@ pub enum CheckKind {
     NoErrors,
     /// The program uses a construct.
     Uses {
-        /// `loop` (`for` or `while`), `for`, `while`, `if`, `function` (a `def`), `variable` (an assignment).
+        /// `loop` (`for` or `while`), `for`, `while`, `if`, `function` (a `def` that is called), `parameter` (a
+        /// function that reads its parameter, called with an argument), `variable` (written and read), `list` (a list
+        /// that is indexed or walked). Only constructs that do something count: see [`crate::source`].
         construct: Construct,
     },
     /// The blocks program has at most this many blocks.
     BlockBudget {
         /// Blocks allowed.
+        max: u32,
+    },
+    /// The program has at most this many statements (every line that does something, at any depth; comments,
+    /// blank lines and docstrings do not count, and neither does cramming with `;`). Typed Python and blocks alike.
+    StatementBudget {
+        /// Statements allowed.
         max: u32,
     },
     /// A teacher's own rule: an expression over the outcome's numbers that must be true, e.g.
@@ -173,10 +236,14 @@ pub enum Construct {
     While,
     /// An `if`.
     If,
-    /// A function of the student's own (`def`).
+    /// A function of the student's own (`def`) that the program calls.
     Function,
-    /// A variable (an assignment).
+    /// A function that reads its parameter, called with an argument.
+    Parameter,
+    /// A variable that is written and read.
     Variable,
+    /// A list that the program indexes, walks with `for` or measures with `len`.
+    List,
 }
 
 impl Construct {
@@ -188,7 +255,9 @@ impl Construct {
             Self::While => "while",
             Self::If => "if",
             Self::Function => "function",
+            Self::Parameter => "parameter",
             Self::Variable => "variable",
+            Self::List => "list",
         }
     }
 }
@@ -198,9 +267,13 @@ impl CheckKind {
     pub fn name(&self) -> &'static str {
         match self {
             Self::Reach { .. } => "reach",
+            Self::ReachBall { .. } => "reach_ball",
             Self::EndIn { .. } => "end_in",
+            Self::StayIn { .. } => "stay_in",
+            Self::Mirror { .. } => "mirror",
             Self::Travel { .. } => "travel",
             Self::OnLine { .. } => "on_line",
+            Self::Laps { .. } => "laps",
             Self::Rescue { .. } => "rescue",
             Self::Soccer { .. } => "soccer",
             Self::Dance { .. } => "dance",
@@ -208,12 +281,13 @@ impl CheckKind {
             Self::NoErrors => "no_errors",
             Self::Uses { .. } => "uses",
             Self::BlockBudget { .. } => "block_budget",
+            Self::StatementBudget { .. } => "statement_budget",
             Self::Expression { .. } => "expression",
         }
     }
 
     /// Whether the check needs the program to be run (the others read the program itself).
     pub fn needs_a_run(&self) -> bool {
-        !matches!(self, Self::Uses { .. } | Self::BlockBudget { .. })
+        !matches!(self, Self::Uses { .. } | Self::BlockBudget { .. } | Self::StatementBudget { .. })
     }
 }

@@ -10,7 +10,7 @@ use sim_core::{Outcome, Program, Scenario, World};
 
 use crate::check::{Check, CheckKind, Zone};
 use crate::messages::say;
-use crate::pack::{Lesson, LessonPack, localised};
+use crate::pack::{Condition, Lesson, LessonPack, localised};
 use crate::source::{SourceFacts, SyntaxProblem};
 
 /// What a student hands in.
@@ -45,6 +45,9 @@ pub struct Grade {
     pub score: u32,
     /// Every check passed.
     pub passed: bool,
+    /// When a required check failed: the cap the score was held to (the lesson is not done yet).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capped_at: Option<u32>,
     /// Each check's result, in the lesson's order (and last, when the lesson limits the API, the check of that).
     pub checks: Vec<CheckResult>,
 }
@@ -56,9 +59,13 @@ pub struct CheckResult {
     pub kind: String,
     /// Its weight.
     pub weight: f64,
+    /// Whether the lesson is not done without it (see `Check::required`).
+    #[serde(default)]
+    pub required: bool,
     /// Whether it passed.
     pub passed: bool,
-    /// The share of it earned, 0–1 (part of a target reached counts part).
+    /// The share of it earned, 0–1 (part of a target reached counts part; a check that is not required earns only
+    /// the share of the required checks earned).
     pub earned: f64,
     /// What it asks for.
     pub goal: String,
@@ -78,6 +85,7 @@ impl CheckResult {
         Self {
             kind: kind.to_owned(),
             weight,
+            required: false,
             passed: false,
             earned: 0.0,
             goal: String::new(),
@@ -123,6 +131,7 @@ pub fn grade(
     let mut replayed = std::collections::BTreeSet::new();
     for (index, check) in lesson.checks.iter().enumerate() {
         let (mut result, failed_run) = grader.check(check, &facts).map_err(fail)?;
+        result.required = check.is_required();
         if let Some(message) = &check.message {
             result.goal = localised(message, language).to_owned();
         }
@@ -136,9 +145,7 @@ pub fn grade(
     if let Some(allowed) = &lesson.allowed {
         checks.push(grader.allowed_check(allowed, &facts));
     }
-    let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
-    let earned: f64 = checks.iter().map(|c| c.weight * c.earned).sum();
-    let score = if total_weight > 0.0 { (100.0 * earned / total_weight).round() as u32 } else { 0 };
+    let (score, capped_at) = score_of(&mut checks, lesson.cap_when_required_fails());
     let grade = Grade {
         lesson: id,
         pack_version: pack.version.clone(),
@@ -146,9 +153,36 @@ pub fn grade(
         language: language.to_owned(),
         score,
         passed: checks.iter().all(|c| c.passed),
+        capped_at,
         checks,
     };
     Ok(GradeReport { grade, replays })
+}
+
+/// The grade of `checks`, 0–100, and the cap it was held to. The required checks (what the robot must do) earn
+/// their weighted share; the others (how the program is written) earn only as much of their weight as the
+/// required checks earned, so a loop around nothing, or no errors from a robot that does nothing, pays nothing.
+/// While a required check fails the grade is at most `cap`.
+fn score_of(checks: &mut [CheckResult], cap: u32) -> (u32, Option<u32>) {
+    let required_weight: f64 = checks.iter().filter(|c| c.required).map(|c| c.weight).sum();
+    let required_earned: f64 = checks.iter().filter(|c| c.required).map(|c| c.weight * c.earned).sum();
+    let share = if required_weight > 0.0 { required_earned / required_weight } else { 1.0 };
+    for check in checks.iter_mut().filter(|c| !c.required) {
+        check.earned *= share;
+    }
+    let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
+    let earned: f64 = checks.iter().map(|c| c.weight * c.earned).sum();
+    let score = if total_weight > 0.0 { (100.0 * earned / total_weight).round() as u32 } else { 0 };
+    let unfinished = checks.iter().any(|c| c.required && !c.passed);
+    if unfinished && score > cap { (cap, Some(cap)) } else { (score, None) }
+}
+
+/// What a soccer check asks for over its matches.
+#[derive(Clone, Copy)]
+struct SoccerTargets {
+    min_goals: Option<u32>,
+    min_wins: Option<u32>,
+    max_conceded: Option<u32>,
 }
 
 /// A finished run, kept so that several checks can look at it.
@@ -187,7 +221,16 @@ impl Grader<'_> {
                             result.line = Some(line);
                             self.pass(&mut result, "grade.uses.pass", &[("line", line.to_string())]);
                         }
-                        None => result.result = self.say("grade.uses.fail", &[]),
+                        None => match facts.idle(*construct) {
+                            Some(line) => {
+                                result.line = Some(line);
+                                result.result = self.say(
+                                    &format!("grade.uses.idle.{}", construct.as_str()),
+                                    &[("line", line.to_string())],
+                                );
+                            }
+                            None => result.result = self.say("grade.uses.fail", &[]),
+                        },
                     },
                     Err(problem) => self.syntax_failure(&mut result, problem),
                 }
@@ -209,35 +252,86 @@ impl Grader<'_> {
                 }
                 return Ok((result, None));
             }
-            CheckKind::Soccer { opponent, seeds, min_goals, min_wins } => {
-                let failed_run = self.soccer(check, &mut result, opponent, *seeds, *min_goals, *min_wins)?;
+            CheckKind::StatementBudget { max } => {
+                result.goal = self.say("grade.statement_budget.goal", &[("max", max.to_string())]);
+                match facts {
+                    Ok(facts) => {
+                        let params = [("count", facts.statements.to_string()), ("max", max.to_string())];
+                        if facts.statements <= *max {
+                            self.pass(&mut result, "grade.statement_budget.pass", &params);
+                        } else {
+                            result.result = self.say("grade.statement_budget.fail", &params);
+                        }
+                    }
+                    Err(problem) => self.syntax_failure(&mut result, problem),
+                }
+                return Ok((result, None));
+            }
+            CheckKind::Soccer { opponent, seeds, min_goals, min_wins, max_conceded } => {
+                let targets = SoccerTargets { min_goals: *min_goals, min_wins: *min_wins, max_conceded: *max_conceded };
+                let failed_run = self.soccer(check, &mut result, opponent, *seeds, targets)?;
                 return Ok((result, failed_run));
             }
             _ => {}
         }
-        let key = self.run(check, None)?;
-        let run = &self.runs[&key];
-        result.seed = Some(run.outcome.seed);
-        let (goal, outcome) = self.judge(&check.kind, run);
-        result.goal = goal;
-        match outcome {
-            Judged::Pass(text) => {
-                result.passed = true;
-                result.earned = 1.0;
-                result.result = text;
-            }
-            Judged::Fail(text, earned) => {
-                result.earned = earned.clamp(0.0, 0.99);
-                result.result = text;
-                if let Some(error) = run.outcome.errors.first() {
-                    result.line = error.line;
-                    result.result.push(' ');
-                    result.result.push_str(&self.explain(error));
+        // The lesson's own setup, then each of its conditions: a check passes only when it passes in all of them.
+        let setups: Vec<Option<&Condition>> =
+            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
+        let mut earned_sum = 0.0;
+        let mut first: Option<(CheckResult, String)> = None;
+        let mut failure: Option<(CheckResult, String)> = None;
+        for condition in &setups {
+            let key = self.run(check, *condition)?;
+            let run = &self.runs[&key];
+            let mut one = CheckResult::new(check.kind.name(), check.weight);
+            one.seed = Some(run.outcome.seed);
+            let (goal, outcome) = self.judge(&check.kind, run);
+            one.goal = goal;
+            match outcome {
+                Judged::Pass(text) => {
+                    one.passed = true;
+                    one.earned = 1.0;
+                    one.result = text;
+                }
+                Judged::Fail(text, earned) => {
+                    one.earned = earned.clamp(0.0, 0.99);
+                    one.result = text;
+                    if let Some(error) = run.outcome.errors.first() {
+                        one.line = error.line;
+                        one.result.push(' ');
+                        one.result.push_str(&self.explain(error));
+                    }
+                    if let Some(condition) = condition {
+                        let name = localised(&condition.name, self.language).to_owned();
+                        one.result =
+                            self.say("grade.condition", &[("condition", name), ("result", one.result.clone())]);
+                    }
                 }
             }
+            earned_sum += one.earned;
+            if !one.passed && failure.is_none() {
+                failure = Some((one.clone(), key.clone()));
+            }
+            if first.is_none() {
+                first = Some((one, key));
+            }
         }
-        let failed_run = (!result.passed).then_some(key);
-        Ok((result, failed_run))
+        let share = earned_sum / setups.len() as f64;
+        match failure {
+            Some((mut failed, key)) => {
+                failed.earned = share.min(0.99);
+                Ok((failed, Some(key)))
+            }
+            None => {
+                let (mut passed, _) = first.ok_or("a check ran in no setup")?;
+                if setups.len() > 1 {
+                    let count = setups.len().to_string();
+                    passed.result = self.say("grade.all_conditions", &[("count", count), ("result", passed.result)]);
+                }
+                result = passed;
+                Ok((result, None))
+            }
+        }
     }
 
     /// A program error in the student's language: English has the simulator's own sentence (with its line and
@@ -276,9 +370,10 @@ impl Grader<'_> {
         Ok(scenario)
     }
 
-    /// Runs the submission for `check` (once per scenario, seed and duration); returns the run's key.
-    fn run(&mut self, check: &Check, seed: Option<u64>) -> Result<String, String> {
-        let scenario = self.scenario_for(check, seed)?;
+    /// Runs the submission for `check` in `condition` (once per scenario, seed and duration); returns the run's key.
+    fn run(&mut self, check: &Check, condition: Option<&Condition>) -> Result<String, String> {
+        let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
+        scenario.override_run(check.seed, check.duration_secs)?;
         self.run_with(scenario, BTreeMap::new())
     }
 
@@ -307,12 +402,12 @@ impl Grader<'_> {
         result: &mut CheckResult,
         opponent: &str,
         seeds: u32,
-        min_goals: Option<u32>,
-        min_wins: Option<u32>,
+        targets: SoccerTargets,
     ) -> Result<Option<String>, String> {
+        let SoccerTargets { min_goals, min_wins, max_conceded } = targets;
         let opponent_program = Program::builtin_from_ref(opponent)
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
-        let (mut goals, mut wins, mut failed) = (0u32, 0u32, None);
+        let (mut goals, mut wins, mut conceded, mut failed) = (0u32, 0u32, 0u32, None);
         let mut team = String::new();
         for seed in 1..=u64::from(seeds.max(1)) {
             let scenario = self.scenario_for(check, Some(seed))?;
@@ -331,9 +426,16 @@ impl Grader<'_> {
                 s.iter().filter(|(k, _)| *k != &team).filter_map(|(_, v)| v.as_u64()).sum::<u64>() as u32
             });
             goals += ours;
+            conceded += theirs;
+            // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in.
+            let good = match (min_wins, max_conceded) {
+                (None, Some(_)) => theirs == 0,
+                _ => ours > theirs,
+            };
             if ours > theirs {
                 wins += 1;
-            } else if failed.is_none() {
+            }
+            if !good && failed.is_none() {
                 failed = Some((seed, key));
             }
         }
@@ -344,19 +446,40 @@ impl Grader<'_> {
             ("wins", wins.to_string()),
             ("min_goals", min_goals.unwrap_or(0).to_string()),
             ("min_wins", min_wins.unwrap_or(0).to_string()),
+            ("conceded", conceded.to_string()),
+            ("max_conceded", max_conceded.unwrap_or(0).to_string()),
             ("team", team),
         ];
-        result.goal = match (min_goals, min_wins) {
+        let mut goal = match (min_goals, min_wins) {
             (Some(_), Some(_)) => self.say("grade.soccer.goal_goals_wins", &params),
             (Some(_), None) => self.say("grade.soccer.goal_goals", &params),
-            _ => self.say("grade.soccer.goal_wins", &params),
+            (None, Some(_)) => self.say("grade.soccer.goal_wins", &params),
+            (None, None) => String::new(),
         };
+        if max_conceded.is_some() {
+            let keep = self.say("grade.soccer.goal_conceded", &params);
+            goal = if goal.is_empty() { keep } else { format!("{goal} {keep}") };
+        }
+        result.goal = goal;
         let goal_share = min_goals.map_or(1.0, |g| if g == 0 { 1.0 } else { f64::from(goals) / f64::from(g) });
         let win_share = min_wins.map_or(1.0, |w| if w == 0 { 1.0 } else { f64::from(wins) / f64::from(w) });
-        let passed = goal_share >= 1.0 && win_share >= 1.0;
+        // Each goal let in over the limit costs a share, down to nothing at twice the limit plus one.
+        let keep_share = max_conceded.map_or(1.0, |most| {
+            let over = f64::from(conceded.saturating_sub(most));
+            (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
+        });
+        let passed = goal_share >= 1.0 && win_share >= 1.0 && max_conceded.is_none_or(|most| conceded <= most);
         result.passed = passed;
-        result.earned = if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0)).min(0.99) };
-        result.result = self.say(if passed { "grade.soccer.pass" } else { "grade.soccer.fail" }, &params);
+        result.earned = if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0) * keep_share).min(0.99) };
+        let keeper = min_goals.is_none() && min_wins.is_none();
+        result.result = match (passed, keeper) {
+            (true, _) => self.say("grade.soccer.pass", &params),
+            (false, false) => self.say("grade.soccer.fail", &params),
+            (false, true) => self.say("grade.soccer.fail_keeper", &params),
+        };
+        if max_conceded.is_some() {
+            result.result = format!("{} {}", result.result, self.say("grade.soccer.conceded", &params));
+        }
         if passed {
             return Ok(None);
         }
@@ -380,10 +503,23 @@ impl Grader<'_> {
                 match reached {
                     Some(secs) => (goal, Judged::Pass(self.say("grade.reach.pass", &[("secs", f1(secs))]))),
                     None => {
-                        let earned = 1.0 - f64::from(closest) / (f64::from(closest) + f64::from(zone.radius_cm) * 4.0);
+                        // Half the check at most, for the share of the way from the start that the robot came.
+                        let earned = progress(start_gap(run, zone), closest) * 0.5;
+                        (goal, Judged::Fail(self.say("grade.reach.fail", &[("cm", f1(f64::from(closest)))]), earned))
+                    }
+                }
+            }
+            CheckKind::ReachBall { within_cm, within_secs } => {
+                let within = within_secs.map(|s| self.say("grade.within", &[("secs", f1(f64::from(s)))]));
+                let goal = self.say("grade.reach_ball.goal", &[("within", within.unwrap_or_default())]);
+                let (reached, start, closest) = reach_ball(run, *within_cm, *within_secs);
+                match reached {
+                    Some(secs) => (goal, Judged::Pass(self.say("grade.reach_ball.pass", &[("secs", f1(secs))]))),
+                    None => {
+                        let earned = progress(start, closest) * 0.5;
                         (
                             goal,
-                            Judged::Fail(self.say("grade.reach.fail", &[("cm", f1(f64::from(closest)))]), earned * 0.5),
+                            Judged::Fail(self.say("grade.reach_ball.fail", &[("cm", f1(f64::from(closest)))]), earned),
                         )
                     }
                 }
@@ -398,8 +534,24 @@ impl Grader<'_> {
                 } else {
                     let mut params = place.to_vec();
                     params.push(("cm", f1(f64::from(gap - zone.radius_cm))));
-                    (goal, Judged::Fail(self.say("grade.end_in.fail", &params), 0.0))
+                    let earned = progress(start_gap(run, zone), gap - zone.radius_cm) * 0.5;
+                    (goal, Judged::Fail(self.say("grade.end_in.fail", &params), earned))
                 }
+            }
+            CheckKind::StayIn { zone, min_pct } => {
+                let mut params = zone_params(zone);
+                params.push(("min", f1(f64::from(*min_pct))));
+                let goal = self.say("grade.stay_in.goal", &params);
+                let pct = time_in(run, zone);
+                let text = self.say("grade.stay_in.result", &[("pct", f1(pct))]);
+                at_least(goal, pct, f64::from(*min_pct), text)
+            }
+            CheckKind::Mirror { of, min_pct, within_cm } => {
+                let params = [("of", of.clone()), ("min", f1(f64::from(*min_pct)))];
+                let goal = self.say("grade.mirror.goal", &params);
+                let pct = mirrored_pct(run, of, within_cm.unwrap_or(10.0));
+                let text = self.say("grade.mirror.result", &[("pct", f1(pct)), ("of", of.clone())]);
+                at_least(goal, pct, f64::from(*min_pct), text)
             }
             CheckKind::Travel { min_cm } => {
                 let goal = self.say("grade.travel.goal", &[("min", f1(f64::from(*min_cm)))]);
@@ -410,7 +562,23 @@ impl Grader<'_> {
             CheckKind::OnLine { min_pct } => {
                 let goal = self.say("grade.on_line.goal", &[("min", f1(f64::from(*min_pct)))]);
                 let pct = score[run.slot.as_str()]["on_line_pct"].as_f64().unwrap_or(0.0);
-                at_least(goal, pct, f64::from(*min_pct), self.say("grade.on_line.result", &[("pct", f1(pct))]))
+                // Sitting (or spinning) on the line is not following it: the robot must also drive along it.
+                let travelled = f64::from(robot.map_or(0.0, |r| r.distance_travelled_cm));
+                let moving = (travelled / ON_LINE_MIN_TRAVEL_CM).min(1.0);
+                let text = self.say("grade.on_line.result", &[("pct", f1(pct))]);
+                if travelled < ON_LINE_MIN_TRAVEL_CM {
+                    let params = [("pct", f1(pct)), ("cm", f1(travelled)), ("min", f1(ON_LINE_MIN_TRAVEL_CM))];
+                    let text = self.say("grade.on_line.not_moving", &params);
+                    (goal, Judged::Fail(text, moving * (pct / f64::from(*min_pct).max(1.0)).min(1.0)))
+                } else {
+                    at_least(goal, pct, f64::from(*min_pct), text)
+                }
+            }
+            CheckKind::Laps { min } => {
+                let goal = self.say("grade.laps.goal", &[("min", format!("{min}"))]);
+                let laps = score[run.slot.as_str()]["lap_progress"].as_f64().unwrap_or(0.0);
+                let text = self.say("grade.laps.result", &[("laps", format!("{laps:.2}"))]);
+                at_least(goal, laps, f64::from(*min), text)
             }
             CheckKind::Rescue { min_points, max_lack_of_progress, exit } => {
                 self.rescue(score, *min_points, *max_lack_of_progress, *exit)
@@ -447,9 +615,10 @@ impl Grader<'_> {
                     Err(message) => (goal, Judged::Fail(message, 0.0)),
                 }
             }
-            CheckKind::Uses { .. } | CheckKind::BlockBudget { .. } | CheckKind::Soccer { .. } => {
-                (String::new(), Judged::Fail(String::new(), 0.0))
-            }
+            CheckKind::Uses { .. }
+            | CheckKind::BlockBudget { .. }
+            | CheckKind::StatementBudget { .. }
+            | CheckKind::Soccer { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
         }
     }
 
@@ -491,11 +660,21 @@ impl Grader<'_> {
         if points_share >= 1.0 && lack_ok && exit_ok {
             (goal, Judged::Pass(text))
         } else {
-            let share = points_share.min(1.0) * if lack_ok { 1.0 } else { 0.5 } * if exit_ok { 1.0 } else { 0.8 };
+            // Partial credit only for progress made: the share of the course's path the robot got along (a robot
+            // that never moves had no lack of progress and earns nothing for it), and of the points asked for.
+            let tiles = score["tiles_reached"].as_f64().unwrap_or(0.0);
+            let path = score["path_tiles"].as_f64().unwrap_or(0.0);
+            let along = if path > 1.0 { (tiles / (path - 1.0)).clamp(0.0, 1.0) } else { 0.0 };
+            let share =
+                along * points_share.min(1.0) * if lack_ok { 1.0 } else { 0.5 } * if exit_ok { 1.0 } else { 0.8 };
             (goal, Judged::Fail(text, share))
         }
     }
 }
+
+/// How far a robot must drive for an `on_line` check to count: staying on the line by standing on it is not
+/// following it.
+const ON_LINE_MIN_TRAVEL_CM: f64 = 50.0;
 
 /// What a run-based check found: passed with this text, or failed with this text and this share earned.
 enum Judged {
@@ -518,6 +697,110 @@ fn zone_params(zone: &Zone) -> Vec<(&'static str, String)> {
         ("y", format!("{}", zone.center[1])),
         ("r", format!("{}", zone.radius_cm)),
     ]
+}
+
+/// When the robot of `run` first came within `within_cm` of the first ball (within `within_secs`), how far beyond
+/// that it started, and how near it came.
+fn reach_ball(run: &Run, within_cm: f32, within_secs: Option<f32>) -> (Option<f64>, f32, f32) {
+    let robots = run.world.scenario().robots.len();
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else {
+        return (None, 0.0, f32::MAX);
+    };
+    if run.world.scenario().balls.is_empty() {
+        return (None, 0.0, f32::MAX);
+    }
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    let (mut start, mut closest) = (None, f32::MAX);
+    for tick in 0..frames.frame_count() {
+        let secs = tick as f64 * sim_core::SimParams::STANDARD.tick_us as f64 / 1e6;
+        if within_secs.is_some_and(|limit| secs > f64::from(limit)) {
+            break;
+        }
+        let robot = (tick * bodies + index) * 3;
+        let ball = (tick * bodies + robots) * 3;
+        let (Some(rx), Some(ry), Some(bx), Some(by)) =
+            (frames.data.get(robot), frames.data.get(robot + 1), frames.data.get(ball), frames.data.get(ball + 1))
+        else {
+            break;
+        };
+        let gap = (((rx - bx) as f32 / 100.0).powi(2) + ((ry - by) as f32 / 100.0).powi(2)).sqrt() - within_cm;
+        let start = *start.get_or_insert(gap);
+        if gap <= 0.0 {
+            return (Some(secs), start, 0.0);
+        }
+        closest = closest.min(gap);
+    }
+    (None, start.unwrap_or(0.0), closest)
+}
+
+/// Headings of a mirror image may be this far off, in degrees.
+const MIRROR_HEADING_DEG: f32 = 20.0;
+
+/// The share of `run`'s frames, in percent, in which the robot's moves since its start are the mirror image of
+/// `of`'s (sideways reversed, forward the same, turns reversed), within `within_cm` and [`MIRROR_HEADING_DEG`].
+/// Frames before either robot has moved do not count for it.
+fn mirrored_pct(run: &Run, of: &str, within_cm: f32) -> f64 {
+    let robots = &run.world.scenario().robots;
+    let (Some(ours), Some(theirs)) =
+        (robots.iter().position(|r| r.slot == run.slot), robots.iter().position(|r| r.slot == of))
+    else {
+        return 0.0;
+    };
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    let pose = |tick: usize, index: usize| {
+        let at = (tick * bodies + index) * 3;
+        match (frames.data.get(at), frames.data.get(at + 1), frames.data.get(at + 2)) {
+            (Some(x), Some(y), Some(a)) => Some((*x as f32 / 100.0, *y as f32 / 100.0, *a as f32 / 100.0)),
+            _ => None,
+        }
+    };
+    let (Some(start_ours), Some(start_theirs)) = (pose(0, ours), pose(0, theirs)) else { return 0.0 };
+    let count = frames.frame_count();
+    let mirrored = (0..count)
+        .filter(|&tick| {
+            let (Some(a), Some(b)) = (pose(tick, ours), pose(tick, theirs)) else { return false };
+            let (dx_a, dy_a, turn_a) = (a.0 - start_ours.0, a.1 - start_ours.1, a.2 - start_ours.2);
+            let (dx_b, dy_b, turn_b) = (b.0 - start_theirs.0, b.1 - start_theirs.1, b.2 - start_theirs.2);
+            let off_cm = ((dx_a + dx_b).powi(2) + (dy_a - dy_b).powi(2)).sqrt();
+            let off_deg = (turn_a + turn_b + 540.0).rem_euclid(360.0) - 180.0;
+            off_cm <= within_cm && off_deg.abs() <= MIRROR_HEADING_DEG
+        })
+        .count();
+    if count == 0 { 0.0 } else { 100.0 * mirrored as f64 / count as f64 }
+}
+
+/// The share of `run`'s frames, in percent, with the robot's centre in `zone`.
+fn time_in(run: &Run, zone: &Zone) -> f64 {
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return 0.0 };
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    let count = frames.frame_count();
+    let inside = (0..count)
+        .filter(|tick| {
+            let at = (tick * bodies + index) * 3;
+            let (Some(x), Some(y)) = (frames.data.get(at), frames.data.get(at + 1)) else { return false };
+            let (x, y) = (*x as f32 / 100.0, *y as f32 / 100.0);
+            ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() <= zone.radius_cm
+        })
+        .count();
+    if count == 0 { 0.0 } else { 100.0 * inside as f64 / count as f64 }
+}
+
+/// How far from `zone`'s edge the robot of `run` started (its first recorded frame).
+fn start_gap(run: &Run, zone: &Zone) -> f32 {
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return 0.0 };
+    let frames = run.world.recorder();
+    let at = index * 3;
+    let (Some(x), Some(y)) = (frames.data.get(at), frames.data.get(at + 1)) else { return 0.0 };
+    let (x, y) = (*x as f32 / 100.0, *y as f32 / 100.0);
+    ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() - zone.radius_cm
+}
+
+/// The share of the way from `start_gap` to 0 that was made, ending `gap` away (0 when no nearer).
+fn progress(start_gap: f32, gap: f32) -> f64 {
+    if start_gap <= 0.0 { 0.0 } else { f64::from(((start_gap - gap) / start_gap).clamp(0.0, 1.0)) }
 }
 
 /// When the robot of `run` first had its centre in `zone` (within `within_secs`), and how close to the zone's

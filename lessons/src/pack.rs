@@ -85,6 +85,76 @@ pub struct Lesson {
     pub report: Option<Text>,
     /// About how long the lesson takes, in minutes.
     pub minutes: u32,
+    /// More setups every check that runs the program is also run in (another start, another seed, weaker
+    /// motors, another course), so that timing cannot stand in for sensing: a check passes only when it passes in
+    /// the lesson's own setup and in every one of these.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conditions: Vec<Condition>,
+    /// The most a submission can earn while a required check fails, 0–100 (50 when left out): a lesson that was
+    /// not done is not 80 %.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cap_when_required_fails: Option<u32>,
+    /// Submissions that look like solutions but do not show the skill (stand still, time instead of sense, an
+    /// unused `def`…): `arena lessons check` proves that each one fails.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub adversarial: Vec<Example>,
+    /// Other correct solutions (a `while` instead of a `for`, another route): `arena lessons check` proves that
+    /// each one passes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub alternatives: Vec<Example>,
+}
+
+/// The cap when a lesson leaves [`Lesson::cap_when_required_fails`] out.
+pub const DEFAULT_CAP_WHEN_REQUIRED_FAILS: u32 = 50;
+
+/// Another setup the lesson's runs are repeated in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// What is different, per language, as the student reads it in a result: e.g. "with the robot starting
+    /// 40 cm nearer the wall".
+    pub name: Text,
+    /// Run with this seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The student's robot starts here instead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<StartPose>,
+    /// The student's robot's motors reach only this share of their top speed, 10–100 % (tired batteries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_speed_pct: Option<f32>,
+    /// The ball (the scenario's first) starts here instead, `[x, y]` in cm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball: Option<[f32; 2]>,
+    /// Another scenario instead of the lesson's (a check with its own scenario keeps it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<ScenarioRef>,
+}
+
+/// Where a robot starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// x in cm.
+    pub x_cm: f32,
+    /// y in cm.
+    pub y_cm: f32,
+    /// Heading in degrees (0 = facing +y, 90 = facing −x).
+    #[serde(default)]
+    pub heading_deg: f32,
+}
+
+/// A submission kept with a lesson to test its checks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Example {
+    /// What it is, e.g. "stands still" or "waits a tuned time instead of reading the sensor".
+    pub name: String,
+    /// The Python.
+    pub python: String,
+    /// The blocks, when it is a blocks hand-in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<serde_json::Value>,
 }
 
 /// The RoboCupJunior challenge a lesson prepares for.
@@ -208,6 +278,53 @@ impl Lesson {
     /// The scenario the lesson runs in, with its kit applied, or why it cannot be had.
     pub fn scenario(&self) -> Result<Scenario, String> {
         self.scenario_from(&self.scenario)
+    }
+
+    /// The most a submission earns while a required check fails.
+    pub fn cap_when_required_fails(&self) -> u32 {
+        self.cap_when_required_fails.unwrap_or(DEFAULT_CAP_WHEN_REQUIRED_FAILS).min(100)
+    }
+
+    /// `reference` (a check's scenario, or none for the lesson's) in `condition`: its scenario, seed, start and
+    /// motors applied on top of the lesson's kit.
+    pub fn scenario_in(
+        &self,
+        reference: Option<&ScenarioRef>,
+        condition: Option<&Condition>,
+    ) -> Result<Scenario, String> {
+        let reference = reference.or_else(|| condition.and_then(|c| c.scenario.as_ref())).unwrap_or(&self.scenario);
+        let mut scenario = self.scenario_from(reference)?;
+        let Some(condition) = condition else { return Ok(scenario) };
+        if let Some(seed) = condition.seed {
+            scenario.override_run(Some(seed), None)?;
+        }
+        if let Some([x, y]) = condition.ball {
+            let ball = scenario.balls.first_mut().ok_or("the condition moves the ball, and the scenario has none")?;
+            ball.x_cm = x;
+            ball.y_cm = y;
+        }
+        let slot = self.slot_in(&scenario)?;
+        let Some(robot) = scenario.robots.iter_mut().find(|r| r.slot == slot) else { return Ok(scenario) };
+        if let Some(start) = condition.start {
+            robot.x_cm = start.x_cm;
+            robot.y_cm = start.y_cm;
+            robot.heading_deg = start.heading_deg;
+        }
+        if let Some(pct) = condition.motor_speed_pct {
+            if !(10.0..=100.0).contains(&pct) {
+                return Err(format!("motor_speed_pct {pct}: give a share of the top speed from 10 to 100"));
+            }
+            let mut kit = match &robot.kit {
+                sim_core::data::scenario::KitRef::Named(name) => {
+                    sim_core::builtin::kit(name).map_err(|e| e.to_string())?
+                }
+                sim_core::data::scenario::KitRef::Inline(kit) => (**kit).clone(),
+            };
+            kit.drive.motor_mut().max_wheel_speed_cm_per_s *= pct / 100.0;
+            kit.name = format!("{} ({pct} % motors)", kit.name);
+            robot.kit = sim_core::data::scenario::KitRef::Inline(Box::new(kit));
+        }
+        Ok(scenario)
     }
 
     /// `reference` (the lesson's scenario or a check's) with the lesson's kit applied.

@@ -1,11 +1,13 @@
 //! Checking a pack before a class meets it (`arena lessons check`): ids unique, every text in every language of
-//! the pack, scenarios that load, checks that make sense, every reference solution passing and every starter
-//! program failing at least one check (so no lesson is solved before it starts). Each problem names the pack,
-//! the lesson and the field.
+//! the pack, scenarios that load, checks that make sense — and that the checks prove the skill: the reference
+//! solution and every stored alternative pass in every condition, while the starter (at most
+//! [`STARTER_MAX_SCORE`]), a program that does nothing (at most [`NOTHING_MAX_SCORE`]) and every stored
+//! adversarial submission (at least [`MIN_ADVERSARIAL`] per lesson) fail. Each problem names the pack, the lesson
+//! and the field.
 
 use crate::check::CheckKind;
 use crate::grade::{Submission, grade};
-use crate::pack::{Lesson, LessonPack, Program, Text};
+use crate::pack::{Lesson, LessonPack, Text};
 
 /// One problem with a pack.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -23,6 +25,15 @@ impl std::fmt::Display for PackProblem {
         write!(f, "{}: {}: {}", self.at, self.field, self.message)
     }
 }
+
+/// The most the starter program may score: it is where the student begins, not half the lesson.
+pub const STARTER_MAX_SCORE: u32 = 50;
+/// The most a program that does nothing may score.
+pub const NOTHING_MAX_SCORE: u32 = 20;
+/// How many adversarial submissions each lesson keeps (the cheats its checks must catch).
+pub const MIN_ADVERSARIAL: usize = 2;
+/// The program that does nothing.
+const NOTHING: &str = "";
 
 /// The dance metrics a check may name.
 const DANCE_METRICS: &[&str] =
@@ -55,6 +66,9 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
     };
     texts(&pack.id, "title", &pack.title, &mut report);
     texts(&pack.id, "description", &pack.description, &mut report);
+    if pack.lessons.is_empty() {
+        report(&pack.id, "lessons", "the pack has no lessons: add at least one".to_owned());
+    }
     for (i, lesson) in pack.lessons.iter().enumerate() {
         let at = format!("{}#{}", pack.id, lesson.id);
         if pack.lessons[..i].iter().any(|other| other.id == lesson.id) {
@@ -89,6 +103,25 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                     report(&at, "slot", message);
                 }
             }
+        }
+        for (c, condition) in lesson.conditions.iter().enumerate() {
+            let field = format!("conditions[{c}]");
+            texts(&at, &format!("{field}.name"), &condition.name, &mut report);
+            if let Err(message) = lesson.scenario_in(None, Some(condition)) {
+                report(&at, &field, message);
+            }
+        }
+        if let Some(cap) = lesson.cap_when_required_fails
+            && cap > 100
+        {
+            report(&at, "cap_when_required_fails", format!("{cap} is not a grade from 0 to 100"));
+        }
+        if !lesson.checks.is_empty() && !lesson.checks.iter().any(crate::check::Check::is_required) {
+            report(
+                &at,
+                "checks",
+                "no check is required: mark the check that shows the skill with \"required\": true".to_owned(),
+            );
         }
         if let Some(allowed) = &lesson.allowed {
             for name in allowed {
@@ -149,41 +182,86 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
     problems
 }
 
-/// Runs the reference solution (it must pass every check) and the starter (it must fail one) of `lesson`.
+/// Runs the lesson's programs through its checks: the reference solution and the alternatives must pass, the
+/// starter, a program that does nothing and the adversarial submissions must fail (and score no more than they
+/// may).
 pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
     let at = format!("{}#{}", pack.id, lesson.id);
-    let submit = |program: &Program| Submission {
-        python: program.python.clone(),
-        blocks: program.blocks.clone(),
-        file_name: "lesson.py".to_owned(),
-    };
     let mut problems = Vec::new();
-    match grade(pack, lesson, &submit(&lesson.solution), "en") {
-        Err(e) => problems.push(PackProblem { at: at.clone(), field: "solution".to_owned(), message: e.message }),
-        Ok(report) if !report.grade.passed => {
-            let failed: Vec<String> = report
-                .grade
-                .checks
-                .iter()
-                .filter(|c| !c.passed)
-                .map(|c| format!("{} ({}: {})", c.goal, c.kind, c.result))
-                .collect();
-            problems.push(PackProblem {
-                at: at.clone(),
-                field: "solution".to_owned(),
-                message: format!("the reference solution fails: {}", failed.join("; ")),
-            });
-        }
-        Ok(_) => {}
+    let mut problem = |field: &str, message: String| {
+        problems.push(PackProblem { at: at.clone(), field: field.to_owned(), message });
+    };
+    let graded = |python: &str, blocks: Option<&serde_json::Value>| {
+        let submission =
+            Submission { python: python.to_owned(), blocks: blocks.cloned(), file_name: "lesson.py".to_owned() };
+        grade(pack, lesson, &submission, "en").map(|report| report.grade)
+    };
+    let failures = |grade: &crate::Grade| {
+        let failed: Vec<String> = grade
+            .checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| format!("{} ({}: {})", c.goal, c.kind, c.result))
+            .collect();
+        failed.join("; ")
+    };
+    // Programs that must pass.
+    let mut passing = vec![("solution".to_owned(), &lesson.solution.python, lesson.solution.blocks.as_ref())];
+    for (i, example) in lesson.alternatives.iter().enumerate() {
+        passing.push((format!("alternatives[{i}] ({})", example.name), &example.python, example.blocks.as_ref()));
     }
-    match grade(pack, lesson, &submit(&lesson.starter), "en") {
-        Err(e) => problems.push(PackProblem { at, field: "starter".to_owned(), message: e.message }),
-        Ok(report) if report.grade.passed => problems.push(PackProblem {
-            at,
-            field: "starter".to_owned(),
-            message: "the starter program already passes every check: the lesson is solved before it starts".to_owned(),
-        }),
-        Ok(_) => {}
+    for (field, python, blocks) in passing {
+        match graded(python, blocks) {
+            Err(e) => problem(&field, e.message),
+            Ok(grade) if !grade.passed => problem(&field, format!("it should pass but fails: {}", failures(&grade))),
+            Ok(_) => {}
+        }
+    }
+    // Programs that must fail, each with the most it may score.
+    let cap = lesson.cap_when_required_fails();
+    let mut failing = vec![(
+        "starter".to_owned(),
+        "the starter".to_owned(),
+        &lesson.starter.python,
+        lesson.starter.blocks.as_ref(),
+        STARTER_MAX_SCORE,
+    )];
+    let nothing = NOTHING.to_owned();
+    failing.push((
+        "(a program that does nothing)".to_owned(),
+        "a program that does nothing".to_owned(),
+        &nothing,
+        None,
+        NOTHING_MAX_SCORE,
+    ));
+    for (i, example) in lesson.adversarial.iter().enumerate() {
+        let what = format!("the adversarial submission '{}'", example.name);
+        failing.push((format!("adversarial[{i}]"), what, &example.python, example.blocks.as_ref(), cap));
+    }
+    for (field, what, python, blocks, most) in failing {
+        match graded(python, blocks) {
+            Err(e) => problem(&field, e.message),
+            Ok(grade) if grade.passed => {
+                problem(&field, format!("{what} passes every check: the checks do not tell it from a solution"))
+            }
+            Ok(grade) if grade.score > most => problem(
+                &field,
+                format!(
+                    "{what} scores {} where it may score at most {most}: a check pays for what it already does",
+                    grade.score
+                ),
+            ),
+            Ok(_) => {}
+        }
+    }
+    if lesson.adversarial.len() < MIN_ADVERSARIAL {
+        problem(
+            "adversarial",
+            format!(
+                "{} adversarial submissions: keep at least {MIN_ADVERSARIAL} programs that look like solutions without the skill (stand still, time instead of sense, an unused def…), so the checks are proved to catch them",
+                lesson.adversarial.len()
+            ),
+        );
     }
     problems
 }

@@ -161,3 +161,67 @@ fn teachers_expressions_read_the_outcome() {
     let fail = grade(&pack, &lesson, &submit("motors(50, 50)\nwait(1000)\nstop()\n"), "en").unwrap().grade;
     assert!(!fail.checks[0].passed && fail.checks[0].seed == Some(1), "{fail:?}");
 }
+
+/// Issue 19: a lesson that was not done is not 80 %. The checks of how a program is written earn only as much as
+/// the robot's task earned, and a failed required check caps the grade.
+#[test]
+fn a_robot_that_does_nothing_earns_nothing_for_its_loops_and_a_failed_task_caps_the_grade() {
+    // A loop, a variable and no errors, but the robot never moves: nothing earned.
+    let idle = graded("count-the-wheel", "target = 1023\nwhile encoder(0) < 0:\n    wait(10)\nprint(target)\n", "en");
+    assert_eq!(idle.score, 0, "{idle:?}");
+    // Parks perfectly in the lesson's own setup by a tuned wait, fails with weaker motors: held to the cap.
+    let timed = graded(
+        "count-the-wheel",
+        "target = 1023\nmotors(30, 30)\nwait(4230)\nstop()\nwhile encoder(0) < 0:\n    wait(10)\nprint(target)\n",
+        "en",
+    );
+    assert!(!timed.passed && timed.score <= 50, "{timed:?}");
+    let failed = timed.checks.iter().find(|c| !c.passed).unwrap();
+    assert!(failed.required && failed.result.starts_with("With tired batteries"), "{failed:?}");
+}
+
+#[test]
+fn a_function_nobody_calls_is_named_with_its_line_in_the_students_language() {
+    let program = "def turn_right(degrees):\n    wait(degrees * 4.89)\n\nmotors(50, 50)\nwait(2500)\n";
+    let grade = graded("triangle-function", program, "ja");
+    let uses = grade.checks.iter().find(|c| c.kind == "uses").unwrap();
+    assert_eq!(uses.line, Some(1));
+    assert!(uses.result.contains("呼び出していません"), "{uses:?}");
+    assert!(grade.score <= 50);
+}
+
+#[test]
+fn every_lesson_keeps_adversarial_submissions_and_they_fail() {
+    for pack in lessons::builtin_packs() {
+        for lesson in &pack.lessons {
+            assert!(lesson.adversarial.len() >= 2, "{}#{} keeps too few adversarial submissions", pack.id, lesson.id);
+        }
+    }
+}
+
+#[test]
+fn a_pack_check_names_a_starter_that_scores_too_much_and_an_adversarial_that_passes() {
+    let mut pack = first_steps();
+    let lesson = pack.lessons.iter_mut().find(|l| l.id == "drive-forward").unwrap();
+    lesson.starter.python = "motors(50, 50)\nwait(4900)\nstop()\n".to_owned();
+    lesson.adversarial.push(lessons::pack::Example {
+        name: "the solution itself".to_owned(),
+        python: lesson.solution.python.clone(),
+        blocks: None,
+    });
+    let lesson = pack.lesson("drive-forward").unwrap().clone();
+    let problems: Vec<String> = lessons::verify::run_problems(&pack, &lesson).iter().map(ToString::to_string).collect();
+    assert!(problems.iter().any(|p| p.contains("starter") && p.contains("passes every check")), "{problems:?}");
+    assert!(
+        problems.iter().any(|p| p.contains("the solution itself") && p.contains("passes every check")),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn an_empty_pack_is_refused_by_the_pack_check() {
+    let mut pack = first_steps();
+    pack.lessons.clear();
+    let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+    assert!(problems.iter().any(|p| p.contains("no lessons")), "{problems:?}");
+}

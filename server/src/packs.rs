@@ -32,9 +32,6 @@ pub fn check(text: &str) -> Result<LessonPack, Vec<String>> {
     if lessons::builtin_packs().iter().any(|p| p.id == pack.id) {
         problems.push(format!("id: '{}' is a built-in pack; give yours an id of its own", pack.id));
     }
-    if pack.lessons.is_empty() {
-        problems.push("lessons: the pack has no lessons".to_owned());
-    }
     if problems.is_empty() { Ok(pack) } else { Err(problems) }
 }
 

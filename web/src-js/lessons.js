@@ -236,9 +236,13 @@ export class Lessons {
     const head = document.createElement('li');
     head.className = grade.passed ? 'grade passed' : 'grade';
     head.textContent = this.t(grade.passed ? 'lessons.passed' : 'lessons.not_yet', { score: grade.score });
+    // A required check failed and held the grade down: say so, so 50 does not read as "half done".
+    if (grade.capped_at !== undefined && grade.capped_at !== null) {
+      head.append(document.createElement('br'), this.t('grade.capped', { cap: grade.capped_at }));
+    }
     const items = grade.checks.map((check, index) => {
       const li = document.createElement('li');
-      li.className = check.passed ? 'passed' : 'failed';
+      li.className = (check.passed ? 'passed' : 'failed') + (check.required ? ' required' : '');
       li.innerHTML = '<span class="mark" aria-hidden="true"></span><span class="goal"></span><span class="result"></span>';
       li.children[0].textContent = check.passed ? '✓' : '✗';
       li.children[1].textContent = check.goal;

@@ -111,6 +111,13 @@ impl Drive {
         }
     }
 
+    /// The motor limits, to change them (a lesson's "tired batteries" condition).
+    pub fn motor_mut(&mut self) -> &mut MotorLimits {
+        match self {
+            Self::Differential { motor, .. } | Self::Omni { motor, .. } => motor,
+        }
+    }
+
     /// Wheel diameter in cm.
     pub fn wheel_diameter_cm(&self) -> f32 {
         match *self {
