@@ -57,24 +57,20 @@ impl SourceFacts {
 
     /// Whether the program uses `construct`, and on which line first.
     pub fn uses(&self, construct: Construct) -> Option<u32> {
-        match construct {
-            Construct::Loop => match (self.constructs.get("for"), self.constructs.get("while")) {
-                (Some(a), Some(b)) => Some(*a.min(b)),
-                (a, b) => a.or(b).copied(),
-            },
-            other => self.constructs.get(other.as_str()).copied(),
-        }
+        first_line(&self.constructs, construct)
     }
 
     /// Where the program writes `construct` without it doing anything (for the grader's explanation).
     pub fn idle(&self, construct: Construct) -> Option<u32> {
-        match construct {
-            Construct::Loop => match (self.idle.get("for"), self.idle.get("while")) {
-                (Some(a), Some(b)) => Some(*a.min(b)),
-                (a, b) => a.or(b).copied(),
-            },
-            other => self.idle.get(other.as_str()).copied(),
-        }
+        first_line(&self.idle, construct)
+    }
+}
+
+/// The first line of `construct` in `found` (a `loop` is a `for` or a `while`, whichever comes first).
+fn first_line(found: &BTreeMap<&'static str, u32>, construct: Construct) -> Option<u32> {
+    match construct {
+        Construct::Loop => ["for", "while"].iter().filter_map(|c| found.get(c).copied()).min(),
+        other => found.get(other.as_str()).copied(),
     }
 }
 
