@@ -27,6 +27,13 @@ pub enum LessonsCommand {
         /// Pack files to check (the built-in packs when none are given).
         files: Vec<PathBuf>,
     },
+    /// The Python a blocks workspace makes, as the grader makes it again from a blocks hand-in. Given a JSON list
+    /// of `{ "blocks": …, "python": … }` instead, says for each whether that Python is what the blocks make
+    /// (exit 2 when one is not).
+    Blocks {
+        /// A Blockly workspace (`.json`, as the page saves it), or a list of `{blocks, python}` pairs.
+        file: PathBuf,
+    },
 }
 
 /// Arguments of `arena grade`.
@@ -91,7 +98,39 @@ pub fn lessons(command: LessonsCommand) -> anyhow::Result<std::process::ExitCode
             Ok(std::process::ExitCode::SUCCESS)
         }
         LessonsCommand::Check { files } => check(&files),
+        LessonsCommand::Blocks { file } => blocks(&file),
     }
+}
+
+fn blocks(file: &Path) -> anyhow::Result<std::process::ExitCode> {
+    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| InputError(format!("{}: not JSON: {e}", file.display())))?;
+    let Some(pairs) = value.as_array() else {
+        let python = lessons::blocks::python_of(&value).map_err(|e| InputError(format!("{}: {e}", file.display())))?;
+        print!("{python}");
+        return Ok(std::process::ExitCode::SUCCESS);
+    };
+    let mut all_same = true;
+    let results: Vec<serde_json::Value> = pairs
+        .iter()
+        .map(|pair| {
+            let given = pair["python"].as_str().unwrap_or_default();
+            match lessons::blocks::python_of(&pair["blocks"]) {
+                Ok(python) => {
+                    let same = lessons::blocks::same_program(given, &python) == Some(true);
+                    all_same &= same;
+                    serde_json::json!({ "same": same, "exact": python == given, "python": python })
+                }
+                Err(problem) => {
+                    all_same = false;
+                    serde_json::json!({ "same": false, "exact": false, "problem": problem })
+                }
+            }
+        })
+        .collect();
+    println!("{}", serde_json::to_string_pretty(&results)?);
+    Ok(if all_same { std::process::ExitCode::SUCCESS } else { std::process::ExitCode::from(2) })
 }
 
 fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {

@@ -123,6 +123,19 @@ pub fn grade(
     language: &str,
 ) -> Result<GradeReport, LessonError> {
     let id = format!("{}#{}", pack.id, lesson.id);
+    if let Some(refused) = refuse_forged_blocks(submission, language) {
+        let grade = Grade {
+            lesson: id,
+            pack_version: pack.version.clone(),
+            engine_version: sim_core::ENGINE_VERSION.to_owned(),
+            language: language.to_owned(),
+            score: 0,
+            passed: false,
+            capped_at: None,
+            checks: vec![refused],
+        };
+        return Ok(GradeReport { grade, replays: Vec::new() });
+    }
     let fail = |message: String| LessonError { lesson: id.clone(), message };
     let facts = SourceFacts::of(&submission.python);
     let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new() };
@@ -157,6 +170,26 @@ pub fn grade(
         checks,
     };
     Ok(GradeReport { grade, replays })
+}
+
+/// A blocks hand-in is graded only when its Python is what its blocks make (the grader makes it again from the
+/// blocks): otherwise the one check that says why, and nothing else is run.
+fn refuse_forged_blocks(submission: &Submission, language: &str) -> Option<CheckResult> {
+    let blocks = submission.blocks.as_ref()?;
+    let mut result = CheckResult::new("blocks", 1.0);
+    result.required = true;
+    result.goal = say(language, "grade.blocks.goal", &[]);
+    match crate::blocks::python_of(blocks) {
+        Err(problem) => {
+            result.result = say(language, "grade.blocks.invalid", &[("problem", problem)]);
+            Some(result)
+        }
+        Ok(python) if crate::blocks::same_program(&submission.python, &python) == Some(true) => None,
+        Ok(_) => {
+            result.result = say(language, "grade.blocks.mismatch", &[]);
+            Some(result)
+        }
+    }
 }
 
 /// The grade of `checks`, 0–100, and the cap it was held to. The required checks (what the robot must do) earn
@@ -240,7 +273,7 @@ impl Grader<'_> {
                 result.goal = self.say("grade.block_budget.goal", &[("max", max.to_string())]);
                 match &self.submission.blocks {
                     Some(blocks) => {
-                        let count = count_blocks(blocks);
+                        let count = crate::blocks::count(blocks);
                         let params = [("count", count.to_string()), ("max", max.to_string())];
                         if count <= *max {
                             self.pass(&mut result, "grade.block_budget.pass", &params);
@@ -826,19 +859,6 @@ fn reach(run: &Run, zone: &Zone, within_secs: Option<f32>) -> (Option<f64>, f32)
         closest = closest.min(gap);
     }
     (None, closest)
-}
-
-/// Blocks in a Blockly workspace JSON: every block object (with a `type` and an `id`), not counting the shadow
-/// blocks that hold a number or text in an input (the student sees them as part of the block).
-fn count_blocks(value: &serde_json::Value) -> u32 {
-    match value {
-        serde_json::Value::Object(map) => {
-            let own = u32::from(map.contains_key("type") && map.contains_key("id"));
-            own + map.iter().filter(|(key, _)| *key != "shadow").map(|(_, v)| count_blocks(v)).sum::<u32>()
-        }
-        serde_json::Value::Array(items) => items.iter().map(count_blocks).sum(),
-        _ => 0,
-    }
 }
 
 impl Grader<'_> {

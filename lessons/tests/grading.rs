@@ -80,7 +80,7 @@ fn a_block_budget_counts_the_blocks_a_student_placed_not_the_numbers_in_them() {
         tail["next"] = serde_json::json!({ "block": body.clone() });
     }
     let unrolled = serde_json::json!({ "blocks": { "languageVersion": 0, "blocks": [stack] } });
-    let python = "motors(50, 50)\nwait(2500)\nmotors(50, -50)\nwait(440)\n".repeat(4) + "stop()\n";
+    let python = "motors(50, 50)\nwait(2500)\nmotors(50, -50)\nwait(440)\n".repeat(4);
     let submission = Submission { python, blocks: Some(unrolled), ..submit("") };
     let graded = grade(&pack, lesson, &submission, "en").unwrap().grade;
     let check = budget(&graded);
@@ -204,6 +204,7 @@ fn a_pack_check_names_a_starter_that_scores_too_much_and_an_adversarial_that_pas
     let mut pack = first_steps();
     let lesson = pack.lessons.iter_mut().find(|l| l.id == "drive-forward").unwrap();
     lesson.starter.python = "motors(50, 50)\nwait(4900)\nstop()\n".to_owned();
+    lesson.starter.blocks = None;
     lesson.adversarial.push(lessons::pack::Example {
         name: "the solution itself".to_owned(),
         python: lesson.solution.python.clone(),
@@ -224,4 +225,31 @@ fn an_empty_pack_is_refused_by_the_pack_check() {
     pack.lessons.clear();
     let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
     assert!(problems.iter().any(|p| p.contains("no lessons")), "{problems:?}");
+}
+
+/// Issue 19: a blocks hand-in whose Python was edited outside the block editor is refused; the grader makes the
+/// Python again from the blocks.
+#[test]
+fn a_blocks_hand_in_with_edited_python_is_refused_and_an_honest_one_is_graded() {
+    let pack = first_steps();
+    let lesson = pack.lesson("square-dance").unwrap();
+    let blocks = lesson.solution.blocks.clone();
+    let hand_in = |python: &str, blocks: Option<serde_json::Value>| {
+        let submission = Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
+        grade(&pack, lesson, &submission, "en").unwrap().grade
+    };
+    let honest = hand_in(&lesson.solution.python, blocks.clone());
+    assert!(honest.passed, "{honest:?}");
+    // The starter's blocks (few, under the budget) with a square written out by hand next to them.
+    let side = "motors(50, 50)\nwait(2500)\nmotors(50, -50)\nwait(440)\n";
+    let forged = hand_in(&side.repeat(4), lesson.starter.blocks.clone());
+    assert_eq!((forged.score, forged.passed), (0, false), "{forged:?}");
+    assert!(forged.checks[0].result.contains("not what its blocks make"), "{forged:?}");
+    // Spacing and comments are no edit.
+    let respaced = format!("# my square\n{}", lesson.solution.python.replace("(50, 50)", "(50,50)"));
+    assert!(hand_in(&respaced, blocks).passed);
+    // A block the editor does not have.
+    let unknown = serde_json::json!({"blocks": {"languageVersion": 0, "blocks": [{"type": "python_exec", "id": "x"}]}});
+    let refused = hand_in("stop()\n", Some(unknown));
+    assert!(refused.checks[0].result.contains("python_exec"), "{refused:?}");
 }

@@ -278,6 +278,8 @@ fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, S
     let url = server.url.clone();
     let mut env = env.to_vec();
     env.push(("ARENA_DATA_DIR", data.to_string_lossy().into_owned()));
+    // The `arena` the server runs from: the blocks test compares its Python generator with Blockly's.
+    env.push(("ARENA_BIN", root.join("target/release/arena").to_string_lossy().into_owned()));
     step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
     let status = Command::new("node")
         .args(args)
