@@ -215,13 +215,17 @@ pub enum CheckKind {
 }
 
 /// A circle on the floor.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Zone {
     /// Centre `[x, y]` in cm.
     pub center: [f32; 2],
     /// Radius in cm.
     pub radius_cm: f32,
+    /// What the student sees there, per language, e.g. `{"en": "the third blue dot", "ja": "3 つ目の青い点"}`:
+    /// the check names the zone so instead of by its coordinates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<crate::pack::Text>,
 }
 
 /// A construct a program may be asked to use.

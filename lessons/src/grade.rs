@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 use sim_core::replay::Replay;
 use sim_core::{Outcome, Program, Scenario, World};
 
@@ -381,6 +382,18 @@ impl Grader<'_> {
         self.say(key, &[("line", line), ("message", format!("{explanation}（{}）", error.message))])
     }
 
+    /// The goal of a zone check: by the zone's label when it has one (`KEY.goal_named`), else by its coordinates.
+    fn zone_goal(&self, key: &str, zone: &Zone, params: &[(&'static str, String)]) -> String {
+        match &zone.label {
+            Some(label) => {
+                let mut params = params.to_vec();
+                params.push(("zone", localised(label, self.language).to_owned()));
+                self.say(&format!("{key}.goal_named"), &params)
+            }
+            None => self.say(&format!("{key}.goal"), params),
+        }
+    }
+
     fn pass(&self, result: &mut CheckResult, key: &str, params: &[(&str, String)]) {
         result.passed = true;
         result.earned = 1.0;
@@ -531,7 +544,7 @@ impl Grader<'_> {
                 let mut params = zone_params(zone);
                 let within = within_secs.map(|s| self.say("grade.within", &[("secs", f1(f64::from(s)))]));
                 params.push(("within", within.unwrap_or_default()));
-                let goal = self.say("grade.reach.goal", &params);
+                let goal = self.zone_goal("grade.reach", zone, &params);
                 let (reached, closest) = reach(run, zone, *within_secs);
                 match reached {
                     Some(secs) => (goal, Judged::Pass(self.say("grade.reach.pass", &[("secs", f1(secs))]))),
@@ -558,7 +571,7 @@ impl Grader<'_> {
                 }
             }
             CheckKind::EndIn { zone } => {
-                let goal = self.say("grade.end_in.goal", &zone_params(zone));
+                let goal = self.zone_goal("grade.end_in", zone, &zone_params(zone));
                 let Some(robot) = robot else { return (goal, Judged::Fail(String::new(), 0.0)) };
                 let gap = ((robot.x_cm - zone.center[0]).powi(2) + (robot.y_cm - zone.center[1]).powi(2)).sqrt();
                 let place = [("x", f1(f64::from(robot.x_cm))), ("y", f1(f64::from(robot.y_cm)))];
@@ -574,7 +587,7 @@ impl Grader<'_> {
             CheckKind::StayIn { zone, min_pct } => {
                 let mut params = zone_params(zone);
                 params.push(("min", f1(f64::from(*min_pct))));
-                let goal = self.say("grade.stay_in.goal", &params);
+                let goal = self.zone_goal("grade.stay_in", zone, &params);
                 let pct = time_in(run, zone);
                 let text = self.say("grade.stay_in.result", &[("pct", f1(pct))]);
                 at_least(goal, pct, f64::from(*min_pct), text)
@@ -618,9 +631,28 @@ impl Grader<'_> {
             }
             CheckKind::Dance { metric, min } => {
                 let name = self.say(&format!("grade.dance.metric.{metric}"), &[]);
-                let goal = self.say("grade.dance.goal", &[("metric", name), ("min", format!("{min}"))]);
+                // Shares in percent, the routine in seconds, reactions as a count: as a judge would say them.
+                let shown = |v: f64| match metric.as_str() {
+                    "duration_secs" => self.say("grade.dance.secs", &[("secs", f1(v))]),
+                    "reactions" => format!("{v}"),
+                    _ => format!("{} %", (v * 100.0).round()),
+                };
+                let goal = self.say("grade.dance.goal", &[("metric", name), ("min", shown(*min))]);
                 let value = score["metrics"][metric.as_str()].as_f64().unwrap_or(0.0);
-                at_least(goal, value, *min, self.say("grade.dance.result", &[("value", format!("{value}"))]))
+                let mut text = self.say("grade.dance.result", &[("value", shown(value))]);
+                if metric == "variety" {
+                    let moves: Vec<String> = score["robots"][run.slot.as_str()]["moves"]
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                        .filter_map(Value::as_str)
+                        .filter(|m| *m != "still")
+                        .map(|m| self.say(&format!("grade.dance.move.{m}"), &[]))
+                        .collect();
+                    let used = if moves.is_empty() { self.say("grade.dance.no_moves", &[]) } else { moves.join(", ") };
+                    text = self.say("grade.dance.variety", &[("count", moves.len().to_string()), ("moves", used)]);
+                }
+                at_least(goal, value, *min, text)
             }
             CheckKind::WallHits { max } => {
                 let goal = self.say("grade.wall_hits.goal", &[("max", max.to_string())]);

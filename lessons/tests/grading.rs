@@ -58,7 +58,7 @@ fn a_solution_passes_with_every_check_explained_in_english_and_japanese() {
     assert!(en.checks.iter().any(|c| c.kind == "uses" && c.result == "Found on line 1."));
     let ja = solution_grade("square-dance", "ja");
     assert_eq!(ja.score, 100);
-    assert!(ja.checks[0].goal.contains("ゾーン"), "{}", ja.checks[0].goal);
+    assert!(ja.checks[0].goal.contains("青い点"), "the zone is named as the student sees it: {}", ja.checks[0].goal);
 }
 
 #[test]
