@@ -253,3 +253,28 @@ fn a_blocks_hand_in_with_edited_python_is_refused_and_an_honest_one_is_graded() 
     let refused = hand_in("stop()\n", Some(unknown));
     assert!(refused.checks[0].result.contains("python_exec"), "{refused:?}");
 }
+
+/// Issue 19: one Japanese word per concept across lessons, interface, blocks and grader, so a student never
+/// wonders whether two words mean two things.
+#[test]
+fn japanese_uses_one_word_per_concept() {
+    let ja = lessons::messages::LANGUAGES.iter().find(|(l, _)| *l == "ja").unwrap().1;
+    let packs: String = lessons::PACKS.iter().map(|(_, _, text)| *text).collect();
+    // (the word not to use, the word used instead)
+    let variants = [
+        ("体をゆらす", "シェイク"),
+        ("光センサー", "床センサー"),
+        ("明るさセンサー", "床センサー"),
+        ("ギャップ", "すき間"),
+        ("そろい具合", "連携"),
+        ("繰り返", "くり返"),
+        ("緑のコーナー", "緑の避難場所"),
+        ("ブロックを置きます", "レンガを置きます"),
+    ];
+    for (text, what) in [(ja, "assets/i18n/ja.json"), (packs.as_str(), "the built-in packs")] {
+        for (avoid, instead) in variants {
+            assert!(!text.contains(avoid), "{what} says {avoid}: write {instead}");
+        }
+        assert!(!text.replace("コンピューター", "").contains("コンピュータ"), "{what}: write コンピューター");
+    }
+}

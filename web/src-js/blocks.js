@@ -184,6 +184,12 @@ Object.assign(pythonGenerator.forBlock, GENERATORS);
 /** Sets Blockly's messages (its own and ours) for `language`; `t` translates our keys. */
 export function setMessages(language, t) {
   Blockly.setLocale(language === 'ja' ? BlocklyJa : BlocklyEn);
+  // One word for "repeat" in every Japanese text of the app (lessons, blocks, grader): くり返す, as children write it.
+  if (language === 'ja') {
+    for (const key of Object.keys(Blockly.Msg)) {
+      if (typeof Blockly.Msg[key] === 'string') Blockly.Msg[key] = Blockly.Msg[key].replaceAll('繰り返', 'くり返');
+    }
+  }
   for (const key of Object.keys(BLOCK_MESSAGE_KEYS)) Blockly.Msg[key] = t(BLOCK_MESSAGE_KEYS[key]);
 }
 
