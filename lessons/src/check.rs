@@ -170,6 +170,10 @@ pub enum CheckKind {
         /// Goals let in over all matches, at most (a goalkeeper is judged on what it keeps out).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_conceded: Option<u32>,
+        /// Count only the goals the student's own robot scored (it touched the ball last), not a teammate's or an
+        /// opponent's own goal: for a striker in a team.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        scored_by_robot: bool,
     },
     /// Dance: one of the routine's feedback metrics reaches a value.
     Dance {

@@ -217,6 +217,7 @@ struct SoccerTargets {
     min_goals: Option<u32>,
     min_wins: Option<u32>,
     max_conceded: Option<u32>,
+    scored_by_robot: bool,
 }
 
 /// A finished run, kept so that several checks can look at it.
@@ -301,8 +302,13 @@ impl Grader<'_> {
                 }
                 return Ok((result, None));
             }
-            CheckKind::Soccer { opponent, seeds, min_goals, min_wins, max_conceded } => {
-                let targets = SoccerTargets { min_goals: *min_goals, min_wins: *min_wins, max_conceded: *max_conceded };
+            CheckKind::Soccer { opponent, seeds, min_goals, min_wins, max_conceded, scored_by_robot } => {
+                let targets = SoccerTargets {
+                    min_goals: *min_goals,
+                    min_wins: *min_wins,
+                    max_conceded: *max_conceded,
+                    scored_by_robot: *scored_by_robot,
+                };
                 let failed_run = self.soccer(check, &mut result, opponent, *seeds, targets)?;
                 return Ok((result, failed_run));
             }
@@ -450,7 +456,7 @@ impl Grader<'_> {
         seeds: u32,
         targets: SoccerTargets,
     ) -> Result<Option<String>, String> {
-        let SoccerTargets { min_goals, min_wins, max_conceded } = targets;
+        let SoccerTargets { min_goals, min_wins, max_conceded, scored_by_robot } = targets;
         let opponent_program = Program::builtin_from_ref(opponent)
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
         let (mut goals, mut wins, mut conceded, mut failed) = (0u32, 0u32, 0u32, None);
@@ -471,7 +477,20 @@ impl Grader<'_> {
             let theirs = score.as_object().map_or(0, |s| {
                 s.iter().filter(|(k, _)| *k != &team).filter_map(|(_, v)| v.as_u64()).sum::<u64>() as u32
             });
-            goals += ours;
+            goals += if scored_by_robot {
+                let run = &self.runs[&key];
+                let own = run.outcome.events.iter().filter(|event| match &event.kind {
+                    sim_core::events::EventKind::Referee(call) => {
+                        call.kind == sim_core::events::RefereeRule::Goal
+                            && call.team.as_deref() == Some(team.as_str())
+                            && call.slot.as_deref() == Some(run.slot.as_str())
+                    }
+                    _ => false,
+                });
+                u32::try_from(own.count()).unwrap_or(u32::MAX)
+            } else {
+                ours
+            };
             conceded += theirs;
             // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in.
             let good = match (min_wins, max_conceded) {
@@ -498,6 +517,7 @@ impl Grader<'_> {
         ];
         let mut goal = match (min_goals, min_wins) {
             (Some(_), Some(_)) => self.say("grade.soccer.goal_goals_wins", &params),
+            (Some(_), None) if scored_by_robot => self.say("grade.soccer.goal_own_goals", &params),
             (Some(_), None) => self.say("grade.soccer.goal_goals", &params),
             (None, Some(_)) => self.say("grade.soccer.goal_wins", &params),
             (None, None) => String::new(),

@@ -22,6 +22,8 @@ fn graded(lesson: &str, python: &str, language: &str) -> lessons::Grade {
 
 #[test]
 fn every_built_in_pack_parses_is_translated_and_its_solutions_pass_and_starters_fail() {
+    // Python's math must compute as in the CLI and the browser, or soccer matches go otherwise (float-shim).
+    assert!(arena_float_shim::install(), "the float shim is not linked");
     assert_eq!(lessons::builtin_packs().len(), lessons::PACKS.len(), "a built-in pack does not parse");
     for pack in lessons::builtin_packs() {
         assert_eq!(lessons::verify::static_problems(pack), Vec::new(), "{}", pack.id);
