@@ -105,7 +105,7 @@ pub fn lessons(command: LessonsCommand) -> anyhow::Result<std::process::ExitCode
 fn blocks(file: &Path) -> anyhow::Result<std::process::ExitCode> {
     let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| InputError(format!("{}: not JSON: {e}", file.display())))?;
+        lessons::json::from_str(&text).map_err(|e| InputError(format!("{}: not JSON: {e}", file.display())))?;
     let Some(pairs) = value.as_array() else {
         let python = lessons::blocks::python_of(&value).map_err(|e| InputError(format!("{}: {e}", file.display())))?;
         print!("{python}");

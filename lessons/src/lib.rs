@@ -15,6 +15,7 @@ pub mod check;
 pub mod export;
 pub mod expression;
 pub mod grade;
+pub mod json;
 pub mod messages;
 pub mod pack;
 pub mod source;

@@ -55,7 +55,14 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
             browser_grade: None,
         });
     }
-    let file: SubmissionFile = sim_core::data::parse_strict(file_name, text).map_err(|e| e.to_string())?;
+    // The blocks of a long program nest deeper than a plain parse reads: read the JSON deep, then its fields
+    // strictly (a wrong field is named with its path).
+    let value: serde_json::Value =
+        crate::json::from_str(text).map_err(|e| format!("{file_name}: this is not a submission file: {e}"))?;
+    let file: SubmissionFile = serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        format!("{file_name}: {path}: {} — check the spelling and type of this field", e.into_inner())
+    })?;
     if file.format != SUBMISSION_FORMAT {
         return Err(format!("{file_name}: \"format\" is '{}', not '{SUBMISSION_FORMAT}'", file.format));
     }

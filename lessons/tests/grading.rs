@@ -280,3 +280,25 @@ fn japanese_uses_one_word_per_concept() {
         assert!(!text.replace("コンピューター", "").contains("コンピュータ"), "{what}: write コンピューター");
     }
 }
+
+/// A student's long blocks program (a stack of 80 blocks nests 160 JSON levels, past serde_json's default of
+/// 128) is read from the hand-in file and graded from its blocks, not refused or read as typed Python.
+#[test]
+fn a_hand_in_of_a_long_blocks_program_is_read_and_graded() {
+    let mut stack = serde_json::json!({ "type": "robot_stop", "id": "end" });
+    let mut python = String::from("stop()\n");
+    for i in 0..80 {
+        stack = serde_json::json!({ "type": "robot_wait", "id": format!("w{i}"),
+            "inputs": { "MS": { "shadow": { "type": "math_number", "id": format!("n{i}"), "fields": { "NUM": 10 } } } },
+            "next": { "block": stack } });
+        python.insert_str(0, "wait(10)\n");
+    }
+    let blocks = serde_json::json!({ "blocks": { "languageVersion": 0, "blocks": [stack] } });
+    let file = serde_json::json!({ "format": "junior-arena-submission", "lesson": "first-steps#drive-forward",
+        "python": python, "blocks": blocks });
+    let read = lessons::submission::read_submission("long.submission.json", &file.to_string()).unwrap();
+    assert!(read.submission.blocks.is_some());
+    let pack = first_steps();
+    let grade = grade(&pack, pack.lesson("drive-forward").unwrap(), &read.submission, "en").unwrap().grade;
+    assert_ne!(grade.checks[0].kind, "blocks", "the blocks agree with their Python: {grade:?}");
+}

@@ -210,7 +210,7 @@ struct Graded {
 /// cannot be graded.
 fn grade(pack: &lessons::LessonPack, submission: &SubmissionRow) -> Result<Graded, String> {
     let (pack, lesson) = lessons::find(std::slice::from_ref(pack), &submission.lesson)?;
-    let blocks = submission.blocks.as_deref().and_then(|text| serde_json::from_str(text).ok());
+    let blocks = submission.blocks.as_deref().and_then(|text| lessons::json::from_str(text).ok());
     let work = lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned() };
     let report = lessons::grade(pack, lesson, &work, &submission.language).map_err(|e| e.to_string())?;
     let replays: Vec<_> =
