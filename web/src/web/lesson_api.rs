@@ -80,10 +80,9 @@ pub fn grade_lesson(
     language: &str,
     pack_json: Option<String>,
 ) -> Result<String, JsValue> {
-    let blocks = match blocks_json {
-        Some(text) => Some(lessons::json::from_str(&text).map_err(|e| js_error(format!("the blocks: {e}")))?),
-        None => None,
-    };
+    let blocks = blocks_json
+        .map(|text| lessons::json::from_str(&text).map_err(|e| js_error(format!("the blocks: {e}"))))
+        .transpose()?;
     let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
     let report = with_lesson(id, pack_json, |pack, lesson| {
         lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))
