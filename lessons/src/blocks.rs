@@ -702,11 +702,11 @@ impl Generator {
                 let x = self.value_or(block, "VALUE", none, "0", d)?;
                 statement(format!("{} = {x}\n", self.variable(block)?))
             }
+            // The page's own "change by" (web/src-js/blocks.js): Blockly's imports `numbers`, which the robot lacks.
             "math_change" => {
-                self.provide("from_numbers_import_Number", "from numbers import Number".to_owned());
                 let delta = self.value_or(block, "DELTA", Order::ADDITIVE, "0", d)?;
                 let name = self.variable(block)?;
-                statement(format!("{name} = ({name} if isinstance({name}, Number) else 0) + {delta}\n"))
+                statement(format!("{name} = ({name} if isinstance({name}, (int, float)) else 0) + {delta}\n"))
             }
             "procedures_defnoreturn" | "procedures_defreturn" => self.procedure(block, d),
             "procedures_callnoreturn" => match self.call(block, d)? {

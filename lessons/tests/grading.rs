@@ -302,3 +302,22 @@ fn a_hand_in_of_a_long_blocks_program_is_read_and_graded() {
     let grade = grade(&pack, pack.lesson("drive-forward").unwrap(), &read.submission, "en").unwrap().grade;
     assert_ne!(grade.checks[0].kind, "blocks", "the blocks agree with their Python: {grade:?}");
 }
+
+/// Blockly's own "change x by" block imported `numbers`, which the robot does not have: a student using it got an
+/// error on line 1. The page and the grader write it with the built-in types instead, and it runs.
+#[test]
+fn the_change_by_block_runs_on_the_robot() {
+    let change = serde_json::json!({ "type": "math_change", "id": "c", "fields": { "VAR": { "id": "v" } },
+        "inputs": { "DELTA": { "shadow": { "type": "math_number", "id": "n", "fields": { "NUM": 1000 } } } },
+        "next": { "block": { "type": "robot_wait", "id": "w", "inputs": { "MS": { "block":
+            { "type": "variables_get", "id": "g", "fields": { "VAR": { "id": "v" } } } } } } } });
+    let blocks = serde_json::json!({ "blocks": { "languageVersion": 0, "blocks": [change] },
+        "variables": [{ "name": "time_ms", "id": "v" }] });
+    let python = lessons::blocks::python_of(&blocks).unwrap();
+    assert!(!python.contains("import"), "{python}");
+    let pack = first_steps();
+    let submission = Submission { python, blocks: Some(blocks), file_name: "robot.py".to_owned() };
+    let grade = grade(&pack, pack.lesson("drive-forward").unwrap(), &submission, "en").unwrap().grade;
+    let errors = grade.checks.iter().find(|c| c.kind == "no_errors").unwrap();
+    assert!(errors.passed, "{errors:?}");
+}

@@ -102,6 +102,13 @@ const GENERATORS = {
   robot_spin: (block) => `spin(${value(block, 'BEATS', '2')}, ${value(block, 'SPEED', '50')})\n`,
   robot_arc: (block) => `arc(${value(block, 'BEATS', '2')}, ${value(block, 'SPEED', '40')}, ${value(block, 'TURN', '20')})\n`,
   robot_shake: (block) => `shake(${value(block, 'BEATS', '1')})\n`,
+  // Blockly's "change x by" writes `from numbers import Number`, and the robot has no imports but math and
+  // random: the same test, with the built-in types (lessons/src/blocks.rs writes the same).
+  math_change: (block) => {
+    const name = pythonGenerator.getVariableName(block.getFieldValue('VAR'));
+    const delta = pythonGenerator.valueToCode(block, 'DELTA', Order.ADDITIVE) || '0';
+    return `${name} = (${name} if isinstance(${name}, (int, float)) else 0) + ${delta}\n`;
+  },
 };
 
 const shadowNumber = (n) => ({ shadow: { type: 'math_number', fields: { NUM: n } } });
