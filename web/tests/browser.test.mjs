@@ -111,7 +111,7 @@ test('the language switch changes the interface', async () => {
   assert.equal(await page.textContent('#run'), '実行');
   assert.equal(await page.getAttribute('html', 'lang'), 'ja');
   assert.match(await page.textContent('#score'), /走行距離 0 cm/, 'the score is translated too');
-  assert.equal(await page.getAttribute('#arena-canvas', 'aria-label'), 'シミュレーター画面:フィールド、ロボット、センサー');
+  assert.equal(await page.getAttribute('#arena-canvas', 'aria-label'), 'シミュレーター画面：フィールド、ロボット、センサー');
   await page.selectOption('#language', 'en');
   assert.equal(await page.textContent('#run'), 'Run');
   assert.match(await page.textContent('#score'), /distance travelled 0 cm/);
