@@ -250,13 +250,10 @@ const MAX_DEPTH: usize = 200;
 impl Generator {
     fn new(workspace: &Value) -> Result<Self, BlocksProblem> {
         let mut variables = BTreeMap::new();
-        let mut order = Vec::new();
         for variable in workspace["variables"].as_array().into_iter().flatten() {
             let (Some(id), Some(name)) = (variable["id"].as_str(), variable["name"].as_str()) else { continue };
             variables.insert(id.to_owned(), name.to_owned());
-            order.push(name.to_owned());
         }
-        let _ = order;
         let names = Names::new();
         let mut generator = Self {
             names,
