@@ -289,19 +289,13 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
         return Err(InputError(format!("{} has no .py or .json submissions", dir.display())).into());
     }
     let replay_dir = out.with_extension("replays");
-    let bar = progress(files.len() as u64, "students graded");
+    let say = |key: &str, params: &[(&str, String)]| lessons::messages::say(&args.language, key, params);
+    let bar = progress(files.len() as u64, &say("grade.csv.progress", &[]));
     let mut csv = csv::Writer::from_path(&out).with_context(|| format!("cannot write {}", out.display()))?;
-    csv.write_record([
-        "student",
-        "file",
-        "lesson",
-        "score",
-        "passed",
-        "checks passed",
-        "not passed yet",
-        "why (first)",
-        "replays",
-    ])?;
+    // The header in the teacher's language, as the rows are.
+    let columns = ["student", "file", "lesson", "score", "passed", "checks_passed", "not_passed", "why", "replays"];
+    csv.write_record(columns.map(|column| say(&format!("grade.csv.{column}"), &[])))?;
+    let (yes, no) = (say("grade.yes", &[]), say("grade.no", &[]));
     let (mut graded, mut unreadable) = (0, 0);
     for file in &files {
         let stem = file
@@ -323,7 +317,7 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
                     &spreadsheet_safe(&file_name),
                     grade.lesson.as_str(),
                     &grade.score.to_string(),
-                    if grade.passed { "yes" } else { "no" },
+                    if grade.passed { &yes } else { &no },
                     &format!("{passed}/{}", grade.checks.len()),
                     &missing.join(" | "),
                     why,
@@ -338,7 +332,7 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
                     &spreadsheet_safe(&file_name),
                     args.lesson.as_deref().unwrap_or(""),
                     "0",
-                    "no",
+                    &no,
                     "0/0",
                     "",
                     &format!("{err:#}"),
@@ -351,12 +345,15 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
     }
     csv.flush()?;
     bar.finish_and_clear();
-    println!(
-        "{graded} submissions graded{} → {} (replays of failed runs in {})",
-        if unreadable > 0 { format!(", {unreadable} could not be graded (see their rows)") } else { String::new() },
-        out.display(),
-        replay_dir.display()
-    );
+    let unreadable =
+        if unreadable > 0 { say("grade.csv.unreadable", &[("count", unreadable.to_string())]) } else { String::new() };
+    let params = [
+        ("graded", graded.to_string()),
+        ("unreadable", unreadable),
+        ("out", out.display().to_string()),
+        ("replays", replay_dir.display().to_string()),
+    ];
+    println!("{}", say("grade.csv.summary", &params));
     Ok(std::process::ExitCode::SUCCESS)
 }
 

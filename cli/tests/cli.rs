@@ -494,6 +494,27 @@ fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
     assert!(replays.join("student00-check1.replay.json").exists(), "a failed run's replay");
     let verify = arena(&["replay", "verify", replays.join("student00-check1.replay.json").to_str().unwrap()]);
     assert!(verify.status.success(), "{}", String::from_utf8_lossy(&verify.stdout));
+
+    // In Japanese the whole sheet is Japanese: header, yes/no and the summary.
+    let ja = temp("results-ja.csv");
+    let run = arena(&[
+        "grade",
+        "--lesson",
+        "first-steps#drive-forward",
+        "--language",
+        "ja",
+        "--submissions",
+        dir.to_str().unwrap(),
+        "--out",
+        ja.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stdout).contains("29 件の提出を採点しました、1 件は採点できませんでした"));
+    let sheet = std::fs::read_to_string(ja).unwrap();
+    let rows: Vec<&str> = sheet.lines().collect();
+    assert!(rows[0].starts_with("生徒,ファイル,レッスン,点数,合格,"), "{}", rows[0]);
+    assert!(rows[19].contains(",100,はい,") && rows[1].contains(",いいえ,"), "{}\n{}", rows[19], rows[1]);
+    assert!(!rows.iter().skip(1).take(28).any(|r| r.contains("passed") || r.contains("[seed")), "{sheet}");
 }
 
 #[test]

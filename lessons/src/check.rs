@@ -155,7 +155,8 @@ pub enum CheckKind {
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         exit: bool,
     },
-    /// Soccer: matches against a built-in bot over several seeds.
+    /// Soccer: matches against a built-in bot over several seeds (match n in the lesson's setup or one of its
+    /// conditions, taken in turn).
     Soccer {
         /// The opponent, e.g. `bot:level1`, put in every slot of the other team.
         opponent: String,
@@ -177,8 +178,10 @@ pub enum CheckKind {
     },
     /// Dance: one of the routine's feedback metrics reaches a value.
     Dance {
-        /// `beat_sync`, `coverage`, `variety`, `coordination`, `reactions`, `on_stage_fraction` or
-        /// `duration_secs`.
+        /// `beat_sync` (changes on the beat, out of all), `bars_danced` (bars of the music with a move started on
+        /// the beat, out of all the run's bars: beat sync over the whole routine; the student's own robot's),
+        /// `coverage`, `variety`,
+        /// `coordination`, `reactions`, `on_stage_fraction` or `duration_secs`.
         metric: String,
         /// The least value it must have.
         min: f64,
@@ -215,6 +218,11 @@ pub enum CheckKind {
         /// `score.…`, `robots.SLOT.x_cm` / `y_cm` / `heading_deg` / `distance_travelled_cm` / `wall_hits`,
         /// `sim_secs`, `errors`.
         expr: String,
+        /// What the student reads when it is not true, per language, with `{name}` for a number the expression
+        /// names, e.g. `{"en": "{score.yellow} goals so far.", "ja": "これまで {score.yellow} 点。"}`; without it
+        /// the result lists the numbers by their paths. (The goal is the check's `message`.)
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        result: Option<crate::pack::Text>,
     },
 }
 

@@ -72,6 +72,28 @@ pub fn values_in(expr: &str, outcome: &Outcome) -> String {
         .join(", ")
 }
 
+/// `sentence` with each `{name}` replaced by that number of the outcome (whole numbers without a decimal point).
+pub fn fill(sentence: &str, outcome: &Outcome) -> String {
+    numbers(outcome).iter().fold(sentence.to_owned(), |text, (name, value)| {
+        let shown = if value.fract() == 0.0 { format!("{value:.0}") } else { format!("{:.2}", value) };
+        text.replace(&format!("{{{name}}}"), &shown)
+    })
+}
+
+/// The `{name}`s in `sentence` that `expr` does not use (a result sentence may only quote the expression's numbers,
+/// which are sure to be in the outcome whenever the expression can be worked out).
+pub fn unknown_names_in(sentence: &str, expr: &str) -> Vec<String> {
+    let used: Vec<String> = evalexpr::build_operator_tree(expr)
+        .map(|tree| tree.iter_variable_identifiers().map(str::to_owned).collect())
+        .unwrap_or_default();
+    sentence
+        .split('{')
+        .skip(1)
+        .filter_map(|part| part.split_once('}').map(|(name, _)| name.to_owned()))
+        .filter(|name| !used.contains(name))
+        .collect()
+}
+
 /// Whether `expr` is a well-formed true-or-false expression (for checking packs before any run): it is worked out
 /// once with every name it uses set to 0.
 pub fn parses(expr: &str) -> Result<(), String> {
@@ -115,5 +137,18 @@ mod tests {
         let unknown = holds("score.points > 1", &outcome()).unwrap_err();
         assert!(unknown.contains("score.points") && unknown.contains("score.total"), "{unknown}");
         assert!(parses("score.total >=").is_err());
+    }
+
+    #[test]
+    fn result_sentences_quote_the_expressions_numbers() {
+        let sentence = "{score.total} points, beat {score.metrics.beat_sync}.";
+        assert_eq!(fill(sentence, &outcome()), "60 points, beat 0.80.");
+        assert_eq!(
+            unknown_names_in(sentence, "score.total > 70 && score.metrics.beat_sync > 0.9"),
+            Vec::<String>::new()
+        );
+        assert_eq!(unknown_names_in("{score.totl} points", "score.total > 70"), vec!["score.totl".to_owned()]);
+        // A brace that opens nothing is text.
+        assert!(unknown_names_in("a { b", "score.total > 1").is_empty());
     }
 }

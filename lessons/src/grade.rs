@@ -412,16 +412,6 @@ impl Grader<'_> {
             self.say("grade.syntax_error", &[("line", problem.line.to_string()), ("message", problem.message.clone())]);
     }
 
-    /// The scenario a check runs in, with its seed and duration.
-    fn scenario_for(&self, check: &Check, seed: Option<u64>) -> Result<Scenario, String> {
-        let mut scenario = match &check.scenario {
-            Some(reference) => self.lesson.scenario_from(reference)?,
-            None => self.lesson.scenario()?,
-        };
-        scenario.override_run(seed.or(check.seed), check.duration_secs)?;
-        Ok(scenario)
-    }
-
     /// Runs the submission for `check` in `condition` (once per scenario, seed and duration); returns the run's key.
     fn run(&mut self, check: &Check, condition: Option<&Condition>) -> Result<String, String> {
         let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
@@ -461,8 +451,14 @@ impl Grader<'_> {
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
         let (mut goals, mut wins, mut conceded, mut failed) = (0u32, 0u32, 0u32, None);
         let mut team = String::new();
+        // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
+        // condition, …), so a condition's start, ball or motors also change a match; each match keeps its own seed.
+        let setups: Vec<Option<&Condition>> =
+            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
         for seed in 1..=u64::from(seeds.max(1)) {
-            let scenario = self.scenario_for(check, Some(seed))?;
+            let condition = setups[(seed as usize - 1) % setups.len()];
+            let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
+            scenario.override_run(Some(seed), check.duration_secs)?;
             let slot = self.lesson.slot_in(&scenario)?;
             team = slot.trim_end_matches(|c: char| c.is_ascii_digit()).to_owned();
             let others: BTreeMap<String, Program> = scenario
@@ -658,7 +654,10 @@ impl Grader<'_> {
                     _ => format!("{} %", (v * 100.0).round()),
                 };
                 let goal = self.say("grade.dance.goal", &[("metric", name), ("min", shown(*min))]);
-                let value = score["metrics"][metric.as_str()].as_f64().unwrap_or(0.0);
+                // The student's own robot's value where the judge gives one per robot (a duet partner dancing
+                // to the end is not the student's robot dancing), else the routine's.
+                let own = &score["robots"][run.slot.as_str()][metric.as_str()];
+                let value = own.as_f64().or_else(|| score["metrics"][metric.as_str()].as_f64()).unwrap_or(0.0);
                 let mut text = self.say("grade.dance.result", &[("value", shown(value))]);
                 if metric == "variety" {
                     let moves: Vec<String> = score["robots"][run.slot.as_str()]["moves"]
@@ -689,13 +688,23 @@ impl Grader<'_> {
                     (goal, Judged::Fail(self.say("grade.no_errors.fail", &[]), 0.0))
                 }
             }
-            CheckKind::Expression { expr } => {
+            CheckKind::Expression { expr, result } => {
                 let goal = self.say("grade.expression.goal", &[("expr", expr.clone())]);
                 match crate::expression::holds(expr, &run.outcome) {
                     Ok(true) => (goal, Judged::Pass(self.say("grade.expression.pass", &[]))),
+                    // The teacher's sentence, so a student reads "3 goals so far", not `score.yellow = 3`.
                     Ok(false) => {
-                        let values = crate::expression::values_in(expr, &run.outcome);
-                        (goal, Judged::Fail(self.say("grade.expression.fail", &[("values", values)]), 0.0))
+                        let text = match result {
+                            Some(sentence) => {
+                                let said = crate::expression::fill(localised(sentence, self.language), &run.outcome);
+                                self.say("grade.expression.fail_said", &[("result", said)])
+                            }
+                            None => {
+                                let values = crate::expression::values_in(expr, &run.outcome);
+                                self.say("grade.expression.fail", &[("values", values)])
+                            }
+                        };
+                        (goal, Judged::Fail(text, 0.0))
                     }
                     Err(message) => (goal, Judged::Fail(message, 0.0)),
                 }

@@ -36,8 +36,16 @@ pub const MIN_ADVERSARIAL: usize = 2;
 const NOTHING: &str = "";
 
 /// The dance metrics a check may name.
-const DANCE_METRICS: &[&str] =
-    &["beat_sync", "coverage", "variety", "coordination", "reactions", "on_stage_fraction", "duration_secs"];
+const DANCE_METRICS: &[&str] = &[
+    "beat_sync",
+    "bars_danced",
+    "coverage",
+    "variety",
+    "coordination",
+    "reactions",
+    "on_stage_fraction",
+    "duration_secs",
+];
 
 /// Everything wrong with `pack` that can be seen without running anything.
 pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
@@ -148,9 +156,23 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                 report(&at, &format!("{field}.scenario"), message);
             }
             match &check.kind {
-                CheckKind::Expression { expr } => {
+                CheckKind::Expression { expr, result } => {
                     if let Err(message) = crate::expression::parses(expr) {
                         report(&at, &format!("{field}.expr"), message);
+                    }
+                    // Students read sentences, not `score.robots.robot1.move_changes`.
+                    if check.message.is_none() {
+                        let hint = "give it a 'message' saying in words what the student must do";
+                        report(&at, &format!("{field}.message"), hint.to_owned());
+                    }
+                    if let Some(result) = result {
+                        texts(&at, &format!("{field}.result"), result, &mut report);
+                        for (language, sentence) in result.iter() {
+                            for name in crate::expression::unknown_names_in(sentence, expr) {
+                                let text = format!("'{{{name}}}' ({language}) is not a number the expression uses");
+                                report(&at, &format!("{field}.result"), text);
+                            }
+                        }
                     }
                 }
                 CheckKind::Soccer { opponent, seeds, .. } => {

@@ -164,6 +164,39 @@ fn teachers_expressions_read_the_outcome() {
     assert!(!fail.checks[0].passed && fail.checks[0].seed == Some(1), "{fail:?}");
 }
 
+/// Issue 19: a student reads the teacher's sentences, not `robots.robot.distance_travelled_cm`; a pack whose
+/// expression has no sentence, or whose sentence quotes a number the expression does not use, is refused.
+#[test]
+fn an_expression_check_speaks_in_the_teachers_words() {
+    let mut pack = first_steps();
+    pack.lessons[0].checks = vec![
+        serde_json::from_value(serde_json::json!({
+            "kind": "expression", "expr": "robots.robot.distance_travelled_cm > 90",
+            "message": { "en": "Drive more than 90 cm.", "ja": "90 cm より長く走りましょう。" },
+            "result": { "en": "{robots.robot.distance_travelled_cm} cm driven.", "ja": "走ったのは {robots.robot.distance_travelled_cm} cm。" }
+        }))
+        .unwrap(),
+    ];
+    let lesson = pack.lessons[0].clone();
+    let fail = grade(&pack, &lesson, &submit("motors(50, 50)\nwait(1000)\nstop()\n"), "ja").unwrap().grade;
+    let check = &fail.checks[0];
+    assert_eq!(check.goal, "90 cm より長く走りましょう。");
+    assert!(check.result.starts_with("まだです：走ったのは ") && check.result.ends_with(" cm。"), "{check:?}");
+    assert!(!check.result.contains("robots.") && !check.result.contains("{"), "{check:?}");
+    assert_eq!(lessons::verify::static_problems(&pack), Vec::new());
+
+    pack.lessons[0].checks = vec![
+        serde_json::from_value(serde_json::json!({
+            "kind": "expression", "expr": "robots.robot.distance_travelled_cm > 90",
+            "result": { "en": "{robots.robot.wall_hits} bumps.", "ja": "{robots.robot.wall_hits} 回。" }
+        }))
+        .unwrap(),
+    ];
+    let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+    assert!(problems.iter().any(|p| p.contains("checks[0].message")), "{problems:?}");
+    assert!(problems.iter().any(|p| p.contains("{robots.robot.wall_hits}") && p.contains("(ja)")), "{problems:?}");
+}
+
 /// Issue 19: a lesson that was not done is not 80 %. The checks of how a program is written earn only as much as
 /// the robot's task earned, and a failed required check caps the grade.
 #[test]

@@ -135,3 +135,20 @@ fn a_costume_is_checked_and_only_its_mass_reaches_the_physics() {
     assert!(light > 5.0, "robot2 is pushed {light} cm");
     assert!(heavy < light, "a 500 g costume: pushed {heavy} cm, without: {light} cm");
 }
+
+/// Issue 19: beat sync over the whole routine. Sixteen moves on the beat and then nothing are all on the beat (beat
+/// sync 100 %) but dance only the first bars; dancing to the end covers them all.
+#[test]
+fn bars_danced_counts_the_bars_of_the_whole_run_with_a_move_on_the_beat() {
+    let burst = "for i in range(8):\n    wait_until_beat(2 * i)\n    motors(50, 50)\n    wait_until_beat(2 * i + 1)\n    motors(-50, -50)\nstop()\n";
+    let short = run(stage(30.0), &[("robot1", py(burst))]);
+    let full = run(stage(30.0), &[("robot1", py(ON_THE_BEAT))]);
+    assert!(metric(&short, "beat_sync") > 0.9, "{}", short.score);
+    // 30 s at 120 bpm: 60 beats, 15 bars; the burst dances 4 (beats 0–15) and its stop lands on beat 16.
+    assert!((0.2..0.4).contains(&metric(&short, "bars_danced")), "{}", short.score);
+    assert!(metric(&full, "bars_danced") > 0.9, "{}", full.score);
+    // Per robot too: the student's own robot in a duet.
+    assert_eq!(full.score["robots"]["robot1"]["bars_danced"], full.score["metrics"]["bars_danced"]);
+    let still = run(stage(30.0), &[("robot1", py("wait(30000)\n"))]);
+    assert_eq!(metric(&still, "bars_danced"), 0.0, "{}", still.score);
+}

@@ -26,6 +26,7 @@ export function describeScore(score, t, has) {
       m.duration_secs < 90 ? t('score.too_short') : `${t('score.automatic_total')} ${score.automatic_total}`,
       `${t('score.duration')} ${m.duration_secs.toFixed(0)} s`,
       `${t('score.beat_sync')} ${pct(m.beat_sync)}`,
+      `${t('score.bars_danced')} ${pct(m.bars_danced ?? 0)}`,
       `${t('score.on_stage_fraction')} ${pct(m.on_stage_fraction)}`,
       `${t('score.coverage')} ${pct(m.coverage)}`,
       `${t('score.variety')} ${pct(m.variety)}`,

@@ -41,6 +41,8 @@ enum Move {
     Sideways,
 }
 
+/// Beats in a bar (the metre is 4/4).
+const BEATS_PER_BAR: f64 = 4.0;
 /// Moves there are to vary among (all but standing still).
 const MOVE_KINDS: f64 = 7.0;
 
@@ -118,6 +120,8 @@ pub(crate) struct DanceJudge {
     last_active_secs: f64,
     ended_secs: Option<f64>,
     ticks: u64,
+    /// How long the run is (its ticks), in s: the routine's bars are counted over it, whenever the routine ended.
+    run_secs: f64,
 }
 
 impl DanceJudge {
@@ -159,6 +163,7 @@ impl DanceJudge {
             last_active_secs: 0.0,
             ended_secs: None,
             ticks: 0,
+            run_secs: 0.0,
         }
     }
 
@@ -172,6 +177,7 @@ impl DanceJudge {
 
     /// Watches one tick.
     pub(crate) fn judge(&mut self, pitch: &mut Pitch<'_>) {
+        self.run_secs = pitch.total_ticks as f64 * self.tick_secs;
         if self.ended_secs.is_some() {
             return;
         }
@@ -298,6 +304,7 @@ impl DanceJudge {
             .fold(0.0, f64::max)
             .min(1.0);
         let coordination = self.coordination();
+        let bars_danced = self.bars_danced();
         let reactions: u32 = self.dancers.iter().map(|d| d.reactions).sum();
         let reactions_part = (f64::from(reactions) / 4.0).min(1.0);
         let weighted = 0.30 * beat_sync
@@ -315,6 +322,7 @@ impl DanceJudge {
             "variety": r2(variety),
             "coordination": coordination.map(r2),
             "reactions": reactions,
+            "bars_danced": r2(bars_danced),
         });
         let robots: serde_json::Map<String, Value> = self
             .dancers
@@ -329,6 +337,7 @@ impl DanceJudge {
                         "led_changes": d.led_changes.len(),
                         "moves": d.moves_used.iter().map(|m| m.name()).collect::<Vec<_>>(),
                         "left_stage": d.left_stage,
+                        "bars_danced": r2(self.bars_danced_by(d)),
                     }),
                 )
             })
@@ -339,6 +348,33 @@ impl DanceJudge {
             "feedback": self.feedback(duration, on_stage, beat_sync, coverage, variety, coordination, reactions),
             "robots": robots,
         })
+    }
+
+    /// Beat sync over the whole routine: the share of the music's bars (4 beats), from its first beat to the end of
+    /// the run or of the music, in which a robot started a move on the beat; the average over the robots. One move
+    /// on the beat, or a burst of them at the start, is not a routine danced to the music.
+    fn bars_danced(&self) -> f64 {
+        if self.dancers.is_empty() {
+            return 0.0;
+        }
+        self.dancers.iter().map(|d| self.bars_danced_by(d)).sum::<f64>() / self.dancers.len() as f64
+    }
+
+    /// [`Self::bars_danced`] for one robot.
+    fn bars_danced_by(&self, dancer: &Dancer) -> f64 {
+        let end = self.run_secs.min(self.song.duration_secs());
+        let bars = (self.song.beat_at(end) / BEATS_PER_BAR).ceil();
+        if bars.is_nan() || bars < 1.0 {
+            return 0.0;
+        }
+        let danced: BTreeSet<i64> = dancer
+            .move_changes
+            .iter()
+            .filter(|(t, on_beat)| *on_beat && *t <= end)
+            // A move a little before the first beat is on it.
+            .map(|(t, _)| (self.song.beat_at(*t).max(0.0) / BEATS_PER_BAR).floor() as i64)
+            .collect();
+        (danced.len() as f64 / bars).min(1.0)
     }
 
     /// The share of move changes that another robot made at the same moment (within the beat tolerance); `None`
