@@ -186,6 +186,15 @@ pub enum CheckKind {
         /// The least value it must have.
         min: f64,
     },
+    /// Dance: the robot reacts to a prop (a performer, a box): it makes at least `min` more reactions (the
+    /// `reactions` metric) with the prop on the stage than in the same run with it taken away. Reactions that
+    /// happen either way — a sensor read and ignored, a move on a timer — are not reactions to the prop.
+    ReactsTo {
+        /// The prop's name, e.g. `Aiko`.
+        prop: String,
+        /// Reactions more than without it, at least.
+        min: u32,
+    },
     /// The robot bumps into walls and blocks at most this many times.
     WallHits {
         /// Bumps allowed (0: none).
@@ -299,6 +308,7 @@ impl CheckKind {
             Self::BlockBudget { .. } => "block_budget",
             Self::StatementBudget { .. } => "statement_budget",
             Self::Expression { .. } => "expression",
+            Self::ReactsTo { .. } => "reacts_to",
         }
     }
 

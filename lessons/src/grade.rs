@@ -312,6 +312,10 @@ impl Grader<'_> {
                 let failed_run = self.soccer(check, &mut result, opponent, *seeds, targets)?;
                 return Ok((result, failed_run));
             }
+            CheckKind::ReactsTo { prop, min } => {
+                let failed_run = self.reacts_to(check, &mut result, prop, *min)?;
+                return Ok((result, failed_run));
+            }
             _ => {}
         }
         // The lesson's own setup, then each of its conditions: a check passes only when it passes in all of them.
@@ -550,6 +554,77 @@ impl Grader<'_> {
         Ok(Some(key))
     }
 
+    /// A `reacts_to` check: in the lesson's setup and each condition, the student's robot's reactions with the prop
+    /// on the stage and without it; it passes when, everywhere, at least `min` of them happen only with the prop.
+    fn reacts_to(
+        &mut self,
+        check: &Check,
+        result: &mut CheckResult,
+        prop: &str,
+        min: u32,
+    ) -> Result<Option<String>, String> {
+        let setups: Vec<Option<&Condition>> =
+            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
+        result.goal = self.say("grade.reacts_to.goal", &[("prop", prop.to_owned()), ("min", min.to_string())]);
+        let mut earned = 0.0;
+        let mut failure: Option<(String, u64, String)> = None;
+        let mut shown = String::new();
+        for condition in &setups {
+            let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), *condition)?;
+            scenario.override_run(check.seed, check.duration_secs)?;
+            let mut alone = scenario.clone();
+            let before = alone.props.len();
+            alone.props.retain(|p| p.name() != prop);
+            if alone.props.len() == before {
+                return Err(format!("the reacts_to check's prop '{prop}' is not on the lesson's stage"));
+            }
+            let with_key = self.run_with(scenario, BTreeMap::new())?;
+            let without_key = self.run_with(alone, BTreeMap::new())?;
+            let reactions = |key: &str| {
+                let run = &self.runs[key];
+                run.outcome.score["robots"][run.slot.as_str()]["reactions"].as_u64().unwrap_or(0)
+            };
+            let (with, without) = (reactions(&with_key), reactions(&without_key));
+            let to_prop = with.saturating_sub(without);
+            let params = [
+                ("prop", prop.to_owned()),
+                ("with", with.to_string()),
+                ("without", without.to_string()),
+                ("count", to_prop.to_string()),
+            ];
+            let mut text = self.say("grade.reacts_to.result", &params);
+            if without > 0 {
+                text.push(' ');
+                text.push_str(&self.say("grade.reacts_to.anyway", &params));
+            }
+            if let Some(condition) = condition {
+                let name = localised(&condition.name, self.language).to_owned();
+                text = self.say("grade.condition", &[("condition", name), ("result", text)]);
+            }
+            earned += if min == 0 { 1.0 } else { (to_prop as f64 / f64::from(min)).min(1.0) };
+            if to_prop < u64::from(min) && failure.is_none() {
+                failure = Some((text.clone(), self.runs[&with_key].outcome.seed, with_key));
+            }
+            if shown.is_empty() {
+                shown = text;
+            }
+        }
+        match failure {
+            Some((text, seed, key)) => {
+                result.result = text;
+                result.seed = Some(seed);
+                result.earned = (earned / setups.len() as f64).min(0.99);
+                Ok(Some(key))
+            }
+            None => {
+                result.passed = true;
+                result.earned = 1.0;
+                result.result = shown;
+                Ok(None)
+            }
+        }
+    }
+
     /// What a run-based check asks and what the run shows.
     fn judge(&self, kind: &CheckKind, run: &Run) -> (String, Judged) {
         let robot = run.outcome.robots.iter().find(|r| r.slot == run.slot);
@@ -712,6 +787,7 @@ impl Grader<'_> {
             CheckKind::Uses { .. }
             | CheckKind::BlockBudget { .. }
             | CheckKind::StatementBudget { .. }
+            | CheckKind::ReactsTo { .. }
             | CheckKind::Soccer { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
         }
     }

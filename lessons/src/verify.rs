@@ -197,6 +197,19 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                         format!("'{metric}' is not a dance metric ({})", DANCE_METRICS.join(", ")),
                     );
                 }
+                CheckKind::ReactsTo { prop, .. } => {
+                    let scenario = match &check.scenario {
+                        Some(reference) => lesson.scenario_from(reference),
+                        None => lesson.scenario(),
+                    };
+                    if let Ok(scenario) = scenario
+                        && !scenario.props.iter().any(|p| p.name() == prop)
+                    {
+                        let names: Vec<&str> = scenario.props.iter().map(|p| p.name()).collect();
+                        let there = if names.is_empty() { "none".to_owned() } else { names.join(", ") };
+                        report(&at, &format!("{field}.prop"), format!("'{prop}' is not a prop of the stage ({there})"));
+                    }
+                }
                 _ => {}
             }
         }

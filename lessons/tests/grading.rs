@@ -354,3 +354,29 @@ fn the_change_by_block_runs_on_the_robot() {
     let errors = grade.checks.iter().find(|c| c.kind == "no_errors").unwrap();
     assert!(errors.passed, "{errors:?}");
 }
+
+/// Issue 19: a reaction follows what the robot sensed. The grader runs the dance again with the prop off the stage;
+/// reading a sensor and moving whatever it read reacts as much without the prop, so it is no reaction to it.
+#[test]
+fn a_reaction_to_a_prop_is_one_that_does_not_happen_without_it() {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "dance").unwrap().clone();
+    let lesson = pack.lesson("react-to-aiko").unwrap();
+    let ignores = "n = 1\nwhile True:\n    wait_until_beat(n)\n    motors(20, -20)\n    wait_until_beat(n + 0.5)\n    \
+                   distance(0)\n    motors(-20, 20)\n    wait_until_beat(n + 1)\n    motors(20, -20)\n    n = n + 2\n";
+    let grade = grade(&pack, lesson, &submit(ignores), "en").unwrap().grade;
+    let check = grade.checks.iter().find(|c| c.kind == "reacts_to").unwrap();
+    assert!(!check.passed && check.result.starts_with("0 reactions to Aiko"), "{check:?}");
+    assert!(check.result.contains("happen without Aiko too"), "{check:?}");
+
+    let mut broken = pack.clone();
+    let lesson = broken.lessons.iter_mut().find(|l| l.id == "react-to-aiko").unwrap();
+    lesson.checks.retain(|c| c.kind.name() != "reacts_to");
+    lesson
+        .checks
+        .push(serde_json::from_value(serde_json::json!({ "kind": "reacts_to", "prop": "Aikoo", "min": 2 })).unwrap());
+    let problems: Vec<String> = lessons::verify::static_problems(&broken).iter().map(ToString::to_string).collect();
+    assert!(
+        problems.iter().any(|p| p.contains("'Aikoo' is not a prop of the stage (Aiko, gift, gift)")),
+        "{problems:?}"
+    );
+}

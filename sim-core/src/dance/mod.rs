@@ -337,6 +337,7 @@ impl DanceJudge {
                         "led_changes": d.led_changes.len(),
                         "moves": d.moves_used.iter().map(|m| m.name()).collect::<Vec<_>>(),
                         "left_stage": d.left_stage,
+                        "reactions": d.reactions,
                         "bars_danced": r2(self.bars_danced_by(d)),
                     }),
                 )
