@@ -712,7 +712,8 @@ impl Grader<'_> {
                 }
             }
             CheckKind::Laps { min } => {
-                let goal = self.say("grade.laps.goal", &[("min", format!("{min}"))]);
+                let key = if (*min - 1.0).abs() < f32::EPSILON { "grade.laps.goal_one" } else { "grade.laps.goal" };
+                let goal = self.say(key, &[("min", format!("{min}"))]);
                 let laps = score[run.slot.as_str()]["lap_progress"].as_f64().unwrap_or(0.0);
                 let text = self.say("grade.laps.result", &[("laps", format!("{laps:.2}"))]);
                 at_least(goal, laps, f64::from(*min), text)
