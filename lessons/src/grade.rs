@@ -729,12 +729,12 @@ impl Grader<'_> {
                     "reactions" => format!("{v}"),
                     _ => format!("{} %", (v * 100.0).round()),
                 };
-                let goal = self.say("grade.dance.goal", &[("metric", name), ("min", shown(*min))]);
+                let goal = self.say("grade.dance.goal", &[("metric", name.clone()), ("min", shown(*min))]);
                 // The student's own robot's value where the judge gives one per robot (a duet partner dancing
                 // to the end is not the student's robot dancing), else the routine's.
                 let own = &score["robots"][run.slot.as_str()][metric.as_str()];
                 let value = own.as_f64().or_else(|| score["metrics"][metric.as_str()].as_f64()).unwrap_or(0.0);
-                let mut text = self.say("grade.dance.result", &[("value", shown(value))]);
+                let mut text = self.say("grade.dance.result", &[("metric", name), ("value", shown(value))]);
                 if metric == "variety" {
                     let moves: Vec<String> = score["robots"][run.slot.as_str()]["moves"]
                         .as_array()

@@ -41,6 +41,8 @@ enum Move {
     Sideways,
 }
 
+/// A move held shorter than this (s) is not seen as a move of its own for variety (a flick, a shake's wiggle).
+const MIN_HELD_SECS: f64 = 0.25;
 /// Beats in a bar (the metre is 4/4).
 const BEATS_PER_BAR: f64 = 4.0;
 /// Moves there are to vary among (all but standing still).
@@ -99,6 +101,7 @@ struct Dancer {
     /// Times (s) of each change of move and whether it was on the beat.
     move_changes: Vec<(f64, bool)>,
     led_changes: Vec<(f64, bool)>,
+    /// The kinds of move held long enough to be seen (see [`MIN_HELD_SECS`]).
     moves_used: BTreeSet<Move>,
     reactions: u32,
     left_stage: u32,
@@ -210,11 +213,16 @@ impl DanceJudge {
             if changed {
                 // Changes faster than half a beat apart are one move's ornaments (a shake's wiggles): they count
                 // for variety, not as new moves.
-                let ornament = t_secs - dancer.last_change_secs < half_beat_secs;
+                let held = t_secs - dancer.last_change_secs;
+                let ornament = held < half_beat_secs;
+                // The move that ends now counts for variety only if an audience could see it: a 50 ms flick
+                // through every kind of move is no variety.
+                if held >= MIN_HELD_SECS {
+                    dancer.moves_used.insert(dancer.last_move);
+                }
                 dancer.last_command = (velocity, omega);
                 dancer.last_change_secs = t_secs;
                 let new = Move::of(velocity, omega, max);
-                dancer.moves_used.insert(new);
                 dancer.last_move = new;
                 if !ornament {
                     dancer.move_changes.push((t_secs, on_beat));
@@ -297,10 +305,10 @@ impl DanceJudge {
             self.dancers.iter().flat_map(|d| d.move_changes.iter().chain(&d.led_changes).map(|(_, on)| *on)).collect();
         let beat_sync = if changes.is_empty() { 0.0 } else { count(&changes) / changes.len() as f64 };
         let coverage = self.visited.iter().filter(|v| **v).count() as f64 / self.visited.len() as f64;
-        let variety = self
-            .dancers
+        let moves_used: Vec<BTreeSet<Move>> = self.dancers.iter().map(|d| self.moves_seen(d, duration)).collect();
+        let variety = moves_used
             .iter()
-            .map(|d| d.moves_used.iter().filter(|m| **m != Move::Still).count() as f64 / MOVE_KINDS)
+            .map(|used| used.iter().filter(|m| **m != Move::Still).count() as f64 / MOVE_KINDS)
             .fold(0.0, f64::max)
             .min(1.0);
         let coordination = self.coordination();
@@ -327,7 +335,8 @@ impl DanceJudge {
         let robots: serde_json::Map<String, Value> = self
             .dancers
             .iter()
-            .map(|d| {
+            .zip(&moves_used)
+            .map(|(d, used)| {
                 let on_beat = d.move_changes.iter().filter(|(_, on)| *on).count();
                 (
                     d.slot.clone(),
@@ -335,7 +344,7 @@ impl DanceJudge {
                         "move_changes": d.move_changes.len(),
                         "on_beat": on_beat,
                         "led_changes": d.led_changes.len(),
-                        "moves": d.moves_used.iter().map(|m| m.name()).collect::<Vec<_>>(),
+                        "moves": used.iter().map(|m| m.name()).collect::<Vec<_>>(),
                         "left_stage": d.left_stage,
                         "reactions": d.reactions,
                         "bars_danced": r2(self.bars_danced_by(d)),
@@ -349,6 +358,16 @@ impl DanceJudge {
             "feedback": self.feedback(duration, on_stage, beat_sync, coverage, variety, coordination, reactions),
             "robots": robots,
         })
+    }
+
+    /// The kinds of move a robot was seen doing: each held at least [`MIN_HELD_SECS`], the last one until the
+    /// routine's end.
+    fn moves_seen(&self, dancer: &Dancer, end_secs: f64) -> BTreeSet<Move> {
+        let mut used = dancer.moves_used.clone();
+        if end_secs - dancer.last_change_secs >= MIN_HELD_SECS {
+            used.insert(dancer.last_move);
+        }
+        used
     }
 
     /// Beat sync over the whole routine: the share of the music's bars (4 beats), from its first beat to the end of
