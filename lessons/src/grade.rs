@@ -198,10 +198,14 @@ fn refuse_forged_blocks(submission: &Submission, language: &str) -> Option<Check
 /// required checks earned, so a loop around nothing, or no errors from a robot that does nothing, pays nothing.
 /// While a required check fails the grade is at most `cap`.
 fn score_of(checks: &mut [CheckResult], cap: u32) -> (u32, Option<u32>) {
-    let required_weight: f64 = checks.iter().filter(|c| c.required).map(|c| c.weight).sum();
-    let required_earned: f64 = checks.iter().filter(|c| c.required).map(|c| c.weight * c.earned).sum();
+    // The robot's task: the required checks of what it did. How the program is written (`uses`, a budget, the
+    // allowed functions) earns only as much as the task did — an empty program is within every budget — and so
+    // do the checks that are not required.
+    let task = |c: &CheckResult| c.required && !FORM_CHECKS.contains(&c.kind.as_str());
+    let required_weight: f64 = checks.iter().filter(|c| task(c)).map(|c| c.weight).sum();
+    let required_earned: f64 = checks.iter().filter(|c| task(c)).map(|c| c.weight * c.earned).sum();
     let share = if required_weight > 0.0 { required_earned / required_weight } else { 1.0 };
-    for check in checks.iter_mut().filter(|c| !c.required) {
+    for check in checks.iter_mut().filter(|c| !task(c)) {
         check.earned *= share;
     }
     let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
@@ -210,6 +214,9 @@ fn score_of(checks: &mut [CheckResult], cap: u32) -> (u32, Option<u32>) {
     let unfinished = checks.iter().any(|c| c.required && !c.passed);
     if unfinished && score > cap { (cap, Some(cap)) } else { (score, None) }
 }
+
+/// The kinds of check that read the program rather than watch the robot.
+const FORM_CHECKS: [&str; 4] = ["uses", "block_budget", "statement_budget", "allowed"];
 
 /// What a soccer check asks for over its matches.
 #[derive(Clone, Copy)]
@@ -282,6 +289,11 @@ impl Grader<'_> {
                         } else {
                             result.result = self.say("grade.block_budget.fail", &params);
                         }
+                    }
+                    // Typed Python is not worse than blocks: where the lesson also counts statements, that count
+                    // judges it, and this check does not take points from it.
+                    None if self.lesson.checks.iter().any(|c| matches!(c.kind, CheckKind::StatementBudget { .. })) => {
+                        self.pass(&mut result, "grade.block_budget.typed", &[]);
                     }
                     None => result.result = self.say("grade.block_budget.no_blocks", &[]),
                 }
@@ -666,7 +678,11 @@ impl Grader<'_> {
                 let Some(robot) = robot else { return (goal, Judged::Fail(String::new(), 0.0)) };
                 let gap = ((robot.x_cm - zone.center[0]).powi(2) + (robot.y_cm - zone.center[1]).powi(2)).sqrt();
                 let place = [("x", f1(f64::from(robot.x_cm))), ("y", f1(f64::from(robot.y_cm)))];
-                if gap <= zone.radius_cm {
+                // Finishing where it started is coming back, not staying put: a robot that never left the zone
+                // earns nothing for being in it.
+                if start_gap(run, zone) <= 0.0 && !leaves(run, zone) {
+                    (goal, Judged::Fail(self.say("grade.end_in.never_left", &[]), 0.0))
+                } else if gap <= zone.radius_cm {
                     (goal, Judged::Pass(self.say("grade.end_in.pass", &place)))
                 } else {
                     let mut params = place.to_vec();
@@ -967,6 +983,18 @@ fn start_gap(run: &Run, zone: &Zone) -> f32 {
     let (Some(x), Some(y)) = (frames.data.get(at), frames.data.get(at + 1)) else { return 0.0 };
     let (x, y) = (*x as f32 / 100.0, *y as f32 / 100.0);
     ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() - zone.radius_cm
+}
+
+/// Whether the robot is ever outside `zone`.
+fn leaves(run: &Run, zone: &Zone) -> bool {
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return false };
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    (0..frames.frame_count()).any(|tick| {
+        let at = (tick * bodies + index) * 3;
+        let (x, y) = (frames.data[at] as f32 / 100.0, frames.data[at + 1] as f32 / 100.0);
+        ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() > zone.radius_cm
+    })
 }
 
 /// The share of the way from `start_gap` to 0 that was made, ending `gap` away (0 when no nearer).

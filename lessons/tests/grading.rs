@@ -87,8 +87,15 @@ fn a_block_budget_counts_the_blocks_a_student_placed_not_the_numbers_in_them() {
     let graded = grade(&pack, lesson, &submission, "en").unwrap().grade;
     let check = budget(&graded);
     assert!(!check.passed && check.result.starts_with("16 blocks: that is more than 8"), "{check:?}");
-    // Typed Python has no blocks to count: the check says how to hand them in.
+    // Typed Python has no blocks to count: the lesson's statement budget judges it instead.
     let typed = grade(&pack, lesson, &submit(&lesson.solution.python), "en").unwrap().grade;
+    assert!(budget(&typed).passed && budget(&typed).result.contains("statement budget"), "{:?}", budget(&typed));
+    // In a lesson that counts only blocks, typed Python is told how to hand them in.
+    let mut blocks_only = pack.clone();
+    let lesson = blocks_only.lessons.iter_mut().find(|l| l.id == "square-dance").unwrap();
+    lesson.checks.retain(|c| c.kind.name() != "statement_budget");
+    let lesson = lesson.clone();
+    let typed = grade(&blocks_only, &lesson, &submit(&lesson.solution.python), "en").unwrap().grade;
     assert!(budget(&typed).result.contains("hand in the blocks file"), "{:?}", budget(&typed));
 }
 
@@ -379,4 +386,16 @@ fn a_reaction_to_a_prop_is_one_that_does_not_happen_without_it() {
         problems.iter().any(|p| p.contains("'Aikoo' is not a prop of the stage (Aiko, gift, gift)")),
         "{problems:?}"
     );
+}
+
+/// Issue 19: an empty program is within every budget and finishes where it started; neither earns it anything.
+#[test]
+fn an_empty_program_earns_nothing_for_budgets_or_for_never_leaving_the_start() {
+    let grade = graded("square-dance", "", "en");
+    assert_eq!(grade.score, 0, "{grade:?}");
+    let back = grade.checks.iter().find(|c| c.kind == "end_in").unwrap();
+    assert!(!back.passed && back.result.contains("never left"), "{back:?}");
+    // Typed Python is judged by the statement budget, not refused by the block budget.
+    let typed = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python.clone(), "en");
+    assert_eq!(typed.score, 100, "{typed:?}");
 }
