@@ -170,9 +170,13 @@ impl std::error::Error for InputError {}
 fn main() -> ExitCode {
     // Python's math module computes exactly as in the browser (float-shim/src/lib.rs).
     arena_float_shim::install();
-    #[cfg(not(target_family = "wasm"))]
-    arm_memory_limit();
     let cli = Cli::parse();
+    // The classroom server never runs student code (its workers do, in processes of their own): it must not die
+    // of the interpreter's memory ceiling when many requests need memory at once.
+    #[cfg(not(target_family = "wasm"))]
+    if !matches!(cli.command, Command::Serve(_)) {
+        arm_memory_limit();
+    }
     match dispatch(cli) {
         Ok(code) => code,
         Err(err) => {

@@ -39,8 +39,47 @@ fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, f64)>
     }
 }
 
+/// The longest expression a check may have, in characters.
+pub const MAX_EXPRESSION_CHARS: usize = 2000;
+/// The deepest nesting of brackets (and of `!` and `-` in a row) an expression may have: the evaluator recurses
+/// once per level, and a pack with thousands of them must get a message, not overflow a server thread's stack.
+pub const MAX_EXPRESSION_DEPTH: usize = 32;
+
+/// Refuses an expression too long or too deeply nested to work out safely, saying which and where.
+fn within_limits(expr: &str) -> Result<(), String> {
+    let chars = expr.chars().count();
+    if chars > MAX_EXPRESSION_CHARS {
+        return Err(format!(
+            "the expression is {chars} characters long; at most {MAX_EXPRESSION_CHARS} are worked out (split it into several checks)"
+        ));
+    }
+    let (mut depth, mut deepest, mut prefix) = (0usize, 0usize, 0usize);
+    for (at, c) in expr.chars().enumerate() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        // Unary operators in a row nest as deeply as brackets do.
+        prefix = match c {
+            '!' | '-' => prefix + 1,
+            c if c.is_whitespace() || c == '(' => prefix,
+            _ => 0,
+        };
+        deepest = deepest.max(depth + prefix);
+        if deepest > MAX_EXPRESSION_DEPTH {
+            return Err(format!(
+                "the expression nests more than {MAX_EXPRESSION_DEPTH} deep (at character {}): write it flatter",
+                at + 1
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Whether `expr` holds for `outcome`; an error names an unknown number (with the ones there are) or a mistake.
 pub fn holds(expr: &str, outcome: &Outcome) -> Result<bool, String> {
+    within_limits(expr)?;
     let mut context = HashMapContext::new();
     context.set_builtin_functions_disabled(true).map_err(|e| e.to_string())?;
     let known = numbers(outcome);
@@ -61,6 +100,9 @@ pub fn holds(expr: &str, outcome: &Outcome) -> Result<bool, String> {
 
 /// The outcome's numbers that `expr` names, as `name = value` (to say why it is not true).
 pub fn values_in(expr: &str, outcome: &Outcome) -> String {
+    if within_limits(expr).is_err() {
+        return String::new();
+    }
     let Ok(tree) = evalexpr::build_operator_tree(expr) else { return String::new() };
     let known = numbers(outcome);
     let mut names: Vec<&str> = tree.iter_variable_identifiers().collect();
@@ -83,6 +125,9 @@ pub fn fill(sentence: &str, outcome: &Outcome) -> String {
 /// The `{name}`s in `sentence` that `expr` does not use (a result sentence may only quote the expression's numbers,
 /// which are sure to be in the outcome whenever the expression can be worked out).
 pub fn unknown_names_in(sentence: &str, expr: &str) -> Vec<String> {
+    if within_limits(expr).is_err() {
+        return Vec::new();
+    }
     let used: Vec<String> = evalexpr::build_operator_tree(expr)
         .map(|tree| tree.iter_variable_identifiers().map(str::to_owned).collect())
         .unwrap_or_default();
@@ -97,6 +142,7 @@ pub fn unknown_names_in(sentence: &str, expr: &str) -> Vec<String> {
 /// Whether `expr` is a well-formed true-or-false expression (for checking packs before any run): it is worked out
 /// once with every name it uses set to 0.
 pub fn parses(expr: &str) -> Result<(), String> {
+    within_limits(expr)?;
     let wrong = |e: evalexpr::EvalexprError| format!("'{expr}' is not a true-or-false expression: {e}");
     let tree = evalexpr::build_operator_tree(expr).map_err(wrong)?;
     let mut context = HashMapContext::new();
@@ -137,6 +183,43 @@ mod tests {
         let unknown = holds("score.points > 1", &outcome()).unwrap_err();
         assert!(unknown.contains("score.points") && unknown.contains("score.total"), "{unknown}");
         assert!(parses("score.total >=").is_err());
+    }
+
+    /// Issue 20: a teacher's pack with an expression 20 000 brackets deep overflowed a server thread's stack.
+    #[test]
+    fn deep_or_huge_expressions_are_refused_with_a_message() {
+        let huge = format!("{}score.total{} > 1", "(".repeat(20_000), ")".repeat(20_000));
+        assert!(parses(&huge).unwrap_err().contains("characters long"));
+        let deep = format!("{}score.total{} > 1", "(".repeat(100), ")".repeat(100));
+        assert!(parses(&deep).unwrap_err().contains("nests more than 32 deep"));
+        assert!(holds(&deep, &outcome()).unwrap_err().contains("nests more than 32 deep"));
+        assert!(values_in(&deep, &outcome()).is_empty());
+        let nots = format!("{}(score.total > 1)", "!".repeat(500));
+        assert!(parses(&nots).unwrap_err().contains("deep"));
+        let long = vec!["score.total > 1"; 200].join(" && ");
+        assert!(parses(&long).unwrap_err().contains("characters long"));
+        // Reasonable nesting still works.
+        let fine = format!("{}score.total{} >= 60", "(".repeat(20), ")".repeat(20));
+        assert_eq!(holds(&fine, &outcome()), Ok(true));
+        assert_eq!(holds("!!(score.total > 50) && -(-score.total) == 60", &outcome()), Ok(true));
+    }
+
+    /// Bounded fuzzing: whatever a teacher types, the evaluator answers (true, false or a message), never panics.
+    #[test]
+    fn random_expressions_never_panic() {
+        let pieces = ["(", ")", "!", "-", "score.total", "1", "2.5", "&&", "||", ">=", "==", "+", "*", "/", " ", "x"];
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..2000 {
+            let mut expr = String::new();
+            for _ in 0..(state % 40) {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                expr.push_str(pieces[(state % pieces.len() as u64) as usize]);
+            }
+            let _ = parses(&expr);
+            let _ = holds(&expr, &outcome());
+        }
     }
 
     #[test]

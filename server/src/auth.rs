@@ -21,6 +21,13 @@ pub const COOKIE: &str = "arena_session";
 /// How long a session lasts: a school term.
 pub const SESSION_MS: i64 = 120 * 24 * 3600 * 1000;
 
+/// The hash an unknown teacher name is checked against: made once, with the parameters every real hash has, so
+/// that checking it takes as long as checking a real one.
+pub fn stand_in_hash() -> &'static str {
+    static HASH: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HASH.get_or_init(|| hash_password(&random_hex(16)).unwrap_or_default())
+}
+
 /// An argon2id hash (PHC string) of `password`.
 pub fn hash_password(password: &str) -> anyhow::Result<String> {
     Argon2::default()

@@ -50,7 +50,15 @@ pub struct Limits {
     /// appended to `X-Forwarded-For` instead.
     pub behind_proxy: bool,
     limiter: Arc<DefaultKeyedRateLimiter<IpAddr>>,
+    /// Password checks running at once (each argon2 check takes ≈ 19 MiB and a core for ≈ 0.1 s): a crowd of
+    /// logins waits its turn briefly, then is told to try again, instead of taking the memory of the machine.
+    pub hashing: Arc<tokio::sync::Semaphore>,
 }
+
+/// Password checks that may run at once.
+pub const CONCURRENT_PASSWORD_CHECKS: usize = 4;
+/// How long a login waits for a turn before it is answered 503 (try again).
+pub const PASSWORD_CHECK_WAIT: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl Limits {
     /// Limits with `requests_per_second` (and a burst of `burst`) per client address.
@@ -58,7 +66,8 @@ impl Limits {
         let per_second = NonZeroU32::new(requests_per_second.max(1)).unwrap_or(NonZeroU32::MIN);
         let burst_size = NonZeroU32::new(burst.max(1)).unwrap_or(NonZeroU32::MIN);
         let limiter = Arc::new(RateLimiter::keyed(Quota::per_second(per_second).allow_burst(burst_size)));
-        Self { program_bytes, waiting_per_student, requests_per_second, burst, behind_proxy: false, limiter }
+        let hashing = Arc::new(tokio::sync::Semaphore::new(CONCURRENT_PASSWORD_CHECKS));
+        Self { program_bytes, waiting_per_student, requests_per_second, burst, behind_proxy: false, limiter, hashing }
     }
 
     /// The same limits, counting clients by `X-Forwarded-For` when `behind_proxy`.

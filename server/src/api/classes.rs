@@ -16,7 +16,7 @@ use super::teachers::new_session;
 use super::{ApiError, AppState};
 use crate::auth::{Caller, random_code, random_pin};
 use crate::store::accounts::is_unique_violation;
-use crate::store::{ClassRow, StudentRow, SubmissionStatus};
+use crate::store::{ClassRow, StudentRow, SubmissionStatus, now_ms};
 
 /// Characters in a class code.
 const CODE_LENGTH: usize = 6;
@@ -216,11 +216,34 @@ pub async fn student_login(
 ) -> Result<impl IntoResponse, ApiError> {
     let class = find_class(&state, &code).await?;
     let student = state.store.student_by_nickname(class.id, login.nickname.trim()).await?;
-    match student {
-        Some(student) if student.pin == login.pin.trim() => student_session(&state, &class, &student).await,
-        _ => Err(ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")
-            .with_code("wrong_pin", Value::Null)),
+    let wrong = || {
+        ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")
+            .with_code("wrong_pin", Value::Null)
+    };
+    let Some(student) = student else { return Err(wrong()) };
+    // Per student, whatever address the tries come from: a few wrong PINs, then each try waits longer.
+    let now = now_ms();
+    let locked_until = state.store.pin_locked_until(student.id).await?;
+    if locked_until > now {
+        let secs = (locked_until - now + 999) / 1000;
+        return Err(ApiError::too_many(format!(
+            "too many wrong PINs for {}: wait {secs} s and try again, or ask your teacher for a new PIN",
+            student.nickname
+        ))
+        .with_code("pin_locked", json!({ "secs": secs })));
     }
+    if !constant_time_eq(student.pin.as_bytes(), login.pin.trim().as_bytes()) {
+        state.store.wrong_pin(student.id, now).await?;
+        return Err(wrong());
+    }
+    state.store.right_pin(student.id).await?;
+    student_session(&state, &class, &student).await
+}
+
+/// Whether `a` and `b` are equal, taking as long wherever they differ (a PIN's digits cannot be found one by one
+/// by timing).
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
 async fn student_session(

@@ -68,6 +68,11 @@ impl ApiError {
         Self::new(StatusCode::TOO_MANY_REQUESTS, message)
     }
 
+    /// 503: busy now, try again shortly (with a `Retry-After` the page honours).
+    pub fn busy(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::SERVICE_UNAVAILABLE, message).with_code("busy", serde_json::Value::Null)
+    }
+
     /// 500.
     pub fn internal() -> Self {
         Self::new(

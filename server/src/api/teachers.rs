@@ -35,11 +35,18 @@ pub async fn new_session(
 /// `POST /api/teachers/login`.
 pub async fn login(State(state): State<AppState>, Body(login): Body<Login>) -> Result<impl IntoResponse, ApiError> {
     let teacher = state.store.teacher_by_name(login.name.trim()).await?;
-    // Verify against a real hash even for an unknown name, so the answer takes as long either way.
+    // Verify against a real hash even for an unknown name (one made once, with the same parameters), so the answer
+    // takes as long either way and names cannot be found by timing.
     let known_hash = teacher.as_ref().map(|t| t.password_hash.clone());
     let password = login.password;
+    // A few checks at a time: each takes ≈ 19 MiB, and a crowd of wrong logins must not take the server's memory.
+    let turn = tokio::time::timeout(crate::limits::PASSWORD_CHECK_WAIT, state.limits.hashing.clone().acquire_owned())
+        .await
+        .map_err(|_| ApiError::busy("the server is checking many passwords at once: try again in a few seconds"))?
+        .map_err(|_| ApiError::internal())?;
     let matches = tokio::task::spawn_blocking(move || {
-        let hash = known_hash.unwrap_or_else(|| crate::auth::hash_password("not a password").unwrap_or_default());
+        let _turn = turn;
+        let hash = known_hash.unwrap_or_else(|| crate::auth::stand_in_hash().to_owned());
         verify_password(&password, &hash)
     })
     .await

@@ -43,6 +43,9 @@ pub struct StudentRow {
     pub pin: String,
 }
 
+/// Wrong PINs a student may type before its login starts to wait (the last of them starts the wait).
+pub const FREE_PIN_TRIES: i64 = 5;
+
 /// Who a session belongs to.
 #[derive(Clone, Debug)]
 pub enum SessionOwner {
@@ -103,6 +106,11 @@ impl Store {
             .await?
             .rows_affected();
         if updated > 0 {
+            // A new password ends every session the old one opened (a teacher who changes it after a leak).
+            sqlx::query("DELETE FROM sessions WHERE teacher_id IN (SELECT id FROM teachers WHERE name = $1)")
+                .bind(name)
+                .execute(self.pool())
+                .await?;
             return Ok(false);
         }
         sqlx::query("INSERT INTO teachers (name, password_hash, created_ms) VALUES ($1, $2, $3)")
@@ -257,9 +265,50 @@ impl Store {
     }
 
     /// Gives a student a new recovery PIN.
+    /// A new PIN ends the student's sessions (whoever learnt the old PIN is logged out) and clears its lock.
     pub async fn set_pin(&self, student_id: i64, pin: &str) -> Result<(), sqlx::Error> {
-        sqlx::query("UPDATE students SET pin = $1 WHERE id = $2")
+        let mut tx = self.pool().begin().await?;
+        sqlx::query("UPDATE students SET pin = $1, failed_logins = 0, locked_until_ms = 0 WHERE id = $2")
             .bind(pin)
+            .bind(student_id)
+            .execute(&mut *tx)
+            .await?;
+        sqlx::query("DELETE FROM sessions WHERE student_id = $1").bind(student_id).execute(&mut *tx).await?;
+        tx.commit().await
+    }
+
+    /// Until when (ms) the student's PIN login is locked; 0 when it is not.
+    pub async fn pin_locked_until(&self, student_id: i64) -> Result<i64, sqlx::Error> {
+        sqlx::query("SELECT locked_until_ms FROM students WHERE id = $1")
+            .bind(student_id)
+            .fetch_one(self.pool())
+            .await?
+            .try_get("locked_until_ms")
+    }
+
+    /// Counts a wrong PIN; from the [`FREE_PIN_TRIES`]th on, the login locks for a time that doubles with each
+    /// one (2 s, 4 s, … up to an hour: a 6-digit PIN then takes years to guess). Returns until when.
+    pub async fn wrong_pin(&self, student_id: i64, now_ms: i64) -> Result<i64, sqlx::Error> {
+        let failed: i64 = sqlx::query("SELECT failed_logins FROM students WHERE id = $1")
+            .bind(student_id)
+            .fetch_one(self.pool())
+            .await?
+            .try_get("failed_logins")?;
+        let failed = failed + 1;
+        let over = (failed - FREE_PIN_TRIES + 1).max(0);
+        let locked_until = if over == 0 { 0 } else { now_ms + (1000i64 << over.min(12)).min(3_600_000) };
+        sqlx::query("UPDATE students SET failed_logins = $1, locked_until_ms = $2 WHERE id = $3")
+            .bind(failed)
+            .bind(locked_until)
+            .bind(student_id)
+            .execute(self.pool())
+            .await?;
+        Ok(locked_until)
+    }
+
+    /// A right PIN: the count starts again.
+    pub async fn right_pin(&self, student_id: i64) -> Result<(), sqlx::Error> {
+        sqlx::query("UPDATE students SET failed_logins = 0, locked_until_ms = 0 WHERE id = $1")
             .bind(student_id)
             .execute(self.pool())
             .await?;
