@@ -193,12 +193,18 @@ pub fn replay_verify(path: &Path) -> anyhow::Result<ExitCode> {
         );
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
-        "MISMATCH: {} expected state hash {}, re-simulation gave {}",
-        path.display(),
-        check.expected_hash,
-        check.actual_hash
-    );
+    // Say what differs, not two equal hashes.
+    println!("MISMATCH: {} is not what its programs do in its scenario:", path.display());
+    if check.expected_hash != check.actual_hash {
+        println!("  state hash: the file says {}, re-simulation gives {}", check.expected_hash, check.actual_hash);
+    }
+    if check.ticks.0 != check.ticks.1 {
+        println!("  length: the file says {} ticks, the run ends after {}", check.ticks.0, check.ticks.1);
+    }
+    if let Some((index, recorded, replayed)) = &check.first_differing_event {
+        println!("  event {}: the file has {recorded}; re-simulation has {replayed}", index + 1);
+        println!("  events: the file has {}, re-simulation {}", check.event_counts.0, check.event_counts.1);
+    }
     if let Some(frame) = check.first_differing_frame {
         println!("  first differing frame: {frame} ({:.2} s)", frame as f64 / 100.0);
     }

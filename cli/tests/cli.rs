@@ -114,6 +114,53 @@ fn replay_verify_and_show() {
     assert!(String::from_utf8_lossy(&verify.stdout).contains("MISMATCH"));
 }
 
+/// Issue 20: `replay verify` re-derives what a replay claims. A goal given to the other team, a goal deleted, all
+/// events deleted or an absurd length all verified "OK" before.
+#[test]
+fn an_edited_replay_is_refused_with_what_differs() {
+    let replay = temp("goal.replay.json");
+    let out = arena(&[
+        "run",
+        "soccer-empty-goal",
+        "--program",
+        "yellow1=bot:chaser",
+        "--duration",
+        "20",
+        "--replay",
+        &replay.to_string_lossy(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let original: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&replay).unwrap()).unwrap();
+    let goal = original["events"].as_array().unwrap().iter().position(|e| e["kind"] == "goal");
+    let goal = goal.expect("the chaser scores in 20 s");
+    let verify = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut edited = original.clone();
+        edit(&mut edited);
+        let file = temp("edited.replay.json");
+        std::fs::write(&file, edited.to_string()).unwrap();
+        let out = arena(&["replay", "verify", &file.to_string_lossy()]);
+        (out.status.code(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+    };
+    assert_eq!(verify(&|_| {}).0, Some(0));
+    let (code, text) = verify(&|r| {
+        let team = &mut r["events"][goal]["team"];
+        *team = if team == "yellow" { "blue".into() } else { "yellow".into() };
+    });
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains(&format!("event {}", goal + 1)) && !text.contains("state hash:"), "{text}");
+    let (code, text) = verify(&|r| {
+        r["events"].as_array_mut().unwrap().remove(goal);
+    });
+    assert!(code == Some(1) && text.contains("events: the file has"), "{text}");
+    let (code, text) = verify(&|r| r["events"] = serde_json::json!([]));
+    assert!(code == Some(1) && text.contains("the file has nothing"), "{text}");
+    let (code, text) = verify(&|r| r["ticks"] = serde_json::json!(1_000_000_000_000u64));
+    assert!(code == Some(2) && text.contains("claims 1000000000000 ticks"), "{text}");
+    // A shorter claim re-simulates only that far, and the recorded frames and events then say it was longer.
+    let (code, text) = verify(&|r| r["ticks"] = serde_json::json!(500));
+    assert!(code == Some(1) && text.contains("first differing frame: 501"), "{text}");
+}
+
 #[test]
 fn the_same_run_twice_gives_the_same_hash_and_seed_is_reported() {
     let a = json(&arena(&["run", "sandbox", "--program", "robot=examples/wanderer.py", "--seed", "5", "--json"]));

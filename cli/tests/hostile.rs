@@ -54,7 +54,12 @@ fn wrong_pins_lock_the_student_and_a_new_pin_logs_everyone_out() {
         .unwrap()
         .to_owned();
     let login = |pin: &str| {
-        server.call("POST", &format!("/api/classes/{code}/login"), None, Some(json!({ "nickname": "aiko", "pin": pin })))
+        server.call(
+            "POST",
+            &format!("/api/classes/{code}/login"),
+            None,
+            Some(json!({ "nickname": "aiko", "pin": pin })),
+        )
     };
     let wrong = if pin == "000000" { "111111" } else { "000000" };
     for _ in 0..5 {

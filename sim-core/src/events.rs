@@ -262,6 +262,9 @@ pub enum ErrorCode {
     MissingHardware,
     /// The program computed for too long without calling a robot function.
     NoRobotCall,
+    /// The program computed too much for the robot time that passed (between many robot calls): the whole run's
+    /// computing budget is spent.
+    TooMuchComputing,
     /// A function called itself too deeply.
     Recursion,
     /// The program used too much memory.

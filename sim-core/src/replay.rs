@@ -114,12 +114,39 @@ pub struct Verification {
     pub first_differing_frame: Option<usize>,
     /// Whether the replay came from this engine version.
     pub same_engine: bool,
+    /// Ticks the replay claims, and ticks the re-simulation ran.
+    pub ticks: (u64, u64),
+    /// The first event that differs (or is missing, or extra): its index, the recorded one and the re-simulated
+    /// one, each as a short sentence.
+    pub first_differing_event: Option<(usize, String, String)>,
+    /// Events in the replay, and in the re-simulation.
+    pub event_counts: (usize, usize),
 }
 
 impl Verification {
-    /// Whether the re-simulation matched exactly.
+    /// Whether the re-simulation matched exactly: state, every frame, every event and the length.
     pub fn matches(&self) -> bool {
-        self.expected_hash == self.actual_hash && self.first_differing_frame.is_none()
+        self.expected_hash == self.actual_hash
+            && self.first_differing_frame.is_none()
+            && self.first_differing_event.is_none()
+            && self.ticks.0 == self.ticks.1
+    }
+}
+
+/// An event as a short sentence for a mismatch report: its time, kind and what it says.
+fn describe(event: Option<&Event>) -> String {
+    match event {
+        None => "nothing".to_owned(),
+        Some(event) => {
+            let value = serde_json::to_value(&event.kind).unwrap_or_default();
+            // The referee's or judge's own sentence where there is one, else the event's fields.
+            let what = match value.get("explanation").and_then(serde_json::Value::as_str) {
+                Some(sentence) => format!("{} — {sentence}", value["kind"].as_str().unwrap_or("event")),
+                None => value.to_string(),
+            };
+            let what: String = what.chars().take(200).collect();
+            format!("at {:.2} s: {what}", event.t_secs)
+        }
     }
 }
 
@@ -173,9 +200,25 @@ impl Replay {
     pub fn verify(&self, file: &str) -> Result<Verification, ReplayError> {
         let mut world = World::new(self.scenario.clone(), self.programs.clone())
             .map_err(|source| ReplayError::World { file: file.to_owned(), source: Box::new(source) })?;
+        // A header cannot claim more than its scenario runs (an edited `ticks` of 10¹² would re-simulate forever).
+        if self.ticks > world.total_ticks() {
+            return Err(ReplayError::Invalid {
+                file: file.to_owned(),
+                message: format!(
+                    "it claims {} ticks, but its scenario runs {} ({} s): the file was edited or is broken",
+                    self.ticks,
+                    world.total_ticks(),
+                    world.total_ticks() / 100
+                ),
+            });
+        }
         while world.tick() < self.ticks && !world.is_finished() {
             world.step();
         }
+        let replayed_events = world.events().to_vec();
+        let first_differing_event = (0..self.events.len().max(replayed_events.len()))
+            .find(|&i| self.events.get(i) != replayed_events.get(i))
+            .map(|i| (i, describe(self.events.get(i)), describe(replayed_events.get(i))));
         let recorded = &self.frames.data;
         let replayed = &world.recorder().data;
         let per_frame = 3 * self.frames.bodies.max(1) as usize;
@@ -193,6 +236,9 @@ impl Replay {
             actual_hash: world.state_hash(),
             first_differing_frame,
             same_engine: self.engine_version == crate::ENGINE_VERSION,
+            ticks: (self.ticks, world.tick()),
+            event_counts: (self.events.len(), replayed_events.len()),
+            first_differing_event,
         })
     }
 }

@@ -99,6 +99,21 @@ macro_rules! select_submissions {
     };
 }
 
+/// The same for lists: without the programs and the replays (a failed Rescue run's replay is ≈ 1 MB, and a class
+/// list of a term's hand-ins must not load them all), which are fetched one submission at a time.
+macro_rules! select_submission_summaries {
+    ($tail:literal) => {
+        concat!(
+            "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, ",
+            "s.language, s.created_ms, g.score, g.passed, g.grade, CAST('[]' AS TEXT) AS replays, ",
+            "j.error, j.error_code, j.error_params ",
+            "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
+            "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
+            $tail
+        )
+    };
+}
+
 fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
     let score: Option<i64> = row.try_get("score")?;
     let grade = match score {
@@ -171,18 +186,19 @@ impl Store {
         row.as_ref().map(submission).transpose()
     }
 
-    /// A student's submissions, newest first (all of them: resubmissions keep the history).
+    /// A student's submissions, newest first (all of them: resubmissions keep the history), without their programs
+    /// and replays.
     pub async fn submissions_of(&self, student_id: i64) -> Result<Vec<SubmissionRow>, sqlx::Error> {
-        let rows = sqlx::query(select_submissions!("WHERE s.student_id = $1 ORDER BY s.id DESC"))
+        let rows = sqlx::query(select_submission_summaries!("WHERE s.student_id = $1 ORDER BY s.id DESC"))
             .bind(student_id)
             .fetch_all(self.pool())
             .await?;
         rows.iter().map(submission).collect()
     }
 
-    /// Every submission of a class's students, oldest first.
+    /// Every submission of a class's students, oldest first, without their programs and replays.
     pub async fn submissions_of_class(&self, class_id: i64) -> Result<Vec<SubmissionRow>, sqlx::Error> {
-        let rows = sqlx::query(select_submissions!(
+        let rows = sqlx::query(select_submission_summaries!(
             "JOIN students st ON st.id = s.student_id WHERE st.class_id = $1 ORDER BY s.id"
         ))
         .bind(class_id)

@@ -12,6 +12,8 @@ use crate::events::ErrorCode;
 pub(crate) enum Fault {
     /// Too many instructions without a robot API call.
     NoRobotCall,
+    /// Too many instructions for the robot time that passed, over the whole run.
+    TooMuchComputing,
     /// Too much `print` output.
     TooMuchOutput,
 }
@@ -23,6 +25,10 @@ impl Fault {
             Self::NoRobotCall => MontyException::new(
                 ExcType::TimeoutError,
                 Some("the program ran too long without calling a robot function".to_owned()),
+            ),
+            Self::TooMuchComputing => MontyException::new(
+                ExcType::TimeoutError,
+                Some("the program computes too much for the robot time that passes".to_owned()),
             ),
             Self::TooMuchOutput => {
                 MontyException::new(ExcType::MemoryError, Some("the program printed too much".to_owned()))
@@ -80,6 +86,15 @@ pub(crate) fn failure_from_exception(
                 "your program ran for a long time (over {} million steps) without calling a robot function, so the robot froze. \
                  Hint: add wait() inside your loop, for example wait(10), or check that the loop can end.",
                 u64::from(limits.checkpoints_per_call) * 255 / 1_000_000
+            ),
+        ),
+        (Some(Fault::TooMuchComputing), _) => (
+            ErrorCode::TooMuchComputing,
+            format!(
+                "your program computes too long between robot calls: over the run it may do about {} million steps \
+                 per second of robot time, and it did more, so the robot stopped. Hint: wait() in your loop, and do \
+                 heavy sums once before the loop instead of every time round.",
+                u64::from(limits.checkpoints_per_robot_second) * 255 / 1_000_000
             ),
         ),
         (Some(Fault::TooMuchOutput), _) => (

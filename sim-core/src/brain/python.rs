@@ -34,6 +34,10 @@ use crate::events::ErrorCode;
 pub struct PythonLimits {
     /// VM checkpoints (255 instructions each) allowed between two robot API calls.
     pub checkpoints_per_call: u32,
+    /// VM checkpoints allowed per second of robot time over the whole run, beyond one stretch of
+    /// `checkpoints_per_call` (so a program that computes just under the per-call limit before every robot call
+    /// cannot hold a grader for minutes). Counted in steps, the same on every machine.
+    pub checkpoints_per_robot_second: u32,
     /// Deepest function-call nesting.
     pub max_recursion_depth: usize,
     /// Bytes a program may print in one run.
@@ -49,6 +53,8 @@ impl Default for PythonLimits {
         Self {
             // About 2.5 million bytecode instructions: tens of ms natively.
             checkpoints_per_call: 10_000,
+            // About 1 million instructions per robot second: a sensing loop with wait(10) uses a few thousand.
+            checkpoints_per_robot_second: 4_000,
             max_recursion_depth: 200,
             max_output_bytes: 64 * 1024,
             max_memory_bytes: 128 * 1024 * 1024,
@@ -75,6 +81,10 @@ struct Host {
     partial: String,
     printed_bytes: usize,
     checkpoints: u32,
+    /// Checkpoints over the whole run.
+    total_checkpoints: u64,
+    /// The robot's clock when the program last got an answer, in µs.
+    robot_us: u64,
     fault: Option<Fault>,
 }
 
@@ -118,6 +128,12 @@ impl PrintWriterCallback for Host {
         self.checkpoints = self.checkpoints.saturating_add(1);
         if self.checkpoints > self.limits.checkpoints_per_call {
             return Err(self.exceeded(Fault::NoRobotCall));
+        }
+        self.total_checkpoints += 1;
+        let allowed = u64::from(self.limits.checkpoints_per_call)
+            + u64::from(self.limits.checkpoints_per_robot_second) * self.robot_us / 1_000_000;
+        if self.total_checkpoints > allowed {
+            return Err(self.exceeded(Fault::TooMuchComputing));
         }
         match self.fault {
             Some(fault) => Err(fault.exception()),
@@ -171,6 +187,8 @@ impl PythonBrain {
                 partial: String::new(),
                 printed_bytes: 0,
                 checkpoints: 0,
+                total_checkpoints: 0,
+                robot_us: 0,
                 fault: None,
             },
             prelude_lines,
@@ -261,7 +279,9 @@ impl PythonBrain {
                     return self.abort(api, fault.exception(), None);
                 }
                 self.host.checkpoints = 0;
-                match answer_call(api, call) {
+                let answer = answer_call(api, call);
+                self.host.robot_us = api.clock_us();
+                match answer {
                     Answer::Value(value) => ExtFunctionResult::Return(value),
                     Answer::Raise(exc) => ExtFunctionResult::Error(exc),
                     Answer::Abort(exc, code) => return self.abort(api, exc, Some(code)),
