@@ -90,3 +90,27 @@ fn a_new_teacher_password_ends_the_old_sessions() {
     let (again, _) = teacher_with_class(&server, "ms-sato", "a-new-secret-7");
     assert_eq!(server.call("GET", "/api/me", Some(&again), None).0, 200);
 }
+
+/// Zero-width and right-to-left-override characters made look-alike classmates; full-width letters too.
+#[test]
+fn look_alike_nicknames_are_refused_or_taken() {
+    let dir = temp_dir("nicknames");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start(&data);
+    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    join(&server, &code, "aiko");
+    let try_join = |nickname: &str| {
+        server.call("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": nickname })))
+    };
+    // The same name in full-width letters is the same name.
+    let (status, taken) = try_join("ａｉｋｏ");
+    assert_eq!((status, &taken["code"]), (409, &json!("nickname_taken")), "{taken}");
+    for sneaky in ["ai\u{200b}ko", "\u{202e}okia", "aiko\u{2066}", "a\u{00ad}iko", "aik\u{fe0f}o"] {
+        let (status, refused) = try_join(sneaky);
+        assert_eq!((status, &refused["code"]), (422, &json!("control_character")), "{sneaky:?}: {refused}");
+    }
+    // Japanese names stay as typed; half-width kana become full-width.
+    let kana = server.ok("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "ｱｲｺ" })));
+    assert_eq!(kana["student"]["nickname"], "アイコ");
+}

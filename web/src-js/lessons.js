@@ -5,6 +5,7 @@
 import { explainError } from './api.js';
 import { marked } from 'marked';
 import { download } from './download.js';
+import { safeLinkRenderer } from './safe-link.js';
 
 const PROGRESS_KEY = 'junior-arena:lesson-progress';
 const HINTS_KEY = (id) => `junior-arena:lesson-hints:${id}`;
@@ -13,8 +14,9 @@ export const SUBMISSION_FORMAT = 'junior-arena-submission';
 const SKILLS = ['math', 'physics', 'programming', 'mechanics', 'electronics', 'science', 'communication', 'teamwork', 'personal'];
 
 const escapeHtml = (text) => text.replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
-// Lesson texts are Markdown; raw HTML in them is shown as text, never run.
-marked.use({ renderer: { html: (token) => escapeHtml(token.text ?? token.raw ?? '') } });
+// Lesson texts are Markdown; raw HTML in them is shown as text, never run, and links go only where safeLink says
+// (a link elsewhere is shown as its text).
+marked.use({ renderer: { html: (token) => escapeHtml(token.text ?? token.raw ?? ''), ...safeLinkRenderer } });
 const markdown = (text) => marked.parse(text ?? '', { async: false });
 
 /// The text of a `{ en, ja }` map in `language` (English, else the first there is, when missing).

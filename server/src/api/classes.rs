@@ -215,7 +215,7 @@ pub async fn student_login(
     Body(login): Body<StudentLogin>,
 ) -> Result<impl IntoResponse, ApiError> {
     let class = find_class(&state, &code).await?;
-    let student = state.store.student_by_nickname(class.id, login.nickname.trim()).await?;
+    let student = state.store.student_by_nickname(class.id, &normal_name(&login.nickname)).await?;
     let wrong = || {
         ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")
             .with_code("wrong_pin", Value::Null)
@@ -318,9 +318,26 @@ pub async fn grades_csv(
     Ok((headers, csv))
 }
 
-/// `text` trimmed, 1–`max` characters, no control characters.
+/// A name as it is stored and looked up: NFKC (full-width letters, composed accents and half-width kana in one
+/// form) and trimmed, so two nicknames that look the same are the same.
+pub fn normal_name(text: &str) -> String {
+    use unicode_normalization::UnicodeNormalization as _;
+    text.nfkc().collect::<String>().trim().to_owned()
+}
+
+/// Characters that show nothing, or turn the text around: zero-width spaces and joiners, bidirectional controls
+/// (a right-to-left override makes "aiko" of "\u{202e}okia"), variation selectors, fillers and tags.
+fn invisible(c: char) -> bool {
+    matches!(c as u32,
+        0x00AD | 0x034F | 0x061C | 0x115F | 0x1160 | 0x17B4 | 0x17B5 | 0x180B..=0x180F | 0x200B..=0x200F
+        | 0x202A..=0x202E | 0x2060..=0x206F | 0x3164 | 0xFE00..=0xFE0F | 0xFEFF | 0xFFA0 | 0xFFF9..=0xFFFB
+        | 0x1D173..=0x1D17A | 0xE0000..=0xE007F | 0xE0100..=0xE01EF)
+}
+
+/// `text` normalised ([`normal_name`]), 1–`max` characters, no control or invisible characters.
 fn checked_name(field: &'static str, text: &str, max: usize) -> Result<String, ApiError> {
-    let text = text.trim();
+    let text = normal_name(text);
+    let text = text.as_str();
     if text.is_empty() {
         return Err(ApiError::invalid(field, format!("{field} is empty")).with_code("empty", json!({ "field": field })));
     }
@@ -328,8 +345,8 @@ fn checked_name(field: &'static str, text: &str, max: usize) -> Result<String, A
         return Err(ApiError::invalid(field, format!("{field} is longer than {max} characters"))
             .with_code("too_long", json!({ "field": field, "max": max })));
     }
-    if text.chars().any(char::is_control) {
-        return Err(ApiError::invalid(field, format!("{field} has a control character in it"))
+    if text.chars().any(|c| c.is_control() || invisible(c)) {
+        return Err(ApiError::invalid(field, format!("{field} has a character in it that cannot be shown"))
             .with_code("control_character", json!({ "field": field })));
     }
     Ok(text.to_owned())
