@@ -8,9 +8,44 @@ use sim_core::{Program, Scenario};
 
 use crate::InputError;
 
-/// Reads a text file, with an error naming it.
+/// The largest file `arena` reads (a replay of a 7-minute dance is ≈ 20 MB): larger ones, and endless ones such as
+/// `/dev/zero`, are refused with a message before they fill the memory.
+pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+/// The largest program file: a robot program is a few KiB (the classroom server takes 64 KiB).
+pub const MAX_PROGRAM_BYTES: u64 = 4 * 1024 * 1024;
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`], with an error naming it.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
-    std::fs::read_to_string(path).map_err(|err| InputError(format!("cannot read {}: {err}", path.display())))
+    read_text_at_most(path, MAX_FILE_BYTES)
+}
+
+/// Reads a UTF-8 text file of at most `max` bytes, with an error naming it; a byte-order mark at the start (some
+/// Windows editors write one) is dropped.
+pub fn read_text_at_most(path: &Path, max: u64) -> Result<String, InputError> {
+    use std::io::Read as _;
+    let cannot = |err: std::io::Error| InputError(format!("cannot read {}: {err}", path.display()));
+    let too_big = || {
+        InputError(format!(
+            "{} is larger than {} MiB, too large to be a robot program, scenario or replay (is it the right file?)",
+            path.display(),
+            max / (1024 * 1024)
+        ))
+    };
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    if file.metadata().is_ok_and(|m| m.is_file() && m.len() > max) {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    file.take(max + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    if bytes.len() as u64 > max {
+        return Err(too_big());
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|_| InputError(format!("{} is not a text file (save it as UTF-8 text)", path.display())))?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_owned(),
+        None => text,
+    })
 }
 
 /// A built-in scenario by name, or a scenario file.
@@ -60,7 +95,7 @@ pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, Inpu
             Some(program) => program,
             None => {
                 let path = Path::new(target);
-                let source = read_text(path)?;
+                let source = read_text_at_most(path, MAX_PROGRAM_BYTES)?;
                 let file_name =
                     path.file_name().map_or_else(|| target.to_owned(), |n| n.to_string_lossy().into_owned());
                 Program::Python { file_name, source }

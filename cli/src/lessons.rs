@@ -69,7 +69,7 @@ pub struct GradeArgs {
 fn packs(files: &[PathBuf]) -> anyhow::Result<Vec<LessonPack>> {
     let mut packs = lessons::builtin_packs().to_vec();
     for file in files {
-        let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+        let text = crate::inputs::read_text(file)?;
         let pack = lessons::parse_pack(&file.display().to_string(), &text).map_err(|e| InputError(e.to_string()))?;
         packs.retain(|p| p.id != pack.id);
         packs.push(pack);
@@ -103,7 +103,7 @@ pub fn lessons(command: LessonsCommand) -> anyhow::Result<std::process::ExitCode
 }
 
 fn blocks(file: &Path) -> anyhow::Result<std::process::ExitCode> {
-    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let text = crate::inputs::read_text(file)?;
     let value: serde_json::Value =
         lessons::json::from_str(&text).map_err(|e| InputError(format!("{}: not JSON: {e}", file.display())))?;
     let Some(pairs) = value.as_array() else {
@@ -141,7 +141,7 @@ fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
         files
             .iter()
             .map(|file| {
-                let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+                let text = crate::inputs::read_text(file)?;
                 Ok((file.display().to_string(), text))
             })
             .collect::<anyhow::Result<_>>()?
@@ -211,9 +211,8 @@ fn grade_file(
     packs: &[LessonPack],
     file: &Path,
 ) -> anyhow::Result<(lessons::GradeReport, lessons::submission::ReadSubmission)> {
-    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| InputError(format!("{} is not a text file (save the program as UTF-8 text)", file.display())))?;
+    // A hand-in is a program or a blocks file: a few KiB (a long blocks program is a few hundred).
+    let text = crate::inputs::read_text_at_most(file, crate::inputs::MAX_PROGRAM_BYTES)?;
     let read = lessons::submission::read_submission(&file.display().to_string(), &text).map_err(InputError)?;
     let id = args.lesson.clone().or_else(|| read.lesson.clone()).ok_or_else(|| {
         InputError(format!("{}: say which lesson it is for with --lesson PACK#LESSON", file.display()))

@@ -161,6 +161,21 @@ fn an_edited_replay_is_refused_with_what_differs() {
     assert!(code == Some(1) && text.contains("first differing frame: 501"), "{text}");
 }
 
+/// Issue 20: a 600 MB program or `/dev/zero` aborted `arena` instead of a message and exit 2.
+#[test]
+fn endless_or_huge_program_files_are_refused_before_they_are_read() {
+    let huge = temp("huge.py");
+    std::fs::write(&huge, "# x\n".repeat(1_500_000)).unwrap();
+    for file in ["/dev/zero", huge.to_str().unwrap()] {
+        let out = arena(&["grade", "--lesson", "first-steps#drive-forward", "--submission", file]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains("larger than 4 MiB"), "{file}: {err}");
+        let out = arena(&["run", "sandbox", "--program", &format!("robot={file}")]);
+        assert_eq!(out.status.code(), Some(2), "{file}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
 #[test]
 fn the_same_run_twice_gives_the_same_hash_and_seed_is_reported() {
     let a = json(&arena(&["run", "sandbox", "--program", "robot=examples/wanderer.py", "--seed", "5", "--json"]));

@@ -80,6 +80,8 @@ fn friendly_types(message: &str) -> String {
 
 /// Parses `text` as `T`, reporting the failing field path and JSON line/column.
 pub fn parse_strict<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, DataError> {
+    // Some Windows editors start a file with a byte-order mark; it is not part of the JSON.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut deserializer = serde_json::Deserializer::from_str(text);
     let parsed: Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
     let value = parsed.map_err(|err| {

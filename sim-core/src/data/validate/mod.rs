@@ -38,6 +38,15 @@ impl Checker {
         }
     }
 
+    /// A list of at most `max` things, named `what`: a file with thousands is refused before each is checked.
+    fn at_most(&mut self, path: &str, count: usize, max: usize, what: &str) -> bool {
+        if count > max {
+            self.fail(path, format!("{count} {what}: at most {max} (is the file the right one?)"));
+            return false;
+        }
+        true
+    }
+
     fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem { path: path.into(), message: message.into() });
     }
@@ -53,6 +62,16 @@ impl Checker {
 
 /// Largest arena side in cm (a 5 × 4 m dance stage fits with room to spare).
 const MAX_ARENA_CM: f32 = 2000.0;
+/// Most robots in one scenario (a 2 v 2 match has 4, a dance up to 4 and a performer).
+pub const MAX_ROBOTS: usize = 16;
+/// Most balls, floor shapes, floor tiles, walls and points of one line in a scenario.
+const MAX_BALLS: usize = 16;
+const MAX_SHAPES: usize = 5000;
+const MAX_TILES: usize = 2500;
+const MAX_WALLS: usize = 2000;
+const MAX_LINE_POINTS: usize = 10_000;
+/// Most sensors on one robot kit.
+const MAX_SENSORS: usize = 32;
 
 pub(crate) fn validate_field(field: &SoccerField) -> Vec<Problem> {
     let mut check = Checker::default();
@@ -75,6 +94,11 @@ pub(crate) fn validate_field(field: &SoccerField) -> Vec<Problem> {
 pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
     let mut check = Checker::default();
     check.range("duration_secs", scenario.duration_secs, 0.01, super::scenario::MAX_DURATION_SECS, "s");
+    if !check.at_most("robots", scenario.robots.len(), MAX_ROBOTS, "robots")
+        || !check.at_most("balls", scenario.balls.len(), MAX_BALLS, "balls")
+    {
+        return check.problems;
+    }
     validate_arena(&mut check, &scenario.arena);
     if scenario.robots.is_empty() {
         check.fail("robots", "a scenario needs at least one robot");
@@ -168,6 +192,12 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
 fn validate_arena(check: &mut Checker, arena: &Arena) {
     check.range("arena.width_cm", arena.width_cm, 10.0, MAX_ARENA_CM, "cm");
     check.range("arena.height_cm", arena.height_cm, 10.0, MAX_ARENA_CM, "cm");
+    if !check.at_most("arena.floor.shapes", arena.floor.shapes.len(), MAX_SHAPES, "floor shapes")
+        || !check.at_most("arena.floor.tiles", arena.floor.tiles.len(), MAX_TILES, "floor tiles")
+        || !check.at_most("arena.walls", arena.walls.len(), MAX_WALLS, "walls")
+    {
+        return;
+    }
     for (i, shape) in arena.floor.shapes.iter().enumerate() {
         let at = format!("arena.floor.shapes[{i}]");
         match shape {
@@ -175,6 +205,7 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
                 if points.len() < 2 {
                     check.fail(format!("{at}.points"), "a line needs at least two points");
                 }
+                check.at_most(&format!("{at}.points"), points.len(), MAX_LINE_POINTS, "points");
                 check.range(format!("{at}.width_cm"), *width_cm, 0.1, 100.0, "cm");
             }
             FloorShape::Arc { radius_cm, width_cm, .. } => {
@@ -246,6 +277,9 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
     if let Some(kicker) = &kit.kicker {
         check.range(p("kicker.ball_speed_cm_per_s"), kicker.ball_speed_cm_per_s, 1.0, 1000.0, "cm/s");
         check.range(p("kicker.reach_cm"), kicker.reach_cm, 0.0, 20.0, "cm");
+    }
+    if !check.at_most(&p("sensors"), kit.sensors.len(), MAX_SENSORS, "sensors") {
+        return check.problems;
     }
     for (i, sensor) in kit.sensors.iter().enumerate() {
         let at = p(&format!("sensors[{i}]"));

@@ -1,0 +1,52 @@
+//! Issue 20: data files written to break the loader — thousands of robots, sensors or shapes, a byte-order mark —
+//! get a message naming the field, quickly, instead of a long stall or a confusing error.
+
+#![allow(clippy::unwrap_used)]
+
+use sim_core::data::parse_scenario;
+
+fn sandbox() -> serde_json::Value {
+    let text = sim_core::builtin::SCENARIOS.iter().find(|(n, _, _)| *n == "sandbox").unwrap().2;
+    serde_json::from_str(text).unwrap()
+}
+
+#[test]
+fn a_scenario_with_thousands_of_robots_is_refused_by_count() {
+    let mut scenario = sandbox();
+    let robot = scenario["robots"][0].clone();
+    scenario["robots"] = (0..2000)
+        .map(|i| {
+            let mut r = robot.clone();
+            r["slot"] = format!("r{i}").into();
+            r
+        })
+        .collect();
+    let err = parse_scenario("crowd.json", &scenario.to_string()).unwrap_err().to_string();
+    assert!(err.contains("crowd.json") && err.contains("robots") && err.contains("2000 robots: at most 16"), "{err}");
+}
+
+#[test]
+fn a_kit_with_thousands_of_sensors_and_a_floor_of_a_million_points_are_refused() {
+    let mut scenario = sandbox();
+    let kit: serde_json::Value =
+        serde_json::from_str(sim_core::builtin::KITS.iter().find(|(n, _, _)| *n == "lego-small").unwrap().2).unwrap();
+    let mut kit = kit;
+    let sensor = kit["sensors"][0].clone();
+    kit["sensors"] = (0..500).map(|_| sensor.clone()).collect();
+    scenario["robots"][0]["kit"] = kit;
+    let err = parse_scenario("sensors.json", &scenario.to_string()).unwrap_err().to_string();
+    assert!(err.contains("robots[0].kit.sensors") && err.contains("500 sensors: at most 32"), "{err}");
+
+    let mut scenario = sandbox();
+    let points: Vec<[f32; 2]> = (0..20_000).map(|i| [(i % 100) as f32, 0.0]).collect();
+    scenario["arena"]["floor"]["shapes"] =
+        serde_json::json!([{ "kind": "line", "points": points, "width_cm": 2, "paint": { "color": "black" } }]);
+    let err = parse_scenario("floor.json", &scenario.to_string()).unwrap_err().to_string();
+    assert!(err.contains("arena.floor.shapes[0].points") && err.contains("20000 points"), "{err}");
+}
+
+#[test]
+fn a_byte_order_mark_at_the_start_is_accepted() {
+    let text = format!("\u{feff}{}", sandbox());
+    assert!(parse_scenario("windows.json", &text).is_ok());
+}
