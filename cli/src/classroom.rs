@@ -53,6 +53,16 @@ pub struct ServeArgs {
     /// worker dies, its job goes to another this much later.
     #[arg(long, value_name = "SECS", default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=3600))]
     pub lease: u32,
+    /// Open connections at once; more are closed at the door (keep it under the process's file limit).
+    #[arg(long, value_name = "N", default_value_t = 768, value_parser = clap::value_parser!(u32).range(8..=100_000))]
+    pub max_connections: u32,
+    /// Open connections from one client address (a class behind one school address shares it); 0: no limit.
+    /// Not counted with --behind-proxy.
+    #[arg(long, value_name = "N", default_value_t = 256)]
+    pub max_connections_per_address: u32,
+    /// A connection that sends and receives nothing this long is closed (slow senders of headers included).
+    #[arg(long, value_name = "SECS", default_value_t = 60, value_parser = clap::value_parser!(u32).range(1..=3600))]
+    pub idle_secs: u32,
 }
 
 /// Arguments of `arena worker`.
@@ -125,6 +135,11 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
         worker_program: std::env::current_exe().context("cannot find the arena program to start workers with")?,
         limits: Limits::new(64 * 1024, 5, args.rate, args.rate.saturating_mul(4)).with_proxy(args.behind_proxy),
         lease_secs: args.lease,
+        connections: server::connections::ConnectionLimits {
+            total: args.max_connections as usize,
+            per_address: (args.max_connections_per_address > 0).then_some(args.max_connections_per_address as usize),
+            idle: std::time::Duration::from_secs(u64::from(args.idle_secs)),
+        },
     };
     runtime()?.block_on(server::serve(options))
 }

@@ -114,3 +114,91 @@ fn look_alike_nicknames_are_refused_or_taken() {
     let kana = server.ok("POST", &format!("/api/classes/{code}/join"), None, Some(json!({ "nickname": "ｱｲｺ" })));
     assert_eq!(kana["student"]["nickname"], "アイコ");
 }
+
+/// A connection from `from` (another loopback address is another client) to the server, sending nothing.
+fn half_open(from: &str, server: &Server) -> Option<std::net::TcpStream> {
+    let to: std::net::SocketAddr = server.url.trim_start_matches("http://").parse().unwrap();
+    let socket = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).ok()?;
+    socket.bind(&format!("{from}:0").parse::<std::net::SocketAddr>().unwrap().into()).ok()?;
+    socket.connect_timeout(&to.into(), std::time::Duration::from_secs(2)).ok()?;
+    Some(socket.into())
+}
+
+/// 1 100 half-open connections stopped the server answering. Now one address gets only its share, the rest are
+/// closed at the door, idle ones are closed after the idle time, and everyone else is still served.
+#[test]
+fn a_crowd_of_half_open_connections_does_not_stop_the_server_answering() {
+    use std::io::Read as _;
+    let dir = temp_dir("half-open");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start_with(&[
+        "--workers",
+        "1",
+        "--data",
+        &data.to_string_lossy(),
+        "--max-connections-per-address",
+        "50",
+        "--idle-secs",
+        "2",
+    ]);
+    let crowd: Vec<std::net::TcpStream> = (0..1100).filter_map(|_| half_open("127.0.0.2", &server)).collect();
+    assert!(!crowd.is_empty(), "could not connect from 127.0.0.2");
+    // Another client is answered at once.
+    assert_eq!(server.call("GET", "/api/health", None, None).0, 200);
+    // Connections beyond the address's 50 were closed at the door; after the idle time the rest are closed too.
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let mut still_open = 0;
+    for stream in &crowd {
+        let mut stream = stream;
+        stream.set_read_timeout(Some(std::time::Duration::from_millis(20))).unwrap();
+        let mut byte = [0u8; 1];
+        // Closed by the server: a read gives end of file (0) or a reset; open: it times out.
+        let open = matches!(stream.read(&mut byte),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock || e.kind() == std::io::ErrorKind::TimedOut);
+        still_open += usize::from(open);
+    }
+    assert_eq!(still_open, 0, "idle connections are closed");
+    drop(crowd);
+    assert_eq!(server.call("GET", "/api/health", None, None).0, 200);
+}
+
+/// 30 students behind one school address saw 13 % of their status polls refused: the rate limit counted them as
+/// one client. Now each session has its own limit (and the address a ceiling ten times higher), while a client
+/// without a session is still held to the limit.
+#[test]
+fn a_class_behind_one_address_is_not_throttled_but_a_flood_without_a_session_is() {
+    let dir = temp_dir("nat");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start_with(&["--workers", "1", "--data", &data.to_string_lossy(), "--rate", "30"]);
+    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    let students: Vec<String> = (0..30)
+        .map(|i| {
+            std::thread::sleep(std::time::Duration::from_millis(40));
+            join(&server, &code, &format!("student{i}"))
+        })
+        .collect();
+    // Each polls its status four times a second for two seconds: 240 requests a second from one address.
+    let refused: usize = std::thread::scope(|scope| {
+        let polls: Vec<_> = students
+            .iter()
+            .map(|token| {
+                let server = &server;
+                scope.spawn(move || {
+                    (0..8)
+                        .filter(|_| {
+                            std::thread::sleep(std::time::Duration::from_millis(250));
+                            server.call("GET", "/api/me", Some(token), None).0 == 429
+                        })
+                        .count()
+                })
+            })
+            .collect();
+        polls.into_iter().map(|p| p.join().unwrap()).sum()
+    });
+    assert_eq!(refused, 0, "polls refused");
+    // One client without a session, as fast as it can: held to 30 a second (after a burst of 120).
+    let flood = (0..400).filter(|_| server.call("GET", "/api/health", None, None).0 == 429).count();
+    assert!(flood > 100, "{flood} of 400 refused");
+}

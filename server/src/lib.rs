@@ -10,6 +10,7 @@
 pub mod api;
 pub mod auth;
 pub mod bracket;
+pub mod connections;
 pub mod limits;
 pub mod matches;
 pub mod packs;

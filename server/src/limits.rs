@@ -3,7 +3,7 @@
 //! scripts and wasm, no framing, no MIME sniffing. Program size and waiting submissions are checked where they
 //! arrive (`api::submissions`).
 
-use std::net::{IpAddr, SocketAddr};
+use std::net::IpAddr;
 use std::num::NonZeroU32;
 use std::sync::Arc;
 
@@ -16,6 +16,7 @@ use governor::{DefaultKeyedRateLimiter, Quota, RateLimiter};
 use tower_http::set_header::SetResponseHeaderLayer;
 
 use crate::api::ApiError;
+use crate::connections::ClientAddr;
 
 /// The largest request body accepted.
 pub const BODY_LIMIT_BYTES: usize = 512 * 1024;
@@ -50,6 +51,13 @@ pub struct Limits {
     /// appended to `X-Forwarded-For` instead.
     pub behind_proxy: bool,
     limiter: Arc<DefaultKeyedRateLimiter<IpAddr>>,
+    /// Requests with a session token count against the session (so a class behind one school address is not
+    /// throttled as one client) …
+    per_session: Arc<DefaultKeyedRateLimiter<String>>,
+    /// … and, together, against a ceiling per address [`SHARED_ADDRESS_FACTOR`] times higher.
+    per_address_with_sessions: Arc<DefaultKeyedRateLimiter<IpAddr>>,
+    /// Requests seen, to forget idle clients now and then.
+    seen: Arc<std::sync::atomic::AtomicU64>,
     /// Password checks running at once (each argon2 check takes ≈ 19 MiB and a core for ≈ 0.1 s): a crowd of
     /// logins waits its turn briefly, then is told to try again, instead of taking the memory of the machine.
     pub hashing: Arc<tokio::sync::Semaphore>,
@@ -65,9 +73,27 @@ impl Limits {
     pub fn new(program_bytes: usize, waiting_per_student: i64, requests_per_second: u32, burst: u32) -> Self {
         let per_second = NonZeroU32::new(requests_per_second.max(1)).unwrap_or(NonZeroU32::MIN);
         let burst_size = NonZeroU32::new(burst.max(1)).unwrap_or(NonZeroU32::MIN);
-        let limiter = Arc::new(RateLimiter::keyed(Quota::per_second(per_second).allow_burst(burst_size)));
+        let quota = Quota::per_second(per_second).allow_burst(burst_size);
+        let limiter = Arc::new(RateLimiter::keyed(quota));
+        let per_session = Arc::new(RateLimiter::keyed(quota));
+        let shared =
+            |n: NonZeroU32| n.saturating_mul(NonZeroU32::new(SHARED_ADDRESS_FACTOR).unwrap_or(NonZeroU32::MIN));
+        let shared_quota = Quota::per_second(shared(per_second)).allow_burst(shared(burst_size));
+        let per_address_with_sessions = Arc::new(RateLimiter::keyed(shared_quota));
+        let seen = Arc::default();
         let hashing = Arc::new(tokio::sync::Semaphore::new(CONCURRENT_PASSWORD_CHECKS));
-        Self { program_bytes, waiting_per_student, requests_per_second, burst, behind_proxy: false, limiter, hashing }
+        Self {
+            program_bytes,
+            waiting_per_student,
+            requests_per_second,
+            burst,
+            behind_proxy: false,
+            limiter,
+            per_session,
+            per_address_with_sessions,
+            seen,
+            hashing,
+        }
     }
 
     /// The same limits, counting clients by `X-Forwarded-For` when `behind_proxy`.
@@ -79,7 +105,7 @@ impl Limits {
 /// The address a request's client is counted under: the connection's, or behind a proxy the last address in
 /// `X-Forwarded-For` — the one the proxy itself appended (whatever a client writes there comes before it).
 fn client_address(request: &Request, behind_proxy: bool) -> Option<IpAddr> {
-    let connection = request.extensions().get::<ConnectInfo<SocketAddr>>().map(|info| info.0.ip());
+    let connection = request.extensions().get::<ConnectInfo<ClientAddr>>().map(|info| info.0.0.ip());
     if !behind_proxy {
         return connection;
     }
@@ -102,16 +128,40 @@ impl Default for Limits {
     }
 }
 
+/// How many times more requests an address may send in all when they come with sessions: a class of 30 behind
+/// one school address, each student within its own limit.
+pub const SHARED_ADDRESS_FACTOR: u32 = 10;
+
 async fn rate_limit(State(limits): State<Limits>, request: Request, next: Next) -> Response {
-    if let Some(ip) = client_address(&request, limits.behind_proxy)
-        && limits.limiter.check_key(&ip).is_err()
-    {
-        return ApiError::too_many(format!(
+    use std::sync::atomic::Ordering;
+    // Forget clients not seen lately, so that made-up tokens cannot grow the tables for ever.
+    if limits.seen.fetch_add(1, Ordering::Relaxed) % 10_000 == 9_999 {
+        for limiter in [&limits.limiter, &limits.per_address_with_sessions] {
+            limiter.retain_recent();
+            limiter.shrink_to_fit();
+        }
+        limits.per_session.retain_recent();
+        limits.per_session.shrink_to_fit();
+    }
+    let ip = client_address(&request, limits.behind_proxy);
+    let session = crate::auth::request_token(request.headers()).map(|(token, _)| crate::auth::token_hash(&token));
+    let refused = match (&session, ip) {
+        (Some(session), ip) => {
+            limits.per_session.check_key(session).is_err()
+                || ip.is_some_and(|ip| limits.per_address_with_sessions.check_key(&ip).is_err())
+        }
+        (None, Some(ip)) => limits.limiter.check_key(&ip).is_err(),
+        (None, None) => false,
+    };
+    if refused {
+        let mut response = ApiError::too_many(format!(
             "too many requests from this computer (more than {} a second): wait a moment and try again",
             limits.requests_per_second
         ))
         .with_code("rate_limited", serde_json::json!({ "rate": limits.requests_per_second }))
         .into_response();
+        response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        return response;
     }
     next.run(request).await
 }
@@ -147,7 +197,7 @@ mod tests {
             }
             let mut request = builder.body(axum::body::Body::empty()).unwrap();
             let proxy: std::net::SocketAddr = "127.0.0.1:50000".parse().unwrap();
-            request.extensions_mut().insert(axum::extract::ConnectInfo(proxy));
+            request.extensions_mut().insert(axum::extract::ConnectInfo(crate::connections::ClientAddr(proxy)));
             request
         };
         let ip = |text: &str| text.parse::<std::net::IpAddr>().unwrap();

@@ -35,6 +35,8 @@ pub struct ServeOptions {
     pub limits: Limits,
     /// Seconds a job stays its worker's without a renewal.
     pub lease_secs: u32,
+    /// Open connections at once and per address, and the idle timeout.
+    pub connections: crate::connections::ConnectionLimits,
 }
 
 /// Runs the server until Ctrl+C.
@@ -71,7 +73,13 @@ pub async fn serve(options: ServeOptions) -> anyhow::Result<()> {
     }
     let state = AppState { store, limits: options.limits.clone() };
     let app = router(state, options.site.clone());
-    axum::serve(listener, app.into_make_service_with_connect_info::<SocketAddr>())
+    // Within the connection limits: behind a proxy every connection comes from it, so only the total counts.
+    let mut connections = options.connections;
+    if options.limits.behind_proxy {
+        connections.per_address = None;
+    }
+    let listener = crate::connections::GuardedListener::new(listener, connections);
+    axum::serve(listener, app.into_make_service_with_connect_info::<crate::connections::ClientAddr>())
         .with_graceful_shutdown(async {
             let _ = tokio::signal::ctrl_c().await;
         })

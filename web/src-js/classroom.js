@@ -126,13 +126,24 @@ export class Classroom {
     if (!session) throw new Error(this.t('class.join_first'));
     const { id } = await api('POST', '/api/submissions', { token: session.token, body: work });
     progress(this.t('class.handed_in'));
+    // Ask again after 0.5 s, then less and less often (a class of 30 behind one school address shares the
+    // server's rate limit); a "too many" or "busy" answer only makes the page wait longer, it is not an error.
+    let delay = 500;
     for (;;) {
-      await new Promise((resolve) => setTimeout(resolve, 500));
-      const submission = await api('GET', `/api/submissions/${id}`, { token: session.token });
+      await new Promise((resolve) => setTimeout(resolve, delay));
+      let submission;
+      try {
+        submission = await api('GET', `/api/submissions/${id}`, { token: session.token });
+      } catch (err) {
+        if (err.status !== 429 && err.status !== 503) throw err;
+        delay = Math.min(delay * 2, 10000);
+        continue;
+      }
       if (submission.status !== 'queued') {
         if (!this.panel.hidden) this.render();
         return submission;
       }
+      delay = Math.min(Math.round(delay * 1.3), 4000);
     }
   }
 }

@@ -34,8 +34,11 @@ impl Server {
 
     /// Starts `arena serve` on a free port with `args`.
     pub fn start_with(args: &[&str]) -> Self {
+        // A high rate limit unless the test is about the rate limit.
+        let rate: &[&str] = if args.contains(&"--rate") { &[] } else { &["--rate", "10000"] };
         let mut child = Command::new(ARENA)
-            .args(["serve", "--addr", "127.0.0.1:0", "--rate", "10000"])
+            .args(["serve", "--addr", "127.0.0.1:0"])
+            .args(rate)
             .args(args)
             .stdout(Stdio::piped())
             .spawn()
