@@ -89,6 +89,9 @@ fn a_new_teacher_password_ends_the_old_sessions() {
     assert_eq!(server.call("GET", "/api/me", Some(&teacher), None).0, 401);
     let (again, _) = teacher_with_class(&server, "ms-sato", "a-new-secret-7");
     assert_eq!(server.call("GET", "/api/me", Some(&again), None).0, 200);
+    // A token in the URL ends up in logs and histories: only the live standings stream takes one.
+    assert_eq!(server.call("GET", &format!("/api/me?access_token={again}"), None, None).0, 401);
+    assert_eq!(server.call("GET", &format!("/api/classes?access_token={again}"), None, None).0, 401);
 }
 
 /// Zero-width and right-to-left-override characters made look-alike classmates; full-width letters too.

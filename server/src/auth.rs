@@ -2,7 +2,7 @@
 //! and a nickname; both get a session token. The browser keeps a teacher's token in an `HttpOnly` cookie, and a
 //! change made with that cookie must carry the session's CSRF token in `X-CSRF-Token`; API clients (and students'
 //! pages) send `Authorization: Bearer TOKEN`, which a browser never adds by itself, so it needs no CSRF token; a GET
-//! may carry it as `?access_token=TOKEN` instead (for the page's live standings stream, which cannot set headers).
+//! may carry it as `?access_token=TOKEN` instead on the live standings stream only (an EventSource cannot set headers).
 
 use argon2::Argon2;
 use argon2::password_hash::phc::PasswordHash;
@@ -117,11 +117,13 @@ impl FromRequestParts<AppState> for Caller {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
-        // A browser's EventSource (the live standings) cannot send headers: a GET may carry `?access_token=`.
+        // A browser's EventSource (the live standings) cannot send headers: that stream, and only it, may carry
+        // `?access_token=` (a token in a URL ends up in logs and histories, so nowhere else takes one).
         let from_query = || {
             let query = parts.uri.query()?;
             let token = query.split('&').find_map(|pair| pair.strip_prefix("access_token="))?;
-            (parts.method == Method::GET).then(|| (token.to_owned(), false))
+            let stream = parts.uri.path().starts_with("/api/competitions/") && parts.uri.path().ends_with("/events");
+            (parts.method == Method::GET && stream).then(|| (token.to_owned(), false))
         };
         let Some((token, from_cookie)) = request_token(&parts.headers).or_else(from_query) else {
             return Err(ApiError::unauthorized(
