@@ -31,15 +31,29 @@ fn quantile(values: &[Duration], q: f64) -> Duration {
     values[((values.len() - 1) as f64 * q).round() as usize]
 }
 
-fn class_load() {
+/// The class's load on a server started with `rate` (`None`: no rate limit to speak of; `Some("30")`: the
+/// default, every student behind the one loopback address as a class behind one school address).
+fn class_load(rate: Option<&str>) {
     let dir = temp_dir("bench-class");
     add_teacher(&dir.join("data"), "bench", "bench-pass-1");
-    let server = Server::start(&dir.join("data"));
+    let data = dir.join("data").to_string_lossy().into_owned();
+    let mut args = vec!["--workers", "2", "--data", &data];
+    if let Some(rate) = rate {
+        args.extend(["--rate", rate]);
+    }
+    let server = Server::start_with(&args);
+    let refused = std::sync::atomic::AtomicUsize::new(0);
     let (_, code) = teacher_with_class(&server, "bench", "bench-pass-1");
     let latencies = Mutex::new(Vec::new());
     let timed = |method: &str, path: &str, token: Option<&str>, body: Option<serde_json::Value>| {
         let start = Instant::now();
-        let answer = server.call(method, path, token, body);
+        let mut answer = server.call(method, path, token, body.clone());
+        // Refused by the rate limit: counted, and asked again a moment later as the page does.
+        while answer.0 == 429 {
+            refused.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            std::thread::sleep(Duration::from_millis(500));
+            answer = server.call(method, path, token, body.clone());
+        }
         latencies.lock().unwrap().push(start.elapsed());
         answer
     };
@@ -79,7 +93,10 @@ fn class_load() {
     let mut latencies = latencies.into_inner().unwrap();
     latencies.sort();
     let last = last_graded.into_inner().unwrap();
-    println!("SQLite, arena serve with 2 local workers, 30 students handing in over 10 s:");
+    match rate {
+        None => println!("SQLite, arena serve with 2 local workers, 30 students handing in over 10 s:"),
+        Some(rate) => println!("The same behind one shared address, --rate {rate} (the default):"),
+    }
     println!(
         "  every grade stored {:.1} s after the first hand-in ({:.1} s after the last)",
         last.as_secs_f64(),
@@ -92,6 +109,7 @@ fn class_load() {
         quantile(&latencies, 0.99).as_secs_f64() * 1000.0,
         latencies.last().unwrap().as_secs_f64() * 1000.0
     );
+    println!("  {} requests refused by the rate limit", refused.into_inner());
 }
 
 /// Queues `count` hand-ins (the three lessons in turn) through `server`.
@@ -153,6 +171,7 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
     }
-    class_load();
+    class_load(None);
+    class_load(Some("30"));
     postgres_throughput();
 }
