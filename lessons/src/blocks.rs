@@ -114,7 +114,13 @@ pub fn count(value: &Value) -> u32 {
 pub fn same_program(a: &str, b: &str) -> Option<bool> {
     use ruff_python_ast::comparable::ComparableStmt;
     use ruff_python_ast::{Expr, Stmt};
-    let parse = |text: &str| ruff_python_parser::parse_module(text).ok().map(|p| p.into_syntax().body);
+    // Nested too deeply to parse safely: not a program the generator made (and not one to compare).
+    let parse = |text: &str| {
+        if sim_core::brain::too_deeply_nested(text).is_some() {
+            return None;
+        }
+        ruff_python_parser::parse_module(text).ok().map(|p| p.into_syntax().body)
+    };
     let (mut a, mut b): (Vec<Stmt>, Vec<Stmt>) = (parse(a)?.into_iter().collect(), parse(b)?.into_iter().collect());
     // The preamble: leading `x = None` lines and imports, compared as sets.
     let preamble = |body: &mut Vec<Stmt>| {

@@ -43,6 +43,11 @@ pub struct SyntaxProblem {
 impl SourceFacts {
     /// Reads `source`.
     pub fn of(source: &str) -> Result<Self, SyntaxProblem> {
+        // The parser and this reader recurse once per level: a program nested thousands deep is refused first,
+        // as the interpreter refuses it, instead of overflowing the grader's stack.
+        if let Some(line) = sim_core::brain::too_deeply_nested(source) {
+            return Err(SyntaxProblem { line, message: "the program is nested too deeply".to_owned() });
+        }
         let lines = LineIndex::new(source);
         let parsed = ruff_python_parser::parse_module(source).map_err(|e| SyntaxProblem {
             line: lines.line_of(e.location.start().to_usize()),

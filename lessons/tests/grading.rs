@@ -399,3 +399,28 @@ fn an_empty_program_earns_nothing_for_budgets_or_for_never_leaving_the_start() {
     let typed = graded("square-dance", &first_steps().lesson("square-dance").unwrap().solution.python.clone(), "en");
     assert_eq!(typed.score, 100, "{typed:?}");
 }
+
+/// Issue 20: a program nested 100 000 deep (brackets, `-` signs) overflowed the grader's stack and took the worker
+/// down; now it is a syntax error with its line, in the grader as in the interpreter — for a blocks hand-in too.
+#[test]
+fn a_program_nested_thousands_deep_is_a_syntax_error_not_a_crash() {
+    for program in [
+        format!("x = {}1\n", "-".repeat(100_000)),
+        format!("x = {}{}\n", "[".repeat(50_000), "]".repeat(50_000)),
+        format!("motors(50, 50)\ny = {}1{}\n", "(".repeat(30_000), ")".repeat(30_000)),
+    ] {
+        let grade = graded("square-dance", &program, "en");
+        assert_eq!(grade.score, 0);
+        let uses = grade.checks.iter().find(|c| c.kind == "uses").unwrap();
+        assert!(uses.line.is_some() && uses.result.contains("nested too deeply"), "{uses:?}");
+    }
+    let pack = first_steps();
+    let lesson = pack.lesson("square-dance").unwrap();
+    let forged = Submission {
+        python: format!("x = {}1\n", "-".repeat(100_000)),
+        blocks: lesson.solution.blocks.clone(),
+        file_name: "robot.py".to_owned(),
+    };
+    let grade = grade(&pack, lesson, &forged, "en").unwrap().grade;
+    assert_eq!((grade.score, grade.checks[0].kind.as_str()), (0, "blocks"), "{grade:?}");
+}

@@ -15,7 +15,7 @@ mod zone_rescue;
 use serde::{Deserialize, Serialize};
 
 pub use builtin_bots::{BUILTIN_BOTS, builtin_bot};
-pub use python::{PythonBrain, PythonLimits};
+pub use python::{PythonBrain, PythonLimits, too_deeply_nested};
 
 use crate::api::RobotApi;
 use crate::events::ErrorCode;

@@ -63,6 +63,14 @@ impl Default for PythonLimits {
     }
 }
 
+/// The line of the first place `source` nests deeper than the interpreter's parser allows (brackets, unary
+/// operators, blocks), or `None`. Tools that parse a program themselves (the grader's reading of its constructs)
+/// ask first, so a program `-` × 100 000 deep gets a syntax error with its line instead of overflowing their stack.
+pub fn too_deeply_nested(source: &str) -> Option<u32> {
+    let exc = monty::type_check_nesting_exception(source, "robot.py", 0).err()?;
+    Some(exc.traceback().first().map_or(1, |frame| frame.start.line.max(1)))
+}
+
 /// `random` in student programs starts from this mix of the scenario seed and slot,
 /// so a program that uses `random` behaves the same on every run of the same scenario.
 fn python_seed(seed: u64, robot_index: u32) -> i64 {
