@@ -386,6 +386,60 @@ mod tests {
         SourceFacts::of(source).unwrap()
     }
 
+    /// Bounded fuzzing (issue 20): random programs of brackets, operators, blocks and calls, some thousands deep,
+    /// read on a 2 MiB stack (a server thread's): each is read or refused with a line, none overflows.
+    #[test]
+    fn random_programs_are_read_or_refused_never_overflow() {
+        let pieces = [
+            "(",
+            ")",
+            "[",
+            "]",
+            "-",
+            "not ",
+            "x",
+            "1",
+            " + ",
+            "\n",
+            ":",
+            "if x:\n ",
+            "for i in range(2):\n  ",
+            "def f(a):\n   ",
+            "motors(a, 1)",
+            "lambda: ",
+            "((((((((((",
+            "----------",
+            "\"s\"",
+            "#",
+            "    ",
+        ];
+        let programs: Vec<String> = (0u64..300)
+            .map(|seed| {
+                let mut state = seed.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1;
+                let mut program = String::new();
+                for _ in 0..(state % 3000) {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    program.push_str(pieces[(state % pieces.len() as u64) as usize]);
+                }
+                program
+            })
+            .collect();
+        std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || {
+                for program in &programs {
+                    if let Err(problem) = SourceFacts::of(program) {
+                        assert!(problem.line >= 1, "{problem:?}");
+                    }
+                }
+            })
+            .unwrap()
+            .join()
+            .unwrap();
+    }
+
     #[test]
     fn constructs_and_calls_are_found_with_their_lines() {
         let facts = facts("speed = 50\nfor i in range(4):\n    motors(speed, speed)\n    wait(1000)\n");

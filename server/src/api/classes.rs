@@ -215,7 +215,11 @@ pub async fn student_login(
     Body(login): Body<StudentLogin>,
 ) -> Result<impl IntoResponse, ApiError> {
     let class = find_class(&state, &code).await?;
-    let student = state.store.student_by_nickname(class.id, &normal_name(&login.nickname)).await?;
+    let mut student = state.store.student_by_nickname(class.id, &normal_name(&login.nickname)).await?;
+    if student.is_none() {
+        // A nickname stored before nicknames were normalised, as it was typed then.
+        student = state.store.student_by_nickname(class.id, login.nickname.trim()).await?;
+    }
     let wrong = || {
         ApiError::unauthorized("wrong nickname or PIN: your teacher can tell you your PIN")
             .with_code("wrong_pin", Value::Null)
