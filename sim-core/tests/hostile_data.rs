@@ -50,3 +50,28 @@ fn a_byte_order_mark_at_the_start_is_accepted() {
     let text = format!("\u{feff}{}", sandbox());
     assert!(parse_scenario("windows.json", &text).is_ok());
 }
+
+/// Issue 20: single heavy instructions (a list of a million numbers, twenty times between robot calls) are few
+/// steps, so the steps budget does not see them; the run's total time backstop stops such a program (here set to
+/// 1 s to keep the test short; 30 s by default) with a message that says what to change.
+#[test]
+fn a_program_of_heavy_single_instructions_is_stopped_by_the_runs_time_backstop() {
+    use std::collections::BTreeMap;
+    let program = "while True:\n    for k in range(20):\n        x = [0] * 1000000\n    light(0)\n";
+    let text = sim_core::builtin::SCENARIOS.iter().find(|(n, _, _)| *n == "line-oval").unwrap().2;
+    let scenario = parse_scenario("line-oval.json", text).unwrap();
+    let programs = BTreeMap::from([(
+        "robot".to_owned(),
+        sim_core::Program::Python { file_name: "heavy.py".into(), source: program.into() },
+    )]);
+    let limits = sim_core::brain::PythonLimits {
+        total_wall_backstop: std::time::Duration::from_secs(1),
+        ..sim_core::brain::PythonLimits::default()
+    };
+    let mut world = sim_core::World::with_limits(scenario, programs, limits).unwrap();
+    world.run_to_end();
+    let outcome = world.outcome();
+    let error = outcome.errors.first().expect("the program is stopped");
+    assert_eq!(error.code, sim_core::events::ErrorCode::TooMuchComputing, "{error:?}");
+    assert!(error.message.contains("a list of a million numbers"), "{}", error.message);
+}

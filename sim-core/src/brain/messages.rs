@@ -80,6 +80,16 @@ pub(crate) fn failure_from_exception(
     let detail = program_lines(&exc.to_string(), prelude);
     let raw = exc.message().unwrap_or_default().to_owned();
     let (code, text) = match (fault, exc.exc_type()) {
+        // The whole run's time backstop (see `PythonLimits::total_wall_backstop`).
+        (None, ExcType::TimeoutError) if raw.starts_with("feed time limit") => (
+            ErrorCode::TooMuchComputing,
+            format!(
+                "your program computed for more than {} s in all, so the robot stopped: some of its steps do a lot \
+                 of work at once (a list of a million numbers, sorting a long list) every time round. Hint: make \
+                 lists once before the loop, and keep them short.",
+                limits.total_wall_backstop.as_secs()
+            ),
+        ),
         (Some(Fault::NoRobotCall), _) | (None, ExcType::TimeoutError) => (
             ErrorCode::NoRobotCall,
             format!(

@@ -46,6 +46,11 @@ pub struct PythonLimits {
     pub max_memory_bytes: usize,
     /// Wall-clock backstop for one stretch between API calls.
     pub wall_backstop: Duration,
+    /// Wall-clock backstop for the interpreter's time over the whole run (robot calls not counted): the steps
+    /// budget does not see a single heavy instruction (`[0] * 10**6`, sorting a million numbers), so a program
+    /// made of them is stopped here — later on a slow machine than on a fast one, but always, and far beyond what
+    /// any robot program needs.
+    pub total_wall_backstop: Duration,
 }
 
 impl Default for PythonLimits {
@@ -59,6 +64,7 @@ impl Default for PythonLimits {
             max_output_bytes: 64 * 1024,
             max_memory_bytes: 128 * 1024 * 1024,
             wall_backstop: Duration::from_secs(20),
+            total_wall_backstop: Duration::from_secs(30),
         }
     }
 }
@@ -209,6 +215,7 @@ impl PythonBrain {
             max_recursion_depth: self.host.limits.max_recursion_depth,
             max_suspensions: usize::MAX,
             max_turn_duration: Some(self.host.limits.wall_backstop),
+            max_feed_duration: Some(self.host.limits.total_wall_backstop),
             max_memory: Some(self.host.limits.max_memory_bytes),
             ..ResourceLimits::default()
         };
