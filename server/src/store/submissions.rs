@@ -219,3 +219,42 @@ impl Store {
         .try_get("n")
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::super::Store;
+
+    /// Issue 20: every list query loaded all programs and stored replays (≈ 1 MB each for a failed Rescue run),
+    /// so a student's ≈ 280 graded hand-ins made their own list, then the teacher's class page, abort the server.
+    /// Lists now carry neither; one submission still has both.
+    #[tokio::test]
+    async fn lists_of_submissions_carry_no_programs_or_replays() {
+        let dir = std::env::temp_dir().join(format!("arena-store-lists-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let store = Store::open(&format!("sqlite://{}?mode=rwc", dir.join("arena.db").display())).await.unwrap();
+        store.upsert_teacher("t", "hash").await.unwrap();
+        let class = store.create_class(1, "ABC123", "5B").await.unwrap();
+        let student = store.add_student(class.id, "aiko", "123456").await.unwrap();
+        let program = "motors(50, 50)\n".repeat(1000);
+        let replays = format!("[{{\"check\": 0, \"replay\": \"{}\"}}]", "x".repeat(2_000_000));
+        for _ in 0..3 {
+            let id = store.submit(student.id, "first-steps#drive-forward", &program, None, "en").await.unwrap();
+            let job = store.claim_job("w", &format!("lease-{id}"), 60_000).await.unwrap().unwrap();
+            assert!(store.finish_grade(&job, id, 40, false, "{\"score\": 40}", &replays).await.unwrap());
+        }
+        for list in
+            [store.submissions_of(student.id).await.unwrap(), store.submissions_of_class(class.id).await.unwrap()]
+        {
+            assert_eq!(list.len(), 3);
+            for row in &list {
+                let grade = row.grade.as_ref().unwrap();
+                assert_eq!((row.python.as_str(), grade.replays.as_str(), grade.score), ("", "[]", 40));
+            }
+        }
+        let one = store.submission(1).await.unwrap().unwrap();
+        assert_eq!(one.python, program);
+        assert_eq!(one.grade.unwrap().replays.len(), replays.len());
+    }
+}
