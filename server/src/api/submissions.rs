@@ -144,9 +144,28 @@ pub async fn replays(
     Ok(Json(json!({ "id": submission.id, "replays": replays })))
 }
 
-/// `GET /api/submissions` (student): their own submissions, newest first.
-pub async fn mine(State(state): State<AppState>, caller: Caller) -> Result<Json<Value>, ApiError> {
+/// A page of a list: `?limit=N` (1–200, 50 when not given) items older than `?before=ID`.
+#[derive(Debug, Default, serde::Deserialize)]
+pub struct Page {
+    /// How many, at most.
+    pub limit: Option<i64>,
+    /// Only items with a smaller id.
+    pub before: Option<i64>,
+}
+
+/// `GET /api/submissions` (student): their own submissions, newest first, a page at a time (`next` is the
+/// `before` of the next page, when there is one).
+pub async fn mine(
+    State(state): State<AppState>,
+    caller: Caller,
+    axum::extract::Query(page): axum::extract::Query<Page>,
+) -> Result<Json<Value>, ApiError> {
     let student = caller.student()?;
-    let submissions = state.store.submissions_of(student.id).await?;
-    Ok(Json(json!({ "submissions": submissions.iter().map(|s| submission_json(s, false)).collect::<Vec<_>>() })))
+    let limit = page.limit.unwrap_or(50).clamp(1, 200);
+    let submissions = state.store.submissions_of(student.id, page.before, limit).await?;
+    let next = (submissions.len() as i64 == limit).then(|| submissions.last().map(|s| s.id)).flatten();
+    Ok(Json(json!({
+        "submissions": submissions.iter().map(|s| submission_json(s, false)).collect::<Vec<_>>(),
+        "next": next,
+    })))
 }

@@ -186,13 +186,22 @@ impl Store {
         row.as_ref().map(submission).transpose()
     }
 
-    /// A student's submissions, newest first (all of them: resubmissions keep the history), without their programs
-    /// and replays.
-    pub async fn submissions_of(&self, student_id: i64) -> Result<Vec<SubmissionRow>, sqlx::Error> {
-        let rows = sqlx::query(select_submission_summaries!("WHERE s.student_id = $1 ORDER BY s.id DESC"))
-            .bind(student_id)
-            .fetch_all(self.pool())
-            .await?;
+    /// A student's submissions, newest first (resubmissions keep the history), without their programs and
+    /// replays: at most `limit` of them, older than submission `before` when given.
+    pub async fn submissions_of(
+        &self,
+        student_id: i64,
+        before: Option<i64>,
+        limit: i64,
+    ) -> Result<Vec<SubmissionRow>, sqlx::Error> {
+        let rows = sqlx::query(select_submission_summaries!(
+            "WHERE s.student_id = $1 AND s.id < $2 ORDER BY s.id DESC LIMIT $3"
+        ))
+        .bind(student_id)
+        .bind(before.unwrap_or(i64::MAX))
+        .bind(limit)
+        .fetch_all(self.pool())
+        .await?;
         rows.iter().map(submission).collect()
     }
 
@@ -244,9 +253,12 @@ mod tests {
             let job = store.claim_job("w", &format!("lease-{id}"), 60_000).await.unwrap().unwrap();
             assert!(store.finish_grade(&job, id, 40, false, "{\"score\": 40}", &replays).await.unwrap());
         }
-        for list in
-            [store.submissions_of(student.id).await.unwrap(), store.submissions_of_class(class.id).await.unwrap()]
-        {
+        let page = store.submissions_of(student.id, Some(3), 1).await.unwrap();
+        assert_eq!(page.iter().map(|s| s.id).collect::<Vec<_>>(), [2], "one page, older than 3");
+        for list in [
+            store.submissions_of(student.id, None, 50).await.unwrap(),
+            store.submissions_of_class(class.id).await.unwrap(),
+        ] {
             assert_eq!(list.len(), 3);
             for row in &list {
                 let grade = row.grade.as_ref().unwrap();
