@@ -122,7 +122,9 @@ impl FromRequestParts<AppState> for Caller {
         let from_query = || {
             let query = parts.uri.query()?;
             let token = query.split('&').find_map(|pair| pair.strip_prefix("access_token="))?;
-            let stream = parts.uri.path().starts_with("/api/competitions/") && parts.uri.path().ends_with("/events");
+            // (Under the nested `/api` router the path is seen without that prefix.)
+            let path = parts.uri.path();
+            let stream = path.contains("/competitions/") && path.ends_with("/events");
             (parts.method == Method::GET && stream).then(|| (token.to_owned(), false))
         };
         let Some((token, from_cookie)) = request_token(&parts.headers).or_else(from_query) else {

@@ -289,16 +289,16 @@ impl Store {
     /// Counts a wrong PIN; from the [`FREE_PIN_TRIES`]th on, the login locks for a time that doubles with each
     /// one (2 s, 4 s, … up to an hour: a 6-digit PIN then takes years to guess). Returns until when.
     pub async fn wrong_pin(&self, student_id: i64, now_ms: i64) -> Result<i64, sqlx::Error> {
-        let failed: i64 = sqlx::query("SELECT failed_logins FROM students WHERE id = $1")
-            .bind(student_id)
-            .fetch_one(self.pool())
-            .await?
-            .try_get("failed_logins")?;
-        let failed = failed + 1;
+        // Counted in one statement, so wrong PINs sent at once are each counted.
+        let failed: i64 =
+            sqlx::query("UPDATE students SET failed_logins = failed_logins + 1 WHERE id = $1 RETURNING failed_logins")
+                .bind(student_id)
+                .fetch_one(self.pool())
+                .await?
+                .try_get("failed_logins")?;
         let over = (failed - FREE_PIN_TRIES + 1).max(0);
         let locked_until = if over == 0 { 0 } else { now_ms + (1000i64 << over.min(12)).min(3_600_000) };
-        sqlx::query("UPDATE students SET failed_logins = $1, locked_until_ms = $2 WHERE id = $3")
-            .bind(failed)
+        sqlx::query("UPDATE students SET locked_until_ms = $1 WHERE id = $2 AND locked_until_ms < $1")
             .bind(locked_until)
             .bind(student_id)
             .execute(self.pool())
