@@ -208,15 +208,7 @@ mod tests {
     #[test]
     fn random_expressions_never_panic() {
         let pieces = ["(", ")", "!", "-", "score.total", "1", "2.5", "&&", "||", ">=", "==", "+", "*", "/", " ", "x"];
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        for _ in 0..2000 {
-            let mut expr = String::new();
-            for _ in 0..(state % 40) {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                expr.push_str(pieces[(state % pieces.len() as u64) as usize]);
-            }
+        for expr in crate::fuzz::random_texts(&pieces, 2000, 40, 0x9E37_79B9_7F4A_7C15) {
             let _ = parses(&expr);
             let _ = holds(&expr, &outcome());
         }

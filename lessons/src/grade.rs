@@ -141,11 +141,14 @@ pub fn grade(
     let facts = SourceFacts::of(&submission.python);
     let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new() };
     let mut checks = Vec::new();
+    // Which checks are the robot's task: required, and watching the robot rather than reading the program.
+    let mut task = Vec::new();
     let mut replays = Vec::new();
     let mut replayed = std::collections::BTreeSet::new();
     for (index, check) in lesson.checks.iter().enumerate() {
         let (mut result, failed_run) = grader.check(check, &facts).map_err(fail)?;
         result.required = check.is_required();
+        task.push(result.required && check.kind.needs_a_run());
         if let Some(message) = &check.message {
             result.goal = localised(message, language).to_owned();
         }
@@ -158,8 +161,9 @@ pub fn grade(
     }
     if let Some(allowed) = &lesson.allowed {
         checks.push(grader.allowed_check(allowed, &facts));
+        task.push(false);
     }
-    let (score, capped_at) = score_of(&mut checks, lesson.cap_when_required_fails());
+    let (score, capped_at) = score_of(&mut checks, &task, lesson.cap_when_required_fails());
     let grade = Grade {
         lesson: id,
         pack_version: pack.version.clone(),
@@ -197,15 +201,16 @@ fn refuse_forged_blocks(submission: &Submission, language: &str) -> Option<Check
 /// their weighted share; the others (how the program is written) earn only as much of their weight as the
 /// required checks earned, so a loop around nothing, or no errors from a robot that does nothing, pays nothing.
 /// While a required check fails the grade is at most `cap`.
-fn score_of(checks: &mut [CheckResult], cap: u32) -> (u32, Option<u32>) {
-    // The robot's task: the required checks of what it did. How the program is written (`uses`, a budget, the
-    // allowed functions) earns only as much as the task did — an empty program is within every budget — and so
-    // do the checks that are not required.
-    let task = |c: &CheckResult| c.required && !FORM_CHECKS.contains(&c.kind.as_str());
-    let required_weight: f64 = checks.iter().filter(|c| task(c)).map(|c| c.weight).sum();
-    let required_earned: f64 = checks.iter().filter(|c| task(c)).map(|c| c.weight * c.earned).sum();
+///
+/// `task[i]` says whether check `i` is part of the robot's task: required, and about what the robot did. How the
+/// program is written (`uses`, a budget, the allowed functions) earns only as much as the task did — an empty
+/// program is within every budget — and so do the checks that are not required.
+fn score_of(checks: &mut [CheckResult], task: &[bool], cap: u32) -> (u32, Option<u32>) {
+    let in_task = || checks.iter().zip(task).filter(|(_, task)| **task).map(|(c, _)| c);
+    let required_weight: f64 = in_task().map(|c| c.weight).sum();
+    let required_earned: f64 = in_task().map(|c| c.weight * c.earned).sum();
     let share = if required_weight > 0.0 { required_earned / required_weight } else { 1.0 };
-    for check in checks.iter_mut().filter(|c| !task(c)) {
+    for (check, _) in checks.iter_mut().zip(task).filter(|(_, task)| !**task) {
         check.earned *= share;
     }
     let total_weight: f64 = checks.iter().map(|c| c.weight).sum();
@@ -214,9 +219,6 @@ fn score_of(checks: &mut [CheckResult], cap: u32) -> (u32, Option<u32>) {
     let unfinished = checks.iter().any(|c| c.required && !c.passed);
     if unfinished && score > cap { (cap, Some(cap)) } else { (score, None) }
 }
-
-/// The kinds of check that read the program rather than watch the robot.
-const FORM_CHECKS: [&str; 4] = ["uses", "block_budget", "statement_budget", "allowed"];
 
 /// What a soccer check asks for over its matches.
 #[derive(Clone, Copy)]
@@ -331,8 +333,7 @@ impl Grader<'_> {
             _ => {}
         }
         // The lesson's own setup, then each of its conditions: a check passes only when it passes in all of them.
-        let setups: Vec<Option<&Condition>> =
-            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
+        let setups = self.lesson.setups();
         let mut earned_sum = 0.0;
         let mut first: Option<(CheckResult, String)> = None;
         let mut failure: Option<(CheckResult, String)> = None;
@@ -430,9 +431,15 @@ impl Grader<'_> {
 
     /// Runs the submission for `check` in `condition` (once per scenario, seed and duration); returns the run's key.
     fn run(&mut self, check: &Check, condition: Option<&Condition>) -> Result<String, String> {
+        let scenario = self.scenario_of(check, condition)?;
+        self.run_with(scenario, BTreeMap::new())
+    }
+
+    /// The scenario `check` runs in, in `condition`, with the check's seed and duration.
+    fn scenario_of(&self, check: &Check, condition: Option<&Condition>) -> Result<Scenario, String> {
         let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
         scenario.override_run(check.seed, check.duration_secs)?;
-        self.run_with(scenario, BTreeMap::new())
+        Ok(scenario)
     }
 
     /// Runs the submission in `scenario` with `others` in other slots; returns the run's key.
@@ -469,8 +476,7 @@ impl Grader<'_> {
         let mut team = String::new();
         // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
         // condition, …), so a condition's start, ball or motors also change a match; each match keeps its own seed.
-        let setups: Vec<Option<&Condition>> =
-            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
+        let setups = self.lesson.setups();
         for seed in 1..=u64::from(seeds.max(1)) {
             let condition = setups[(seed as usize - 1) % setups.len()];
             let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
@@ -575,15 +581,13 @@ impl Grader<'_> {
         prop: &str,
         min: u32,
     ) -> Result<Option<String>, String> {
-        let setups: Vec<Option<&Condition>> =
-            std::iter::once(None).chain(self.lesson.conditions.iter().map(Some)).collect();
+        let setups = self.lesson.setups();
         result.goal = self.say("grade.reacts_to.goal", &[("prop", prop.to_owned()), ("min", min.to_string())]);
         let mut earned = 0.0;
         let mut failure: Option<(String, u64, String)> = None;
         let mut shown = String::new();
         for condition in &setups {
-            let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), *condition)?;
-            scenario.override_run(check.seed, check.duration_secs)?;
+            let scenario = self.scenario_of(check, *condition)?;
             let mut alone = scenario.clone();
             let before = alone.props.len();
             alone.props.retain(|p| p.name() != prop);

@@ -122,26 +122,13 @@ mod tests {
     /// 1 MiB stack: every one is read or refused with a reason, none overflows.
     #[test]
     fn random_json_is_read_or_refused_never_overflows() {
-        let pieces: [&[u8]; 12] =
-            [b"[", b"]", b"{", b"}", b"\"", b"\\", b":", b",", b"1", b"\"a\":", b"[[[[[[[[", b"{\"k\":["];
-        let texts: Vec<Vec<u8>> = (0u64..400)
-            .map(|seed| {
-                let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-                let mut text = Vec::new();
-                for _ in 0..(state % 1500) {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    text.extend_from_slice(pieces[(state % pieces.len() as u64) as usize]);
-                }
-                text
-            })
-            .collect();
+        let pieces = ["[", "]", "{", "}", "\"", "\\", ":", ",", "1", "\"a\":", "[[[[[[[[", "{\"k\":["];
+        let texts = crate::fuzz::random_texts(&pieces, 400, 1500, 0x9E37_79B9_7F4A_7C15);
         std::thread::Builder::new()
             .stack_size(1 << 20)
             .spawn(move || {
                 for text in &texts {
-                    let _ = from_slice::<serde_json::Value>(text);
+                    let _ = from_str::<serde_json::Value>(text);
                 }
             })
             .unwrap()

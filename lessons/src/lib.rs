@@ -14,6 +14,8 @@ pub mod blocks;
 pub mod check;
 pub mod export;
 pub mod expression;
+#[cfg(test)]
+mod fuzz;
 pub mod grade;
 pub mod json;
 pub mod messages;

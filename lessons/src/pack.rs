@@ -285,6 +285,11 @@ impl Lesson {
         self.cap_when_required_fails.unwrap_or(DEFAULT_CAP_WHEN_REQUIRED_FAILS).min(100)
     }
 
+    /// The setups every run-based check is tried in: the lesson's own (`None`), then each of its conditions.
+    pub fn setups(&self) -> Vec<Option<&Condition>> {
+        std::iter::once(None).chain(self.conditions.iter().map(Some)).collect()
+    }
+
     /// `reference` (a check's scenario, or none for the lesson's) in `condition`: its scenario, seed, start and
     /// motors applied on top of the lesson's kit.
     pub fn scenario_in(

@@ -413,19 +413,7 @@ mod tests {
             "#",
             "    ",
         ];
-        let programs: Vec<String> = (0u64..300)
-            .map(|seed| {
-                let mut state = seed.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1;
-                let mut program = String::new();
-                for _ in 0..(state % 3000) {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    program.push_str(pieces[(state % pieces.len() as u64) as usize]);
-                }
-                program
-            })
-            .collect();
+        let programs = crate::fuzz::random_texts(&pieces, 300, 3000, 0x2545_F491_4F6C_DD1D);
         std::thread::Builder::new()
             .stack_size(2 << 20)
             .spawn(move || {
