@@ -208,6 +208,12 @@ pub fn replay_verify(path: &Path) -> anyhow::Result<ExitCode> {
     if let Some(frame) = check.first_differing_frame {
         println!("  first differing frame: {frame} ({:.2} s)", frame as f64 / 100.0);
     }
+    if check.stopped_by_clock {
+        println!(
+            "  a program in it was stopped by the interpreter's clock (its steps are very heavy): where it stops \
+             depends on the computer's speed, so this replay cannot be checked and the difference proves no edit"
+        );
+    }
     if !check.same_engine {
         println!(
             "  the replay was recorded by engine {}, this is {}: results are only guaranteed for the same version",

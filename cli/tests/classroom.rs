@@ -303,6 +303,27 @@ fn nobody_reads_what_is_not_theirs_on_any_endpoint() {
     let body = json!({ "lesson": "first-steps#drive-forward", "python": "motors(50, 50)\nwait(5000)\nstop()\n" });
     let aikos = server.ok("POST", "/api/submissions", Some(&aiko), Some(body))["id"].as_i64().unwrap();
     let aiko_id = server.ok("GET", "/api/me", Some(&aiko), None)["id"].as_i64().unwrap();
+    // The page awaits the grade on the submission's event stream (an EventSource: the token in the URL): it ends
+    // with the graded submission, without its program.
+    let stream =
+        ureq::get(format!("{}/api/submissions/{aikos}/events?access_token={aiko}", server.url)).call().unwrap();
+    let text = stream.into_body().read_to_string().unwrap();
+    let done = text
+        .split("event: done\ndata: ")
+        .nth(1)
+        .and_then(|rest| rest.lines().next())
+        .unwrap_or_else(|| panic!("{text}"));
+    let done: Value = serde_json::from_str(done).unwrap();
+    assert_eq!(
+        (&done["id"], &done["status"], &done["python"]),
+        (&json!(aikos), &json!("graded"), &Value::Null),
+        "{done}"
+    );
+    assert_eq!(done, {
+        let mut shown = server.graded(aikos, &aiko);
+        shown.as_object_mut().unwrap().remove("python");
+        shown
+    });
     // A competition of the class (a one-entry trial), played to the end.
     server.graded(aikos, &aiko);
     let trial = json!({ "class": code, "name": "Trial", "lesson": "first-steps#drive-forward", "scenario": "rescue-first-line", "duration_secs": 10 });

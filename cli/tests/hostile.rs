@@ -77,6 +77,34 @@ fn wrong_pins_lock_the_student_and_a_new_pin_logs_everyone_out() {
     assert_eq!(login(&pin).0, 401, "the old PIN still works");
 }
 
+/// The lock was read before a PIN was compared and set after: a burst of guesses sent at once was compared in
+/// full. Now a try is taken and counted in one statement, so a burst gets the free tries and no more.
+#[test]
+fn a_burst_of_pin_guesses_gets_only_the_free_tries() {
+    let dir = temp_dir("pin-burst");
+    let data = dir.join("data");
+    add_teacher(&data, "ms-sato", "tea-time-42");
+    let server = Server::start(&data);
+    let (_, code) = teacher_with_class(&server, "ms-sato", "tea-time-42");
+    join(&server, &code, "aiko");
+    let answers: Vec<(u16, serde_json::Value)> = std::thread::scope(|scope| {
+        let guesses: Vec<_> = (0..30)
+            .map(|i| {
+                let (server, code) = (&server, &code);
+                scope.spawn(move || {
+                    let body = json!({ "nickname": "aiko", "pin": format!("{:06}", 900_000 + i) });
+                    server.call("POST", &format!("/api/classes/{code}/login"), None, Some(body))
+                })
+            })
+            .collect();
+        guesses.into_iter().map(|g| g.join().unwrap()).collect()
+    });
+    let compared = answers.iter().filter(|(_, body)| body["code"] == "wrong_pin").count();
+    assert!(compared <= 5, "{compared} guesses compared: {answers:?}");
+    // (200 only if a guess happens to be the PIN: one chance in 30 000.)
+    assert!(answers.iter().all(|(status, _)| [200, 401, 429].contains(status)), "{answers:?}");
+}
+
 /// A teacher who changes a leaked password must end the sessions it opened.
 #[test]
 fn a_new_teacher_password_ends_the_old_sessions() {

@@ -6,6 +6,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use sim_core::brain::PythonLimits;
+use sim_core::events::{ErrorCode, ProgramError};
 use sim_core::replay::Replay;
 use sim_core::{Outcome, Program, Scenario, World};
 
@@ -123,6 +125,17 @@ pub fn grade(
     submission: &Submission,
     language: &str,
 ) -> Result<GradeReport, LessonError> {
+    grade_with_limits(pack, lesson, submission, language, &PythonLimits::default())
+}
+
+/// [`grade`] with the interpreter's limits given (tests shorten the time backstops).
+pub fn grade_with_limits(
+    pack: &LessonPack,
+    lesson: &Lesson,
+    submission: &Submission,
+    language: &str,
+    limits: &PythonLimits,
+) -> Result<GradeReport, LessonError> {
     let id = format!("{}#{}", pack.id, lesson.id);
     if let Some(refused) = refuse_forged_blocks(submission, language) {
         let grade = Grade {
@@ -139,7 +152,7 @@ pub fn grade(
     }
     let fail = |message: String| LessonError { lesson: id.clone(), message };
     let facts = SourceFacts::of(&submission.python);
-    let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new() };
+    let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new(), clock_stop: None, limits };
     let mut checks = Vec::new();
     // Which checks are the robot's task: required, and watching the robot rather than reading the program.
     let mut task = Vec::new();
@@ -158,6 +171,22 @@ pub fn grade(
             replays.push((index, Replay::from_world(&grader.runs[&key].world)));
         }
         checks.push(result);
+    }
+    if let Some((key, error)) = &grader.clock_stop {
+        // Stopped by the interpreter's clock: how far the robot got depends on the machine, so nothing it did
+        // counts, and the grade is the same on every machine.
+        let run = &grader.runs[key];
+        let result = grader.say("grade.computing_time", &[("message", grader.error_words(error))]);
+        let watched: Vec<usize> = (0..checks.len()).filter(|&i| lesson.checks[i].kind.needs_a_run()).collect();
+        replays = watched.first().map(|&index| (index, Replay::from_world(&run.world))).into_iter().collect();
+        for &index in &watched {
+            let check = &mut checks[index];
+            check.passed = false;
+            check.earned = 0.0;
+            check.result.clone_from(&result);
+            check.seed = Some(run.outcome.seed);
+            check.line = error.line;
+        }
     }
     if let Some(allowed) = &lesson.allowed {
         checks.push(grader.allowed_check(allowed, &facts));
@@ -242,6 +271,10 @@ struct Grader<'a> {
     language: &'a str,
     /// Finished runs by scenario, seed and duration.
     runs: BTreeMap<String, Run>,
+    /// The first run the interpreter's clock stopped (its key, and the error): the runs after it are not made,
+    /// since each would burn the same time again (see [`ErrorCode::ComputingTime`]).
+    clock_stop: Option<(String, ProgramError)>,
+    limits: &'a PythonLimits,
 }
 
 impl Grader<'_> {
@@ -393,16 +426,24 @@ impl Grader<'_> {
 
     /// A program error in the student's language: English has the simulator's own sentence (with its line and
     /// hint); other languages the translated explanation of its code, then the English words.
-    fn explain(&self, error: &sim_core::events::ProgramError) -> String {
+    fn explain(&self, error: &ProgramError) -> String {
+        let key = if error.line.is_some() || self.language == "en" {
+            "grade.program_error"
+        } else {
+            "grade.program_error_no_line"
+        };
+        let line = error.line.map_or_else(String::new, |l| l.to_string());
+        self.say(key, &[("line", line), ("message", self.error_words(error))])
+    }
+
+    /// What `error` says, in the student's language (see [`Grader::explain`]).
+    fn error_words(&self, error: &ProgramError) -> String {
         if self.language == "en" {
-            return self.say("grade.program_error", &[("message", error.message.clone())]);
+            return error.message.clone();
         }
         let code =
             serde_json::to_value(error.code).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
-        let explanation = self.say(&format!("error.{code}"), &[]);
-        let key = if error.line.is_some() { "grade.program_error" } else { "grade.program_error_no_line" };
-        let line = error.line.map_or_else(String::new, |l| l.to_string());
-        self.say(key, &[("line", line), ("message", format!("{explanation}（{}）", error.message))])
+        format!("{}（{}）", self.say(&format!("error.{code}"), &[]), error.message)
     }
 
     /// The goal of a zone check: by the zone's label when it has one (`KEY.goal_named`), else by its coordinates.
@@ -454,9 +495,16 @@ impl Grader<'_> {
             slot.clone(),
             Program::Python { file_name: self.submission.file_name.clone(), source: self.submission.python.clone() },
         );
-        let mut world = World::new(scenario, programs).map_err(|e| e.to_string())?;
-        world.run_to_end();
+        let mut world = World::with_limits(scenario, programs, self.limits.clone()).map_err(|e| e.to_string())?;
+        if self.clock_stop.is_none() {
+            world.run_to_end();
+        }
         let outcome = world.outcome();
+        if self.clock_stop.is_none()
+            && let Some(error) = outcome.errors.iter().find(|e| e.code == ErrorCode::ComputingTime)
+        {
+            self.clock_stop = Some((key.clone(), error.clone()));
+        }
         self.runs.insert(key.clone(), Run { world, outcome, slot });
         Ok(key)
     }

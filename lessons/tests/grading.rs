@@ -424,3 +424,39 @@ fn a_program_nested_thousands_deep_is_a_syntax_error_not_a_crash() {
     let grade = grade(&pack, lesson, &forged, "en").unwrap().grade;
     assert_eq!((grade.score, grade.checks[0].kind.as_str()), (0, "blocks"), "{grade:?}");
 }
+
+/// Issue 20: a program of heavy single steps (a list of a million numbers, again and again) is stopped by the
+/// interpreter's clock, not by its step count, so how far its robot got depended on the machine, and each of a
+/// lesson's runs burnt the whole backstop again. Now the first such run ends the grading: nothing the robot did
+/// earns points, the same on every machine, with one replay and a message that says what to change.
+#[test]
+fn a_program_stopped_by_the_interpreters_clock_gets_the_same_grade_on_every_machine() {
+    use std::time::Duration;
+    let soccer = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let lesson = soccer.lesson("beat-level1").unwrap();
+    let between_calls = "while True:\n    for k in range(20):\n        x = [0] * 1000000\n    wait(10)\n";
+    let never_calls = "x = 0\nwhile True:\n    x = [0] * 1000000\n";
+    let whole_run = (Duration::from_secs(20), Duration::from_secs(1));
+    let one_stretch = (Duration::from_secs(1), Duration::from_secs(30));
+    for (python, (stretch, total), language, words) in [
+        (between_calls, whole_run, "en", "more than 1 s in all"),
+        (between_calls, whole_run, "ja", "コンピューターの速さ"),
+        (never_calls, one_stretch, "en", "more than 1 s without calling a robot function"),
+    ] {
+        let limits = sim_core::brain::PythonLimits {
+            wall_backstop: stretch,
+            total_wall_backstop: total,
+            ..sim_core::brain::PythonLimits::default()
+        };
+        let report = lessons::grade::grade_with_limits(soccer, lesson, &submit(python), language, &limits).unwrap();
+        let grade = &report.grade;
+        assert_eq!(grade.score, 0, "{grade:#?}");
+        let watched: Vec<_> = grade.checks.iter().filter(|c| c.kind == "soccer").collect();
+        assert!(!watched.is_empty(), "{grade:#?}");
+        for check in watched {
+            assert!(!check.passed && check.earned == 0.0, "{check:?}");
+            assert!(check.result.contains(words), "{words}: {}", check.result);
+        }
+        assert_eq!(report.replays.len(), 1, "one replay: the run the clock stopped");
+    }
+}

@@ -2,7 +2,8 @@
 //! and a nickname; both get a session token. The browser keeps a teacher's token in an `HttpOnly` cookie, and a
 //! change made with that cookie must carry the session's CSRF token in `X-CSRF-Token`; API clients (and students'
 //! pages) send `Authorization: Bearer TOKEN`, which a browser never adds by itself, so it needs no CSRF token; a GET
-//! may carry it as `?access_token=TOKEN` instead on the live standings stream only (an EventSource cannot set headers).
+//! may carry it as `?access_token=TOKEN` instead on the event streams only (live standings, a grade awaited: an EventSource
+//! cannot set headers).
 
 use argon2::Argon2;
 use argon2::password_hash::phc::PasswordHash;
@@ -117,14 +118,15 @@ impl FromRequestParts<AppState> for Caller {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
-        // A browser's EventSource (the live standings) cannot send headers: that stream, and only it, may carry
+        // A browser's EventSource (the live standings, a grade awaited) cannot send headers: those streams, and only they, may carry
         // `?access_token=` (a token in a URL ends up in logs and histories, so nowhere else takes one).
         let from_query = || {
             let query = parts.uri.query()?;
             let token = query.split('&').find_map(|pair| pair.strip_prefix("access_token="))?;
             // (Under the nested `/api` router the path is seen without that prefix.)
             let path = parts.uri.path();
-            let stream = path.contains("/competitions/") && path.ends_with("/events");
+            let stream =
+                (path.contains("/competitions/") || path.contains("/submissions/")) && path.ends_with("/events");
             (parts.method == Method::GET && stream).then(|| (token.to_owned(), false))
         };
         let Some((token, from_cookie)) = request_token(&parts.headers).or_else(from_query) else {

@@ -265,6 +265,11 @@ pub enum ErrorCode {
     /// The program computed too much for the robot time that passed (between many robot calls): the whole run's
     /// computing budget is spent.
     TooMuchComputing,
+    /// The interpreter's clock stopped the program (its whole run, or one stretch between robot calls, took too
+    /// long): single steps so heavy that the step count did not see them (a list of a million numbers made again
+    /// and again). When the clock fires depends on the machine's speed, so graders give no points for such a run
+    /// and replays of it cannot be verified.
+    ComputingTime,
     /// A function called itself too deeply.
     Recursion,
     /// The program used too much memory.

@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::brain::Program;
+use crate::brain::{Program, PythonLimits};
 use crate::data::scenario::Scenario;
-use crate::events::Event;
+use crate::events::{ErrorCode, Event};
 use crate::physics::BodyPose;
 use crate::world::{World, WorldError};
 
@@ -121,6 +121,9 @@ pub struct Verification {
     pub first_differing_event: Option<(usize, String, String)>,
     /// Events in the replay, and in the re-simulation.
     pub event_counts: (usize, usize),
+    /// The interpreter's clock stopped a program in the re-simulation ([`ErrorCode::ComputingTime`]): where
+    /// depends on the machine's speed, so a difference proves no edit.
+    pub stopped_by_clock: bool,
 }
 
 impl Verification {
@@ -198,7 +201,12 @@ impl Replay {
 
     /// Re-simulates the replay and compares hash and frames.
     pub fn verify(&self, file: &str) -> Result<Verification, ReplayError> {
-        let mut world = World::new(self.scenario.clone(), self.programs.clone())
+        self.verify_with_limits(file, PythonLimits::default())
+    }
+
+    /// [`Replay::verify`] with the interpreter's limits given (tests shorten the time backstops).
+    pub fn verify_with_limits(&self, file: &str, limits: PythonLimits) -> Result<Verification, ReplayError> {
+        let mut world = World::with_limits(self.scenario.clone(), self.programs.clone(), limits)
             .map_err(|source| ReplayError::World { file: file.to_owned(), source: Box::new(source) })?;
         // A header cannot claim more than its scenario runs (an edited `ticks` of 10¹² would re-simulate forever).
         if self.ticks > world.total_ticks() {
@@ -239,6 +247,7 @@ impl Replay {
             ticks: (self.ticks, world.tick()),
             event_counts: (self.events.len(), replayed_events.len()),
             first_differing_event,
+            stopped_by_clock: world.errors().iter().any(|e| e.code == ErrorCode::ComputingTime),
         })
     }
 }

@@ -68,10 +68,14 @@ fn a_program_of_heavy_single_instructions_is_stopped_by_the_runs_time_backstop()
         total_wall_backstop: std::time::Duration::from_secs(1),
         ..sim_core::brain::PythonLimits::default()
     };
-    let mut world = sim_core::World::with_limits(scenario, programs, limits).unwrap();
+    let mut world = sim_core::World::with_limits(scenario, programs, limits.clone()).unwrap();
     world.run_to_end();
     let outcome = world.outcome();
     let error = outcome.errors.first().expect("the program is stopped");
-    assert_eq!(error.code, sim_core::events::ErrorCode::TooMuchComputing, "{error:?}");
+    assert_eq!(error.code, sim_core::events::ErrorCode::ComputingTime, "{error:?}");
     assert!(error.message.contains("a list of a million numbers"), "{}", error.message);
+    // Where the clock stops it depends on the machine: `replay verify` says so instead of calling it an edit.
+    let replay = sim_core::replay::Replay::from_world(&world);
+    let check = replay.verify_with_limits("heavy.json", limits).unwrap();
+    assert!(check.stopped_by_clock, "{check:?}");
 }

@@ -126,8 +126,38 @@ export class Classroom {
     if (!session) throw new Error(this.t('class.join_first'));
     const { id } = await api('POST', '/api/submissions', { token: session.token, body: work });
     progress(this.t('class.handed_in'));
-    // Ask again after 0.5 s, then less and less often (a class of 30 behind one school address shares the
-    // server's rate limit); a "too many" or "busy" answer only makes the page wait longer, it is not an error.
+    const streamed = await this.awaitStreamed(id, session, progress);
+    const submission = streamed ?? (await this.poll(id, session));
+    if (!this.panel.hidden) this.render();
+    return submission;
+  }
+
+  /// Waits for submission `id`'s grade on the server's event stream (one connection, however long the queue);
+  /// tells `progress` how many hand-ins are ahead. `null` when the stream is not there or breaks off (then the
+  /// page asks instead).
+  awaitStreamed(id, session, progress) {
+    if (typeof EventSource === 'undefined') return Promise.resolve(null);
+    return new Promise((resolve) => {
+      const url = `/api/submissions/${id}/events?access_token=${encodeURIComponent(session.token)}`;
+      const stream = new EventSource(url);
+      const finish = (value) => {
+        stream.close();
+        resolve(value);
+      };
+      stream.addEventListener('queued', (event) => {
+        const { ahead } = JSON.parse(event.data);
+        progress(ahead > 0 ? this.t('class.ahead', { ahead }) : this.t('class.handed_in'));
+      });
+      stream.addEventListener('done', (event) => finish(JSON.parse(event.data)));
+      // A refusal, a restart or the stream's ten minutes: ask instead (the EventSource would retry by itself).
+      stream.onerror = () => finish(null);
+    });
+  }
+
+  /// Asks for submission `id` until it is graded: after 0.5 s, then less and less often (a class of 30 behind one
+  /// school address shares the server's rate limit); a "too many" or "busy" answer only makes the page wait
+  /// longer, it is not an error.
+  async poll(id, session) {
     let delay = 500;
     for (;;) {
       await new Promise((resolve) => setTimeout(resolve, delay));
@@ -139,10 +169,7 @@ export class Classroom {
         delay = Math.min(delay * 2, 10000);
         continue;
       }
-      if (submission.status !== 'queued') {
-        if (!this.panel.hidden) this.render();
-        return submission;
-      }
+      if (submission.status !== 'queued') return submission;
       delay = Math.min(Math.round(delay * 1.3), 4000);
     }
   }

@@ -543,8 +543,15 @@ test('a class on the classroom server: the teacher makes it, students join and h
     await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
     await page.evaluate(() => window.juniorArena.lessons.open('soccer#beat-level1'));
     await page.evaluate((source) => window.juniorArena.setProgram(document.querySelector('#slot').value, source), program);
+    // The page waits for the grade on the submission's event stream, not by asking again and again.
+    const asked = [];
+    page.on('request', (request) => {
+      const path = new URL(request.url()).pathname;
+      if (/^\/api\/submissions\/\d+(\/events)?$/.test(path)) asked.push(path);
+    });
     await page.click('#lesson-hand-in');
     await page.waitForFunction(() => /Your teacher has your work: \d+ \/ 100/.test(document.querySelector('.lesson-handed-in')?.textContent ?? ''), null, { timeout: 120_000 });
+    assert.ok(asked.length === 1 && asked[0].endsWith('/events'), `the page polled: ${asked.join(' ')}`);
     if (nickname === 'aiko') await page.screenshot({ path: shots + '/class-hand-in.png' });
     await context.close();
   }

@@ -227,9 +227,9 @@ pub async fn student_login(
     let Some(student) = student else { return Err(wrong()) };
     // Per student, whatever address the tries come from: a few wrong PINs, then each try waits longer.
     let now = now_ms();
-    let locked_until = state.store.pin_locked_until(student.id).await?;
-    if locked_until > now {
-        let secs = (locked_until - now + 999) / 1000;
+    if !state.store.take_pin_try(student.id, now).await? {
+        let locked_until = state.store.pin_locked_until(student.id).await?;
+        let secs = ((locked_until - now).max(1) + 999) / 1000;
         return Err(ApiError::too_many(format!(
             "too many wrong PINs for {}: wait {secs} s and try again, or ask your teacher for a new PIN",
             student.nickname
@@ -237,7 +237,6 @@ pub async fn student_login(
         .with_code("pin_locked", json!({ "secs": secs })));
     }
     if !constant_time_eq(student.pin.as_bytes(), login.pin.trim().as_bytes()) {
-        state.store.wrong_pin(student.id, now).await?;
         return Err(wrong());
     }
     state.store.right_pin(student.id).await?;

@@ -56,6 +56,7 @@ pub fn router(state: AppState, site: Option<PathBuf>) -> Router {
         .route("/submissions", post(submissions::submit).get(submissions::mine))
         .route("/submissions/{id}", get(submissions::show))
         .route("/submissions/{id}/replays", get(submissions::replays))
+        .route("/submissions/{id}/events", get(submissions::events))
         .fallback(errors::no_such_endpoint);
     let app = Router::new().nest("/api", api.with_state(state.clone()));
     let app = match site {

@@ -2,9 +2,14 @@
 //! goes back, and graded by a worker. The student sees their own submissions; their teacher sees every one of the
 //! class.
 
+use std::convert::Infallible;
+use std::time::Duration;
+
 use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
+use axum::response::sse::{Event, KeepAlive, Sse};
+use futures_util::Stream;
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -130,18 +135,61 @@ pub async fn show(State(state): State<AppState>, caller: Caller, Path(id): Path<
     Ok(Json(submission_json(&submission, true)))
 }
 
-/// `GET /api/submissions/{id}/replays`: the replays of the runs its failed checks looked at.
+/// `GET /api/submissions/{id}/replays`: the replays of the runs its failed checks looked at, sent as stored (a
+/// failed Rescue run's is ≈ 1 MB: parsing it into a tree to write it out again would take ten times that).
 pub async fn replays(
     State(state): State<AppState>,
     caller: Caller,
     Path(id): Path<i64>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<impl axum::response::IntoResponse, ApiError> {
     let submission = visible(&state, &caller, id).await?;
-    let replays = submission
-        .grade
-        .as_ref()
-        .map_or(Value::Array(Vec::new()), |g| serde_json::from_str(&g.replays).unwrap_or(Value::Array(Vec::new())));
-    Ok(Json(json!({ "id": submission.id, "replays": replays })))
+    let replays = state.store.submission_replays(submission.id).await?.unwrap_or_else(|| "[]".to_owned());
+    let body = format!("{{\"id\": {}, \"replays\": {replays}}}", submission.id);
+    Ok(([(axum::http::header::CONTENT_TYPE, "application/json")], body))
+}
+
+/// `GET /api/submissions/{id}/events`: a stream (server-sent events) of where the submission is — `queued`
+/// events with how many hand-ins are ahead of it while it waits, then one `done` event with the submission as
+/// `GET /api/submissions/{id}` gives it (without its program) — so a page waiting for a grade holds one
+/// connection instead of asking again and again. It ends after the `done` event, or after ten minutes (the page
+/// then asks again).
+pub async fn events(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<i64>,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+    let submission = visible(&state, &caller, id).await?;
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(600);
+    let stream = futures_util::stream::unfold(
+        (state, submission.id, -1i64, false),
+        move |(state, id, shown, done)| async move {
+            if done {
+                return None;
+            }
+            loop {
+                match state.store.submission_summary(id).await {
+                    Ok(Some(summary)) if !matches!(summary.status(), SubmissionStatus::Queued) => {
+                        let event = Event::default().event("done").data(submission_json(&summary, false).to_string());
+                        return Some((Ok(event), (state, id, shown, true)));
+                    }
+                    Ok(Some(_)) => {
+                        let ahead = state.store.jobs_ahead_of(id).await.unwrap_or(shown);
+                        if ahead != shown {
+                            let event = Event::default().event("queued").data(json!({ "ahead": ahead }).to_string());
+                            return Some((Ok(event), (state, id, ahead, false)));
+                        }
+                    }
+                    // Deleted, or the store is away: the page asks again.
+                    Ok(None) | Err(_) => return None,
+                }
+                if tokio::time::Instant::now() >= deadline {
+                    return None;
+                }
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+        },
+    );
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }
 
 /// A page of a list: `?limit=N` (1–200, 50 when not given) items older than `?before=ID`.

@@ -46,6 +46,28 @@ pub struct StudentRow {
 /// Wrong PINs a student may type before its login starts to wait (the last of them starts the wait).
 pub const FREE_PIN_TRIES: i64 = 5;
 
+/// The longest a PIN login waits, in ms.
+const LONGEST_PIN_LOCK_MS: i64 = 3_600_000;
+
+/// How long the login waits after the `tries`th wrong PIN, in ms (0 before [`FREE_PIN_TRIES`]).
+fn pin_lock_ms(tries: i64) -> i64 {
+    let over = tries - FREE_PIN_TRIES + 1;
+    if over <= 0 { 0 } else { (1000i64 << over.min(12)).min(LONGEST_PIN_LOCK_MS) }
+}
+
+/// The statement behind [`Store::take_pin_try`]: the count and the lock it starts set together, guarded by the
+/// lock. The waits are spelt out (a `CASE` on the new count) so that SQLite and PostgreSQL read it alike.
+fn take_pin_try_sql() -> String {
+    let waits: String = (FREE_PIN_TRIES..FREE_PIN_TRIES + 12)
+        .map(|tries| format!(" WHEN {tries} THEN $2 + {}", pin_lock_ms(tries)))
+        .collect();
+    format!(
+        "UPDATE students SET failed_logins = failed_logins + 1, locked_until_ms = CASE failed_logins + 1{waits} \
+         ELSE (CASE WHEN failed_logins + 1 < {FREE_PIN_TRIES} THEN 0 ELSE $2 + {LONGEST_PIN_LOCK_MS} END) END \
+         WHERE id = $1 AND locked_until_ms <= $2 RETURNING failed_logins"
+    )
+}
+
 /// Who a session belongs to.
 #[derive(Clone, Debug)]
 pub enum SessionOwner {
@@ -286,24 +308,15 @@ impl Store {
             .try_get("locked_until_ms")
     }
 
-    /// Counts a wrong PIN; from the [`FREE_PIN_TRIES`]th on, the login locks for a time that doubles with each
-    /// one (2 s, 4 s, … up to an hour: a 6-digit PIN then takes years to guess). Returns until when.
-    pub async fn wrong_pin(&self, student_id: i64, now_ms: i64) -> Result<i64, sqlx::Error> {
-        // Counted in one statement, so wrong PINs sent at once are each counted.
-        let failed: i64 =
-            sqlx::query("UPDATE students SET failed_logins = failed_logins + 1 WHERE id = $1 RETURNING failed_logins")
-                .bind(student_id)
-                .fetch_one(self.pool())
-                .await?
-                .try_get("failed_logins")?;
-        let over = (failed - FREE_PIN_TRIES + 1).max(0);
-        let locked_until = if over == 0 { 0 } else { now_ms + (1000i64 << over.min(12)).min(3_600_000) };
-        sqlx::query("UPDATE students SET locked_until_ms = $1 WHERE id = $2 AND locked_until_ms < $1")
-            .bind(locked_until)
-            .bind(student_id)
-            .execute(self.pool())
-            .await?;
-        Ok(locked_until)
+    /// Takes one PIN try for the student, or `false` while its login is locked. The try is counted as wrong
+    /// before the PIN is compared, and the [`FREE_PIN_TRIES`]th try (and each after it) locks the login for a time
+    /// that doubles with each (2 s, 4 s, … up to an hour: a 6-digit PIN then takes years to guess), all in one
+    /// statement: a burst of tries sent at once gets [`FREE_PIN_TRIES`] compared, not as many as arrive before
+    /// the first is counted. A right PIN then clears the count ([`Store::right_pin`]).
+    pub async fn take_pin_try(&self, student_id: i64, now_ms: i64) -> Result<bool, sqlx::Error> {
+        static SQL: std::sync::LazyLock<String> = std::sync::LazyLock::new(take_pin_try_sql);
+        let taken = sqlx::query(SQL.as_str()).bind(student_id).bind(now_ms).fetch_optional(self.pool()).await?;
+        Ok(taken.is_some())
     }
 
     /// A right PIN: the count starts again.
@@ -313,5 +326,51 @@ impl Store {
             .execute(self.pool())
             .await?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::super::Store;
+    use super::{FREE_PIN_TRIES, pin_lock_ms};
+
+    /// Issue 20: the lock was read, then the try compared, then counted: a burst sent at once was compared in full
+    /// before the first wrong PIN locked the login. Now a try is taken and counted in one statement.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_burst_of_pin_tries_gets_only_the_free_tries_compared() {
+        let dir = std::env::temp_dir().join(format!("arena-store-pins-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let store = Store::open(&format!("sqlite://{}?mode=rwc", dir.join("arena.db").display())).await.unwrap();
+        store.upsert_teacher("t", "hash").await.unwrap();
+        let class = store.create_class(1, "ABC123", "5B").await.unwrap();
+        let student = store.add_student(class.id, "aiko", "123456").await.unwrap();
+        let now = 1_000_000;
+        let mut burst = tokio::task::JoinSet::new();
+        for _ in 0..60 {
+            let store = store.clone();
+            burst.spawn(async move { store.take_pin_try(student.id, now).await.unwrap() });
+        }
+        let tries = burst.join_all().await;
+        assert_eq!(tries.iter().filter(|t| **t).count() as i64, FREE_PIN_TRIES, "{tries:?}");
+        assert_eq!(store.pin_locked_until(student.id).await.unwrap(), now + 2000);
+        // Still locked a moment before the wait ends; the next try after it waits twice as long.
+        assert!(!store.take_pin_try(student.id, now + 1999).await.unwrap());
+        assert!(store.take_pin_try(student.id, now + 2000).await.unwrap());
+        assert_eq!(store.pin_locked_until(student.id).await.unwrap(), now + 2000 + 4000);
+        // A right PIN starts the count again.
+        store.right_pin(student.id).await.unwrap();
+        assert!(store.take_pin_try(student.id, now + 2001).await.unwrap());
+        assert_eq!(store.pin_locked_until(student.id).await.unwrap(), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn pin_waits_double_up_to_an_hour() {
+        let waits: Vec<i64> = (1..=20).map(pin_lock_ms).collect();
+        assert_eq!(&waits[..6], [0, 0, 0, 0, 2000, 4000]);
+        assert_eq!(waits[14], 2_048_000);
+        assert!(waits[15..].iter().all(|w| *w == 3_600_000), "{waits:?}");
     }
 }

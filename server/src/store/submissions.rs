@@ -82,16 +82,16 @@ pub struct GradeRow {
     pub passed: bool,
     /// The grade JSON, as `arena grade --json` prints it.
     pub grade: String,
-    /// The replays of failed runs: JSON `[{ "check": i, "replay": … }]`.
-    pub replays: String,
 }
 
-/// A query for submissions with their grades (and why grading failed), ending with `$tail`.
+/// A query for submissions with their programs and grades (and why grading failed), ending with `$tail`. Not
+/// their replays (a failed Rescue run's is ≈ 1 MB, and the page asks for a submission every second while it is
+/// graded): [`Store::submission_replays`] fetches those, one submission at a time.
 macro_rules! select_submissions {
     ($tail:literal) => {
         concat!(
             "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.language, s.created_ms, ",
-            "g.score, g.passed, g.grade, g.replays, j.error, j.error_code, j.error_params ",
+            "g.score, g.passed, g.grade, j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
             $tail
@@ -99,13 +99,12 @@ macro_rules! select_submissions {
     };
 }
 
-/// The same for lists: without the programs and the replays (a failed Rescue run's replay is ≈ 1 MB, and a class
-/// list of a term's hand-ins must not load them all), which are fetched one submission at a time.
+/// The same for lists: without the programs either (a class list of a term's hand-ins must not load them all).
 macro_rules! select_submission_summaries {
     ($tail:literal) => {
         concat!(
             "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, ",
-            "s.language, s.created_ms, g.score, g.passed, g.grade, CAST('[]' AS TEXT) AS replays, ",
+            "s.language, s.created_ms, g.score, g.passed, g.grade, ",
             "j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
@@ -117,12 +116,9 @@ macro_rules! select_submission_summaries {
 fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
     let score: Option<i64> = row.try_get("score")?;
     let grade = match score {
-        Some(score) => Some(GradeRow {
-            score,
-            passed: row.try_get::<i64, _>("passed")? != 0,
-            grade: row.try_get("grade")?,
-            replays: row.try_get("replays")?,
-        }),
+        Some(score) => {
+            Some(GradeRow { score, passed: row.try_get::<i64, _>("passed")? != 0, grade: row.try_get("grade")? })
+        }
         None => None,
     };
     Ok(SubmissionRow {
@@ -186,6 +182,35 @@ impl Store {
         row.as_ref().map(submission).transpose()
     }
 
+    /// A submission without its program and replays: what a status check needs.
+    pub async fn submission_summary(&self, id: i64) -> Result<Option<SubmissionRow>, sqlx::Error> {
+        let row =
+            sqlx::query(select_submission_summaries!("WHERE s.id = $1")).bind(id).fetch_optional(self.pool()).await?;
+        row.as_ref().map(submission).transpose()
+    }
+
+    /// How many grading jobs wait in the queue before submission `id`'s (0 once its own is being graded).
+    pub async fn jobs_ahead_of(&self, id: i64) -> Result<i64, sqlx::Error> {
+        sqlx::query(
+            "SELECT COUNT(*) AS ahead FROM jobs WHERE state = 'queued' AND id < \
+             (SELECT MIN(id) FROM jobs WHERE submission_id = $1 AND kind = 'grade' AND state = 'queued')",
+        )
+        .bind(id)
+        .fetch_one(self.pool())
+        .await?
+        .try_get("ahead")
+    }
+
+    /// The replays of a submission's failed runs, as stored (JSON `[{ "check": i, "replay": … }]`); `None` before
+    /// it is graded.
+    pub async fn submission_replays(&self, id: i64) -> Result<Option<String>, sqlx::Error> {
+        let row = sqlx::query("SELECT replays FROM grades WHERE submission_id = $1")
+            .bind(id)
+            .fetch_optional(self.pool())
+            .await?;
+        row.map(|row| row.try_get("replays")).transpose()
+    }
+
     /// A student's submissions, newest first (resubmissions keep the history), without their programs and
     /// replays: at most `limit` of them, older than submission `before` when given.
     pub async fn submissions_of(
@@ -238,7 +263,7 @@ mod tests {
     /// so a student's ≈ 280 graded hand-ins made their own list, then the teacher's class page, abort the server.
     /// Lists now carry neither; one submission still has both.
     #[tokio::test]
-    async fn lists_of_submissions_carry_no_programs_or_replays() {
+    async fn lists_carry_no_programs_and_only_the_replays_query_carries_replays() {
         let dir = std::env::temp_dir().join(format!("arena-store-lists-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -262,11 +287,12 @@ mod tests {
             assert_eq!(list.len(), 3);
             for row in &list {
                 let grade = row.grade.as_ref().unwrap();
-                assert_eq!((row.python.as_str(), grade.replays.as_str(), grade.score), ("", "[]", 40));
+                assert_eq!((row.python.as_str(), grade.score), ("", 40));
             }
         }
         let one = store.submission(1).await.unwrap().unwrap();
         assert_eq!(one.python, program);
-        assert_eq!(one.grade.unwrap().replays.len(), replays.len());
+        assert_eq!(store.submission_replays(1).await.unwrap().unwrap().len(), replays.len());
+        assert_eq!(store.submission_replays(99).await.unwrap(), None);
     }
 }

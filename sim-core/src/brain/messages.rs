@@ -82,7 +82,7 @@ pub(crate) fn failure_from_exception(
     let (code, text) = match (fault, exc.exc_type()) {
         // The whole run's time backstop (see `PythonLimits::total_wall_backstop`).
         (None, ExcType::TimeoutError) if raw.starts_with("feed time limit") => (
-            ErrorCode::TooMuchComputing,
+            ErrorCode::ComputingTime,
             format!(
                 "your program computed for more than {} s in all, so the robot stopped: some of its steps do a lot \
                  of work at once (a list of a million numbers, sorting a long list) every time round. Hint: make \
@@ -90,7 +90,17 @@ pub(crate) fn failure_from_exception(
                 limits.total_wall_backstop.as_secs()
             ),
         ),
-        (Some(Fault::NoRobotCall), _) | (None, ExcType::TimeoutError) => (
+        // One stretch's time backstop: steps too heavy for the count of them to stop the program first.
+        (None, ExcType::TimeoutError) => (
+            ErrorCode::ComputingTime,
+            format!(
+                "your program computed for more than {} s without calling a robot function, so the robot froze: \
+                 some of its steps do a lot of work at once (a list of a million numbers, sorting a long list). \
+                 Hint: make lists once, keep them short, and add wait() inside your loop.",
+                limits.wall_backstop.as_secs()
+            ),
+        ),
+        (Some(Fault::NoRobotCall), _) => (
             ErrorCode::NoRobotCall,
             format!(
                 "your program ran for a long time (over {} million steps) without calling a robot function, so the robot froze. \
