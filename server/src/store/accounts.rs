@@ -332,20 +332,13 @@ impl Store {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use super::super::Store;
     use super::{FREE_PIN_TRIES, pin_lock_ms};
 
     /// Issue 20: the lock was read, then the try compared, then counted: a burst sent at once was compared in full
     /// before the first wrong PIN locked the login. Now a try is taken and counted in one statement.
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_burst_of_pin_tries_gets_only_the_free_tries_compared() {
-        let dir = std::env::temp_dir().join(format!("arena-store-pins-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let store = Store::open(&format!("sqlite://{}?mode=rwc", dir.join("arena.db").display())).await.unwrap();
-        store.upsert_teacher("t", "hash").await.unwrap();
-        let class = store.create_class(1, "ABC123", "5B").await.unwrap();
-        let student = store.add_student(class.id, "aiko", "123456").await.unwrap();
+        let (store, student, dir) = super::super::scratch_store("pins").await;
         let now = 1_000_000;
         let mut burst = tokio::task::JoinSet::new();
         for _ in 0..60 {

@@ -158,6 +158,21 @@ pub fn now_ms() -> i64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as i64)
 }
 
+/// For the store's tests: a fresh SQLite store in a temporary folder named after `name`, with one teacher, one
+/// class and its student `aiko`; the folder, to remove at the end.
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+pub(crate) async fn scratch_store(name: &str) -> (Store, StudentRow, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("arena-store-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let store = Store::open(&format!("sqlite://{}?mode=rwc", dir.join("arena.db").display())).await.unwrap();
+    store.upsert_teacher("t", "hash").await.unwrap();
+    let class = store.create_class(1, "ABC123", "5B").await.unwrap();
+    let student = store.add_student(class.id, "aiko", "123456").await.unwrap();
+    (store, student, dir)
+}
+
 #[cfg(test)]
 mod tests {
     use super::redact;

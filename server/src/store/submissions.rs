@@ -257,20 +257,12 @@ impl Store {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use super::super::Store;
-
     /// Issue 20: every list query loaded all programs and stored replays (≈ 1 MB each for a failed Rescue run),
     /// so a student's ≈ 280 graded hand-ins made their own list, then the teacher's class page, abort the server.
     /// Lists now carry neither; one submission still has both.
     #[tokio::test]
     async fn lists_carry_no_programs_and_only_the_replays_query_carries_replays() {
-        let dir = std::env::temp_dir().join(format!("arena-store-lists-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let store = Store::open(&format!("sqlite://{}?mode=rwc", dir.join("arena.db").display())).await.unwrap();
-        store.upsert_teacher("t", "hash").await.unwrap();
-        let class = store.create_class(1, "ABC123", "5B").await.unwrap();
-        let student = store.add_student(class.id, "aiko", "123456").await.unwrap();
+        let (store, student, dir) = super::super::scratch_store("lists").await;
         let program = "motors(50, 50)\n".repeat(1000);
         let replays = format!("[{{\"check\": 0, \"replay\": \"{}\"}}]", "x".repeat(2_000_000));
         for _ in 0..3 {
@@ -282,7 +274,7 @@ mod tests {
         assert_eq!(page.iter().map(|s| s.id).collect::<Vec<_>>(), [2], "one page, older than 3");
         for list in [
             store.submissions_of(student.id, None, 50).await.unwrap(),
-            store.submissions_of_class(class.id).await.unwrap(),
+            store.submissions_of_class(student.class_id).await.unwrap(),
         ] {
             assert_eq!(list.len(), 3);
             for row in &list {
@@ -294,5 +286,6 @@ mod tests {
         assert_eq!(one.python, program);
         assert_eq!(store.submission_replays(1).await.unwrap().unwrap().len(), replays.len());
         assert_eq!(store.submission_replays(99).await.unwrap(), None);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
