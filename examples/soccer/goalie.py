@@ -1,6 +1,7 @@
 # Goalie: guard your goal. Stay a little in front of it and slide sideways to
 # stay between the ball and the goal; rush out to clear a ball that comes close.
-# The same as the built-in bot:goalie. For the omni-wheel soccer robot.
+# A simpler goalie than the built-in bot:goalie (which works out where it stands
+# from all four distance sensors, as striker.py does). For the omni-wheel soccer robot.
 #
 # Distance sensors: 0 front, 1 left, 2 back, 3 right. Facing the goal we attack
 # (heading() = 0), sensor 2 looks at the wall behind our own goal.

@@ -1,7 +1,7 @@
-# Level 2 (the same as bot:level2): the careful striker — examples/soccer/striker.py
-# at speed 50 instead of 70. Faster is not always better: at 70 it overtakes the
-# ball more often and pushes it the wrong way. Measured: level 2 beats level 1 in
-# 18 of 20 matches, the other 2 drawn (docs/SOCCER.md).
+# The careful striker of the earlier ladder: a detour round the ball, at speed 50.
+# bot:level2 is now striker.py at speed 50 without a goalie (HAS_GOALIE = False),
+# with a defender in slot 2 (the same with DEFENDS = True). This simpler program
+# still beats level 1 on the Entry field (the soccer lessons' beat-level1).
 
 from math import atan2, cos, degrees, radians, sin, sqrt
 

@@ -229,6 +229,8 @@ pub enum RefereeRule {
     MultipleDefence,
     /// Pushing an opponent in a penalty area while at the ball.
     Pushing,
+    /// A robot pushed out of bounds by an opponent: no penalty ("pushed out").
+    PushedOut,
     /// Too long in a penalty area (Simulation rules): moved to a neutral spot.
     PenaltyAreaStay,
     /// The ball left the field (flew over a wall): the robot that moved it is damaged.

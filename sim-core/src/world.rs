@@ -330,12 +330,31 @@ impl World {
         self.run_brains(tick_end_us);
         self.actuate();
         self.props.walk(&mut self.physics, tick_end_us as f64 / 1e6, self.params.dt_secs());
+        self.roll_balls_off_wedges();
         self.physics.step();
         self.count_wall_hits();
         self.carry_held_balls();
         self.tick += 1;
         self.observe();
         self.record_frame();
+    }
+
+    /// A soccer field's wedges at the foot of the walls roll a ball that rests against a wall back into play.
+    fn roll_balls_off_wedges(&mut self) {
+        let Some(marks) = &self.scenario.arena.soccer else { return };
+        if marks.wall_wedge_cm.is_none() {
+            return;
+        }
+        let half = [self.scenario.arena.width_cm / 2.0, self.scenario.arena.height_cm / 2.0];
+        let dt = self.params.dt_secs();
+        for ball in &self.balls {
+            let at = self.physics.pose(ball.body).position_cm;
+            let [ax, ay] = marks.wedge_push(half, [at.x, at.y]);
+            if ax != 0.0 || ay != 0.0 {
+                let (velocity, _) = self.physics.velocity(ball.body);
+                self.physics.set_velocity(ball.body, velocity + Vec2::new(ax * dt, ay * dt));
+            }
+        }
     }
 
     /// Runs all remaining ticks.
@@ -700,6 +719,16 @@ impl World {
     pub(crate) fn place_robot_for_test(&mut self, index: usize, x: f32, y: f32, heading_deg: f32) {
         let pose = BodyPose { position_cm: Vec2::new(x, y), angle_rad: (heading_deg + 90.0).to_radians() };
         self.physics.place(self.robots[index].body, pose);
+    }
+
+    /// Asks robot `index`'s kicker to fire on the next step.
+    pub(crate) fn request_kick_for_test(&mut self, index: usize) {
+        self.robots[index].kick_requested = true;
+    }
+
+    /// How far robot `index`'s front is from its centre, in cm.
+    pub(crate) fn robot_front_cm_for_test(&self, index: usize) -> f32 {
+        self.robots[index].kit.body.front_cm()
     }
 
     /// Puts the first ball at `(x, y)`, at rest.

@@ -6,6 +6,7 @@ use crate::api::{ApiError, RobotApi};
 use crate::events::ErrorCode;
 
 use super::soccer_bots::{Chaser, Goalie, Striker};
+use super::soccer_sense::FieldMap;
 
 /// `(name, description)` of every built-in bot, sorted by name.
 pub const BUILTIN_BOTS: &[(&str, &str)] = &[
@@ -39,14 +40,36 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
     let second_of_team = slot.ends_with('2');
     match name {
         "idle" => Some(Box::new(super::IdleBrain)),
-        "chaser" => Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true, avoids_walls: true }))),
+        "chaser" => {
+            Some(Box::new(LoopBrain(Chaser { speed: 60.0, kicks: true, avoids_walls: true, round_beyond_deg: 90.0 })))
+        }
         "dancer" => Some(Box::new(LoopBrain(super::dance_bot::Dancer::new()))),
-        "goalie" => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
-        "striker" => Some(Box::new(LoopBrain(Striker { speed: 70.0 }))),
-        "level1" => Some(Box::new(LoopBrain(Chaser { speed: 40.0, kicks: false, avoids_walls: false }))),
-        "level2" => Some(Box::new(LoopBrain(Striker { speed: 50.0 }))),
-        "level3" if second_of_team => Some(Box::new(LoopBrain(Goalie { keep_back_cm: 14.0 }))),
-        "level3" => Some(Box::new(LoopBrain(Striker { speed: 60.0 }))),
+        "goalie" => Some(Box::new(LoopBrain(Goalie { map: FieldMap::default() }))),
+        "striker" => Some(Box::new(LoopBrain(Striker {
+            speed: 70.0,
+            has_goalie: true,
+            defends: false,
+            map: FieldMap::default(),
+        }))),
+        "level1" => Some(Box::new(LoopBrain(Chaser {
+            speed: 45.0,
+            kicks: false,
+            avoids_walls: false,
+            round_beyond_deg: 160.0,
+        }))),
+        "level2" => Some(Box::new(LoopBrain(Striker {
+            speed: 50.0,
+            has_goalie: false,
+            defends: second_of_team,
+            map: FieldMap::default(),
+        }))),
+        "level3" if second_of_team => Some(Box::new(LoopBrain(Goalie { map: FieldMap::default() }))),
+        "level3" => Some(Box::new(LoopBrain(Striker {
+            speed: 60.0,
+            has_goalie: true,
+            defends: false,
+            map: FieldMap::default(),
+        }))),
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "line-basic" => Some(Box::new(LoopBrain(LineBasic))),
         "line-pro" => Some(Box::new(LoopBrain(super::rescue_bots::LinePro::new()))),

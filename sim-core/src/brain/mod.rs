@@ -9,6 +9,7 @@ mod messages;
 mod python;
 mod rescue_bots;
 mod soccer_bots;
+mod soccer_sense;
 mod sumo_bot;
 mod zone_rescue;
 

@@ -4,6 +4,7 @@
 //! sideways with `drive()`. `examples/soccer/` has each one in Python.
 
 use super::builtin_bots::Controller;
+use super::soccer_sense::{FieldMap, PENALTY_HALF_WIDTH_CM, Point, RADIUS_CM, Region, drive_to};
 use crate::api::{ApiError, RobotApi};
 
 /// Turn command that keeps the robot facing the goal it attacks (heading 0).
@@ -74,6 +75,9 @@ pub(super) struct Chaser {
     pub kicks: bool,
     /// Whether it keeps clear of the walls (touching one is out of bounds).
     pub avoids_walls: bool,
+    /// A ball further round than this from straight ahead (degrees) it goes round rather than pushing it back
+    /// towards its own goal.
+    pub round_beyond_deg: f64,
 }
 
 impl Controller for Chaser {
@@ -81,10 +85,16 @@ impl Controller for Chaser {
         let turn = face_attack(api, 0.8)?;
         match api.ball()? {
             Some((direction, strength)) => {
-                if self.avoids_walls {
-                    drive_clear_of_walls(api, direction, self.speed, turn, Some(direction))?;
+                // A ball behind it is not pushed back towards its own goal: it goes round it.
+                let heading = if direction.abs() > self.round_beyond_deg {
+                    direction + direction.signum() * 45.0
                 } else {
-                    api.drive(direction, self.speed, turn)?;
+                    direction
+                };
+                if self.avoids_walls {
+                    drive_clear_of_walls(api, heading, self.speed, turn, Some(direction))?;
+                } else {
+                    api.drive(heading, self.speed, turn)?;
                 }
                 if self.kicks && direction.abs() < 15.0 && strength > 70 {
                     api.kick()?;
@@ -97,69 +107,112 @@ impl Controller for Chaser {
     }
 }
 
-/// Gets behind the ball (between it and the goal it attacks) before pushing it forward.
+/// Plays the ball towards the goal it attacks: heads for the ball with a detour that grows as the ball gets close,
+/// so it ends up behind it, then pushes and kicks. Where that heading would take it where it may not stand (a wall,
+/// fully into a penalty area, or — when its team has a goalie — into its own area) it goes to the nearest place it
+/// may stand instead. With the ball out of sight it
+/// waits in its own half, moving a little (a robot that stands still is called damaged).
 pub(super) struct Striker {
     /// Drive speed in percent.
     pub speed: f64,
+    /// Whether a teammate guards the own penalty area (then this one stays out of it).
+    pub has_goalie: bool,
+    /// A defender: it plays the ball only in its own half (so two of a team do not crowd the opponents' area).
+    pub defends: bool,
+    pub map: FieldMap,
 }
 
 impl Controller for Striker {
     fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
-        let turn = face_attack(api, 0.8)?;
-        match api.ball()? {
-            Some((direction, strength)) => {
-                // The closer the ball, the wider the detour round it, so the robot ends up behind it.
-                let closeness = (strength as f64 / 100.0).clamp(0.0, 1.0);
-                let detour =
-                    if direction.abs() < 20.0 { direction * 0.5 } else { direction.signum() * 60.0 * closeness };
-                drive_clear_of_walls(api, direction + detour, self.speed, turn, Some(direction))?;
-                if direction.abs() < 12.0 && strength > 65 {
-                    api.kick()?;
-                }
-            }
-            None => look_for_ball(api, self.speed * 0.5, turn)?,
+        let view = self.map.look(api)?;
+        let region = Region { keep_out_of_own_area: self.has_goalie, own_half_only: self.defends };
+        let Some((ball, direction, strength)) = view.ball else {
+            let sway = if (api.time_ms() / 2000) % 2 == 0 { 15.0 } else { -15.0 };
+            drive_to(
+                api,
+                &mut self.map,
+                &view,
+                region,
+                Point::new(-view.half_length_cm * 0.35, sway),
+                self.speed * 0.6,
+                15.0,
+            )?;
+            return api.wait(20.0);
+        };
+        // The line it pushes the ball along: from the ball to the middle of the goal it attacks.
+        let goal = Point::new(view.goal_line_x(), 0.0);
+        let aim = goal.minus(ball).unit();
+        let from_ball = view.at.minus(ball);
+        let behind = -(from_ball.x * aim.x + from_ball.y * aim.y);
+        let beside = from_ball.x * aim.y - from_ball.y * aim.x;
+        let target = if behind > BALL_CONTACT_CM - 2.0 && beside.abs() < LINED_UP_CM {
+            // Lined up behind the ball: through it, towards the goal.
+            ball.plus(aim.times(20.0))
+        } else if behind > 0.0 {
+            // Behind but off the line: onto the line, a little further back.
+            ball.minus(aim.times(BALL_CONTACT_CM + 4.0))
+        } else {
+            // Beside or in front of the ball: round it, on the side the bot is on, keeping clear of it.
+            let side = if beside >= 0.0 { 1.0 } else { -1.0 };
+            let round = Point::new(aim.y, -aim.x).times(side * (BALL_CONTACT_CM + 8.0));
+            ball.plus(round).minus(aim.times(BALL_CONTACT_CM))
+        };
+        drive_to(api, &mut self.map, &view, region, target, self.speed, 4.0)?;
+        if direction.abs() < 12.0 && strength > 65 && aim.x > 0.7 {
+            api.kick()?;
         }
         api.wait(20.0)
     }
 }
 
-/// Guards its goal: stays a little in front of it and slides sideways to stay between ball and goal;
-/// rushes out to clear a ball that comes close.
+/// From the bot's middle to the ball's when they touch, in cm (its radius and the ball's).
+const BALL_CONTACT_CM: f64 = RADIUS_CM + 3.7;
+/// Within this of the line from the ball to the goal, in cm, a bot behind the ball pushes it.
+const LINED_UP_CM: f64 = 6.0;
+
+/// Guards its goal: stands a little in front of it — part of it outside the penalty area, as the rules want —
+/// and slides sideways to stay between the ball and the goal; comes out to clear a ball that gets close.
 pub(super) struct Goalie {
-    /// Distance to keep from the wall behind (back distance sensor), in cm.
-    pub keep_back_cm: f64,
+    pub map: FieldMap,
 }
+
+/// How far in front of its goal line the goalie's middle stands, in cm (its middle is then 5 cm outside the
+/// penalty area, so a push does not put it fully inside).
+const GOALIE_FROM_LINE_CM: f64 = 30.0;
 
 impl Controller for Goalie {
     fn think(&mut self, api: &mut RobotApi<'_>) -> Result<(), ApiError> {
-        let turn = face_attack(api, 0.8)?;
-        let back = api.distance(2)?;
-        let (left, right) = (api.distance(1)?, api.distance(3)?);
-        let ball = api.ball()?;
-        if let Some((direction, strength)) = ball
-            && strength > 75
-            && direction.abs() < 35.0
-        {
-            api.drive(direction, 80.0, turn)?;
-            api.kick()?;
+        let view = self.map.look(api)?;
+        let region = Region { keep_out_of_own_area: false, own_half_only: true };
+        let own_line = -view.goal_line_x();
+        let home_x = own_line + GOALIE_FROM_LINE_CM;
+        // A goalie that never moves is called damaged: it sways a little.
+        let sway = if (api.time_ms() / 1500) % 2 == 0 { 6.0 } else { -6.0 };
+        let Some((ball, direction, strength)) = view.ball else {
+            drive_to(api, &mut self.map, &view, region, Point::new(home_x, sway), 60.0, 10.0)?;
             return api.wait(20.0);
+        };
+        let near_goal = ball.x < own_line + 65.0 && ball.y.abs() < PENALTY_HALF_WIDTH_CM + 20.0;
+        if near_goal && ball.x > view.at.x - 5.0 {
+            // Clear it: at the ball, towards the far goal, and kick.
+            let target = ball.plus(Point::new(12.0, 0.0));
+            drive_to(
+                api,
+                &mut self.map,
+                &view,
+                region,
+                Point::new(target.x.min(own_line + 70.0), target.y),
+                80.0,
+                1.0,
+            )?;
+            if direction.abs() < 25.0 && strength > 70 {
+                api.kick()?;
+            }
+        } else {
+            // Between the ball and the middle of the goal, on its line.
+            let y = (ball.y * 0.5).clamp(-24.0, 24.0) + sway * 0.3;
+            drive_to(api, &mut self.map, &view, region, Point::new(home_x, y), 70.0, 10.0)?;
         }
-        // Forward/back to hold the line in front of the goal; sideways towards the ball, within the goal's width.
-        let forward = ((self.keep_back_cm - back) * 3.0).clamp(-60.0, 60.0);
-        // With the ball straight ahead it patrols a little (a robot that never moves is called damaged).
-        let patrol = if (api.time_ms() / 1500) % 2 == 0 { 12.0 } else { -12.0 };
-        let mut sideways = ball.map_or(patrol, |(direction, _)| {
-            let towards = (libm::sin(direction.to_radians()) * 70.0).clamp(-60.0, 60.0);
-            if towards.abs() < 8.0 { patrol } else { towards }
-        });
-        // Not into the side walls: patrol back towards the middle instead.
-        let blocked = |sideways: f64| (sideways > 0.0 && left < 55.0) || (sideways < 0.0 && right < 55.0);
-        if blocked(sideways) {
-            sideways = if blocked(patrol) { -patrol } else { patrol };
-        }
-        let speed = libm::hypot(forward, sideways);
-        let direction = libm::atan2(sideways, forward).to_degrees();
-        api.drive(direction, speed.min(80.0), turn)?;
         api.wait(20.0)
     }
 }

@@ -43,6 +43,10 @@ pub struct SoccerField {
     /// match (the wedge at the wall lifts it): the referee calls "ball out". Leave out for walls the ball never clears.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball_clears_wall_cm_per_s: Option<f32>,
+    /// The wedge at the foot of the walls, `[base, rise]` in cm (Lightweight/Open: a 10 cm base rising about
+    /// 2 cm): a ball resting against a wall rolls back into play. Leave out for fields without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_wedge_cm: Option<[f32; 2]>,
 }
 
 /// What the referee needs to know about a soccer arena, in field cm.
@@ -66,6 +70,31 @@ pub struct SoccerMarks {
     /// A ball hitting a wall faster than this (towards the wall, cm/s) leaves the field; `None`: never.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball_clears_wall_cm_per_s: Option<f32>,
+    /// The wedge at the foot of the walls, `[base, rise]` in cm; `None`: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_wedge_cm: Option<[f32; 2]>,
+}
+
+impl SoccerMarks {
+    /// The wedges' push on a ball at `ball` (cm/s²): the slope's pull on a rolling ball (5/7 of g along it),
+    /// away from each wall whose wedge the ball is on. `half_arena_cm` is half the arena to the walls. The end
+    /// walls have no wedge across a goal's mouth.
+    pub fn wedge_push(&self, half_arena_cm: [f32; 2], ball: [f32; 2]) -> [f32; 2] {
+        let Some([base, rise]) = self.wall_wedge_cm else { return [0.0, 0.0] };
+        if base <= 0.0 || rise <= 0.0 {
+            return [0.0, 0.0];
+        }
+        let pull = 981.0 * 5.0 / 7.0 * rise / libm::hypotf(base, rise);
+        let mut push = [0.0, 0.0];
+        let in_mouth = ball[1].abs() < self.goal_width_cm / 2.0;
+        if !in_mouth && half_arena_cm[0] - ball[0].abs() < base {
+            push[0] = -ball[0].signum() * pull;
+        }
+        if half_arena_cm[1] - ball[1].abs() < base {
+            push[1] = -ball[1].signum() * pull;
+        }
+        push
+    }
 }
 
 const WHITE: Paint = Paint { color: ColorName::White, light: None };
@@ -170,6 +199,7 @@ impl SoccerField {
             centre_circle_radius_cm: self.centre_circle_diameter_cm / 2.0,
             neutral_spots: vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]],
             ball_clears_wall_cm_per_s: self.ball_clears_wall_cm_per_s,
+            wall_wedge_cm: self.wall_wedge_cm,
         }
     }
 

@@ -49,7 +49,7 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     if let Some(i) = kicker {
         damaged::send_off(referee, pitch, i, "it sent the ball out of the field");
     }
-    let spot = referee.spot_from(pitch, ball, false);
+    let spot = referee.ball_spot_from(pitch, ball, false);
     pitch.place_ball(spot);
     referee.state.ball_velocity = Vec2::default();
     referee.state.ball_anchor = (spot, pitch.tick);

@@ -1,7 +1,9 @@
-//! Damaged robots: a robot whose program crashed, or that has not moved for a
-//! while, is taken off until the next kick-off and for at least a minute
-//! (a crashed program does not come back). Other rules send robots off as
-//! damaged too ([`send_off`]).
+//! Damaged robots: a robot whose program crashed, or that has not moved for a while, is taken off. "Even if
+//! repaired, the robot must remain off the field for at least one minute or until the next kick-off is due. …
+//! After a robot has been fixed, it will be placed on the unoccupied neutral spot furthest from the ball, facing
+//! its own goal." (RCJ Soccer rules, Damaged robots.) So it comes back after a minute or at the next kick-off,
+//! whichever is first ([`super::out_of_bounds::bring_back`], [`super::kickoff`]); a crashed program cannot be
+//! fixed during the match and does not come back. Other rules send robots off as damaged too ([`send_off`]).
 
 use crate::events::RefereeRule;
 
@@ -29,14 +31,17 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     }
 }
 
-/// Calls robot `i` damaged because of `why` and takes it off until the next kick-off, for at least a minute.
+/// Calls robot `i` damaged because of `why` and takes it off for a minute or until the next kick-off.
 pub(super) fn send_off(referee: &mut Referee, pitch: &mut Pitch<'_>, i: usize, why: &str) {
     let secs = referee.params.damaged_secs;
-    let text =
-        format!("{} is damaged ({why}): off until the next kick-off, at least {secs:.0} s.", pitch.robots[i].slot);
+    let back = if pitch.crashed[i] {
+        "off for the rest of the match".to_owned()
+    } else {
+        format!("off for {secs:.0} s or until the next kick-off")
+    };
+    let text = format!("{} is damaged ({why}): {back}.", pitch.robots[i].slot);
     let at = pitch.robot_pos(i);
     pitch.call(RefereeRule::Damaged, Some(i), Some(referee.teams[i]), at, text);
-    referee.state.off[i] =
-        Some(Off { back_at_tick: pitch.tick + pitch.ticks(secs), until_kickoff: true, out_of_bounds: false });
+    referee.state.off[i] = Some(Off { back_at_tick: pitch.tick + pitch.ticks(secs), out_of_bounds: false });
     pitch.bench(i);
 }

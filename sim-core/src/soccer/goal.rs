@@ -1,13 +1,19 @@
 //! Goals: the ball touches the back wall of a goal. The team defending that goal
-//! concedes (an own goal counts for the other team) and kicks off. A goal does
-//! not count while a robot of the scoring team is off for out of bounds. The
-//! match ends when the goal difference reaches the cap.
+//! concedes (an own goal counts for the other team) and kicks off. The match goes
+//! on whatever the difference: only the final score is trimmed ([`Referee::score`]).
+//!
+//! "Any goal scored by the penalized team while the penalized robot is on the field will not be granted" (RCJ
+//! Soccer rules, Out of bounds): a goal does not count when a robot of the scoring team is out of bounds and not
+//! yet removed. This referee removes a robot the moment it is out, so that is a robot out of bounds at the moment
+//! the ball goes in, or the one that played the ball last and was sent off since (the ball it pushed as it went out
+//! rolls on — a human referee would still be lifting it). A goal a teammate scores while it serves its minute
+//! counts: the team plays one short.
 
 use crate::data::field::SoccerMarks;
 use crate::events::RefereeRule;
 use crate::geometry::Vec2;
 
-use super::{Pitch, Referee, Team, kickoff};
+use super::{Pitch, Referee, Team, kickoff, out_of_bounds};
 
 /// The side (−1 west, +1 east) whose goal's back wall the ball touches, if any.
 pub(super) fn goal_side(marks: &SoccerMarks, ball: Vec2, ball_radius_cm: f32) -> Option<f32> {
@@ -24,8 +30,17 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
     let conceding = if Team::Yellow.defends(half) == side { Team::Yellow } else { Team::Blue };
     let scoring = conceding.other();
     let goal_name = if side < 0.0 { "west (yellow)" } else { "east (blue)" };
-    let sent_off = (0..pitch.robots.len())
-        .find(|&i| referee.teams[i] == scoring && referee.state.off[i].is_some_and(|off| off.out_of_bounds));
+    let out_now = (0..pitch.robots.len()).find(|&i| {
+        referee.params.out_of_bounds
+            && referee.teams[i] == scoring
+            && referee.in_play(i)
+            && matches!(out_of_bounds::verdict(referee, pitch, i), out_of_bounds::Verdict::Out(_))
+    });
+    let played_it_and_sent_off = referee
+        .state
+        .last_touch
+        .filter(|&i| referee.teams[i] == scoring && referee.state.off[i].is_some_and(|off| off.out_of_bounds));
+    let sent_off = out_now.or(played_it_and_sent_off);
     if let Some(i) = sent_off {
         let text = format!(
             "No goal: {} was out of bounds when {} scored. The ball goes to a free neutral spot.",
@@ -33,7 +48,7 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
             scoring.name()
         );
         pitch.call(RefereeRule::GoalDisallowed, Some(i), Some(scoring), ball, text);
-        let spot = referee.spot_from(pitch, ball, false);
+        let spot = referee.ball_spot_from(pitch, ball, false);
         pitch.place_ball(spot);
         referee.state.ball_anchor = (spot, pitch.tick);
         return true;
@@ -52,21 +67,7 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
         scoring.name()
     );
     pitch.call(RefereeRule::Goal, toucher, Some(scoring), ball, text);
-    if y.abs_diff(b) >= referee.params.goal_difference_cap {
-        let text = format!(
-            "Full time: the goal difference reached {}. Yellow {y}, blue {b}.",
-            referee.params.goal_difference_cap
-        );
-        pitch.call(RefereeRule::FullTime, None, None, Vec2::default(), text);
-        referee.state.ended = true;
-        return true;
-    }
-    let text = format!("{} was scored against and kicks off.", capitalised(conceding.name()));
+    let text = format!("{} was scored against and kicks off.", kickoff::capitalised(conceding.name()));
     kickoff::kick_off(referee, pitch, conceding, &text);
     true
-}
-
-fn capitalised(word: &str) -> String {
-    let mut chars = word.chars();
-    chars.next().map(|c| c.to_uppercase().chain(chars).collect()).unwrap_or_default()
 }

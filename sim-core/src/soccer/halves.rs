@@ -11,8 +11,16 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
     let full_time =
         pitch.tick >= pitch.total_ticks || (referee.state.half == 2 && pitch.tick >= 2 * referee.half_ticks);
     if full_time {
-        let [y, b] = referee.state.goals;
-        let text = format!("Full time: yellow {y}, blue {b}.");
+        let [y, b] = referee.trimmed_goals();
+        let text = if [y, b] == referee.state.goals {
+            format!("Full time: yellow {y}, blue {b}.")
+        } else {
+            let [scored_y, scored_b] = referee.state.goals;
+            format!(
+                "Full time: yellow {scored_y}, blue {scored_b}, trimmed to a {}-goal difference: yellow {y}, blue {b}.",
+                referee.params.goal_difference_cap
+            )
+        };
         pitch.call(RefereeRule::FullTime, None, None, Vec2::default(), text);
         referee.state.ended = true;
         return true;

@@ -16,7 +16,8 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     if ((pitch.tick - since) as f64 * pitch.tick_secs) < f64::from(secs) {
         return;
     }
-    let spot = referee.spot_from(pitch, ball, false);
+    // Every spot taken: the call waits (the referee's count goes on) until one is free.
+    let Some(spot) = referee.spot_from(pitch, super::Placing::Ball, ball, false) else { return };
     let text = format!(
         "Lack of progress: the ball has hardly moved for {secs:.0} s; it goes to the nearest free neutral spot."
     );

@@ -18,7 +18,7 @@ mod rules;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use pitch::Pitch;
+pub(crate) use pitch::{Pitch, Placing};
 pub use rules::RuleParams;
 
 use crate::data::field::SoccerMarks;
@@ -80,14 +80,14 @@ impl Team {
     }
 }
 
-/// Why a robot is off the field, and until when.
+/// Why a robot is off the field, and until when. Every robot off the field comes back at a kick-off too ("Before a
+/// kick-off, all damaged or out-of-bounds robots are allowed to return to the playing field immediately"), except
+/// one whose program crashed, which is never again "ready and fully functional".
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Off {
-    /// Tick from which it may come back.
+    /// Tick from which it may come back on a neutral spot.
     pub back_at_tick: u64,
-    /// Whether it must also wait for the next kick-off (a damaged robot).
-    pub until_kickoff: bool,
-    /// Whether it was sent off for out of bounds (its team's goals do not count meanwhile).
+    /// Whether it was sent off for out of bounds (a ball it played last then scores no goal).
     pub out_of_bounds: bool,
 }
 
@@ -108,9 +108,16 @@ pub(crate) struct MatchState {
     pub robot_anchor: Vec<(Vec2, u64)>,
     /// Per robot: since which tick it has been (partly) inside a penalty area.
     pub in_area_since: Vec<Option<u64>>,
+    /// Per robot: until which tick it is not called out of bounds, having been pushed out by an opponent.
+    pub pushed_out_until: Vec<u64>,
     /// The ball's velocity after the last tick, in cm/s (how fast it hit a wall).
     pub ball_velocity: Vec2,
-    /// The match is over (full time, or the goal difference reached the cap).
+    /// Play is paused because every robot of one team is damaged at a kick-off: the other team, and the tick of
+    /// its next goal (one per 30 s).
+    pub paused_for: Option<(Team, u64)>,
+    /// Events already looked at (kicks that hit the ball are touches).
+    pub events_seen: usize,
+    /// The match is over (full time).
     pub ended: bool,
 }
 
@@ -158,18 +165,35 @@ impl Referee {
                 ball_anchor: (Vec2::default(), 0),
                 robot_anchor: vec![(Vec2::default(), 0); n],
                 in_area_since: vec![None; n],
+                pushed_out_until: vec![0; n],
                 ball_velocity: Vec2::default(),
+                paused_for: None,
+                events_seen: 0,
                 ended: false,
             },
         })
     }
 
-    /// The score object: goals per team.
+    /// The score object: goals per team, the difference trimmed to the cap ("The final game score will be
+    /// trimmed so that there is at most 10-goal difference"), with the goals scored when they were trimmed.
     pub(crate) fn score(&self) -> serde_json::Value {
-        serde_json::json!({ "yellow": self.state.goals[0], "blue": self.state.goals[1] })
+        let [yellow, blue] = self.state.goals;
+        let [y, b] = self.trimmed_goals();
+        if [y, b] == [yellow, blue] {
+            serde_json::json!({ "yellow": y, "blue": b })
+        } else {
+            serde_json::json!({ "yellow": y, "blue": b, "scored": { "yellow": yellow, "blue": blue } })
+        }
     }
 
-    /// Whether the match is over before its time (goal-difference cap).
+    /// The goals with the difference trimmed to [`RuleParams::goal_difference_cap`].
+    pub(crate) fn trimmed_goals(&self) -> [u32; 2] {
+        let [yellow, blue] = self.state.goals;
+        let cap = self.params.goal_difference_cap;
+        [yellow.min(blue + cap), blue.min(yellow + cap)]
+    }
+
+    /// Whether the match is over before its time.
     pub(crate) fn has_ended(&self) -> bool {
         self.state.ended
     }
@@ -187,22 +211,38 @@ impl Referee {
         if halves::judge(self, pitch) {
             return;
         }
+        if kickoff::paused(self, pitch) {
+            return;
+        }
         if goal::judge(self, pitch) {
             return;
         }
         ball_out::judge(self, pitch);
         out_of_bounds::bring_back(self, pitch);
         out_of_bounds::judge(self, pitch);
-        multiple_defence::judge(self, pitch);
         pushing::judge(self, pitch);
+        multiple_defence::judge(self, pitch);
         penalty_stay::judge(self, pitch);
         damaged::judge(self, pitch);
         lack_of_progress::judge(self, pitch);
         self.note_touch(pitch);
     }
 
-    /// The robot touching the ball now, if any, becomes the last to touch it.
+    /// The robot touching the ball now, if any, becomes the last to touch it; so does one whose kicker hit the
+    /// ball since the last look (a kick reaches the ball from a few cm away).
     fn note_touch(&mut self, pitch: &Pitch<'_>) {
+        let kicked =
+            pitch.events[self.state.events_seen.min(pitch.events.len())..].iter().rev().find_map(|e| match &e.kind {
+                crate::events::EventKind::Kick { slot, hit_ball: true } => {
+                    pitch.robots.iter().position(|r| &r.slot == slot).filter(|&i| self.in_play(i))
+                }
+                _ => None,
+            });
+        self.state.events_seen = pitch.events.len();
+        if let Some(i) = kicked {
+            self.state.last_touch = Some(i);
+            return;
+        }
         let Some((ball, ball_r)) = pitch.ball() else { return };
         let touching = (0..pitch.robots.len())
             .filter(|&i| self.state.off[i].is_none())

@@ -9,7 +9,9 @@ use super::{Pitch, Referee};
 
 pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     let Some(limit_secs) = referee.params.penalty_area_max_secs else { return };
-    let Some((ball, _)) = pitch.ball() else { return };
+    if pitch.ball().is_none() {
+        return;
+    }
     for i in 0..pitch.robots.len() {
         let inside = referee.in_play(i)
             && [-1.0, 1.0].into_iter().any(|side| {
@@ -25,15 +27,11 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
             continue;
         }
         let at = pitch.robot_pos(i);
-        let spot = referee.spot_from(pitch, ball, true);
         let text = format!(
             "{} stayed in a penalty area for {limit_secs:.0} s: it moves to a neutral spot.",
             pitch.robots[i].slot
         );
         pitch.call(RefereeRule::PenaltyAreaStay, Some(i), Some(referee.teams[i]), at, text);
-        let pose = referee.facing_own_goal(i, spot);
-        pitch.place_robot(i, pose);
-        referee.state.in_area_since[i] = None;
-        referee.state.robot_anchor[i] = (spot, pitch.tick);
+        referee.move_to_furthest_spot(pitch, i);
     }
 }

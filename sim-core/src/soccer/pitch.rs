@@ -27,29 +27,95 @@ impl Pitch<'_> {
     }
 }
 
+/// Room left between a placed robot or ball and everything already on the field, in cm (so two robots are never
+/// placed touching, let alone on top of each other).
+pub(crate) const PLACEMENT_MARGIN_CM: f32 = 2.0;
+
+/// What a neutral spot is wanted for: the ball, or robot `i` (which does not block a spot for itself).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Placing {
+    /// The ball.
+    Ball,
+    /// Robot `i`.
+    Robot(usize),
+}
+
 impl Referee {
-    /// Neutral spots no robot in play stands on and the ball is not on.
-    pub(crate) fn free_spots(&self, pitch: &Pitch<'_>) -> Vec<Vec2> {
-        let ball = pitch.ball();
+    /// The radius of what is placed, in cm.
+    fn radius_of(pitch: &Pitch<'_>, placing: Placing) -> f32 {
+        match placing {
+            Placing::Ball => pitch.ball().map_or(0.0, |(_, r)| r),
+            Placing::Robot(i) => pitch.robot_radius(i),
+        }
+    }
+
+    /// Neutral spots where `placing` fits: at least both radii and [`PLACEMENT_MARGIN_CM`] from every robot in play
+    /// and from the ball.
+    pub(crate) fn free_spots(&self, pitch: &Pitch<'_>, placing: Placing) -> Vec<Vec2> {
+        let radius = Self::radius_of(pitch, placing);
+        let ball = pitch.ball().filter(|_| placing != Placing::Ball);
         self.marks
             .neutral_spots
             .iter()
             .map(|s| Vec2::new(s[0], s[1]))
             .filter(|spot| {
-                let robot_near = (0..pitch.robots.len())
-                    .any(|i| self.in_play(i) && pitch.robot_pos(i).distance(*spot) < pitch.robot_radius(i) + 4.0);
-                let ball_near = ball.is_some_and(|(b, r)| b.distance(*spot) < r + 4.0);
+                let robot_near = (0..pitch.robots.len()).filter(|&i| Placing::Robot(i) != placing).any(|i| {
+                    self.in_play(i)
+                        && pitch.robot_pos(i).distance(*spot) < pitch.robot_radius(i) + radius + PLACEMENT_MARGIN_CM
+                });
+                let ball_near = ball.is_some_and(|(b, r)| b.distance(*spot) < r + radius + PLACEMENT_MARGIN_CM);
                 !robot_near && !ball_near
             })
             .collect()
     }
 
-    /// The free neutral spot furthest from (`furthest`) or nearest to `from`; the centre spot if none is free.
-    pub(crate) fn spot_from(&self, pitch: &Pitch<'_>, from: Vec2, furthest: bool) -> Vec2 {
-        let spots = self.free_spots(pitch);
+    /// The free neutral spot (for `placing`) furthest from (`furthest`) or nearest to `from`; `None` when every
+    /// spot is taken (the robot then waits off the field, the call waits a tick).
+    pub(crate) fn spot_from(&self, pitch: &Pitch<'_>, placing: Placing, from: Vec2, furthest: bool) -> Option<Vec2> {
+        let spots = self.free_spots(pitch, placing);
         let by_distance = |a: &&Vec2, b: &&Vec2| a.distance(from).total_cmp(&b.distance(from));
         let chosen = if furthest { spots.iter().max_by(by_distance) } else { spots.iter().min_by(by_distance) };
-        chosen.copied().unwrap_or_default()
+        chosen.copied()
+    }
+
+    /// For a ball that must be moved now (it left the field, a goal was not granted): the free spot as
+    /// [`Referee::spot_from`] picks it, else the neutral spot with the most room around it.
+    pub(crate) fn ball_spot_from(&self, pitch: &Pitch<'_>, from: Vec2, furthest: bool) -> Vec2 {
+        self.spot_from(pitch, Placing::Ball, from, furthest).unwrap_or_else(|| {
+            let room = |spot: Vec2| {
+                (0..pitch.robots.len())
+                    .filter(|&i| self.in_play(i))
+                    .map(|i| spot.distance(pitch.robot_pos(i)) - pitch.robot_radius(i))
+                    .fold(f32::INFINITY, f32::min)
+            };
+            self.marks
+                .neutral_spots
+                .iter()
+                .map(|s| Vec2::new(s[0], s[1]))
+                .max_by(|a, b| room(*a).total_cmp(&room(*b)))
+                .unwrap_or_default()
+        })
+    }
+
+    /// Moves robot `i` to the free neutral spot furthest from the ball, facing its own goal; when no spot is free
+    /// it waits off the field and comes back as soon as one is ([`super::out_of_bounds::bring_back`]). Returns
+    /// where it went, if it went on.
+    pub(crate) fn move_to_furthest_spot(&mut self, pitch: &mut Pitch<'_>, i: usize) -> Option<Vec2> {
+        let ball = pitch.ball().map_or(Vec2::default(), |(b, _)| b);
+        match self.spot_from(pitch, Placing::Robot(i), ball, true) {
+            Some(spot) => {
+                let pose = self.facing_own_goal(i, spot);
+                pitch.place_robot(i, pose);
+                self.state.robot_anchor[i] = (spot, pitch.tick);
+                self.state.in_area_since[i] = None;
+                Some(spot)
+            }
+            None => {
+                self.state.off[i] = Some(super::Off { back_at_tick: pitch.tick, out_of_bounds: false });
+                pitch.bench(i);
+                None
+            }
+        }
     }
 
     /// A robot placed back facing its own goal, as the rules ask.

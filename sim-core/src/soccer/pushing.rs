@@ -34,7 +34,7 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
                 && (at_ball(pitch, attacker) || at_ball(pitch, defender))
         });
         let Some(attacker) = pusher else { continue };
-        let spot = referee.spot_from(pitch, ball, true);
+        let spot = referee.ball_spot_from(pitch, ball, true);
         let text = format!(
             "Pushing: {} pushed {} in the penalty area while at the ball; the ball goes to a neutral spot.",
             pitch.robots[attacker].slot, pitch.robots[defender].slot

@@ -22,7 +22,7 @@ pub struct RuleParams {
     pub damaged_secs: f32,
     /// Multiple defence is called (two robots of a team in their own penalty area).
     pub multiple_defence: bool,
-    /// The match ends when the goal difference reaches this.
+    /// The final score is trimmed to at most this goal difference (play goes on).
     pub goal_difference_cap: u32,
     /// Largest robot: it must fit a cylinder of this diameter, in cm (`None`: no limit).
     pub max_diameter_cm: Option<f32>,

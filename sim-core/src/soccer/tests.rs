@@ -112,7 +112,21 @@ fn an_own_goal_counts_for_the_other_team_and_says_so() {
 }
 
 #[test]
-fn no_goal_while_a_teammate_of_the_scorer_is_out_of_bounds() {
+fn no_goal_while_a_teammate_of_the_scorer_is_out_of_bounds_on_the_field() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let yellow2 = index(&world, "yellow2");
+    // yellow2 touches the north wall at the moment the ball goes in: it is out of bounds and still on the field.
+    world.place_robot_for_test(yellow2, -60.0, 91.0 - 10.5, EAST);
+    world.place_ball_for_test(113.5, 0.0);
+    world.step();
+    assert_eq!(score(&world), (0, 0));
+    let disallowed = calls_of(&world, RefereeRule::GoalDisallowed);
+    assert_eq!(disallowed.len(), 1);
+    assert_eq!(disallowed[0].slot.as_deref(), Some("yellow2"));
+}
+
+#[test]
+fn a_goal_counts_while_a_teammate_serves_its_minute_off_the_field() {
     let mut world = idle_world(scenario("soccer-2v2"), None, None);
     let yellow2 = index(&world, "yellow2");
     world.place_robot_for_test(yellow2, -60.0, 91.0 - 10.5, EAST); // touching the north wall
@@ -120,10 +134,8 @@ fn no_goal_while_a_teammate_of_the_scorer_is_out_of_bounds() {
     assert_eq!(calls_of(&world, RefereeRule::OutOfBounds).len(), 1);
     world.place_ball_for_test(113.5, 0.0);
     world.step();
-    assert_eq!(score(&world), (0, 0));
-    let disallowed = calls_of(&world, RefereeRule::GoalDisallowed);
-    assert_eq!(disallowed.len(), 1);
-    assert_eq!(disallowed[0].slot.as_deref(), Some("yellow2"));
+    assert_eq!(score(&world), (1, 0), "the team plays one short; its goals count");
+    assert!(calls_of(&world, RefereeRule::GoalDisallowed).is_empty());
 }
 
 #[test]
@@ -178,7 +190,8 @@ fn touching_the_wall_is_out_of_bounds_for_a_minute_then_back_on_the_furthest_fre
 #[test]
 fn fully_inside_the_opponents_penalty_area_is_out_of_bounds_partly_is_not() {
     let mut world = idle_world(scenario("soccer-2v2"), None, None);
-    let yellow1 = index(&world, "yellow1");
+    let (yellow1, blue2) = (index(&world, "yellow1"), index(&world, "blue2"));
+    world.place_robot_for_test(blue2, 40.0, 60.0, WEST); // the goalie out of the way (touching it is pushed out)
     // East penalty area: x from 84.5 to 109.5, y ±40. Partly inside first.
     world.place_robot_for_test(yellow1, 84.5 + 5.0, 0.0, EAST);
     world.step();
@@ -311,15 +324,195 @@ fn a_robot_that_never_moves_is_called_damaged_after_15_s() {
     assert_eq!(calls_of(&world, RefereeRule::Damaged).len(), 2, "both idle robots");
 }
 
+/// "The final game score will be trimmed so that there is at most 10-goal difference": play goes on after the
+/// tenth goal, and the result says what was scored and what counts.
 #[test]
-fn the_match_ends_when_the_goal_difference_reaches_ten() {
-    let mut world = idle_world(scenario("soccer-2v2"), None, None);
-    world.referee_for_test().unwrap().state.goals = [9, 0];
+fn the_final_score_is_trimmed_to_a_ten_goal_difference_and_play_goes_on() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, Some(2.0));
+    world.referee_for_test().unwrap().state.goals = [11, 0];
     world.place_ball_for_test(113.5, 0.0);
     world.step();
+    assert!(!world.is_finished(), "a 12-goal difference does not end the match");
     assert_eq!(score(&world), (10, 0));
-    assert!(world.is_finished());
-    assert!(calls_of(&world, RefereeRule::FullTime)[0].explanation.contains("goal difference reached 10"));
+    assert_eq!(world.score()["scored"], serde_json::json!({ "yellow": 12, "blue": 0 }));
+    while !world.is_finished() {
+        world.step();
+    }
+    let full_time = calls_of(&world, RefereeRule::FullTime);
+    assert!(full_time[0].explanation.contains("trimmed to a 10-goal difference: yellow 10, blue 0"), "{full_time:?}");
+}
+
+/// "Before a kick-off, all damaged or out-of-bounds robots are allowed to return to the playing field
+/// immediately": a robot sent off 2 s before a goal is back at the kick-off, its minute not served.
+#[test]
+fn a_kick_off_brings_back_robots_still_serving_their_time() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let blue1 = index(&world, "blue1");
+    world.place_robot_for_test(blue1, 30.0, 91.0 - 10.5, WEST); // touching the north wall
+    world.step();
+    assert_eq!(calls_of(&world, RefereeRule::OutOfBounds).len(), 1);
+    for _ in 0..200 {
+        world.step();
+    }
+    assert!(world.robot_position_for_test(blue1).y < -91.0, "off the field");
+    world.place_ball_for_test(113.5, 0.0); // yellow scores; blue kicks off
+    world.step();
+    let kickoff = calls_of(&world, RefereeRule::Kickoff).pop().unwrap();
+    assert_eq!(kickoff.team.as_deref(), Some("blue"));
+    let at = world.robot_position_for_test(blue1);
+    assert!((at.x - 50.0).abs() < 0.5 && at.y.abs() < 0.5, "at its kick-off position: {at:?}");
+}
+
+/// "Even if repaired, the robot must remain off the field for at least one minute or until the next kick-off is
+/// due": a damaged robot comes back after its minute without waiting for a kick-off, on a free neutral spot.
+#[test]
+fn a_damaged_robot_comes_back_after_a_minute_without_a_kick_off() {
+    let mut world = idle_world(scenario("soccer-1v1"), None, None);
+    for _ in 0..1501 {
+        world.step();
+    }
+    assert_eq!(calls_of(&world, RefereeRule::Damaged).len(), 2, "both idle robots");
+    assert!(calls_of(&world, RefereeRule::Damaged)[0].explanation.contains("60 s or until the next kick-off"));
+    for _ in 0..6000 {
+        world.step();
+    }
+    assert_eq!(calls_of(&world, RefereeRule::BackInPlay).len(), 2, "{:?}", calls(&world));
+    assert_eq!(calls_of(&world, RefereeRule::Kickoff).len(), 1, "no kick-off meanwhile");
+}
+
+fn crashing(slots: &[&str]) -> BTreeMap<String, Program> {
+    slots
+        .iter()
+        .map(|slot| {
+            let crash = Program::Python { file_name: "crash.py".to_owned(), source: "x = 1 / 0\n".to_owned() };
+            ((*slot).to_owned(), crash)
+        })
+        .collect()
+}
+
+/// "If both robots from the same team are deemed damaged at kick-off, gameplay will be paused and the remaining
+/// team will be awarded 1 goal for each elapsed 30 seconds that their opponent's robots remain damaged": no
+/// goal spree from kick-offs into an empty half.
+#[test]
+fn a_team_whose_robots_are_all_damaged_at_kick_off_concedes_a_goal_every_30_s_with_play_paused() {
+    let mut programs = crashing(&["blue1", "blue2"]);
+    programs.insert("yellow1".to_owned(), Program::Builtin { name: "striker".to_owned() });
+    programs.insert("yellow2".to_owned(), Program::Builtin { name: "goalie".to_owned() });
+    let mut world = World::new(scenario("soccer-2v2"), programs).unwrap();
+    for _ in 0..300 {
+        world.step();
+    }
+    assert_eq!(calls_of(&world, RefereeRule::Damaged).len(), 2);
+    // Yellow drives the ball in; blue cannot kick off: play pauses.
+    let mut goals = 0;
+    while !world.is_finished() && world.tick() < 100 * 120 {
+        world.step();
+        goals = score(&world).0;
+    }
+    let paused = calls_of(&world, RefereeRule::Kickoff);
+    let pause = paused.iter().find(|c| c.explanation.contains("play is paused")).expect("a pause");
+    assert_eq!(pause.team.as_deref(), Some("yellow"));
+    let awarded: Vec<f64> = world
+        .events()
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Referee(call) if call.kind == RefereeRule::Goal && call.explanation.contains("awarded") => {
+                Some(e.t_secs)
+            }
+            _ => None,
+        })
+        .collect();
+    assert!(!awarded.is_empty(), "{:?}", calls(&world));
+    for pair in awarded.windows(2) {
+        assert!((pair[1] - pair[0] - 30.0).abs() < 0.02, "a goal every 30 s: {awarded:?}");
+    }
+    assert!(goals <= 6, "no spree: {goals} goals in 2 minutes");
+}
+
+/// A drill with robots of one team only: their kick-offs are neutral, not the empty team's.
+#[test]
+fn a_team_with_no_robots_gets_a_neutral_kick_off() {
+    let mut world = idle_world(scenario("soccer-empty-goal"), None, None);
+    world.place_ball_for_test(113.5, 0.0); // yellow scores: blue, with no robot, would kick off
+    world.step();
+    let kickoffs = calls_of(&world, RefereeRule::Kickoff);
+    assert!(kickoffs.iter().any(|k| k.team.is_none() && k.explanation.contains("neutral kick-off")), "{kickoffs:?}");
+}
+
+/// A robot coming back never lands on another one: a spot counts as free only with both radii and a margin
+/// between them (robots 15 cm from a spot block it; the old rule let them).
+#[test]
+fn a_robot_coming_back_keeps_two_radii_and_a_margin_from_every_robot_and_the_ball() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, yellow2, blue1, blue2) =
+        (index(&world, "yellow1"), index(&world, "yellow2"), index(&world, "blue1"), index(&world, "blue2"));
+    world.place_robot_for_test(yellow1, 30.0, 91.0 - 10.5, WEST); // out of bounds
+    world.step();
+    let spots = world.scenario().arena.soccer.as_ref().unwrap().neutral_spots.clone();
+    let corners: Vec<[f32; 2]> = spots.iter().copied().filter(|s| s[0] != 0.0 || s[1] != 0.0).collect();
+    assert_eq!(corners.len(), 4);
+    for (robot, spot) in [(yellow2, corners[0]), (blue1, corners[1]), (blue2, corners[2])] {
+        world.place_robot_for_test(robot, spot[0] - spot[0].signum() * 15.0, spot[1], WEST);
+    }
+    world.place_ball_for_test(15.0, 0.0); // 15 cm from the centre spot
+    world.referee_for_test().unwrap().state.off[yellow1].as_mut().unwrap().back_at_tick = world.tick() + 1;
+    world.step();
+    let back = calls_of(&world, RefereeRule::BackInPlay);
+    assert_eq!(back.len(), 1, "{:?}", calls(&world));
+    assert_eq!(back[0].at_cm, corners[3], "the only spot with room");
+    let at = world.robot_position_for_test(yellow1);
+    for other in [yellow2, blue1, blue2] {
+        assert!(at.distance(world.robot_position_for_test(other)) >= 2.0 * 10.5 + 2.0 - 0.5);
+    }
+}
+
+/// Timers start again at a kick-off: a robot 10 s in a penalty area before half time is not moved 5 s after it.
+#[test]
+fn the_penalty_area_timer_starts_again_at_a_kick_off() {
+    let mut world = idle_world(scenario("soccer-2v2"), Some(SoccerRuleSet::Simulation), Some(10.0));
+    let blue2 = index(&world, "blue2");
+    world.place_robot_for_test(blue2, 100.0, 0.0, WEST);
+    for _ in 0..1000 {
+        world.step();
+    }
+    assert_eq!(calls_of(&world, RefereeRule::HalfTime).len(), 1);
+    // Second half: blue defends the west goal; put blue2 in that penalty area for 6 s.
+    world.place_robot_for_test(blue2, -100.0, 0.0, EAST);
+    for _ in 0..600 {
+        world.step();
+    }
+    assert!(calls_of(&world, RefereeRule::PenaltyAreaStay).is_empty(), "{:?}", calls(&world));
+}
+
+/// A kick that reaches the ball from a few cm away is a touch: the kicker, not the robot that touched it before,
+/// is the one that sent it out.
+#[test]
+fn a_kick_from_a_few_cm_away_counts_as_a_touch() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let yellow1 = index(&world, "yellow1");
+    world.place_robot_for_test(yellow1, 0.0, 40.0, EAST);
+    world.step();
+    world.referee_for_test().unwrap().state.last_touch = Some(index(&world, "blue1"));
+    // The ball 2 cm in front of the robot's front (within the kicker's reach, beyond the 1 cm touch), then a kick.
+    let front = world.robot_front_cm_for_test(yellow1);
+    world.place_ball_for_test(front + 3.7 + 2.0, 40.0);
+    world.request_kick_for_test(yellow1);
+    world.step();
+    assert_eq!(world.referee_for_test().unwrap().state.last_touch, Some(yellow1));
+}
+
+/// "No robots are allowed to be fully inside the penalty area": its own too, so a goalie keeps part of itself out.
+#[test]
+fn fully_inside_its_own_penalty_area_is_out_of_bounds() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let yellow2 = index(&world, "yellow2");
+    world.step();
+    assert!(calls_of(&world, RefereeRule::OutOfBounds).is_empty(), "the goalie's start is partly outside");
+    world.place_robot_for_test(yellow2, -97.0, 0.0, EAST);
+    world.step();
+    let out = calls_of(&world, RefereeRule::OutOfBounds);
+    assert_eq!(out.len(), 1);
+    assert!(out[0].explanation.contains("its own penalty area"), "{out:?}");
 }
 
 #[test]
@@ -368,4 +561,130 @@ fn a_ball_that_bounces_off_the_wall_gently_stays_in_play() {
     }
     assert!(calls_of(&world, RefereeRule::BallOut).is_empty(), "{:?}", calls(&world));
     assert!(world.ball_position_for_test().y < 87.3, "it bounced back");
+}
+
+/// "A wedge (10 cm base, ~2 cm rise) at the walls rolls the ball back": a ball left against the side wall does not
+/// stay there (it stayed, and lack of progress was called there again and again).
+#[test]
+fn the_wedge_at_the_wall_rolls_a_resting_ball_back_into_play() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    world.place_ball_for_test(20.0, 91.0 - 3.8);
+    for _ in 0..100 {
+        world.step();
+    }
+    let ball = world.ball_position_for_test();
+    assert!(ball.y < 91.0 - 10.0, "rolled off the wedge: {ball:?}");
+    // Not across a goal's mouth: there is no wedge inside the goal.
+    let marks = world.scenario().arena.soccer.clone().unwrap();
+    assert_eq!(marks.wedge_push([121.5, 91.0], [115.0, 0.0]), [0.0, 0.0]);
+    assert!(marks.wedge_push([121.5, 91.0], [115.0, 50.0])[0] < 0.0);
+}
+
+#[test]
+fn a_robot_pushed_against_the_wall_by_an_opponent_is_pushed_out_not_out_of_bounds() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue1) = (index(&world, "yellow1"), index(&world, "blue1"));
+    // blue1 touches the north wall with yellow1 pressed against it from the south.
+    world.place_robot_for_test(blue1, 20.0, 91.0 - 10.5, WEST);
+    world.place_robot_for_test(yellow1, 20.0, 91.0 - 10.5 - 21.2, EAST);
+    world.place_ball_for_test(-64.5, -40.0);
+    world.step();
+    let pushed = calls_of(&world, RefereeRule::PushedOut);
+    assert_eq!(pushed.len(), 1, "{:?}", calls(&world));
+    assert_eq!(pushed[0].slot.as_deref(), Some("blue1"));
+    assert!(calls_of(&world, RefereeRule::OutOfBounds).is_empty());
+    // Still pressed a moment later: no second call, still in play.
+    world.step();
+    assert_eq!(calls_of(&world, RefereeRule::PushedOut).len(), 1);
+    assert!(world.robot_position_for_test(blue1).y < 91.0, "still on the field");
+    // The opponent goes; blue1 has 2 s to drive clear, then a robot still at the wall is out of bounds.
+    world.place_robot_for_test(yellow1, -30.0, 0.0, EAST);
+    for _ in 0..150 {
+        world.step();
+        world.place_robot_for_test(blue1, 20.0, 91.0 - 10.5, WEST);
+    }
+    assert!(calls_of(&world, RefereeRule::OutOfBounds).is_empty(), "within the grace");
+    for _ in 0..100 {
+        world.step();
+        world.place_robot_for_test(blue1, 20.0, 91.0 - 10.5, WEST);
+    }
+    let out = calls_of(&world, RefereeRule::OutOfBounds);
+    assert_eq!(out.len(), 1, "{:?}", calls(&world));
+    assert_eq!(out[0].slot.as_deref(), Some("blue1"));
+}
+
+#[test]
+fn an_opponent_pushing_through_the_ball_pushes_out_too() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue1) = (index(&world, "yellow1"), index(&world, "blue1"));
+    world.place_robot_for_test(blue1, 20.0, 91.0 - 10.5, WEST);
+    world.place_ball_for_test(20.0, 91.0 - 21.0 - 3.7);
+    world.place_robot_for_test(yellow1, 20.0, 91.0 - 21.0 - 7.4 - 10.5, EAST);
+    world.step();
+    assert_eq!(calls_of(&world, RefereeRule::PushedOut).len(), 1, "{:?}", calls(&world));
+    assert!(calls_of(&world, RefereeRule::OutOfBounds).is_empty());
+}
+
+#[test]
+fn a_teammate_touching_does_not_make_it_pushed_out() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (blue1, blue2) = (index(&world, "blue1"), index(&world, "blue2"));
+    world.place_robot_for_test(blue1, 20.0, 91.0 - 10.5, WEST);
+    world.place_robot_for_test(blue2, 20.0, 91.0 - 10.5 - 21.2, WEST);
+    world.step();
+    assert!(calls_of(&world, RefereeRule::PushedOut).is_empty());
+    assert_eq!(calls_of(&world, RefereeRule::OutOfBounds).len(), 1);
+}
+
+#[test]
+fn two_attackers_partly_in_the_opponents_penalty_area_are_multiple_defence_too() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, yellow2, blue2) = (index(&world, "yellow1"), index(&world, "yellow2"), index(&world, "blue2"));
+    world.place_robot_for_test(blue2, 40.0, 60.0, WEST); // the goalie out of the way
+    // Yellow attacks the east goal; its area runs from x 84.5. Both partly inside, yellow2 further from the ball.
+    world.place_robot_for_test(yellow1, 84.5, 20.0, EAST);
+    world.place_robot_for_test(yellow2, 84.5, -25.0, EAST);
+    world.place_ball_for_test(98.0, 20.0);
+    world.step();
+    let calls = calls_of(&world, RefereeRule::MultipleDefence);
+    assert_eq!(calls.len(), 1, "{:?}", self::calls(&world));
+    assert_eq!(calls[0].slot.as_deref(), Some("yellow2"));
+    assert!(calls[0].explanation.contains("the opponents' penalty area"), "{}", calls[0].explanation);
+}
+
+#[test]
+fn pushing_is_resolved_before_multiple_defence_in_the_same_moment() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue1, blue2) = (index(&world, "yellow1"), index(&world, "blue1"), index(&world, "blue2"));
+    world.place_robot_for_test(blue2, 100.0, 0.0, WEST);
+    world.place_robot_for_test(blue1, 95.0, -35.0, WEST);
+    world.place_robot_for_test(yellow1, 100.0 - 21.2, 0.0, EAST);
+    world.place_ball_for_test(100.0 - 10.6, 10.5);
+    world.step();
+    let order: Vec<RefereeRule> = calls(&world)
+        .into_iter()
+        .map(|c| c.kind)
+        .filter(|k| matches!(k, RefereeRule::Pushing | RefereeRule::MultipleDefence))
+        .collect();
+    assert_eq!(order, [RefereeRule::Pushing, RefereeRule::MultipleDefence]);
+}
+
+#[test]
+fn a_ball_pushed_by_a_robot_that_went_out_of_bounds_scores_no_goal() {
+    let mut world = idle_world(scenario("soccer-2v2"), None, None);
+    let (yellow1, blue2) = (index(&world, "yellow1"), index(&world, "blue2"));
+    world.place_robot_for_test(blue2, 40.0, 60.0, WEST);
+    // yellow1 plays the ball, then goes fully into the opponents' area (out of bounds) ...
+    world.place_robot_for_test(yellow1, 80.0, 0.0, EAST);
+    world.place_ball_for_test(80.0 + 10.5 + 3.7 + 0.2, 0.0);
+    world.step();
+    world.place_robot_for_test(yellow1, 97.0, 0.0, EAST);
+    world.place_ball_for_test(104.0, 20.0);
+    world.step();
+    assert_eq!(calls_of(&world, RefereeRule::OutOfBounds).len(), 1);
+    // ... and the ball it pushed rolls in.
+    world.place_ball_for_test(113.5, 0.0);
+    world.step();
+    assert_eq!(score(&world), (0, 0));
+    assert_eq!(calls_of(&world, RefereeRule::GoalDisallowed).len(), 1);
 }
