@@ -18,6 +18,7 @@ pub const KITS: &[(&str, &str, &str)] = &[
         include_str!("../../assets/robots/omni-open-camera.json"),
     ),
     ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../assets/robots/omni-soccer.json")),
+    ("sim-cube", "assets/robots/sim-cube.json", include_str!("../../assets/robots/sim-cube.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in soccer field, sorted by name.
@@ -28,6 +29,7 @@ pub const FIELDS: &[(&str, &str, &str)] = &[
         "assets/fields/lightweight-2025.json",
         include_str!("../../assets/fields/lightweight-2025.json"),
     ),
+    ("soccer-sim", "assets/fields/soccer-sim.json", include_str!("../../assets/fields/soccer-sim.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in Rescue Line course, sorted by name.
@@ -129,6 +131,7 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "assets/scenarios/soccer-penalty.json",
         include_str!("../../assets/scenarios/soccer-penalty.json"),
     ),
+    ("soccer-sim", "assets/scenarios/soccer-sim.json", include_str!("../../assets/scenarios/soccer-sim.json")),
 ];
 
 fn names(table: &[(&str, &str, &str)]) -> String {

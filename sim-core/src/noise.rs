@@ -24,6 +24,16 @@ impl NoiseSource {
         value + sigma * self.standard_normal()
     }
 
+    /// One draw from [0, 1).
+    pub fn uniform(&mut self) -> f32 {
+        (self.rng.next_u32() >> 8) as f32 / 16_777_216.0
+    }
+
+    /// One of `0..n`, each as likely (`n` ≥ 1).
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.uniform() * n as f32) as usize).min(n.saturating_sub(1))
+    }
+
     /// One draw from N(0, 1) by the Box–Muller transform (libm only, so the same everywhere).
     fn standard_normal(&mut self) -> f32 {
         let u1 = ((self.rng.next_u32() >> 8) as f32 + 1.0) / 16_777_217.0;

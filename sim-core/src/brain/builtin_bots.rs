@@ -30,6 +30,10 @@ pub const BUILTIN_BOTS: &[(&str, &str)] = &[
         "line-sumo",
         "line sumo: follows its line to the blue circle, waits near the middle and pushes the other robot out",
     ),
+    (
+        "sim-chaser",
+        "Soccer Simulation (sim-cube): turns to the ball and drives at it, coming round behind it to push it at the goal",
+    ),
     ("striker", "soccer: gets behind the ball (between it and the goal it attacks) before pushing and kicking"),
     ("wanderer", "drives around, turning away from walls it sees or bumps into"),
 ];
@@ -73,6 +77,7 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
         "line-follower" => Some(Box::new(LoopBrain(LineFollower))),
         "line-basic" => Some(Box::new(LoopBrain(LineBasic))),
         "line-pro" => Some(Box::new(LoopBrain(super::rescue_bots::LinePro::new()))),
+        "sim-chaser" => Some(Box::new(LoopBrain(super::sim_soccer_bot::SimChaser))),
         "line-sumo" => Some(Box::new(LoopBrain(super::sumo_bot::LineSumo::new()))),
         "wanderer" => Some(Box::new(LoopBrain(Wanderer { turn_until_ms: 0, turns: 0 }))),
         _ => None,

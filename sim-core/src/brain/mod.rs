@@ -8,6 +8,7 @@ pub mod dance_moves;
 mod messages;
 mod python;
 mod rescue_bots;
+mod sim_soccer_bot;
 mod soccer_bots;
 mod soccer_sense;
 mod sumo_bot;

@@ -47,6 +47,18 @@ pub struct SoccerField {
     /// 2 cm): a ball resting against a wall rolls back into play. Leave out for fields without one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_wedge_cm: Option<[f32; 2]>,
+    /// Neutral spots `[x, y]` in cm, the centre spot first, for fields that do not follow the RCJ layout (the
+    /// Soccer Simulation league's seven); leave out for RCJ's five, derived from `neutral_spot_from_goal_line_cm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neutral_spots_cm: Option<Vec<[f32; 2]>>,
+    /// Robots may drive into the goals (the Soccer Simulation league's); RCJ goals have a crossbar robots stop at.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub robots_enter_goals: bool,
+    /// The walls stand on the playing area's edge, the goals set into the end walls (the Soccer Simulation
+    /// league's field); the outer area is then only room behind the goal lines for the goals. RCJ fields have their
+    /// walls round the outer area.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub walls_at_the_lines: bool,
 }
 
 /// What the referee needs to know about a soccer arena, in field cm.
@@ -163,13 +175,26 @@ impl SoccerField {
                     ball_passes: false,
                 });
             }
-            walls.push(Wall {
-                from: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, -gw],
-                to: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, gw],
-                thickness_cm: CROSSBAR_THICKNESS_CM,
-                color: Some(color),
-                ball_passes: true,
-            });
+            if !self.robots_enter_goals {
+                walls.push(Wall {
+                    from: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, -gw],
+                    to: [mouth + side * CROSSBAR_THICKNESS_CM / 2.0, gw],
+                    thickness_cm: CROSSBAR_THICKNESS_CM,
+                    color: Some(color),
+                    ball_passes: true,
+                });
+            }
+        }
+        if self.walls_at_the_lines {
+            let t = super::arena::default_wall_thickness_cm();
+            let wall =
+                |from: [f32; 2], to: [f32; 2]| Wall { from, to, thickness_cm: t, color: None, ball_passes: false };
+            for sy in [-1.0f32, 1.0] {
+                walls.push(wall([-hx - t, sy * (hy + t / 2.0)], [hx + t, sy * (hy + t / 2.0)]));
+                for sx in [-1.0f32, 1.0] {
+                    walls.push(wall([sx * (hx + t / 2.0), sy * (gw + t)], [sx * (hx + t / 2.0), sy * (hy + t)]));
+                }
+            }
         }
         Arena {
             width_cm: length + 2.0 * self.outer_area_cm,
@@ -197,7 +222,10 @@ impl SoccerField {
             penalty_area_cm: self.penalty_area_cm,
             penalty_corner_radius_cm: self.penalty_corner_radius_cm,
             centre_circle_radius_cm: self.centre_circle_diameter_cm / 2.0,
-            neutral_spots: vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]],
+            neutral_spots: self
+                .neutral_spots_cm
+                .clone()
+                .unwrap_or_else(|| vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]]),
             ball_clears_wall_cm_per_s: self.ball_clears_wall_cm_per_s,
             wall_wedge_cm: self.wall_wedge_cm,
         }
@@ -212,7 +240,8 @@ impl SoccerField {
         // Centre lines of the painted strips (the outer edge is the area's boundary).
         let front = side * (hx - depth + lw / 2.0);
         let half = width / 2.0 - lw / 2.0;
-        let rc = r - lw / 2.0;
+        // Square corners (the Simulation league's) have no arc.
+        let rc = (r - lw / 2.0).max(0.0);
         let corner_x = front + side * rc;
         let mut shapes = vec![FloorShape::Line {
             points: vec![[front, -(half - rc)], [front, half - rc]],
@@ -228,6 +257,9 @@ impl SoccerField {
                 closed: false,
                 paint: WHITE,
             });
+            if rc < 0.1 {
+                continue;
+            }
             // Quarter circle from the front line round to the side line.
             let start_deg = match (side > 0.0, sign > 0.0) {
                 (true, true) => 90.0,

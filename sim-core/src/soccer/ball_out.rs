@@ -7,7 +7,7 @@
 use crate::events::RefereeRule;
 use crate::geometry::Vec2;
 
-use super::{Pitch, Referee, damaged};
+use super::{Pitch, Placing, Referee, damaged};
 
 /// Clearance under which the ball counts as touching a wall, in cm.
 const TOUCH_CM: f32 = 0.5;
@@ -41,6 +41,18 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     referee.state.ball_velocity = pitch.ball_velocity();
     let clears_at = referee.marks.ball_clears_wall_cm_per_s;
     let Some(how) = left_the_field(pitch.half_arena_cm, ball, radius, before, clears_at) else { return };
+    if !referee.params.ball_out_damages {
+        // The Simulation league: a ball outside the field is a lack of progress, nobody is damaged.
+        let spot = referee
+            .lack_of_progress_spot(pitch, Placing::Ball, ball)
+            .unwrap_or(referee.ball_spot_from(pitch, ball, false));
+        let text = format!("Lack of progress: {how}; it goes to {}.", super::lack_of_progress::spot_words(referee));
+        pitch.call(RefereeRule::LackOfProgress, None, None, ball, text);
+        pitch.place_ball(spot);
+        referee.state.ball_velocity = Vec2::default();
+        referee.reset_ball_timers(pitch);
+        return;
+    }
     let kicker = referee.state.last_touch.filter(|&i| referee.in_play(i));
     let who = kicker.map_or(String::new(), |i| format!(" {} moved it last and is damaged.", pitch.robots[i].slot));
     let text = format!("Ball out: {how}.{who} The ball goes to the nearest free neutral spot.");

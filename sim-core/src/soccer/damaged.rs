@@ -5,30 +5,61 @@
 //! whichever is first ([`super::out_of_bounds::bring_back`], [`super::kickoff`]); a crashed program cannot be
 //! fixed during the match and does not come back. Other rules send robots off as damaged too ([`send_off`]).
 
+//!
+//! The Simulation league has no damaged robots: a robot whose path over 15 s is shorter than 0.5 m gets a lack of
+//! progress and is moved to one of the three nearest free neutral spots, and plays on ([`respawn`]).
+
 use crate::events::RefereeRule;
 
-use super::{Off, Pitch, Referee};
+use super::rules::Progress;
+use super::{Off, Pitch, Placing, Referee, lack_of_progress};
 
 pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
     for i in 0..pitch.robots.len() {
         if !referee.in_play(i) {
             continue;
         }
-        let at = pitch.robot_pos(i);
-        let (anchor, since) = referee.state.robot_anchor[i];
-        if at.distance(anchor) > referee.params.immobile_radius_cm {
-            referee.state.robot_anchor[i] = (at, pitch.tick);
-        }
-        let still_secs = (pitch.tick - since) as f64 * pitch.tick_secs;
-        let why = if pitch.crashed[i] {
-            "its program stopped with an error".to_owned()
-        } else if still_secs >= f64::from(referee.params.immobile_secs) {
-            format!("it has not moved for {:.0} s", referee.params.immobile_secs)
-        } else {
+        if pitch.crashed[i] {
+            send_off(referee, pitch, i, "its program stopped with an error");
             continue;
+        }
+        let immobile_secs = referee.params.immobile_secs;
+        let idle = match referee.params.robot_progress {
+            Progress::Circle { radius_cm } => {
+                let at = pitch.robot_pos(i);
+                let (anchor, since) = referee.state.robot_anchor[i];
+                if at.distance(anchor) > radius_cm {
+                    referee.state.robot_anchor[i] = (at, pitch.tick);
+                }
+                ((pitch.tick - since) as f64 * pitch.tick_secs >= f64::from(immobile_secs))
+                    .then(|| format!("it has not moved for {immobile_secs:.0} s"))
+            }
+            Progress::Path { min_cm } => (!referee.state.robot_paths[i].is_progress())
+                .then(|| format!("it has travelled less than {min_cm:.0} cm in {immobile_secs:.0} s")),
         };
-        send_off(referee, pitch, i, &why);
+        let Some(why) = idle else { continue };
+        if referee.params.idle_robot_respawns {
+            respawn(referee, pitch, i, &why);
+        } else {
+            send_off(referee, pitch, i, &why);
+        }
     }
+}
+
+/// The Simulation league's lack of progress of a robot: it goes to one of the nearest free neutral spots and plays
+/// on, facing the goal it attacks (as rcj-soccersim puts it back). With every spot taken the call waits.
+fn respawn(referee: &mut Referee, pitch: &mut Pitch<'_>, i: usize, why: &str) {
+    let at = pitch.robot_pos(i);
+    let Some(spot) = referee.lack_of_progress_spot(pitch, Placing::Robot(i), at) else { return };
+    let text = format!(
+        "Lack of progress of {} ({why}): it goes to {}.",
+        pitch.robots[i].slot,
+        lack_of_progress::spot_words(referee)
+    );
+    pitch.call(RefereeRule::LackOfProgress, Some(i), Some(referee.teams[i]), at, text);
+    let pose = referee.facing_attack(i, spot);
+    pitch.place_robot(i, pose);
+    referee.reset_robot_timers(pitch, i);
 }
 
 /// Calls robot `i` damaged because of `why` and takes it off for a minute or until the next kick-off.

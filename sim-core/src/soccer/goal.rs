@@ -22,10 +22,23 @@ pub(super) fn goal_side(marks: &SoccerMarks, ball: Vec2, ball_radius_cm: f32) ->
     (inside_width && ball.x.abs() + ball_radius_cm >= back - 0.5).then(|| ball.x.signum())
 }
 
+/// The side whose goal the ball's centre is in, rcj-soccersim's way (`is_in_*_goal`): past the goal line by
+/// `past_cm` (negative: short of it), strictly within the goal's width and 1 mm short of its back wall.
+pub(super) fn centre_in_goal(marks: &SoccerMarks, ball: Vec2, past_cm: f32) -> Option<f32> {
+    let inside_width = ball.y.abs() < marks.goal_width_cm / 2.0;
+    let x = ball.x.abs();
+    let hx = marks.half_playing_cm[0];
+    (inside_width && x > hx + past_cm && x < hx + marks.goal_depth_cm - 0.1).then(|| ball.x.signum())
+}
+
 /// Returns whether play was stopped this tick.
 pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
     let Some((ball, r)) = pitch.ball() else { return false };
-    let Some(side) = goal_side(&referee.marks, ball, r) else { return false };
+    let side = match referee.params.goal_centre_past_line_cm {
+        Some(past) => centre_in_goal(&referee.marks, ball, past),
+        None => goal_side(&referee.marks, ball, r),
+    };
+    let Some(side) = side else { return false };
     let half = referee.state.half;
     let conceding = if Team::Yellow.defends(half) == side { Team::Yellow } else { Team::Blue };
     let scoring = conceding.other();
@@ -68,6 +81,11 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
     );
     pitch.call(RefereeRule::Goal, toucher, Some(scoring), ball, text);
     let text = format!("{} was scored against and kicks off.", kickoff::capitalised(conceding.name()));
-    kickoff::kick_off(referee, pitch, conceding, &text);
+    let wait = referee.params.post_goal_wait_secs;
+    if wait > 0.0 {
+        referee.state.kickoff_due = Some((conceding, pitch.tick + pitch.ticks(wait), text));
+    } else {
+        kickoff::kick_off(referee, pitch, conceding, &text);
+    }
     true
 }

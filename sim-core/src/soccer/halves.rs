@@ -4,7 +4,7 @@
 use crate::events::RefereeRule;
 use crate::geometry::Vec2;
 
-use super::{Pitch, Referee, Team, kickoff};
+use super::{Pitch, Referee, kickoff};
 
 /// Returns whether play was stopped this tick.
 pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
@@ -30,7 +30,9 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
         referee.state.half = 2;
         let text = format!("Half time: yellow {y}, blue {b}. The teams swap sides.");
         pitch.call(RefereeRule::HalfTime, None, None, Vec2::default(), text);
-        kickoff::kick_off(referee, pitch, Team::Blue, "Second half: blue kicks off.");
+        let team = referee.first_kickoff.other();
+        let text = format!("Second half: {} kicks off.", team.name());
+        kickoff::kick_off(referee, pitch, team, &text);
         return true;
     }
     false

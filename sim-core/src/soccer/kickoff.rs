@@ -22,21 +22,42 @@ pub(super) const AWARD_SECS: f32 = 30.0;
 /// Sets up a kick-off for `team` and writes the call.
 pub(super) fn kick_off(referee: &mut Referee, pitch: &mut Pitch<'_>, team: Team, explanation: &str) {
     let half = referee.state.half;
+    referee.state.kickoff_due = None;
+    let noise = referee.params.start_noise_cm;
     for i in 0..pitch.robots.len() {
         referee.state.in_area_since[i] = None;
+        referee.state.robot_paths[i].reset();
+        referee.state.area_timers[i].reset();
         if pitch.crashed[i] {
             continue;
         }
         referee.state.off[i] = None;
-        let pose = kickoff_pose(referee, i, half);
+        let mut pose = kickoff_pose(referee, i, half);
+        if noise > 0.0 {
+            // rcj-soccersim: translation + (random() - 0.5) * 0.15 m, in x and in y.
+            let dx = (referee.rng.uniform() - 0.5) * 2.0 * noise;
+            let dy = (referee.rng.uniform() - 0.5) * 2.0 * noise;
+            pose.position_cm = pose.position_cm + Vec2::new(dx, dy);
+        }
         pitch.place_robot(i, pose);
         let attack_east = referee.teams[i].defends(half) < 0.0;
         pitch.robots[i].compass_zero_deg = compass_heading_deg(if attack_east { 0.0 } else { core::f32::consts::PI });
         referee.state.robot_anchor[i] = (pose.position_cm, pitch.tick);
     }
+    if let Some(from_centre) = referee.params.kickoff_robot_from_centre_cm {
+        // rcj-soccersim: "Always kickoff with the third robot", placed in front of the centre spot.
+        let last = (0..pitch.robots.len()).rev().find(|&i| referee.teams[i] == team && !pitch.crashed[i]);
+        if let Some(i) = last {
+            let own = team.defends(half);
+            let pose = referee.facing_attack(i, Vec2::new(own * from_centre, 0.0));
+            pitch.place_robot(i, pose);
+            referee.state.robot_anchor[i] = (pose.position_cm, pitch.tick);
+        }
+    }
     let ball = if half == 1 { referee.ball_home } else { Vec2::new(-referee.ball_home.x, -referee.ball_home.y) };
     pitch.place_ball(ball);
     referee.state.ball_anchor = (ball, pitch.tick);
+    referee.state.ball_path.reset();
     referee.state.last_touch = None;
     referee.state.events_seen = pitch.events.len();
     referee.state.paused_for = None;
@@ -66,6 +87,16 @@ pub(super) fn kick_off(referee: &mut Referee, pitch: &mut Pitch<'_>, team: Team,
         return;
     }
     pitch.call(RefereeRule::Kickoff, None, Some(team), Vec2::default(), explanation.to_owned());
+}
+
+/// After a goal, the Simulation league waits before the kick-off (3 s; play goes on, nothing is judged): the
+/// kick-off when its time has come. Returns whether the referee is waiting (or just kicked off).
+pub(super) fn waiting_after_goal(referee: &mut Referee, pitch: &mut Pitch<'_>) -> bool {
+    let Some((team, at_tick, text)) = referee.state.kickoff_due.clone() else { return false };
+    if pitch.tick >= at_tick {
+        kick_off(referee, pitch, team, &text);
+    }
+    true
 }
 
 /// While play is paused (see [`kick_off`]): awards the next goal when its 30 s are over. Returns whether play is

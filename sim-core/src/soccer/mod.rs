@@ -3,6 +3,7 @@
 //! its own tests on a constructed situation; [`Referee::judge`] runs them in a
 //! fixed order so the same match always gets the same calls.
 
+mod area_timer;
 mod ball_out;
 mod damaged;
 mod goal;
@@ -11,14 +12,20 @@ mod kickoff;
 mod lack_of_progress;
 mod multiple_defence;
 mod out_of_bounds;
+mod path_progress;
 mod penalty_stay;
 mod pitch;
 mod pushing;
 mod rules;
 #[cfg(test)]
+mod sim_tests;
+#[cfg(test)]
 mod tests;
 
+use area_timer::AreaTimer;
+use path_progress::PathProgress;
 pub(crate) use pitch::{Pitch, Placing};
+use rules::Progress;
 pub use rules::RuleParams;
 
 use crate::data::field::SoccerMarks;
@@ -117,6 +124,16 @@ pub(crate) struct MatchState {
     pub paused_for: Option<(Team, u64)>,
     /// Events already looked at (kicks that hit the ball are touches).
     pub events_seen: usize,
+    /// The ball's path, for rules that judge progress by it (the Simulation league).
+    pub ball_path: PathProgress,
+    /// Each robot's path, likewise.
+    pub robot_paths: Vec<PathProgress>,
+    /// Each robot's penalty-area timer (the Simulation league).
+    pub area_timers: Vec<AreaTimer>,
+    /// Path samples taken so far (one per [`path_progress::SAMPLE_US`]).
+    pub samples_taken: u64,
+    /// A goal was scored: the team that kicks off, and the tick of its kick-off (the Simulation league waits 3 s).
+    pub kickoff_due: Option<(Team, u64, String)>,
     /// The match is over (full time).
     pub ended: bool,
 }
@@ -133,6 +150,10 @@ pub struct Referee {
     /// Where the ball starts at a first-half kick-off (the centre spot, or a drill's spot).
     pub(crate) ball_home: Vec2,
     pub(crate) state: MatchState,
+    /// The team that kicked off the match (the other one kicks off the second half).
+    pub(crate) first_kickoff: Team,
+    /// The referee's own random stream (the Simulation league's draws: first kick-off, start noise, spots).
+    pub(crate) rng: crate::noise::NoiseSource,
 }
 
 impl Referee {
@@ -150,8 +171,15 @@ impl Referee {
             })
             .collect();
         let n = scenario.robots.len();
+        let params = RuleParams::of(rules);
+        let path_min = |p: Progress| match p {
+            Progress::Path { min_cm } => min_cm,
+            Progress::Circle { .. } => 0.0,
+        };
+        let (ball_min, robot_min) = (path_min(params.ball_progress), path_min(params.robot_progress));
+        let seed = scenario.seed;
         Some(Self {
-            params: RuleParams::of(rules),
+            params,
             marks,
             half_ticks: (f64::from(half_secs) * 1e6 / tick_us as f64).round() as u64,
             teams: teams?,
@@ -169,8 +197,15 @@ impl Referee {
                 ball_velocity: Vec2::default(),
                 paused_for: None,
                 events_seen: 0,
+                ball_path: PathProgress::over_secs(params.lack_of_progress_secs, ball_min),
+                robot_paths: vec![PathProgress::over_secs(params.immobile_secs, robot_min); n],
+                area_timers: vec![AreaTimer::default(); n],
+                samples_taken: 0,
+                kickoff_due: None,
                 ended: false,
             },
+            first_kickoff: Team::Yellow,
+            rng: crate::noise::NoiseSource::new(seed, u32::MAX),
         })
     }
 
@@ -190,7 +225,7 @@ impl Referee {
     pub(crate) fn trimmed_goals(&self) -> [u32; 2] {
         let [yellow, blue] = self.state.goals;
         let cap = self.params.goal_difference_cap;
-        [yellow.min(blue + cap), blue.min(yellow + cap)]
+        [yellow.min(blue.saturating_add(cap)), blue.min(yellow.saturating_add(cap))]
     }
 
     /// Whether the match is over before its time.
@@ -200,7 +235,15 @@ impl Referee {
 
     /// The first kick-off, before the first tick.
     pub(crate) fn start(&mut self, pitch: &mut Pitch<'_>) {
-        kickoff::kick_off(self, pitch, Team::Yellow, "The match starts: yellow kicks off.");
+        if self.params.random_first_kickoff {
+            // rcj-soccersim: "If the team is not specified, it will be chosen randomly."
+            let team = if self.rng.below(2) == 0 { Team::Yellow } else { Team::Blue };
+            self.first_kickoff = team;
+            let text = format!("The match starts: {} kicks off (drawn).", team.name());
+            kickoff::kick_off(self, pitch, team, &text);
+        } else {
+            kickoff::kick_off(self, pitch, Team::Yellow, "The match starts: yellow kicks off.");
+        }
     }
 
     /// Looks at the pitch after a physics step and makes every call, in a fixed order.
@@ -214,6 +257,10 @@ impl Referee {
         if kickoff::paused(self, pitch) {
             return;
         }
+        if kickoff::waiting_after_goal(self, pitch) {
+            return;
+        }
+        self.sample_paths(pitch);
         if goal::judge(self, pitch) {
             return;
         }
@@ -222,9 +269,10 @@ impl Referee {
         out_of_bounds::judge(self, pitch);
         pushing::judge(self, pitch);
         multiple_defence::judge(self, pitch);
-        penalty_stay::judge(self, pitch);
         damaged::judge(self, pitch);
         lack_of_progress::judge(self, pitch);
+        // After progress, as rcj-soccersim's referee checks them (its only user is the Simulation rule set).
+        penalty_stay::judge(self, pitch);
         self.note_touch(pitch);
     }
 
@@ -252,6 +300,39 @@ impl Referee {
         if let Some((i, _)) = touching {
             self.state.last_touch = Some(i);
         }
+    }
+
+    /// Takes a path sample of the ball and every robot in play, once per [`path_progress::SAMPLE_US`] of
+    /// simulated time (only rules that judge progress by path use them).
+    fn sample_paths(&mut self, pitch: &Pitch<'_>) {
+        let due = pitch.tick * pitch.tick_us / path_progress::SAMPLE_US;
+        if due <= self.state.samples_taken {
+            return;
+        }
+        self.state.samples_taken = due;
+        if let Some((ball, _)) = pitch.ball() {
+            self.state.ball_path.track(ball);
+        }
+        for i in 0..pitch.robots.len() {
+            if self.in_play(i) {
+                self.state.robot_paths[i].track(pitch.robot_pos(i));
+            }
+        }
+    }
+
+    /// Forgets robot `i`'s progress and penalty-area timers (it was placed somewhere).
+    pub(crate) fn reset_robot_timers(&mut self, pitch: &Pitch<'_>, i: usize) {
+        self.state.robot_anchor[i] = (pitch.robot_pos(i), pitch.tick);
+        self.state.in_area_since[i] = None;
+        self.state.robot_paths[i].reset();
+        self.state.area_timers[i].reset();
+    }
+
+    /// Forgets the ball's progress (it was placed somewhere).
+    pub(crate) fn reset_ball_timers(&mut self, pitch: &Pitch<'_>) {
+        let ball = pitch.ball().map_or(Vec2::default(), |(b, _)| b);
+        self.state.ball_anchor = (ball, pitch.tick);
+        self.state.ball_path.reset();
     }
 
     /// Whether robot `i` is on the field.

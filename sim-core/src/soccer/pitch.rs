@@ -60,10 +60,13 @@ impl Referee {
             .map(|s| Vec2::new(s[0], s[1]))
             .filter(|spot| {
                 let robot_near = (0..pitch.robots.len()).filter(|&i| Placing::Robot(i) != placing).any(|i| {
-                    self.in_play(i)
-                        && pitch.robot_pos(i).distance(*spot) < pitch.robot_radius(i) + radius + PLACEMENT_MARGIN_CM
+                    let clearance = (pitch.robot_radius(i) + radius + PLACEMENT_MARGIN_CM)
+                        .max(self.params.spots.occupied_within_cm);
+                    self.in_play(i) && pitch.robot_pos(i).distance(*spot) < clearance
                 });
-                let ball_near = ball.is_some_and(|(b, r)| b.distance(*spot) < r + radius + PLACEMENT_MARGIN_CM);
+                let ball_near = ball.is_some_and(|(b, r)| {
+                    b.distance(*spot) < (r + radius + PLACEMENT_MARGIN_CM).max(self.params.spots.occupied_within_cm)
+                });
                 !robot_near && !ball_near
             })
             .collect()
@@ -76,6 +79,20 @@ impl Referee {
         let by_distance = |a: &&Vec2, b: &&Vec2| a.distance(from).total_cmp(&b.distance(from));
         let chosen = if furthest { spots.iter().max_by(by_distance) } else { spots.iter().min_by(by_distance) };
         chosen.copied()
+    }
+
+    /// The spot a lack of progress sends `placing` to: the nearest free neutral spot (RCJ), or one of the
+    /// [`super::rules::SpotRule::nearest_of`] nearest drawn from the seed (the Simulation league: "random.choice(
+    /// nearest_spots[:3])"). `None` when every spot is taken.
+    pub(crate) fn lack_of_progress_spot(&mut self, pitch: &Pitch<'_>, placing: Placing, from: Vec2) -> Option<Vec2> {
+        let mut spots = self.free_spots(pitch, placing);
+        spots.sort_by(|a, b| a.distance(from).total_cmp(&b.distance(from)));
+        spots.truncate(self.params.spots.nearest_of.max(1));
+        match spots.len() {
+            0 => None,
+            1 => Some(spots[0]),
+            n => Some(spots[self.rng.below(n)]),
+        }
     }
 
     /// For a ball that must be moved now (it left the field, a goal was not granted): the free spot as
@@ -106,8 +123,7 @@ impl Referee {
             Some(spot) => {
                 let pose = self.facing_own_goal(i, spot);
                 pitch.place_robot(i, pose);
-                self.state.robot_anchor[i] = (spot, pitch.tick);
-                self.state.in_area_since[i] = None;
+                self.reset_robot_timers(pitch, i);
                 Some(spot)
             }
             None => {
@@ -116,6 +132,12 @@ impl Referee {
                 None
             }
         }
+    }
+
+    /// A robot placed facing the goal it attacks (rcj-soccersim puts moved robots back in their starting rotation).
+    pub(crate) fn facing_attack(&self, i: usize, at: Vec2) -> BodyPose {
+        let own = self.teams[i].defends(self.state.half);
+        BodyPose { position_cm: at, angle_rad: if own < 0.0 { 0.0 } else { core::f32::consts::PI } }
     }
 
     /// A robot placed back facing its own goal, as the rules ask.

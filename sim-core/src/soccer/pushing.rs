@@ -11,6 +11,9 @@ use super::{Pitch, Referee};
 const CONTACT_CM: f32 = 1.0;
 
 pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
+    if !referee.params.pushing {
+        return;
+    }
     let Some((ball, ball_r)) = pitch.ball() else { return };
     let n = pitch.robots.len();
     let at_ball =

@@ -266,13 +266,18 @@ fn touching_an_opponent_outside_the_penalty_areas_is_no_foul() {
 fn simulation_rules_move_a_robot_that_stays_in_a_penalty_area_for_15_s() {
     let mut world = idle_world(scenario("soccer-2v2"), Some(SoccerRuleSet::Simulation), None);
     let blue2 = index(&world, "blue2");
-    world.place_robot_for_test(blue2, 100.0, 0.0, WEST); // in its own penalty area
-    for _ in 0..1499 {
+    // In its own penalty area, moving to and fro (so it makes progress) with its centre inside.
+    let step = |world: &mut World, k: u32| {
+        world.place_robot_for_test(blue2, 100.0, if k.is_multiple_of(2) { -5.0 } else { 5.0 }, WEST);
         world.step();
+    };
+    for k in 0..1490 {
+        step(&mut world, k);
     }
     assert!(calls_of(&world, RefereeRule::PenaltyAreaStay).is_empty(), "not before 15 s");
-    world.step();
-    world.step();
+    for k in 0..20 {
+        step(&mut world, k);
+    }
     let calls = calls_of(&world, RefereeRule::PenaltyAreaStay);
     assert_eq!(calls.first().and_then(|c| c.slot.as_deref()), Some("blue2"), "{calls:?}");
     let lightweight = idle_world(scenario("soccer-2v2"), None, None);
