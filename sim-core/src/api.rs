@@ -92,6 +92,12 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "Compass: 0 = facing north (up on the screen), positive = turned left (counter-clockwise). In soccer, 0 = facing the goal the robot attacks.",
     },
     ApiFunction {
+        name: "position",
+        signature: "position()",
+        returns: "(x_cm, y_cm)",
+        doc: "Position sensor (GPS, the Soccer Simulation league's robots): where the robot's centre is, in cm from the middle of the field, x towards where heading() reads 0 (in soccer, the goal the robot attacks), y to the left of it.",
+    },
+    ApiFunction {
         name: "gyro",
         signature: "gyro()",
         returns: "degrees per second",
@@ -494,6 +500,21 @@ impl RobotApi<'_> {
         let heading = wrap_180(compass_heading_deg(self.pose().angle_rad) - self.robot.compass_zero_deg);
         let reading = self.robot.noise.perturb(heading, self.noise.heading_deg);
         Ok(f64::from(round1(wrap_180(reading))))
+    }
+
+    /// `position()`: the robot's centre in cm from the middle of the field, x towards where the compass reads 0
+    /// (the goal it attacks, in soccer), y to the left of that; with the scenario's distance noise.
+    pub fn position(&mut self) -> Result<(f64, f64), ApiError> {
+        self.charge();
+        self.mount("position", 0, "position sensor (GPS)", |k| matches!(k, SensorKind::Gps))?;
+        let p = self.pose().position_cm;
+        // Compass 0 points this way (radians counter-clockwise from +x): compass degrees are from north.
+        let zero = (self.robot.compass_zero_deg + 90.0).to_radians();
+        let (sin, cos) = (libm::sinf(zero), libm::cosf(zero));
+        let (x, y) = (p.x * cos + p.y * sin, -p.x * sin + p.y * cos);
+        let x = self.robot.noise.perturb(x, self.noise.distance_cm);
+        let y = self.robot.noise.perturb(y, self.noise.distance_cm);
+        Ok((f64::from(round1(x)), f64::from(round1(y))))
     }
 
     /// `gyro()`: turn rate in degrees per second, positive = left.

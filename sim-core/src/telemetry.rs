@@ -52,7 +52,7 @@ pub struct RobotView {
 
 /// Reads every sensor in `mounts` (the kit's, in kit order) through the same code a program uses.
 pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: BodyPose) -> Vec<SensorReading> {
-    let mut counts = [0i64; 8];
+    let mut counts = [0i64; 9];
     let mut out = Vec::with_capacity(mounts.len() + 2);
     for mount in mounts {
         let slot = match mount.kind {
@@ -64,6 +64,7 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::IrSeeker { .. } => 5,
             SensorKind::Camera { .. } => 6,
             SensorKind::Tilt => 7,
+            SensorKind::Gps => 8,
         };
         let i = counts[slot];
         counts[slot] += 1;
@@ -95,6 +96,10 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Gyro => {
                 let g = api.gyro().unwrap_or_default();
                 push("gyro()".to_owned(), format!("{g:.1}"), Some(g));
+            }
+            SensorKind::Gps => {
+                let (x, y) = api.position().unwrap_or_default();
+                push("position()".to_owned(), format!("({x:.1}, {y:.1})"), Some(x));
             }
             SensorKind::Tilt => {
                 let tilt = api.tilt().unwrap_or_default();

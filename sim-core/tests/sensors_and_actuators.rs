@@ -188,3 +188,34 @@ fn docs_robot_api_lists_every_function_and_nothing_else() {
         "docs/robot-api.md shows the dance moves' code as it is"
     );
 }
+
+#[test]
+fn position_reads_where_the_robot_is_in_the_frame_of_the_goal_it_attacks() {
+    // soccer-sim: yellow1 starts at (-30, -30) ±7.5 cm and attacks east; blue1 at (30, 30) ±7.5 attacks west, so it
+    // reads itself mirrored: also about (-30, -30). Both print position() at once.
+    let mut scenario = scenario("soccer-sim", 0.05);
+    scenario.sensor_noise.distance_cm = 0.0;
+    let program = "x, y = position()\nprint(round(x), round(y))\n";
+    let programs: std::collections::BTreeMap<String, sim_core::Program> = ["yellow1", "blue1"]
+        .iter()
+        .map(|slot| {
+            ((*slot).to_owned(), sim_core::Program::Python { file_name: "p.py".to_owned(), source: program.to_owned() })
+        })
+        .collect();
+    let mut world = sim_core::World::new(scenario, programs).unwrap();
+    world.run_to_end();
+    let outcome = world.outcome();
+    for line in &outcome.console {
+        let [x, y]: [f64; 2] = line.text.split(' ').map(number).collect::<Vec<_>>().try_into().unwrap();
+        assert!((x + 30.0).abs() <= 8.0 && (y + 30.0).abs() <= 8.0, "{}: {}", line.slot, line.text);
+    }
+    assert_eq!(outcome.console.len(), 2);
+    // A robot without the sensor is told so.
+    let outcome = run(scenario_named("sandbox"), python("print(position())\n"));
+    let error = outcome.errors.first().map(|e| e.message.clone()).unwrap_or_default();
+    assert!(error.contains("position"), "{error}");
+}
+
+fn scenario_named(name: &str) -> sim_core::Scenario {
+    scenario(name, 1.0)
+}

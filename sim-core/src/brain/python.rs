@@ -611,6 +611,10 @@ fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, 
             a.check_count(&[], 0)?;
             MontyObject::float(api.heading()?)
         }
+        "position" => {
+            a.check_count(&[], 0)?;
+            pair_or_none(Some(api.position()?))
+        }
         "gyro" => {
             a.check_count(&[], 0)?;
             MontyObject::float(api.gyro()?)

@@ -221,6 +221,8 @@ pub enum SensorSpec {
     Gyro,
     /// Tilt sensor (an accelerometer): `tilt()`, how steeply the robot points up or down a ramp.
     Tilt,
+    /// Position sensor (the Soccer Simulation league's GPS): `position()`.
+    Gps,
     /// Infrared ball seeker: `ball()`.
     IrSeeker {
         /// Position forward of the robot centre, in cm.
@@ -269,6 +271,7 @@ impl From<SensorSpec> for SensorMount {
             SensorSpec::Compass => (SensorKind::Compass, 0.0, 0.0, 0.0),
             SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
             SensorSpec::Tilt => (SensorKind::Tilt, 0.0, 0.0, 0.0),
+            SensorSpec::Gps => (SensorKind::Gps, 0.0, 0.0, 0.0),
             SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),
             SensorSpec::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm } => {
                 (SensorKind::Camera { fov_deg, range_cm }, x_cm, y_cm, angle_deg)
@@ -288,6 +291,7 @@ impl From<SensorMount> for SensorSpec {
             SensorKind::Compass => Self::Compass,
             SensorKind::Gyro => Self::Gyro,
             SensorKind::Tilt => Self::Tilt,
+            SensorKind::Gps => Self::Gps,
             SensorKind::IrSeeker { range_cm } => Self::IrSeeker { x_cm, y_cm, range_cm },
             SensorKind::Camera { fov_deg, range_cm } => Self::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm },
         }
@@ -318,6 +322,8 @@ pub enum SensorKind {
     Gyro,
     /// Tilt sensor (accelerometer).
     Tilt,
+    /// Position sensor (GPS).
+    Gps,
     /// Infrared ball seeker.
     IrSeeker {
         /// Distance beyond which the ball is not seen, in cm.
@@ -342,6 +348,7 @@ impl SensorKind {
             Self::Compass => "compass",
             Self::Gyro => "gyro",
             Self::Tilt => "tilt sensor",
+            Self::Gps => "position sensor (GPS)",
             Self::IrSeeker { .. } => "IR ball seeker",
             Self::Camera { .. } => "camera",
         }

@@ -299,7 +299,7 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
                 check.range(format!("{at}.fov_deg"), fov_deg, 1.0, 360.0, "°");
                 check.range(format!("{at}.range_cm"), range_cm, 1.0, 2000.0, "cm");
             }
-            SensorKind::Compass | SensorKind::Gyro | SensorKind::Tilt => {}
+            SensorKind::Compass | SensorKind::Gyro | SensorKind::Tilt | SensorKind::Gps => {}
         }
     }
     check.problems
