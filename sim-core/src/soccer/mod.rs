@@ -291,10 +291,9 @@ impl Referee {
             self.state.last_touch = Some(i);
             return;
         }
-        let Some((ball, ball_r)) = pitch.ball() else { return };
         let touching = (0..pitch.robots.len())
             .filter(|&i| self.state.off[i].is_none())
-            .map(|i| (i, pitch.robot_pos(i).distance(ball) - pitch.robot_radius(i) - ball_r))
+            .map(|i| (i, pitch.ball_gap(i)))
             .filter(|(_, gap)| *gap <= 1.0)
             .min_by(|a, b| a.1.total_cmp(&b.1));
         if let Some((i, _)) = touching {

@@ -41,17 +41,11 @@ pub(super) enum Verdict {
 
 /// Whether an opponent of robot `i` pushes it: touches it, or touches the ball that touches it.
 fn touched_by_opponent(referee: &Referee, pitch: &Pitch<'_>, i: usize) -> bool {
-    let gap = |a: usize, b: usize| {
-        pitch.robot_pos(a).distance(pitch.robot_pos(b)) - pitch.robot_radius(a) - pitch.robot_radius(b)
-    };
-    let ball_gap = |a: usize| {
-        pitch.ball().map_or(f32::INFINITY, |(ball, r)| pitch.robot_pos(a).distance(ball) - pitch.robot_radius(a) - r)
-    };
-    let through_ball = ball_gap(i) <= ROBOTS_TOUCH_CM;
+    let through_ball = pitch.ball_gap(i) <= ROBOTS_TOUCH_CM;
     (0..pitch.robots.len()).any(|j| {
         referee.teams[j] != referee.teams[i]
             && referee.in_play(j)
-            && (gap(i, j) <= ROBOTS_TOUCH_CM || (through_ball && ball_gap(j) <= ROBOTS_TOUCH_CM))
+            && (pitch.robot_gap(i, j) <= ROBOTS_TOUCH_CM || (through_ball && pitch.ball_gap(j) <= ROBOTS_TOUCH_CM))
     })
 }
 

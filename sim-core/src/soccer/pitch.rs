@@ -17,6 +17,16 @@ impl Pitch<'_> {
         self.events.push(Event { t_secs: self.seconds(), kind: EventKind::Referee(call) });
     }
 
+    /// The gap between robots `a` and `b`, in cm (negative when they overlap).
+    pub fn robot_gap(&self, a: usize, b: usize) -> f32 {
+        self.robot_pos(a).distance(self.robot_pos(b)) - self.robot_radius(a) - self.robot_radius(b)
+    }
+
+    /// The gap between robot `i` and the ball, in cm (infinite with no ball).
+    pub fn ball_gap(&self, i: usize) -> f32 {
+        self.ball().map_or(f32::INFINITY, |(ball, r)| self.robot_pos(i).distance(ball) - self.robot_radius(i) - r)
+    }
+
     /// Takes robot `i` off the field: it waits beside the field, where nothing touches it.
     pub fn bench(&mut self, i: usize) {
         let body = self.robots[i].body;

@@ -32,8 +32,7 @@ pub(super) fn judge(referee: &mut Referee, pitch: &mut Pitch<'_>) {
         let pusher = (0..n).find(|&attacker| {
             referee.teams[attacker] != referee.teams[defender]
                 && referee.in_play(attacker)
-                && pitch.robot_pos(attacker).distance(pitch.robot_pos(defender))
-                    <= pitch.robot_radius(attacker) + pitch.robot_radius(defender) + CONTACT_CM
+                && pitch.robot_gap(attacker, defender) <= CONTACT_CM
                 && (at_ball(pitch, attacker) || at_ball(pitch, defender))
         });
         let Some(attacker) = pusher else { continue };
