@@ -80,6 +80,32 @@ test('a soccer match in the page gives the native hash, a team score and referee
   await page.close();
 });
 
+test('the Soccer Simulation league plays in the page with its referee, as natively', async () => {
+  const { page, problems } = await openPage();
+  const golden_case = golden.cases['soccer-sim-python'];
+  const striker = await readFile(repo + golden_case.programs.yellow1, 'utf8');
+  const outcome = await page.evaluate(({ src, seed, duration }) => {
+    window.juniorArena.load('soccer-sim');
+    window.juniorArena.setProgram('yellow1', src);
+    return window.juniorArena.run({ seed, duration });
+  }, { src: striker, seed: golden_case.seed, duration: golden_case.duration_secs });
+  assert.equal(outcome.state_hash, golden_case.state_hash);
+  // Its referee draws who kicks off first and never calls out of bounds.
+  const kinds = new Set(outcome.events.map((e) => e.kind));
+  assert.ok(kinds.has('kickoff') && !kinds.has('out_of_bounds'), [...kinds].join(', '));
+  await page.evaluate((src) => {
+    window.juniorArena.load('soccer-sim');
+    window.juniorArena.setProgram('yellow1', src);
+    window.juniorArena.handle.setSpeed(0);
+    window.juniorArena.play();
+  }, striker);
+  await page.waitForFunction(() => window.juniorArena.state().tick > 300, null, { timeout: 30_000 });
+  assert.match(await page.textContent('#score'), /Yellow \d+ – \d+ Blue/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/soccer-sim.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('the blocks cover every robot-API function', async () => {
   const { page } = await openPage();
   const [api, covered] = await page.evaluate(() => [window.juniorArena.apiFunctions(), window.juniorArena.blocks.functions()]);
