@@ -26,7 +26,7 @@ pub enum CourseCommand {
         /// Write the course here (default: print it).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// The course's name (default: the file's name).
+        /// The course's name (default: the map's name in the CMS).
         #[arg(long)]
         name: Option<String>,
     },
@@ -54,6 +54,20 @@ pub enum CourseCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Score a run record from the official CMS (or written by `arena run --cms-run`) on a map, with the
+    /// breakdown a referee reads: checkpoints, items, lacks of progress by section, victims, exit bonus.
+    Score {
+        /// The map: a CMS map export, a course JSON file, or the name of a built-in course.
+        map: String,
+        /// The run record (JSON with `tiles`, `LoPs`, `exitBonus`, `showedUp`, `rescueOrder`).
+        run: PathBuf,
+        /// The rules whose formula scores it.
+        #[arg(long, value_enum, default_value = "2025")]
+        rules: crate::course_score::Rules,
+        /// Print one JSON object instead of the breakdown.
+        #[arg(long)]
+        json: bool,
+    },
     /// Draw a course from above as a PNG picture (tiles, evacuation zone, checkpoints in orange, start in blue).
     Render {
         /// A course JSON file, or the name of a built-in course.
@@ -75,8 +89,7 @@ pub fn run(command: &CourseCommand) -> anyhow::Result<ExitCode> {
             let text = read_text(file)?;
             let map: CmsMap = serde_json::from_str(&text)
                 .map_err(|e| InputError(format!("{}: not a CMS map export ({e})", file.display())))?;
-            let name = name.clone().unwrap_or_else(|| file_stem(file));
-            let course = sim_core::rescue::convert::course_from_cms(&map, &name)
+            let course = sim_core::rescue::convert::course_from_cms(&map, name.as_deref())
                 .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
             write_json(out.as_deref(), &course, "course")?;
             Ok(ExitCode::SUCCESS)
@@ -93,6 +106,7 @@ pub fn run(command: &CourseCommand) -> anyhow::Result<ExitCode> {
             write_json(out.as_deref(), &course, "course")?;
             Ok(ExitCode::SUCCESS)
         }
+        CourseCommand::Score { map, run, rules: _, json } => crate::course_score::run(map, run, *json),
         CourseCommand::Render { course, out, tile_px } => {
             let course = load(course)?;
             let png = render_png(&course, (*tile_px).clamp(20, 600))?;
@@ -101,10 +115,6 @@ pub fn run(command: &CourseCommand) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
-}
-
-fn file_stem(path: &Path) -> String {
-    path.file_stem().map_or_else(|| "imported".to_owned(), |s| s.to_string_lossy().into_owned())
 }
 
 /// A built-in course by name, or a course file.
@@ -120,8 +130,7 @@ fn load(name_or_file: &str) -> Result<Course, InputError> {
         )));
     }
     let text = read_text(path)?;
-    sim_core::rescue::convert::course_from_text(&path.display().to_string(), &file_stem(path), &text)
-        .map_err(InputError)
+    sim_core::rescue::convert::course_from_text(&path.display().to_string(), &text).map_err(InputError)
 }
 
 fn check(name_or_file: &str) -> anyhow::Result<ExitCode> {

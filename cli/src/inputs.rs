@@ -63,7 +63,7 @@ pub fn load_scenario(name_or_file: &str) -> Result<Scenario, InputError> {
     let text = read_text(path)?;
     let file = path.display().to_string();
     if is_course(&text) {
-        return course_scenario(&file, path, &text);
+        return course_scenario(&file, &text);
     }
     sim_core::data::parse_scenario(&file, &text).map_err(|err| InputError(err.to_string()))
 }
@@ -76,9 +76,8 @@ fn is_course(text: &str) -> bool {
 }
 
 /// A course file run on its own: the course template scenario's robot, kit and rules on that course.
-fn course_scenario(file: &str, path: &Path, text: &str) -> Result<Scenario, InputError> {
-    let name = path.file_stem().map_or_else(|| "my-course".to_owned(), |s| s.to_string_lossy().into_owned());
-    let course = sim_core::rescue::convert::course_from_text(file, &name, text).map_err(InputError)?;
+fn course_scenario(file: &str, text: &str) -> Result<Scenario, InputError> {
+    let course = sim_core::rescue::convert::course_from_text(file, text).map_err(InputError)?;
     sim_core::builtin::course_scenario(&course).map_err(|err| InputError(format!("{file}: {err}")))
 }
 

@@ -9,6 +9,7 @@ mod bench;
 #[cfg(not(target_family = "wasm"))]
 mod classroom;
 mod course;
+mod course_score;
 mod dance;
 mod inputs;
 mod lessons;
@@ -119,6 +120,10 @@ pub struct RunArgs {
     /// Write a replay file here.
     #[arg(long, value_name = "OUT")]
     pub replay: Option<PathBuf>,
+    /// Rescue Line: write the run record the referee kept, in the official CMS's format (`arena course score`
+    /// scores it; the CMS's judge screen has the same fields).
+    #[arg(long, value_name = "OUT")]
+    pub cms_run: Option<PathBuf>,
     /// Draw the arena and the robots' paths into this SVG file.
     #[arg(long, value_name = "OUT")]
     pub svg: Option<PathBuf>,

@@ -28,6 +28,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         let text = serde_json::to_string(&replay)?;
         std::fs::write(path, text).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
     }
+    if let Some(path) = &args.cms_run {
+        let Some(record) = outcome.score.get("cms_run") else {
+            return Err(InputError(format!(
+                "--cms-run: {} is not a Rescue Line run, so there is no CMS run record to write",
+                outcome.scenario
+            ))
+            .into());
+        };
+        let text = serde_json::to_string_pretty(record)? + "\n";
+        std::fs::write(path, text).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
+    }
     if let Some(path) = &args.svg {
         let picture = crate::svg::render(world.scenario(), world.recorder());
         std::fs::write(path, picture).map_err(|err| anyhow::anyhow!("cannot write {}: {err}", path.display()))?;
@@ -41,6 +52,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         if let Some(path) = &args.svg {
             println!("Picture of the paths written to {}", path.display());
+        }
+        if let Some(path) = &args.cms_run {
+            println!(
+                "CMS run record written to {} (arena course score MAP {} prints its breakdown)",
+                path.display(),
+                path.display()
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -445,6 +445,74 @@ fn a_cms_map_imports_as_a_course_exports_back_and_renders() {
 }
 
 #[test]
+fn a_judged_rescue_run_is_written_as_a_cms_record_and_scored_with_its_breakdown() {
+    let record = temp("championship-run.json");
+    let out = arena(&["run", "rescue-championship", "--cms-run", record.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let total = json(&out)["score"]["total"].clone();
+    let scored = arena(&["course", "score", "rescue-championship", record.to_str().unwrap(), "--json"]);
+    assert!(scored.status.success(), "{}", String::from_utf8_lossy(&scored.stderr));
+    assert_eq!(json(&scored)["score"], total, "the CMS formula on the record gives the run's total");
+    let text = arena(&["course", "score", "rescue-championship", record.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&text.stdout).into_owned();
+    for line in [
+        "Checkpoints",
+        "gaps",
+        "seesaws",
+        "Lacks of progress by section",
+        "evacuation zone's section",
+        "Victims",
+        "Exit: bonus",
+        "Score: 210 × 2.4604 = 517 points",
+    ] {
+        assert!(text.contains(line), "{line} in\n{text}");
+    }
+    // The example record of the CMS's own worked example: 155 × 2.744 = 425.
+    let example = arena(&[
+        "course",
+        "score",
+        "assets/courses/cms-example-6x5.json",
+        "sim-core/tests/data/cms-example-run-max.json",
+        "--json",
+    ]);
+    assert_eq!(json(&example)["score"], 425);
+    // Not a Rescue run: nothing to write, said so.
+    let out = arena(&["run", "line-oval", "--duration", "1", "--cms-run", temp("nothing.json").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a Rescue Line run"));
+}
+
+#[test]
+fn a_run_record_the_cms_cannot_score_is_refused_naming_the_field() {
+    let cases = [
+        (r#"{"tiles": [], "LoPs": [], "exitBonus": true}"#, "`LoPs[0]` is missing"),
+        (
+            r#"{"tiles": [{"scoredItems": [{"item": "gap", "scored": "yes"}]}], "LoPs": [0]}"#,
+            "tiles[0].scoredItems[0].scored",
+        ),
+        (r#"{"tiles": [], "LoPs": [-1]}"#, "LoPs[0]"),
+        (r#"{"tiles": [], "LoPs": [0], "rescueOrder": [{"victimType": "ALIVE"}]}"#, "rescueOrder[0].victimType"),
+        (r#"{"LoPs": [0]}"#, "tiles"),
+        ("not json", "(top level)"),
+    ];
+    for (i, (text, expected)) in cases.iter().enumerate() {
+        let file = temp(&format!("bad-record-{i}.json"));
+        std::fs::write(&file, text).unwrap();
+        let out = arena(&["course", "score", "rescue-first-line", file.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {stderr}");
+        assert!(stderr.contains(expected), "{text}: expected {expected} in {stderr}");
+    }
+    // The CMS's own shapes are read: a rescue kit, a live victim without a zone, a `null` exit side in a map.
+    let file = temp("kit-record.json");
+    std::fs::write(&file, r#"{"_id": "x", "tiles": [], "LoPs": [0, 0], "showedUp": true, "rescueOrder": [{"victimType": "KIT"}, {"victimType": "LIVE"}]}"#).unwrap();
+    let out = arena(&["course", "score", "rescue-zone", file.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(json(&out)["multiplier"], 1400.0 * 1400.0 / 1e6, "as the CMS divides: once, at the end");
+    assert_eq!(json(&out)["score"], 10);
+}
+
+#[test]
 fn dance_run_json_follows_the_contract_and_music_is_chosen_by_name() {
     let out = arena(&[
         "run",

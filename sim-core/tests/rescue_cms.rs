@@ -7,11 +7,15 @@
 #![allow(clippy::unwrap_used, clippy::float_cmp)]
 
 use sim_core::rescue::cms::{CmsMap, Side};
-use sim_core::rescue::official_score::{CmsRun, score_2025};
+use sim_core::rescue::official_score::{CmsRun, MapFacts, OfficialScore, score_2025};
 use sim_core::rescue::path;
 
 const EXAMPLE_MAP: &str = include_str!("../../assets/courses/cms-example-6x5.json");
 const EXAMPLE_RUN: &str = include_str!("data/cms-example-run-max.json");
+
+fn score(run: &CmsRun, live_victims: u32, evacuation_lop_index: usize) -> OfficialScore {
+    score_2025(run, MapFacts { live_victims, evacuation_lop_index }).unwrap()
+}
 
 fn example_map() -> CmsMap {
     serde_json::from_str(EXAMPLE_MAP).unwrap()
@@ -58,9 +62,9 @@ fn the_example_run_scores_what_the_official_cms_gives() {
     let expected: serde_json::Value =
         serde_json::from_str::<serde_json::Value>(EXAMPLE_RUN).unwrap()["expected_2025"].clone();
     let lop_index = path::find(&example_map()).unwrap().evacuation_lop_index.unwrap();
-    let score = score_2025(&run, 2, lop_index);
-    assert_eq!(u64::from(score.raw_score), expected["raw_score"].as_u64().unwrap());
-    assert_eq!(u64::from(score.score), expected["score"].as_u64().unwrap());
+    let score = score(&run, 2, lop_index);
+    assert_eq!(score.raw_score as u64, expected["raw_score"].as_u64().unwrap());
+    assert_eq!(score.score as u64, expected["score"].as_u64().unwrap());
     assert!((score.multiplier - expected["multiplier"].as_f64().unwrap()).abs() < 1e-9);
 }
 
@@ -69,7 +73,7 @@ fn lack_of_progress_lowers_tile_points_exit_bonus_and_victim_multipliers() {
     let mut run: CmsRun = serde_json::from_str(EXAMPLE_RUN).unwrap();
     // One LoP before the checkpoint, two in the zone's section.
     run.lops = vec![1, 2];
-    let score = score_2025(&run, 2, 1);
+    let score = score(&run, 2, 1);
     // Checkpoint: 2 tiles × (5 − 2) = 6; items 50; exit: 60 − 15 = 45 and 6 tiles × max(5 − 4, 0) = 6; show-up 5.
     assert_eq!(score.raw_score, 6 + 50 + 45 + 6 + 5);
     // Each victim: max(1.40 − 0.10, 1.25) = 1.30.
@@ -80,20 +84,17 @@ fn lack_of_progress_lowers_tile_points_exit_bonus_and_victim_multipliers() {
 fn a_dead_victim_counts_only_after_every_live_one_and_wrong_zones_do_not_count() {
     let mut run: CmsRun = serde_json::from_str(EXAMPLE_RUN).unwrap();
     run.rescue_order.rotate_right(1); // dead first, then the two live ones
-    assert!((score_2025(&run, 2, 1).multiplier - 1.4 * 1.4).abs() < 1e-9, "the early dead victim is not counted");
+    assert!((score(&run, 2, 1).multiplier - 1.4 * 1.4).abs() < 1e-9, "the early dead victim is not counted");
     run.rescue_order.rotate_left(1);
-    run.rescue_order[0].zone_type = sim_core::rescue::official_score::ZoneType::Red; // a live victim in the red zone
-    assert!(
-        (score_2025(&run, 2, 1).multiplier - 1.4).abs() < 1e-9,
-        "only the second live one counts; the dead one waits"
-    );
+    run.rescue_order[0].zone_type = Some(sim_core::rescue::official_score::ZoneType::Red); // a live victim in the red zone
+    assert!((score(&run, 2, 1).multiplier - 1.4).abs() < 1e-9, "only the second live one counts; the dead one waits");
 }
 
 #[test]
 fn a_cms_map_becomes_a_course_and_back_with_the_same_path() {
     use sim_core::rescue::convert::{course_from_cms, course_to_cms};
     let stored = example_map();
-    let course = course_from_cms(&stored, "example").unwrap();
+    let course = course_from_cms(&stored, Some("example")).unwrap();
     assert_eq!(course.tiles.len(), 21);
     assert_eq!(course.start, [0, 0]);
     assert_eq!(course.after_zone, Some([0, 3]));
@@ -132,4 +133,25 @@ fn a_course_with_a_broken_path_is_refused_with_the_tile_named() {
     let text = include_str!("../../assets/courses/rescue-first-line.json").replace("tile-70", "tile-700");
     let error = sim_core::data::parse_course("my-course.json", &text).unwrap_err().to_string();
     assert!(error.contains("tiles[6].tile") && error.contains("tile-700"), "{error}");
+}
+
+#[test]
+fn a_map_with_the_cms_null_exit_side_reads_and_keeps_it() {
+    // The CMS writes `next_dir: [null]` where a tile is entered from a side without a line.
+    let mut value: serde_json::Value = serde_json::from_str(EXAMPLE_MAP).unwrap();
+    value["tiles"]["0,0,0"]["next_dir"] = serde_json::json!([null]);
+    let map: CmsMap = serde_json::from_value(value).unwrap();
+    assert!(map.tiles.iter().any(|t| t.next_dir == [None]));
+    let course = sim_core::rescue::convert::course_from_cms(&map, None).unwrap();
+    assert_eq!(course.name, map.name, "an imported course keeps the map's name");
+    let written: serde_json::Value = serde_json::to_value(&map).unwrap();
+    assert!(written["tiles"].as_object().unwrap().values().any(|t| t["next_dir"] == serde_json::json!([null])));
+}
+
+#[test]
+fn an_exported_course_without_a_zone_says_so_the_way_the_cms_reads_it() {
+    let course = sim_core::builtin::course("rescue-first-line").unwrap();
+    let map = serde_json::to_value(sim_core::rescue::convert::course_to_cms(&course).unwrap()).unwrap();
+    assert_eq!(map["startTile2"], serde_json::json!({ "x": -1, "y": -1, "z": -1 }));
+    assert_eq!(map["victims"], serde_json::json!({ "live": 0, "dead": 0 }));
 }

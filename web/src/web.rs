@@ -141,14 +141,13 @@ impl WebHandle {
     /// Reads a course file (ours or a CMS map export) and returns it as our course JSON, ready for the editor.
     #[wasm_bindgen(js_name = importCourse)]
     pub fn import_course(&self, file: &str, text: &str) -> Result<String, JsValue> {
-        let name = file.trim_end_matches(".json");
         if !sim_core::rescue::convert::looks_like_cms_map(text) {
             // Our own format is opened as it is, problems and all: the editor shows them.
             serde_json::from_str::<sim_core::data::course::Course>(text)
                 .map_err(|e| js_error(format!("{file}: not a course ({e})")))?;
             return Ok(text.to_owned());
         }
-        let course = sim_core::rescue::convert::course_from_text(file, name, text).map_err(js_error)?;
+        let course = sim_core::rescue::convert::course_from_text(file, text).map_err(js_error)?;
         serde_json::to_string_pretty(&course).map_err(|e| js_error(e.to_string()))
     }
 

@@ -125,9 +125,26 @@ fn test(root: &Path) -> anyhow::Result<()> {
     }
     // Every lesson pack: translated, solutions passing, starters failing.
     run("cargo", &["run", "--release", "--quiet", "-p", "arena-cli", "--", "lessons", "check"])?;
+    cms_differential(root)?;
     wasm::determinism(root)?;
     web::browser_tests(root, None)?;
     println!("\nAll checks passed.");
+    Ok(())
+}
+
+/// The official Rescue CMS's own scorer and path finder (vendored under `tests/cms-official/`) against
+/// `arena course score` and `arena course export` on generated maps and records.
+fn cms_differential(root: &Path) -> anyhow::Result<()> {
+    step("node --test tests/cms-official/ (the official CMS's scorer against arena course score)");
+    let status = Command::new("node")
+        .args(["--test", "tests/cms-official/"])
+        .current_dir(root)
+        .env("ARENA_BIN", root.join("target/release/arena"))
+        .status()
+        .context("cannot run node")?;
+    if !status.success() {
+        bail!("the CMS differential test failed");
+    }
     Ok(())
 }
 

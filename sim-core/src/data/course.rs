@@ -43,6 +43,10 @@ pub struct Course {
     /// The built-in `rescue-random` course: a scenario with it makes a new course from the scenario's seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random: Option<RandomCourse>,
+    /// The CMS map's `[width, length]` in tiles when it is larger than the tiles reach (a course imported from
+    /// the CMS keeps it, so it goes back the size it came).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cms_size: Option<[u32; 2]>,
 }
 
 /// What the course generator is asked for when a scenario's seed makes a `rescue-random` course.
@@ -125,6 +129,18 @@ fn is_zero(n: &u8) -> bool {
 
 fn is_zero_u32(n: &u32) -> bool {
     *n == 0
+}
+
+impl Course {
+    /// The victims the CMS map of this course says the zone holds: the course's count, or the CMS's default (2
+    /// live, 1 dead) when a course with a zone gives none, and none without a zone.
+    pub fn cms_victims(&self) -> VictimCount {
+        self.victims.unwrap_or(if self.tiles.iter().any(CourseTile::is_zone) {
+            VictimCount { live: 2, dead: 1 }
+        } else {
+            VictimCount { live: 0, dead: 0 }
+        })
+    }
 }
 
 impl CourseTile {

@@ -151,12 +151,11 @@ impl TileType {
         to.as_str().and_then(Side::parse)
     }
 
-    /// The sides a path enters by, in the unrotated tile, in the file's key order.
+    /// The sides a path enters by, in the unrotated tile, in the CMS's schema order (top, right, bottom, left)
+    /// whatever order a file lists them in: the CMS's path finder enumerates a stored tile type's `paths` in that
+    /// order, and the start direction depends on it.
     pub fn entries(&self) -> impl Iterator<Item = Side> + '_ {
-        self.paths
-            .iter()
-            .filter(|(_, to)| to.as_str().is_some_and(|t| !t.is_empty()))
-            .filter_map(|(from, _)| Side::parse(from))
+        Side::ALL.into_iter().filter(|side| self.exit_for(*side).is_some())
     }
 
     /// Whether this is one of the evacuation-zone tiles.
@@ -265,9 +264,10 @@ pub struct CmsTile {
     /// Computed: the tile after this one at each position, as `"x,y,z"`.
     #[serde(default)]
     pub next: Vec<String>,
-    /// Computed: the side the path leaves by at each position.
+    /// Computed: the side the path leaves by at each position (`null` where the tile has no line from the side
+    /// it is entered by, as the CMS writes it).
     #[serde(default, rename = "next_dir")]
-    pub next_dir: Vec<Side>,
+    pub next_dir: Vec<Option<Side>>,
     /// Computed: the side the path enters the evacuation zone by (degrees), on the zone tile it enters.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evac_entrance: Option<i32>,
@@ -381,10 +381,11 @@ pub fn tile_types() -> &'static [TileType] {
     })
 }
 
-/// The tile type with `id`, from the map itself (a full tile type) or the CMS's list.
+/// The tile type a map's tile refers to: the CMS's own type with that id (its upload keeps only the id, so a
+/// map's copy of a known type changes nothing), else the map's copy (a tile set of its own).
 pub fn tile_type(reference: &TileTypeRef) -> Option<&TileType> {
-    match reference {
+    tile_types().iter().find(|t| t.id == reference.id()).or(match reference {
         TileTypeRef::Full(t) => Some(t),
-        TileTypeRef::Id(id) => tile_types().iter().find(|t| &t.id == id),
-    }
+        TileTypeRef::Id(_) => None,
+    })
 }

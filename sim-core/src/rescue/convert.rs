@@ -33,8 +33,9 @@ pub enum ConvertError {
     Path(#[from] PathError),
 }
 
-/// Reads a CMS map as a course (named `name`), with the evacuation zone's way in and out found by the path.
-pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError> {
+/// Reads a CMS map as a course, with the evacuation zone's way in and out found by the path. The course is named
+/// `name`, or the map's own name when that is `None`.
+pub fn course_from_cms(map: &CmsMap, name: Option<&str>) -> Result<Course, ConvertError> {
     let mut tiles: Vec<CourseTile> = Vec::new();
     for tile in map.tiles.iter() {
         let at = format!("{},{}", tile.x, tile.y);
@@ -62,8 +63,16 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
     }
     tiles.sort_by_key(|t| (t.at[1], t.at[0]));
     let after_zone = map.start_tile2.filter(|c| tiles.iter().any(|t| t.at == [c.x, c.y])).map(|c| [c.x, c.y]);
+    let name = match name {
+        Some(name) => name.to_owned(),
+        None if map.name.trim().is_empty() => "imported".to_owned(),
+        None => map.name.clone(),
+    };
+    // The size the tiles need: one past the furthest column and row.
+    let furthest = |axis: usize| tiles.iter().map(|t| t.at[axis] + 1).max().unwrap_or(0);
+    let reach = [u32::try_from(furthest(0)).unwrap_or(0), u32::try_from(furthest(1)).unwrap_or(0)];
     let mut course = Course {
-        name: name.to_owned(),
+        name,
         description: format!("Imported from the RCJ CMS map '{}'.", map.name),
         time_limit_secs: map.duration as f32,
         tiles,
@@ -71,6 +80,7 @@ pub fn course_from_cms(map: &CmsMap, name: &str) -> Result<Course, ConvertError>
         after_zone,
         victims: Some(VictimCount { live: map.victims.live, dead: map.victims.dead }),
         random: None,
+        cms_size: ([map.width, map.length] != reach).then_some([map.width.max(reach[0]), map.length.max(reach[1])]),
     };
     mark_zone_sides(&mut course)?;
     Ok(course)
@@ -81,12 +91,12 @@ pub fn looks_like_cms_map(text: &str) -> bool {
     serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("startTile").is_some())
 }
 
-/// Reads a course file's text, either our course format or a CMS map export (named after the file `name`).
-/// The error names the file and, for our format, the field.
-pub fn course_from_text(file: &str, name: &str, text: &str) -> Result<Course, String> {
+/// Reads a course file's text, either our course format or a CMS map export (named as the map is).
+/// The error names the file and the field.
+pub fn course_from_text(file: &str, text: &str) -> Result<Course, String> {
     if looks_like_cms_map(text) {
-        let map: CmsMap = serde_json::from_str(text).map_err(|e| format!("{file}: not a CMS map export ({e})"))?;
-        return course_from_cms(&map, name).map_err(|e| format!("{file}: {e}"));
+        let map: CmsMap = crate::data::parse_strict(file, text).map_err(|e| format!("{e} (not a CMS map export?)"))?;
+        return course_from_cms(&map, None).map_err(|e| format!("{file}: {e}"));
     }
     crate::data::parse_course(file, text).map_err(|e| e.to_string())
 }
@@ -144,17 +154,19 @@ fn bare_map(course: &Course) -> Result<CmsMap, ConvertError> {
         }
     }
     let (c0, r0, columns, rows) = course.extent();
-    let victims = course.victims.map_or(Victims::default(), |v| Victims { live: v.live, dead: v.dead });
+    let [width, length] = course.cms_size.unwrap_or_default();
+    let counts = course.cms_victims();
     Ok(CmsMap {
         name: course.name.clone(),
-        width: u32::try_from(c0 + columns).unwrap_or(0),
-        length: u32::try_from(r0 + rows).unwrap_or(0),
+        width: u32::try_from(c0 + columns).unwrap_or(0).max(width),
+        length: u32::try_from(r0 + rows).unwrap_or(0).max(length),
         height: 1,
         duration: libm::roundf(course.time_limit_secs) as u32,
         finished: true,
         start_tile: Coord { x: course.start[0], y: course.start[1], z: 0 },
-        start_tile2: course.after_zone.map(|[x, y]| Coord { x, y, z: 0 }),
-        victims,
+        // The CMS's upload reads `startTile2.x` whatever the map: `-1` everywhere is its "no zone".
+        start_tile2: Some(course.after_zone.map_or(Coord { x: -1, y: -1, z: -1 }, |[x, y]| Coord { x, y, z: 0 })),
+        victims: Victims { live: counts.live, dead: counts.dead },
         tile_set: Some(DEFAULT_TILE_SET.to_owned()),
         tiles: CmsTiles::Keyed(tiles),
     })

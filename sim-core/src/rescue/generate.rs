@@ -271,6 +271,7 @@ fn lay_tiles(rng: &mut Pcg32, request: Request, walk: &[Step]) -> Course {
         after_zone: None,
         victims: None,
         random: None,
+        cms_size: None,
     }
 }
 

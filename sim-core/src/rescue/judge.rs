@@ -20,7 +20,7 @@ use serde_json::{Value, json};
 
 use super::cms::{Side, tile_types};
 use super::convert::course_path;
-use super::official_score::{CmsRun, Rescue, RunTile, ScoredItem, VictimType, ZoneType, score_2025};
+use super::official_score::{CmsRun, MapFacts, Rescue, RunTile, ScoredItem, VictimType, ZoneType, score_2025};
 use super::path::CoursePath;
 use super::zone::EvacuationTriangle;
 use crate::data::course::Course;
@@ -61,8 +61,13 @@ pub(crate) struct RescueJudge {
     position: usize,
     /// The path position of the last checkpoint reached (0: the start).
     restart: usize,
-    /// Checkpoint section the robot is in (0 before the first checkpoint).
+    /// Checkpoint section the robot is in (0 before the first checkpoint; 1 from the start when the start tile
+    /// is a checkpoint, as the CMS counts it).
     section: usize,
+    /// Per path position: its items have been judged (the robot went on from it).
+    items_done: Vec<bool>,
+    /// The path position whose line runs into the evacuation zone.
+    before_zone: Option<usize>,
     /// Since which tick the robot has been somewhere it should not be.
     astray_since: Option<u64>,
     last_progress_tick: u64,
@@ -84,7 +89,15 @@ impl RescueJudge {
     /// A judge for the course of the scenario's arena, if it has one with a path.
     pub(crate) fn new(course: &Course, no_progress_secs: f32, skip_after_three: bool, tick_us: u64) -> Option<Self> {
         let path = course_path(course).ok()?;
+        let path_len = path.steps.len();
+        let before_zone = path.steps.iter().position(|step| {
+            step.exit.is_some_and(|exit| {
+                let next = step.coord.beside(exit);
+                course.tile_at([next.x, next.y]).is_some_and(crate::data::course::CourseTile::is_zone)
+            })
+        });
         let mut checkpoints = Vec::new();
+        let mut start_is_checkpoint = false;
         let tiles = path
             .steps
             .iter()
@@ -92,35 +105,39 @@ impl RescueJudge {
             .map(|(i, step)| {
                 let Some(tile) = course.tile_at([step.coord.x, step.coord.y]) else { return RunTile::default() };
                 let kind = tile_types().iter().find(|t| t.image == tile.image());
+                let (gaps, intersections, seesaws) = kind.map_or((0, 0, 0), |k| (k.gaps, k.intersections, k.seesaw));
+                // The CMS's items of a path position, in the order its `initRunData.js` lists them.
                 let mut items = Vec::new();
-                if let Some(kind) = kind {
-                    for (name, count) in
-                        [("gap", kind.gaps), ("intersection", kind.intersections), ("seesaw", kind.seesaw)]
-                    {
-                        if count > 0 {
-                            items.push(item(name, count));
-                        }
+                for (name, count) in [
+                    ("obstacle", tile.obstacles),
+                    ("speedbump", tile.speed_bumps),
+                    ("gap", gaps),
+                    ("intersection", intersections),
+                    ("seesaw", seesaws),
+                    ("ramp", u32::from(tile.ramp)),
+                    ("checkpoint", u32::from(tile.checkpoint)),
+                ] {
+                    if count > 0 {
+                        items.push(item(name, if name == "ramp" || name == "checkpoint" { 1 } else { count }));
                     }
                 }
-                if tile.obstacles > 0 {
-                    items.push(item("obstacle", tile.obstacles));
-                }
-                if tile.speed_bumps > 0 {
-                    items.push(item("speedbump", tile.speed_bumps));
-                }
-                if tile.ramp {
-                    items.push(item("ramp", 1));
-                }
-                if tile.checkpoint && i > 0 {
-                    items.push(item("checkpoint", 1));
-                    checkpoints.push(i);
+                if tile.checkpoint {
+                    if i == 0 {
+                        // A checkpoint on the start tile is a section of no tiles: the robot is there at once.
+                        start_is_checkpoint = true;
+                        if let Some(checkpoint) = items.last_mut() {
+                            checkpoint.scored = true;
+                        }
+                    } else {
+                        checkpoints.push(i);
+                    }
                 }
                 RunTile { scored_items: items }
             })
             .collect();
         let run = CmsRun {
             tiles,
-            lops: vec![0; checkpoints.len() + 1],
+            lops: vec![0; checkpoints.len() + usize::from(start_is_checkpoint) + 1],
             exit_bonus: false,
             showed_up: true,
             rescue_order: Vec::new(),
@@ -135,7 +152,9 @@ impl RescueJudge {
             skip_after_three,
             position: 0,
             restart: 0,
-            section: 0,
+            section: usize::from(start_is_checkpoint),
+            items_done: vec![false; path_len],
+            before_zone,
             astray_since: None,
             last_progress_tick: 0,
             time_limit_ticks,
@@ -192,6 +211,13 @@ impl RescueJudge {
         }
         self.watch_victims(pitch);
         let here = self.course.cell_at(pitch.robot_pos(0));
+        if Some(self.position) == self.before_zone
+            && here.and_then(|at| self.course.tile_at(at)).is_some_and(crate::data::course::CourseTile::is_zone)
+        {
+            // Into the evacuation zone from the tile before it: that tile is done (the next path position is the
+            // tile after the zone, reached only on the way out).
+            self.finish_items(pitch, self.position);
+        }
         let next = self.position + 1;
         if next < self.path.steps.len() && here == Some(self.tile(next)) {
             self.reach(pitch, next);
@@ -207,9 +233,11 @@ impl RescueJudge {
         }
     }
 
-    fn reach(&mut self, pitch: &mut Pitch<'_>, position: usize) {
-        // The tile just left is done: its items score.
-        let done = position - 1;
+    /// The robot went on from path position `done`: the items it crossed there score.
+    fn finish_items(&mut self, pitch: &mut Pitch<'_>, done: usize) {
+        if std::mem::replace(&mut self.items_done[done], true) {
+            return;
+        }
         let mut earned = Vec::new();
         for scored in &mut self.run.tiles[done].scored_items {
             let (kind, label, points) = match scored.item.as_str() {
@@ -230,27 +258,39 @@ impl RescueJudge {
             let text = format!("{} on tile {:?}: +{points} points.", explain_item(label), self.tile(done));
             self.award(pitch, kind, label, done, points, text);
         }
+    }
+
+    fn reach(&mut self, pitch: &mut Pitch<'_>, position: usize) {
+        // The tile just left is done: its items score.
+        self.finish_items(pitch, position - 1);
         self.position = position;
         self.last_progress_tick = pitch.tick;
         self.astray_since = None;
-        let each = (5 - 2 * self.run.lops[self.section] as i32).max(0);
         let last = position + 1 == self.path.steps.len();
         let is_exit = self.course.tile_at(self.tile(position)).is_some_and(|t| t.tile == "exit");
+        let each = |judge: &Self| (5 - 2 * judge.run.lops[judge.section] as i32).max(0);
+        let mut told = false;
         if let Some(checkpoint) =
             self.run.tiles[position].scored_items.iter_mut().find(|s| s.item == "checkpoint" && !s.scored)
         {
             checkpoint.scored = true;
             let tiles = (position - self.restart) as i32;
+            let each = each(self);
             let points = tiles * each;
             let text = format!("Checkpoint {:?}: {tiles} tiles × {each} points = {points}.", self.tile(position));
             self.award(pitch, RescueRule::Checkpoint, "checkpoint", position, points, text);
             self.restart = position;
             self.section += 1;
-        } else if last && is_exit {
+            told = true;
+        }
+        // An exit tile that is also a checkpoint: the checkpoint pays for the tiles up to it, the exit still ends
+        // the run with its bonus (the CMS scores both).
+        if last && is_exit {
             self.run.exit_bonus = true;
             let all_lops: i32 = self.run.lops.iter().map(|l| *l as i32).sum();
             let bonus = (60 - 5 * all_lops).max(0);
             let tiles = (position - self.restart) as i32;
+            let each = each(self);
             let text = format!(
                 "Exit reached! Exit bonus 60 − 5 × {all_lops} lack of progress = {bonus}, and the last {tiles} tiles \
                  × {each} = {}. The run ends.",
@@ -259,9 +299,9 @@ impl RescueJudge {
             self.award(pitch, RescueRule::Exit, "exit", position, bonus, text);
             self.awards.push(Award { item: "tiles", tile: self.tile(position), points: tiles * each });
             self.ended = true;
-        } else {
+        } else if !told {
             let text =
-                format!("Tile {:?} reached: worth {} at the next checkpoint.", self.tile(position), points(each));
+                format!("Tile {:?} reached: worth {} at the next checkpoint.", self.tile(position), points(each(self)));
             self.call(pitch, RescueRule::Tile, position, 0, text);
         }
     }
@@ -352,14 +392,38 @@ impl RescueJudge {
                 EvacuationPoint::Green => ZoneType::Green,
                 EvacuationPoint::Red => ZoneType::Red,
             };
-            let live_total = self.course.victims.map_or(0, |v| v.live);
+            let counts = self.course.cms_victims();
+            let live_total = counts.live;
             let live_before = self.run.rescue_order.iter().filter(|r| r.victim_type == VictimType::Live).count();
+            let live_counted = self
+                .run
+                .rescue_order
+                .iter()
+                .filter(|r| r.victim_type == VictimType::Live && r.zone_type != Some(ZoneType::Red))
+                .count() as u32;
+            let dead_before = self.run.rescue_order.iter().filter(|r| r.victim_type == VictimType::Dead).count();
             let each = (1400 - 50 * i64::from(self.zone_lops())).max(1250) as f64 / 1000.0;
+            // The CMS's judge screen takes no more rescues of a kind than the map has victims of it.
+            let (before, most) = match victim_type {
+                VictimType::Dead => (dead_before, counts.dead),
+                _ => (live_before, counts.live),
+            };
+            if before as u32 >= most {
+                self.victims[i].1 = true;
+                pitch.physics.set_in_play(ball.body, false);
+                let text = format!(
+                    "A {} more on an evacuation point, but the course has only {most}: the referee records no more \
+                     (the CMS takes at most the map's count).",
+                    victim_type.describe()
+                );
+                self.call(pitch, RescueRule::VictimRescued, self.position, 0, text);
+                continue;
+            }
             let text = match (victim_type, zone_type) {
                 (VictimType::Live, ZoneType::Green) => {
                     format!("Live victim on the green evacuation point: the score is multiplied by {each:.2}.")
                 }
-                (VictimType::Dead, ZoneType::Red) if live_before as u32 >= live_total => {
+                (VictimType::Dead, ZoneType::Red) if live_counted == live_total => {
                     format!("Dead victim on the red evacuation point: the score is multiplied by {each:.2}.")
                 }
                 (VictimType::Dead, ZoneType::Red) => "Dead victim on the red evacuation point, but before every live \
@@ -368,11 +432,11 @@ impl RescueJudge {
                 (VictimType::Live, _) => "Live victim on the red point: it belongs on the green one, so it does not \
                      count."
                     .to_owned(),
-                (VictimType::Dead, _) => "Dead victim on the green point: it belongs on the red one, so it does not \
+                (_, _) => "Dead victim on the green point: it belongs on the red one, so it does not \
                      count."
                     .to_owned(),
             };
-            self.run.rescue_order.push(Rescue { victim_type, zone_type });
+            self.run.rescue_order.push(Rescue { victim_type, zone_type: Some(zone_type) });
             self.victims[i].1 = true;
             pitch.physics.set_in_play(ball.body, false);
             self.last_progress_tick = pitch.tick;
@@ -413,22 +477,27 @@ impl RescueJudge {
         pitch.place_robot(0, BodyPose { position_cm: Vec2::new(x, y), angle_rad });
     }
 
-    /// The score object: the official total, its breakdown, lacks of progress and victims.
+    /// The score object: the official total, its breakdown, lacks of progress, victims and the run record.
     pub(crate) fn score(&self) -> Value {
-        let live = self.course.victims.map_or(0, |v| v.live);
-        let official = score_2025(&self.run, live, self.path.evacuation_lop_index.unwrap_or(0));
+        let counts = self.course.cms_victims();
+        let facts =
+            MapFacts { live_victims: counts.live, evacuation_lop_index: self.path.evacuation_lop_index.unwrap_or(0) };
+        // The judge keeps one count per section, so the formula always finds what it reads.
+        let (total, raw, multiplier) =
+            score_2025(&self.run, facts).map_or((0, 0, 1.0), |s| (s.score, s.raw_score, s.multiplier));
         let breakdown: Vec<Value> =
             self.awards.iter().map(|a| json!({ "item": a.item, "tile": a.tile, "points": a.points })).collect();
         json!({
-            "total": official.score,
-            "raw": official.raw_score,
-            "multiplier": official.multiplier,
+            "total": total,
+            "raw": raw,
+            "multiplier": multiplier,
             "breakdown": breakdown,
             "lack_of_progress": self.run.lops.iter().sum::<u32>(),
-            "victims": { "rescued": self.run.rescue_order.len(), "live": live, "dead": self.course.victims.map_or(0, |v| v.dead) },
+            "victims": { "rescued": self.run.rescue_order.len(), "live": counts.live, "dead": counts.dead },
             "tiles_reached": self.position,
             "path_tiles": self.path.steps.len(),
             "exit": self.run.exit_bonus,
+            "cms_run": self.run,
         })
     }
 }

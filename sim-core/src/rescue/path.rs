@@ -152,18 +152,22 @@ pub fn find(map: &CmsMap) -> Result<CoursePath, PathError> {
 }
 
 /// What the CMS stores on a tile about the path: positions, next tiles, exit sides.
-type StoredPath = (Vec<u32>, Vec<String>, Vec<Side>);
+type StoredPath = (Vec<u32>, Vec<String>, Vec<Option<Side>>);
 
 /// Finds the path and writes it into the map's tiles as the CMS stores it (`index`, `next`, `next_dir`,
 /// `evacEntrance`, `evacExit`).
 pub fn annotate(map: &mut CmsMap) -> Result<CoursePath, PathError> {
     let path = find(map)?;
+    let snapshot = map.clone();
+    let grid = Grid::new(&snapshot)?;
     let mut by_coord: BTreeMap<Coord, StoredPath> = BTreeMap::new();
     for (i, step) in path.steps.iter().enumerate() {
         let entry = by_coord.entry(step.coord).or_default();
         entry.0.push(i as u32);
-        if let Some(exit) = step.exit {
-            entry.2.push(exit);
+        // The CMS writes the exit side of every visit but the exit tile's, `null` where there is none.
+        let on_exit_tile = grid.get(step.coord).is_some_and(|(_, kind)| kind.is_exit());
+        if !on_exit_tile {
+            entry.2.push(step.exit);
         }
         if let Some(next) = path.steps.get(i + 1) {
             entry.1.push(next.coord.key());
