@@ -11,7 +11,6 @@
 
 pub mod api;
 pub mod brain;
-pub mod builtin;
 pub mod dance;
 pub mod data;
 mod drive;
@@ -33,11 +32,11 @@ mod scoring;
 pub mod soccer;
 mod sumo;
 pub mod telemetry;
-pub mod tiles;
 pub mod world;
 
 pub use brain::Program;
 pub use data::scenario::Scenario;
+pub use data::{builtin, tiles};
 pub use outcome::Outcome;
 pub use physics::SimParams;
 pub use world::{World, WorldError};

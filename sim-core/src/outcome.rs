@@ -80,7 +80,8 @@ fn describe_into(lines: &mut Vec<String>, prefix: &str, value: &serde_json::Valu
     if !leaves.is_empty() {
         lines.push(format!("{prefix}{}", leaves.join(", ")));
     }
-    for (key, v) in map.iter().filter(|(_, v)| v.is_object()) {
+    // A Rescue run's CMS record is for tools (`arena course score`, the CMS), not for reading.
+    for (key, v) in map.iter().filter(|(key, v)| v.is_object() && *key != "cms_run") {
         describe_into(lines, &format!("{prefix}{key}: "), v);
     }
 }

@@ -208,6 +208,10 @@ test('arena course score equals the CMS 2025 formula on random records of every 
     writeFileSync(mapFile, JSON.stringify(map.exported));
     for (let r = 0; r < 6; r++) {
       const record = randomRecord(rng, initial);
+      if (r === 4 && m % 3 === 0) {
+        // More rescue kits than a double's multiplier holds: the CMS's score becomes Infinity (or NaN).
+        record.rescueOrder = Array.from({ length: 95 + Math.floor(rng() * 12) }, () => ({ victimType: 'KIT' }));
+      }
       if (r === 5) {
         // A record the CMS cannot score: a lack-of-progress count missing where the formula reads it.
         record.LoPs = record.LoPs.slice(0, Math.max(0, record.LoPs.length - 1 - Math.floor(rng() * 2)));
@@ -218,9 +222,9 @@ test('arena course score equals the CMS 2025 formula on random records of every 
       writeFileSync(runFile, JSON.stringify(record));
       const result = arena('course', 'score', mapFile, runFile, '--json');
       const what = `${map.name}, record ${r} (${runFile})`;
-      if (Number.isNaN(official.score)) {
-        assert.equal(result.status, 2, `${what}: the CMS gives NaN, arena should refuse: ${result.stdout}`);
-        assert.match(result.stderr, /LoPs\[\d+\]` is missing/, what);
+      if (!Number.isFinite(official.score)) {
+        assert.equal(result.status, 2, `${what}: the CMS gives ${official.score}, arena should refuse: ${result.stdout}`);
+        assert.match(result.stderr, /LoPs\[\d+\]` is missing|overflows beyond 97/, what);
         refused++;
         continue;
       }

@@ -103,10 +103,10 @@ pub struct CourseTile {
     /// The side (`top`, `right`, `bottom`, `left`, in the map) the evacuation zone is entered by — on the zone
     /// tile there; written by the path finder when the course is loaded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub zone_entrance: Option<crate::rescue::Side>,
+    pub zone_entrance: Option<crate::data::cms::Side>,
     /// The side the zone is left by, on the zone tile there (also found by the path finder).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub zone_exit: Option<crate::rescue::Side>,
+    pub zone_exit: Option<crate::data::cms::Side>,
     /// On a zone corner tile (`ev3`): the evacuation point in its corner. When no tile names one, the first two
     /// corners away from the entrance and exit get the green and the red point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -156,12 +156,12 @@ impl CourseTile {
 }
 
 /// Where a tile side points in the arena (y is north, up the map).
-pub(crate) fn outward(side: crate::rescue::Side) -> [f32; 2] {
+pub(crate) fn outward(side: crate::data::cms::Side) -> [f32; 2] {
     match side {
-        crate::rescue::Side::Top => [0.0, 1.0],
-        crate::rescue::Side::Right => [1.0, 0.0],
-        crate::rescue::Side::Bottom => [0.0, -1.0],
-        crate::rescue::Side::Left => [-1.0, 0.0],
+        crate::data::cms::Side::Top => [0.0, 1.0],
+        crate::data::cms::Side::Right => [1.0, 0.0],
+        crate::data::cms::Side::Bottom => [0.0, -1.0],
+        crate::data::cms::Side::Left => [-1.0, 0.0],
     }
 }
 
@@ -226,9 +226,9 @@ impl Course {
             let white = Paint { color: ColorName::White, light: None };
             shapes.push(FloorShape::Rect { center, size_cm: [TILE_CM, TILE_CM], paint: white });
             // The zone's walls: the top side of an edge tile, top and right of a corner tile (before turning).
-            let walled: &[crate::rescue::Side] = match tile.tile.as_str() {
-                "ev2" => &[crate::rescue::Side::Top],
-                "ev3" => &[crate::rescue::Side::Top, crate::rescue::Side::Right],
+            let walled: &[crate::data::cms::Side] = match tile.tile.as_str() {
+                "ev2" => &[crate::data::cms::Side::Top],
+                "ev3" => &[crate::data::cms::Side::Top, crate::data::cms::Side::Right],
                 _ => &[],
             };
             for side in walled.iter().map(|s| s.turned(i32::from(tile.turns))) {
@@ -256,7 +256,7 @@ impl Course {
                 shapes.push(FloorShape::Rect { center: strip, size_cm: size, paint: Paint { color, light: None } });
             }
         }
-        for point in crate::rescue::zone::evacuation_points(self) {
+        for point in crate::data::zone::evacuation_points(self) {
             let color = match point.colour {
                 EvacuationPoint::Green => ColorName::Green,
                 EvacuationPoint::Red => ColorName::Red,
@@ -280,9 +280,9 @@ impl Course {
     /// path, or every tile when the path cannot be found, are left out.
     fn travel_directions(&self) -> std::collections::BTreeMap<[i32; 2], f32> {
         let mut directions = std::collections::BTreeMap::new();
-        let Ok(path) = crate::rescue::convert::course_path(self) else { return directions };
+        let Ok(path) = crate::data::convert::course_path(self) else { return directions };
         for step in &path.steps {
-            let side = step.exit.or(step.entry.map(crate::rescue::Side::opposite));
+            let side = step.exit.or(step.entry.map(crate::data::cms::Side::opposite));
             if let Some(side) = side {
                 let [ox, oy] = outward(side);
                 directions.entry([step.coord.x, step.coord.y]).or_insert(libm::atan2f(oy, ox).to_degrees());

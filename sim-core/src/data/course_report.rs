@@ -42,7 +42,7 @@ pub fn course_report(file: &str, text: &str) -> CourseReport {
         Err(error) => {
             CourseReport { problems: vec![describe(&error, course.as_ref())], path: Vec::new(), checkpoints: 0 }
         }
-        Ok(course) => match crate::rescue::convert::course_path(&course) {
+        Ok(course) => match crate::data::convert::course_path(&course) {
             Err(error) => CourseReport {
                 problems: vec![CourseProblem { path: "tiles".to_owned(), message: error.to_string(), at: None }],
                 path: Vec::new(),
@@ -123,7 +123,7 @@ mod tests {
 
     #[test]
     fn a_built_in_course_has_no_problems_and_a_path_from_start_to_exit() {
-        let (_, file, text) = crate::builtin::COURSES.iter().find(|(n, _, _)| *n == "rescue-first-line").unwrap();
+        let (_, file, text) = crate::data::builtin::COURSES.iter().find(|(n, _, _)| *n == "rescue-first-line").unwrap();
         let report = course_report(file, text);
         assert!(report.problems.is_empty(), "{:?}", report.problems);
         assert_eq!(report.path.first(), Some(&[0, 0]));

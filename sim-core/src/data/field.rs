@@ -325,18 +325,18 @@ pub(crate) fn arena_or_field_name<'de, D: serde::Deserializer<'de>>(deserializer
         }
 
         fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Arena, E> {
-            if crate::builtin::FIELDS.iter().any(|(n, _, _)| *n == name) {
-                return crate::builtin::field(name)
+            if crate::data::builtin::FIELDS.iter().any(|(n, _, _)| *n == name) {
+                return crate::data::builtin::field(name)
                     .map(|field| field.to_arena())
                     .map_err(|err| E::custom(err.message()));
             }
             if name == "rescue-random" {
                 // Made again from the scenario's seed once it is known (`Scenario::remake_random_course`).
-                return crate::rescue::generate::builtin_random(1, None)
+                return crate::data::generate::builtin_random(1, None)
                     .map(|course| course.to_arena())
                     .map_err(|err| E::custom(err.to_string()));
             }
-            crate::builtin::course(name).map(|course| course.to_arena()).map_err(|err| E::custom(err.message()))
+            crate::data::builtin::course(name).map(|course| course.to_arena()).map_err(|err| E::custom(err.message()))
         }
 
         fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Arena, A::Error> {

@@ -147,7 +147,7 @@ pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {
     if let Some(problem) = validate_course(&course).into_iter().next() {
         return Err(DataError::from_problem(file, problem));
     }
-    crate::rescue::convert::mark_zone_sides(&mut course).map_err(|e| DataError::OutOfRange {
+    crate::data::convert::mark_zone_sides(&mut course).map_err(|e| DataError::OutOfRange {
         file: file.to_owned(),
         path: "tiles".to_owned(),
         message: e.to_string(),

@@ -108,7 +108,7 @@ pub(crate) fn song_or_name<'de, D: serde::Deserializer<'de>>(deserializer: D) ->
         }
 
         fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Song, E> {
-            crate::builtin::song(name).map_err(|err| E::custom(err.message()))
+            crate::data::builtin::song(name).map_err(|err| E::custom(err.message()))
         }
 
         fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Song, A::Error> {

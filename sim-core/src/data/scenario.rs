@@ -80,7 +80,7 @@ impl Scenario {
     /// start tile, facing along the line. Other arenas are left alone.
     pub fn remake_random_course(&mut self) -> Result<(), String> {
         let Some(random) = self.arena.rescue.as_ref().and_then(|c| c.random) else { return Ok(()) };
-        let course = crate::rescue::generate::builtin_random(self.seed, Some(random)).map_err(|e| e.to_string())?;
+        let course = crate::data::generate::builtin_random(self.seed, Some(random)).map_err(|e| e.to_string())?;
         self.lay_course(&course)
     }
 
@@ -96,13 +96,13 @@ impl Scenario {
     }
 
     fn lay_course(&mut self, course: &crate::data::course::Course) -> Result<(), String> {
-        let path = crate::rescue::convert::course_path(course).map_err(|e| e.to_string())?;
+        let path = crate::data::convert::course_path(course).map_err(|e| e.to_string())?;
         let [x, y] = course.cell_center(course.start);
         let heading_deg = match path.steps.first().and_then(|s| s.exit) {
-            Some(crate::rescue::Side::Right) | None => -90.0,
-            Some(crate::rescue::Side::Bottom) => 180.0,
-            Some(crate::rescue::Side::Left) => 90.0,
-            Some(crate::rescue::Side::Top) => 0.0,
+            Some(crate::data::cms::Side::Right) | None => -90.0,
+            Some(crate::data::cms::Side::Bottom) => 180.0,
+            Some(crate::data::cms::Side::Left) => 90.0,
+            Some(crate::data::cms::Side::Top) => 0.0,
         };
         if let Some(robot) = self.robots.first_mut() {
             (robot.x_cm, robot.y_cm, robot.heading_deg) = (x, y, heading_deg);

@@ -14,8 +14,8 @@
 //!
 //! The arithmetic is JavaScript's: every number a double, the multiplier a product of thousands divided once at
 //! the end, so ours equals the CMS's to the last bit on any record (seven victims and more included). Where the
-//! CMS reads a lack-of-progress count the record does not have, its score is `NaN`; we refuse such a record and
-//! say which count is missing.
+//! CMS reads a lack-of-progress count the record does not have, its score is `NaN`, and with 98 or more rescues
+//! that count its multiplier overflows to `Infinity`; we refuse such records and say why.
 
 use serde::{Deserialize, Serialize};
 
@@ -203,6 +203,15 @@ pub enum ScoreError {
         /// `LoPs.len()`.
         len: usize,
     },
+    /// So many rescues count that the CMS's multiplier leaves the range of a double (`Infinity` or `NaN`).
+    #[error(
+        "`rescueOrder` has {counted} rescues that count: the CMS multiplies 1.25 to 1.40 per rescue in a double, \
+         which overflows beyond 97, so it gives no score (Infinity) either"
+    )]
+    Overflow {
+        /// Rescues that count.
+        counted: usize,
+    },
 }
 
 /// JavaScript's `Math.round`: to the nearest integer, halves towards +∞.
@@ -289,6 +298,9 @@ pub fn score_2025(run: &CmsRun, map: MapFacts) -> Result<OfficialScore, ScoreErr
         victims.push(VictimLine { victim_type, zone_type, factor: Some(thousandths as f64 / 1000.0), why });
     }
     multiplier /= error;
+    if !multiplier.is_finite() {
+        return Err(ScoreError::Overflow { counted: victims.iter().filter(|v| v.factor.is_some()).count() });
+    }
     let mut exit = None;
     if run.exit_bonus {
         let all_lops: i64 = run.lops.iter().map(|l| i64::from(*l)).sum();
@@ -338,9 +350,11 @@ mod tests {
         let expected = (0..7).fold(1.0_f64, |m, _| m * 1400.0) / (0..7).fold(1.0_f64, |e, _| e * 1000.0);
         assert_eq!(score.multiplier.to_bits(), expected.to_bits());
         assert_eq!(score.score, 53);
-        // A hundred victims: still a finite double, as in JavaScript.
-        let score = score_2025(&run_with_victims(100, vec![0]), facts).unwrap();
-        assert!(score.multiplier.is_finite() && score.score > 0, "{score:?}");
+        // 97 still fit in a double; from 98 on 1400^n is Infinity in JavaScript, and the CMS's score with it.
+        let score = score_2025(&run_with_victims(97, vec![0]), facts).unwrap();
+        assert!(score.multiplier.is_finite() && score.score > 0, "{}", score.score);
+        let error = score_2025(&run_with_victims(98, vec![0]), facts).unwrap_err();
+        assert_eq!(error, ScoreError::Overflow { counted: 98 });
     }
 
     #[test]

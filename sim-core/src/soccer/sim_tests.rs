@@ -8,8 +8,10 @@ use std::collections::BTreeMap;
 
 use crate::brain::Program;
 use crate::data::scenario::{Scoring, SoccerRuleSet};
-use crate::events::{EventKind, RefereeCall, RefereeRule};
+use crate::events::RefereeRule;
 use crate::{Scenario, World};
+
+use super::tests::{calls, calls_of, index};
 
 fn simulation_world(name: &str, seed: u64) -> World {
     let mut scenario: Scenario = crate::builtin::scenario(name).unwrap().unwrap();
@@ -24,25 +26,6 @@ fn simulation_world(name: &str, seed: u64) -> World {
 
 fn world(seed: u64) -> World {
     simulation_world("soccer-2v2", seed)
-}
-
-fn calls(world: &World) -> Vec<RefereeCall> {
-    world
-        .events()
-        .iter()
-        .filter_map(|e| match &e.kind {
-            EventKind::Referee(call) => Some(call.clone()),
-            _ => None,
-        })
-        .collect()
-}
-
-fn calls_of(world: &World, rule: RefereeRule) -> Vec<RefereeCall> {
-    calls(world).into_iter().filter(|c| c.kind == rule).collect()
-}
-
-fn index(world: &World, slot: &str) -> usize {
-    world.scenario().robots.iter().position(|r| r.slot == slot).unwrap()
 }
 
 const EAST: f32 = -90.0;

@@ -25,7 +25,7 @@ fn idle_world(mut scenario: Scenario, rules: Option<SoccerRuleSet>, half_secs: O
     World::new(scenario, programs).unwrap()
 }
 
-fn calls(world: &World) -> Vec<RefereeCall> {
+pub(super) fn calls(world: &World) -> Vec<RefereeCall> {
     world
         .events()
         .iter()
@@ -36,7 +36,7 @@ fn calls(world: &World) -> Vec<RefereeCall> {
         .collect()
 }
 
-fn calls_of(world: &World, rule: RefereeRule) -> Vec<RefereeCall> {
+pub(super) fn calls_of(world: &World, rule: RefereeRule) -> Vec<RefereeCall> {
     calls(world).into_iter().filter(|c| c.kind == rule).collect()
 }
 
@@ -46,7 +46,7 @@ fn score(world: &World) -> (u64, u64) {
 }
 
 /// The index of `slot` in the scenario (yellow1, yellow2, blue1, blue2 in soccer-2v2).
-fn index(world: &World, slot: &str) -> usize {
+pub(super) fn index(world: &World, slot: &str) -> usize {
     world.scenario().robots.iter().position(|r| r.slot == slot).unwrap()
 }
 

@@ -2,8 +2,8 @@
 //! start tile, an evacuation zone with a way out, and a path that can be
 //! followed from it.
 
+use crate::data::cms::tile_types;
 use crate::data::course::Course;
-use crate::rescue::cms::tile_types;
 
 use super::{Checker, Problem};
 
@@ -52,7 +52,7 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
     }
     validate_zone(&mut check, course);
     if check.problems.is_empty() {
-        match crate::rescue::convert::course_path(course) {
+        match crate::data::convert::course_path(course) {
             Err(error) => check.fail("tiles", error.to_string()),
             Ok(path) => {
                 let Some(last) = path.steps.last() else { return check.problems };
@@ -74,10 +74,10 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                 }
                 if let Some(exit_tile) = course.tile_at(at).filter(|t| t.tile == "exit")
                     && let Some(entry) = last.entry
-                    && entry != crate::rescue::Side::Bottom.turned(i32::from(exit_tile.turns))
+                    && entry != crate::data::cms::Side::Bottom.turned(i32::from(exit_tile.turns))
                 {
                     let index = course.tiles.iter().position(|t| t.at == at).unwrap_or(0);
-                    let turns = (0..4).find(|&t| crate::rescue::Side::Bottom.turned(t) == entry).unwrap_or(0);
+                    let turns = (0..4).find(|&t| crate::data::cms::Side::Bottom.turned(t) == entry).unwrap_or(0);
                     check.fail(
                         format!("tiles[{index}].turns"),
                         format!(
@@ -120,7 +120,7 @@ mod tests {
     use super::*;
 
     fn zone_course() -> Course {
-        crate::builtin::course("rescue-zone").expect("the built-in course")
+        crate::data::builtin::course("rescue-zone").expect("the built-in course")
     }
 
     #[test]
@@ -130,7 +130,7 @@ mod tests {
         course.after_zone = None;
         let problems = validate_course(&course);
         assert!(problems.iter().any(|p| p.path == "after_zone" && p.message.contains("no way out")), "{problems:?}");
-        let mut plain = crate::builtin::course("rescue-first-line").expect("the built-in course");
+        let mut plain = crate::data::builtin::course("rescue-first-line").expect("the built-in course");
         plain.victims = Some(crate::data::course::VictimCount { live: 2, dead: 1 });
         assert!(validate_course(&plain).iter().any(|p| p.path == "victims"));
     }

@@ -119,12 +119,12 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
         match &robot.kit {
             KitRef::Inline(kit) => check.problems.extend(validate_kit(kit, &format!("{at}.kit."))),
             KitRef::Named(name) => {
-                if !crate::builtin::KITS.iter().any(|(known, _, _)| known == name) {
+                if !crate::data::builtin::KITS.iter().any(|(known, _, _)| known == name) {
                     check.fail(
                         format!("{at}.kit"),
                         format!(
                             "there is no built-in robot kit called '{name}' (built-in: {})",
-                            crate::builtin::kit_names()
+                            crate::data::builtin::kit_names()
                         ),
                     );
                 }
@@ -232,7 +232,7 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
         if tile.quarter_turns > 3 {
             check.fail(format!("{at}.quarter_turns"), format!("{} is not 0, 1, 2 or 3", tile.quarter_turns));
         }
-        if let Err(error) = crate::tiles::image(&tile.image) {
+        if let Err(error) = crate::data::tiles::image(&tile.image) {
             check.fail(format!("{at}.image"), error.to_string());
         }
     }

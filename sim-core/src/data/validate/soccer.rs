@@ -4,7 +4,7 @@
 //! puts robots back on these positions at every kick-off.
 
 use crate::data::scenario::{KitRef, MAX_DURATION_SECS, RobotPlacement, Scenario};
-use crate::soccer::Team;
+use crate::data::team::Team;
 
 use super::Checker;
 
@@ -78,7 +78,7 @@ fn kickoff_problem(robot: &RobotPlacement, team: Team, half_playing_cm: [f32; 2]
 fn radius_cm(kit: &KitRef) -> Option<f32> {
     let diameter = match kit {
         KitRef::Inline(kit) => kit.body.enclosing_diameter_cm(),
-        KitRef::Named(name) => crate::builtin::kit(name).ok()?.body.enclosing_diameter_cm(),
+        KitRef::Named(name) => crate::data::builtin::kit(name).ok()?.body.enclosing_diameter_cm(),
     };
     Some(diameter / 2.0)
 }

@@ -9,27 +9,27 @@ use crate::data::{DataError, parse_course, parse_field, parse_kit, parse_scenari
 
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
-    ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../assets/robots/fischer-large.json")),
-    ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../assets/robots/lego-rescue.json")),
-    ("lego-small", "assets/robots/lego-small.json", include_str!("../../assets/robots/lego-small.json")),
+    ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../../assets/robots/fischer-large.json")),
+    ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../../assets/robots/lego-rescue.json")),
+    ("lego-small", "assets/robots/lego-small.json", include_str!("../../../assets/robots/lego-small.json")),
     (
         "omni-open-camera",
         "assets/robots/omni-open-camera.json",
-        include_str!("../../assets/robots/omni-open-camera.json"),
+        include_str!("../../../assets/robots/omni-open-camera.json"),
     ),
-    ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../assets/robots/omni-soccer.json")),
-    ("sim-cube", "assets/robots/sim-cube.json", include_str!("../../assets/robots/sim-cube.json")),
+    ("omni-soccer", "assets/robots/omni-soccer.json", include_str!("../../../assets/robots/omni-soccer.json")),
+    ("sim-cube", "assets/robots/sim-cube.json", include_str!("../../../assets/robots/sim-cube.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in soccer field, sorted by name.
 pub const FIELDS: &[(&str, &str, &str)] = &[
-    ("entry-1v1", "assets/fields/entry-1v1.json", include_str!("../../assets/fields/entry-1v1.json")),
+    ("entry-1v1", "assets/fields/entry-1v1.json", include_str!("../../../assets/fields/entry-1v1.json")),
     (
         "lightweight-2025",
         "assets/fields/lightweight-2025.json",
-        include_str!("../../assets/fields/lightweight-2025.json"),
+        include_str!("../../../assets/fields/lightweight-2025.json"),
     ),
-    ("soccer-sim", "assets/fields/soccer-sim.json", include_str!("../../assets/fields/soccer-sim.json")),
+    ("soccer-sim", "assets/fields/soccer-sim.json", include_str!("../../../assets/fields/soccer-sim.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in Rescue Line course, sorted by name.
@@ -37,37 +37,37 @@ pub const COURSES: &[(&str, &str, &str)] = &[
     (
         "rescue-championship",
         "assets/courses/rescue-championship.json",
-        include_str!("../../assets/courses/rescue-championship.json"),
+        include_str!("../../../assets/courses/rescue-championship.json"),
     ),
     (
         "rescue-first-line",
         "assets/courses/rescue-first-line.json",
-        include_str!("../../assets/courses/rescue-first-line.json"),
+        include_str!("../../../assets/courses/rescue-first-line.json"),
     ),
     (
         "rescue-gaps-and-turns",
         "assets/courses/rescue-gaps-and-turns.json",
-        include_str!("../../assets/courses/rescue-gaps-and-turns.json"),
+        include_str!("../../../assets/courses/rescue-gaps-and-turns.json"),
     ),
     (
         "rescue-intersections",
         "assets/courses/rescue-intersections.json",
-        include_str!("../../assets/courses/rescue-intersections.json"),
+        include_str!("../../../assets/courses/rescue-intersections.json"),
     ),
     (
         "rescue-obstacles-and-ramps",
         "assets/courses/rescue-obstacles-and-ramps.json",
-        include_str!("../../assets/courses/rescue-obstacles-and-ramps.json"),
+        include_str!("../../../assets/courses/rescue-obstacles-and-ramps.json"),
     ),
-    ("rescue-zone", "assets/courses/rescue-zone.json", include_str!("../../assets/courses/rescue-zone.json")),
+    ("rescue-zone", "assets/courses/rescue-zone.json", include_str!("../../../assets/courses/rescue-zone.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in song, sorted by name.
 pub const MUSIC: &[(&str, &str, &str)] = &[
-    ("march", "assets/music/march.json", include_str!("../../assets/music/march.json")),
-    ("matsuri", "assets/music/matsuri.json", include_str!("../../assets/music/matsuri.json")),
-    ("pop-beat", "assets/music/pop-beat.json", include_str!("../../assets/music/pop-beat.json")),
-    ("waltz", "assets/music/waltz.json", include_str!("../../assets/music/waltz.json")),
+    ("march", "assets/music/march.json", include_str!("../../../assets/music/march.json")),
+    ("matsuri", "assets/music/matsuri.json", include_str!("../../../assets/music/matsuri.json")),
+    ("pop-beat", "assets/music/pop-beat.json", include_str!("../../../assets/music/pop-beat.json")),
+    ("waltz", "assets/music/waltz.json", include_str!("../../../assets/music/waltz.json")),
 ];
 
 /// `(name, file, JSON text)` of every built-in scenario, sorted by name.
@@ -75,63 +75,67 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
     (
         "dance-performer",
         "assets/scenarios/dance-performer.json",
-        include_str!("../../assets/scenarios/dance-performer.json"),
+        include_str!("../../../assets/scenarios/dance-performer.json"),
     ),
-    ("dance-stage", "assets/scenarios/dance-stage.json", include_str!("../../assets/scenarios/dance-stage.json")),
-    ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../assets/scenarios/line-oval.json")),
-    ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../assets/scenarios/line-sumo.json")),
+    ("dance-stage", "assets/scenarios/dance-stage.json", include_str!("../../../assets/scenarios/dance-stage.json")),
+    ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../../assets/scenarios/line-oval.json")),
+    ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../../assets/scenarios/line-sumo.json")),
     (
         "rescue-championship",
         "assets/scenarios/rescue-championship.json",
-        include_str!("../../assets/scenarios/rescue-championship.json"),
+        include_str!("../../../assets/scenarios/rescue-championship.json"),
     ),
     (
         "rescue-first-line",
         "assets/scenarios/rescue-first-line.json",
-        include_str!("../../assets/scenarios/rescue-first-line.json"),
+        include_str!("../../../assets/scenarios/rescue-first-line.json"),
     ),
     (
         "rescue-gaps-and-turns",
         "assets/scenarios/rescue-gaps-and-turns.json",
-        include_str!("../../assets/scenarios/rescue-gaps-and-turns.json"),
+        include_str!("../../../assets/scenarios/rescue-gaps-and-turns.json"),
     ),
     (
         "rescue-intersections",
         "assets/scenarios/rescue-intersections.json",
-        include_str!("../../assets/scenarios/rescue-intersections.json"),
+        include_str!("../../../assets/scenarios/rescue-intersections.json"),
     ),
     (
         "rescue-obstacles-and-ramps",
         "assets/scenarios/rescue-obstacles-and-ramps.json",
-        include_str!("../../assets/scenarios/rescue-obstacles-and-ramps.json"),
+        include_str!("../../../assets/scenarios/rescue-obstacles-and-ramps.json"),
     ),
-    ("rescue-random", "assets/scenarios/rescue-random.json", include_str!("../../assets/scenarios/rescue-random.json")),
-    ("rescue-zone", "assets/scenarios/rescue-zone.json", include_str!("../../assets/scenarios/rescue-zone.json")),
-    ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../assets/scenarios/sandbox.json")),
-    ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../assets/scenarios/sandbox-four.json")),
-    ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../assets/scenarios/soccer-1v1.json")),
-    ("soccer-2v2", "assets/scenarios/soccer-2v2.json", include_str!("../../assets/scenarios/soccer-2v2.json")),
+    (
+        "rescue-random",
+        "assets/scenarios/rescue-random.json",
+        include_str!("../../../assets/scenarios/rescue-random.json"),
+    ),
+    ("rescue-zone", "assets/scenarios/rescue-zone.json", include_str!("../../../assets/scenarios/rescue-zone.json")),
+    ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../../assets/scenarios/sandbox.json")),
+    ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../../assets/scenarios/sandbox-four.json")),
+    ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../../assets/scenarios/soccer-1v1.json")),
+    ("soccer-2v2", "assets/scenarios/soccer-2v2.json", include_str!("../../../assets/scenarios/soccer-2v2.json")),
     (
         "soccer-empty-goal",
         "assets/scenarios/soccer-empty-goal.json",
-        include_str!("../../assets/scenarios/soccer-empty-goal.json"),
+        include_str!("../../../assets/scenarios/soccer-empty-goal.json"),
     ),
     (
         "soccer-friendship",
         "assets/scenarios/soccer-friendship.json",
-        include_str!("../../assets/scenarios/soccer-friendship.json"),
+        include_str!("../../../assets/scenarios/soccer-friendship.json"),
     ),
     (
         "soccer-open-2v2",
         "assets/scenarios/soccer-open-2v2.json",
-        include_str!("../../assets/scenarios/soccer-open-2v2.json"),
+        include_str!("../../../assets/scenarios/soccer-open-2v2.json"),
     ),
     (
         "soccer-penalty",
         "assets/scenarios/soccer-penalty.json",
-        include_str!("../../assets/scenarios/soccer-penalty.json"),
+        include_str!("../../../assets/scenarios/soccer-penalty.json"),
     ),
-    ("soccer-sim", "assets/scenarios/soccer-sim.json", include_str!("../../assets/scenarios/soccer-sim.json")),
+    ("soccer-sim", "assets/scenarios/soccer-sim.json", include_str!("../../../assets/scenarios/soccer-sim.json")),
 ];
 
 fn names(table: &[(&str, &str, &str)]) -> String {

@@ -16,7 +16,7 @@
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
-use super::Side;
+use super::cms::Side;
 use super::cms::tile_types;
 use crate::data::course::{Course, CourseTile};
 
@@ -65,7 +65,7 @@ pub fn generate(request: Request) -> Result<Course, GenerateError> {
     for _attempt in 0..200 {
         let Some(walk) = random_walk(&mut rng, request) else { continue };
         let course = lay_tiles(&mut rng, request, &walk);
-        if crate::rescue::convert::course_path(&course).is_ok_and(|p| p.steps.len() == walk.len()) {
+        if crate::data::convert::course_path(&course).is_ok_and(|p| p.steps.len() == walk.len()) {
             return Ok(course);
         }
     }
@@ -289,7 +289,7 @@ mod tests {
                 let text = serde_json::to_string(&course).expect("json");
                 let problems = crate::data::course_problems("generated.json", &text);
                 assert!(problems.is_empty(), "seed {seed} difficulty {difficulty}: {problems:?}");
-                let path = crate::rescue::convert::course_path(&course).expect("a path");
+                let path = crate::data::convert::course_path(&course).expect("a path");
                 assert_eq!(path.steps.len(), 12);
             }
         }

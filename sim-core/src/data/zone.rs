@@ -6,7 +6,7 @@
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
-use super::Side;
+use super::cms::Side;
 use crate::data::course::{Course, CourseTile, EvacuationPoint, TILE_CM};
 use crate::data::scenario::{BallKind, BallPlacement};
 use crate::geometry::{Vec2, polygon_contains};
@@ -141,7 +141,7 @@ mod tests {
     use super::*;
 
     fn zone_course() -> Course {
-        crate::builtin::course("rescue-zone").expect("the built-in course")
+        crate::data::builtin::course("rescue-zone").expect("the built-in course")
     }
 
     #[test]

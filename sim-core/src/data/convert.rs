@@ -117,7 +117,8 @@ pub fn course_path(course: &Course) -> Result<CoursePath, ConvertError> {
 pub fn mark_zone_sides(course: &mut Course) -> Result<CoursePath, ConvertError> {
     let path = course_path(course)?;
     for tile in &mut course.tiles {
-        let here = |found: Option<(Coord, super::Side)>| found.filter(|(c, _)| [c.x, c.y] == tile.at).map(|(_, s)| s);
+        let here =
+            |found: Option<(Coord, super::cms::Side)>| found.filter(|(c, _)| [c.x, c.y] == tile.at).map(|(_, s)| s);
         tile.zone_entrance = here(path.evacuation_entrance);
         tile.zone_exit = here(path.evacuation_exit);
     }

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use include_dir::{Dir, include_dir};
 
-use crate::data::arena::{ColorName, Paint};
+use super::arena::{ColorName, Paint};
 
 static TILE_ART: Dir<'_> = include_dir!("$CARGO_MANIFEST_DIR/../assets/tiles/cms");
 
