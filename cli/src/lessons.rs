@@ -292,7 +292,8 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
     let bar = progress(files.len() as u64, &say("grade.csv.progress", &[]));
     let mut csv = csv::Writer::from_path(&out).with_context(|| format!("cannot write {}", out.display()))?;
     // The header in the teacher's language, as the rows are.
-    let columns = ["student", "file", "lesson", "score", "passed", "checks_passed", "not_passed", "why", "replays"];
+    let columns =
+        ["student", "file", "lesson", "score", "passed", "checks_passed", "not_passed", "why", "replays", "report"];
     csv.write_record(columns.map(|column| say(&format!("grade.csv.{column}"), &[])))?;
     let (yes, no) = (say("grade.yes", &[]), say("grade.no", &[]));
     let (mut graded, mut unreadable) = (0, 0);
@@ -321,6 +322,7 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
                     &missing.join(" | "),
                     why,
                     &replays.join(" "),
+                    &spreadsheet_safe(read.report.as_deref().unwrap_or("")),
                 ])?;
                 graded += 1;
             }
@@ -335,6 +337,7 @@ fn grade_class(args: &GradeArgs, packs: &[LessonPack], dir: &Path) -> anyhow::Re
                     "0/0",
                     "",
                     &format!("{err:#}"),
+                    "",
                     "",
                 ])?;
                 unreadable += 1;

@@ -30,6 +30,12 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     let language = |i: usize| if i.is_multiple_of(3) { "ja" } else { "en" };
     // One nickname a spreadsheet would run as a formula, were it written as it is.
     let nickname = |i: usize| if i == 29 { "=1+1, or \"more\"".to_owned() } else { format!("student-{i:02}") };
+    // Every fourth hands in report answers too; one of them starts like a formula.
+    let report = |i: usize| match i % 4 {
+        0 if i == 8 => Some("=HYPERLINK(\"x\")\nit drove 1 m".to_owned()),
+        0 => Some(format!("Student {i}: the robot drove about a metre in 5 s, so 20 cm/s.")),
+        _ => None,
+    };
     let graded: Vec<(usize, Value)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..30)
             .map(|i| {
@@ -37,8 +43,11 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
                 let code = &code;
                 scope.spawn(move || {
                     let token = join(server, code, &nickname(i));
-                    let body =
+                    let mut body =
                         json!({ "lesson": "first-steps#drive-forward", "python": program(i), "language": language(i) });
+                    if let Some(report) = report(i) {
+                        body["report"] = report.into();
+                    }
                     let (status, submitted) = server.call("POST", "/api/submissions", Some(&token), Some(body));
                     assert_eq!(status, 202, "{submitted}");
                     (i, server.graded(submitted["id"].as_i64().unwrap(), &token))
@@ -72,7 +81,7 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
     let csv = server.ok("GET", &format!("/api/classes/{code}/grades.csv"), Some(&teacher), None);
     let mut rows = csv::Reader::from_reader(csv.as_str().unwrap().as_bytes());
     let header: Vec<String> = rows.headers().unwrap().iter().map(str::to_owned).collect();
-    assert_eq!(header, ["submission", "student", "lesson", "submitted_ms", "status", "score", "passed"]);
+    assert_eq!(header, ["submission", "student", "lesson", "submitted_ms", "status", "score", "passed", "report"]);
     let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 30);
     for (i, submission) in &graded {
@@ -82,7 +91,21 @@ fn a_class_of_30_joins_and_submits_at_once_and_gets_the_grades_arena_grade_gives
         assert_eq!(&row[1], shown, "{row:?}");
         assert_eq!((&row[2], &row[4]), ("first-steps#drive-forward", "graded"));
         assert_eq!(row[5], submission["grade"]["score"].to_string());
+        // The report answers, as handed in; one that looks like a formula shown as text.
+        let expected = report(*i).map_or(String::new(), |r| if r.starts_with('=') { format!("'{r}") } else { r });
+        assert_eq!(row[7], expected, "{row:?}");
+        assert_eq!(submission["report"].as_str().map(str::to_owned), report(*i), "the submission keeps the report");
     }
+    // The dashboard shows each student's newest answers for the lesson.
+    let students = class["students"].as_array().unwrap();
+    let with_reports = students.iter().filter(|s| s["lessons"]["first-steps#drive-forward"]["report"].is_string());
+    assert_eq!(with_reports.count(), (0..30).filter(|i| report(*i).is_some()).count());
+    // A report of a hundred pages is refused, with what is accepted.
+    let token = join(&server, &code, "long-writer");
+    let body = json!({ "lesson": "first-steps#drive-forward", "python": "stop()\n", "report": "x".repeat(40_000) });
+    let (status, refused) = server.call("POST", "/api/submissions", Some(&token), Some(body));
+    assert_eq!(status, 413, "{refused}");
+    assert_eq!(refused["code"], "report_too_large", "{refused}");
     // `arena backup` while the server runs: a complete store another server starts from.
     let restored = dir.join("restored");
     std::fs::create_dir_all(&restored).unwrap();

@@ -585,6 +585,42 @@ fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
 }
 
 #[test]
+fn report_answers_in_a_handed_in_file_reach_the_grades_csv() {
+    let dir = temp("reports");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = serde_json::json!({
+        "format": "junior-arena-submission",
+        "lesson": "first-steps#drive-forward",
+        "student": "aiko",
+        "python": "motors(50, 50)\nwait(4960)\nstop()\n",
+        "report": "=1+2 is what I thought, but it drove 99 cm in 4.96 s: 20 cm/s.",
+    });
+    std::fs::write(dir.join("aiko.submission.json"), file.to_string()).unwrap();
+    std::fs::write(dir.join("ben.py"), "stop()\n").unwrap();
+    let out = temp("reports.csv");
+    let run = arena(&[
+        "grade",
+        "--lesson",
+        "first-steps#drive-forward",
+        "--submissions",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = std::fs::read_to_string(out).unwrap();
+    let mut rows = csv::Reader::from_reader(text.as_bytes());
+    assert_eq!(rows.headers().unwrap().iter().next_back(), Some("report answers"));
+    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    assert_eq!(&rows[0][0], "aiko");
+    assert_eq!(
+        &rows[0][9], "'=1+2 is what I thought, but it drove 99 cm in 4.96 s: 20 cm/s.",
+        "shown as text, not run"
+    );
+    assert_eq!(&rows[1][9], "", "a .py has no report");
+}
+
+#[test]
 fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
     let dir = temp("class");
     std::fs::create_dir_all(&dir).unwrap();

@@ -27,6 +27,9 @@ pub struct SubmissionFile {
     /// The grade the browser gave (for comparison; never trusted).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grade: Option<Grade>,
+    /// The student's answers to the lesson's report questions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub report: Option<String>,
 }
 
 /// A submission read from a file, with what the file says about itself.
@@ -40,6 +43,8 @@ pub struct ReadSubmission {
     pub student: Option<String>,
     /// The grade the browser gave.
     pub browser_grade: Option<Grade>,
+    /// The answers to the report questions, when the file has them.
+    pub report: Option<String>,
 }
 
 /// Reads `text` of the file `file_name`: Python, or an exported submission (`.json`, or any file that is a JSON
@@ -53,6 +58,7 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
             lesson: None,
             student: None,
             browser_grade: None,
+            report: None,
         });
     }
     // The blocks of a long program nest deeper than a plain parse reads: read the JSON deep, then its fields
@@ -71,5 +77,6 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
         lesson: Some(file.lesson),
         student: file.student,
         browser_grade: file.grade,
+        report: file.report.filter(|r| !r.trim().is_empty()),
     })
 }

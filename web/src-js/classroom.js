@@ -119,7 +119,7 @@ export class Classroom {
     return packs;
   }
 
-  /// Hands in `{ lesson, python, blocks, language }`; calls `progress(text)` while waiting; the graded submission
+  /// Hands in `{ lesson, python, blocks, report, language }`; calls `progress(text)` while waiting; the graded submission
   /// (the class box, when open, lists it).
   async handIn(work, progress) {
     const session = this.session();

@@ -10,6 +10,8 @@ import { safeLinkRenderer } from './safe-link.js';
 const PROGRESS_KEY = 'junior-arena:lesson-progress';
 const HINTS_KEY = (id) => `junior-arena:lesson-hints:${id}`;
 const STUDENT_KEY = 'junior-arena:student';
+// The student's answers to a lesson's report questions, kept beside the program and handed in with it.
+const REPORT_KEY = (id) => `junior-arena:lesson-report:${id}`;
 export const SUBMISSION_FORMAT = 'junior-arena-submission';
 const SKILLS = ['math', 'physics', 'programming', 'mechanics', 'electronics', 'science', 'communication', 'teamwork', 'personal'];
 
@@ -96,7 +98,13 @@ export class Lessons {
       const about = document.createElement('p');
       about.className = 'lesson-pack-about';
       about.innerHTML = marked.parseInline(localised(pack.description, lang), { async: false });
-      group.append(h, about);
+      // How far the student is through the pack (lessons passed in this browser).
+      const passed = pack.lessons.filter((l) => progress[`${pack.id}#${l.id}`]?.passed).length;
+      const meter = Object.assign(document.createElement('progress'), { max: pack.lessons.length, value: passed });
+      const through = document.createElement('p');
+      through.className = 'lesson-pack-progress';
+      through.append(meter, ' ', t('lessons.pack_progress', { passed, total: pack.lessons.length }));
+      group.append(h, through, about);
       lessons.forEach((lesson) => {
         const id = `${pack.id}#${lesson.id}`;
         const card = document.createElement('button');
@@ -147,7 +155,9 @@ export class Lessons {
       <div class="lesson-text"></div>
       <details class="lesson-maths"><summary></summary><div></div></details>
       <div class="lesson-hints"></div>
-      <details class="lesson-report" hidden><summary></summary><div></div></details>
+      <details class="lesson-report" hidden><summary></summary><div></div>
+        <label class="lesson-report-label"><span></span>
+          <textarea id="lesson-report-answer" rows="4" maxlength="10000"></textarea></label></details>
       <div class="lesson-actions"><button id="lesson-check" class="primary"></button><button id="lesson-hint"></button>
         <button id="lesson-export"></button></div>
       <ol id="lesson-results" class="lesson-results" aria-live="polite"></ol>`;
@@ -163,6 +173,14 @@ export class Lessons {
       q('.lesson-report').hidden = false;
       q('.lesson-report summary').textContent = t('lessons.report');
       q('.lesson-report div').innerHTML = markdown(localised(lesson.report, lang));
+      const answer = q('#lesson-report-answer');
+      const saved = this.reportAnswer();
+      q('.lesson-report-label span').textContent = t('lessons.report_answer');
+      answer.placeholder = t('lessons.report_placeholder');
+      answer.value = saved;
+      // Open when there is an answer to see; saved as it is typed, like the program.
+      q('.lesson-report').open = saved !== '';
+      answer.addEventListener('input', () => localStorage.setItem(REPORT_KEY(this.current), answer.value));
     }
     const hints = q('.lesson-hints');
     lesson.hints.slice(0, shownHints).forEach((hint, i) => {
@@ -308,6 +326,11 @@ export class Lessons {
     });
   }
 
+  /// The student's answers to the open lesson's report questions ('' when none).
+  reportAnswer() {
+    return localStorage.getItem(REPORT_KEY(this.current)) ?? '';
+  }
+
   /// Hands the work in to the teacher through the classroom server and shows the grade its workers give.
   async handIn() {
     const lesson = this.current;
@@ -318,6 +341,8 @@ export class Lessons {
     try {
       const body = { lesson, python, language: this.language() };
       if (blocks) body.blocks = blocks;
+      const report = this.reportAnswer().trim();
+      if (report) body.report = report;
       const submission = await this.classroom.handIn(body, (text) => { note.textContent = text; });
       note.textContent = submission.status === 'graded'
         ? this.t('lessons.handed_in_graded', { score: submission.grade.score })
@@ -352,6 +377,8 @@ export class Lessons {
     if (student.trim()) file.student = student.trim();
     if (blocks) file.blocks = blocks;
     if (grade) file.grade = grade;
+    const report = this.reportAnswer().trim();
+    if (report) file.report = report;
     const safe = (text) => text.replace(/[^\p{L}\p{N}_-]+/gu, '_');
     download(`${safe(student.trim() || 'me')}-${safe(this.current)}.submission.json`, JSON.stringify(file, null, 2), 'application/json');
   }

@@ -111,7 +111,7 @@ async function showClass(code) {
       ...lessons.map((id) => {
         const result = s.lessons[id];
         const cell = el('td', { className: result?.passed ? 'passed' : '' });
-        cell.textContent = result ? `${result.passed ? '✓ ' : ''}${result.best} (${result.submissions}×)` : '—';
+        cell.textContent = result ? `${result.passed ? '✓ ' : ''}${result.best} (${result.submissions}×)${result.report ? ' ✎' : ''}` : '—';
         return cell;
       }),
       el('td', { textContent: String(s.waiting) }));
@@ -123,6 +123,15 @@ async function showClass(code) {
   });
   const back = el('button', { className: 'link', textContent: `← ${t('teacher.classes')}` });
   back.addEventListener('click', () => showClasses());
+  // The students' answers to the report questions, the newest of each student for each lesson.
+  const written = students.flatMap((s) => Object.entries(s.lessons).filter(([, r]) => r.report).map(([id, r]) => [s, id, r]));
+  // A few are read at a glance; a whole term's are opened one by one.
+  const answers = written.map(([s, id, r]) => el('details', { className: 'report-answer', open: written.length <= 12 },
+      el('summary', { textContent: `${s.nickname} — ${lessonTitles[id] ?? id}` }),
+      el('p', { className: 'report-text', textContent: r.report })));
+  const reports = answers.length
+    ? [el('h3', { textContent: t('teacher.reports') }), el('div', { className: 'report-answers' }, ...answers)]
+    : [];
   const join = el('p', { className: 'join-code' }, t('teacher.join_here', { url: location.origin + '/' }), ' ', el('strong', { textContent: klass.code }));
   const cup = competitionForm(code, lessons);
   const cups = el('ul', {}, ...competitions.map((c) => {
@@ -132,7 +141,7 @@ async function showClass(code) {
   }));
   show(back, el('h2', { textContent: klass.name }), join,
     students.length ? el('table', { className: 'progress-table' }, el('thead', {}, head), el('tbody', {}, ...rows)) : el('p', { textContent: t('teacher.no_students') }),
-    csv, problemList(problems), packSection(code, packs), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+    csv, ...reports, problemList(problems), packSection(code, packs), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
 }
 
 /// The lesson packs published to the class: each with a button to take it off, and a file picker to publish one

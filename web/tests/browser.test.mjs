@@ -449,6 +449,9 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   assert.match(await page.textContent('#lesson-title'), /Drive to the green spot/);
   await page.click('#open-lessons');
   assert.match(await page.textContent('.lesson-card[data-lesson="first-steps#drive-forward"] .lesson-mark'), /✓/);
+  // And how far the student is through each pack.
+  const through = await page.locator('.lesson-pack-progress').first().textContent();
+  assert.match(through, /^ ?1 of \d+ lessons passed$/, through);
   // In Japanese, the lesson and the grader's messages are Japanese.
   await page.selectOption('#language', 'ja');
   assert.match(await page.textContent('#lesson-title'), /緑の点/);
@@ -569,6 +572,19 @@ test('a class on the classroom server: the teacher makes it, students join and h
     await page.waitForFunction(() => /Your PIN is \d{6}/.test(document.querySelector('#class-panel').textContent));
     await page.evaluate(() => window.juniorArena.lessons.open('soccer#beat-level1'));
     await page.evaluate((source) => window.juniorArena.setProgram(document.querySelector('#slot').value, source), program);
+    // The report answer is typed under the question, kept over a reload, and handed in with the program.
+    await page.click('.lesson-report summary');
+    await page.fill('#lesson-report-answer', `${nickname}: my striker gets behind the ball first.`);
+    if (nickname === 'aiko') {
+      await page.reload();
+      await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+      await page.evaluate(() => window.juniorArena.lessons.open('soccer#beat-level1'));
+      assert.equal(await page.inputValue('#lesson-report-answer'), 'aiko: my striker gets behind the ball first.');
+      assert.ok(await page.evaluate(() => document.querySelector('.lesson-report').open), 'an answer keeps the report open');
+      await page.evaluate((source) => window.juniorArena.setProgram(document.querySelector('#slot').value, source), program);
+      await page.locator('#lesson-report-answer').scrollIntoViewIfNeeded();
+      await page.screenshot({ path: shots + '/report-box.png' });
+    }
     // The page waits for the grade on the submission's event stream, not by asking again and again.
     const asked = [];
     page.on('request', (request) => {
@@ -596,6 +612,12 @@ test('a class on the classroom server: the teacher makes it, students join and h
   assert.match(table, /ren/);
   assert.match(table, /Beat level 1|level 1/i);
   assert.match(await teacher.textContent('.problems'), /not yet for \d of 2/, 'where the class is stuck');
+  // Their report answers, one per student, under the table (✎ in the table says who wrote one).
+  assert.match(table, /✎/);
+  const answers = await teacher.textContent('.report-answers');
+  assert.match(answers, /aiko — .*/);
+  assert.ok(await teacher.evaluate(() => document.querySelector('.report-answer').open), 'a few answers are shown open');
+  assert.match(await teacher.textContent('.report-answer .report-text'), /my striker gets behind the ball first/);
   // The teacher publishes a lesson pack of her own; a student of the class finds it among the lessons, checks her
   // solution in the page and hands it in, graded by the server with the same pack.
   await teacher.setInputFiles('input[name=pack]', repo + 'examples/lesson-pack/class-extras.json');

@@ -87,7 +87,12 @@ pub async fn show(
     let submissions = state.store.submissions_of_class(class.id).await?;
     let mut best: BTreeMap<(i64, String), (i64, bool, usize)> = BTreeMap::new();
     let mut waiting: BTreeMap<i64, usize> = BTreeMap::new();
+    // The newest report answers of each student for each lesson (submissions come oldest first).
+    let mut reports: BTreeMap<(i64, String), &str> = BTreeMap::new();
     for submission in &submissions {
+        if let Some(report) = submission.report.as_deref() {
+            reports.insert((submission.student_id, submission.lesson.clone()), report);
+        }
         match submission.status() {
             SubmissionStatus::Graded(grade) => {
                 let entry = best.entry((submission.student_id, submission.lesson.clone())).or_insert((
@@ -109,8 +114,12 @@ pub async fn show(
         .map(|student| {
             let lessons: BTreeMap<&str, Value> = best
                 .range((student.id, String::new())..(student.id + 1, String::new()))
-                .map(|((_, lesson), (score, passed, tries))| {
-                    (lesson.as_str(), json!({ "best": score, "passed": passed, "submissions": tries }))
+                .map(|((id, lesson), (score, passed, tries))| {
+                    let mut entry = json!({ "best": score, "passed": passed, "submissions": tries });
+                    if let Some(report) = reports.get(&(*id, lesson.clone())) {
+                        entry["report"] = (*report).into();
+                    }
+                    (lesson.as_str(), entry)
                 })
                 .collect();
             json!({ "id": student.id, "nickname": student.nickname, "pin": student.pin, "lessons": lessons,
@@ -290,7 +299,7 @@ pub async fn grades_csv(
         state.store.students_of(class.id).await?.into_iter().map(|s| (s.id, s.nickname)).collect();
     let mut csv = csv::Writer::from_writer(Vec::new());
     let internal = |_| ApiError::internal();
-    csv.write_record(["submission", "student", "lesson", "submitted_ms", "status", "score", "passed"])
+    csv.write_record(["submission", "student", "lesson", "submitted_ms", "status", "score", "passed", "report"])
         .map_err(internal)?;
     for submission in state.store.submissions_of_class(class.id).await? {
         let status = submission.status();
@@ -307,6 +316,7 @@ pub async fn grades_csv(
             status.name(),
             &score,
             &passed,
+            &spreadsheet_safe(submission.report.as_deref().unwrap_or("")),
         ])
         .map_err(internal)?;
     }

@@ -30,10 +30,16 @@ pub struct NewSubmission {
     /// The blocks, when made with blocks (Blockly JSON).
     #[serde(default)]
     blocks: Option<Value>,
+    /// The answers to the lesson's report questions (plain text).
+    #[serde(default)]
+    report: Option<String>,
     /// The language of the grade's messages: `en` (the default) or `ja`.
     #[serde(default = "english")]
     language: String,
 }
+
+/// The longest report answers accepted, in bytes (about ten pages of typing).
+const REPORT_BYTES: usize = 32 * 1024;
 
 fn english() -> String {
     "en".to_owned()
@@ -61,6 +67,16 @@ pub async fn submit(
     if blocks.as_ref().is_some_and(|b| b.len() > limit * 4) {
         return Err(ApiError::too_large(format!("the blocks are bigger than {} KiB", limit * 4 / 1024)));
     }
+    // A report is a few paragraphs; a page of text is plenty.
+    let report = new.report.as_deref().map(str::trim).filter(|r| !r.is_empty());
+    if report.is_some_and(|r| r.len() > REPORT_BYTES) {
+        return Err(ApiError::too_large(format!(
+            "the report is {} KiB; at most {} KiB is accepted",
+            report.map_or(0, str::len) / 1024,
+            REPORT_BYTES / 1024
+        ))
+        .with_code("report_too_large", json!({ "limit": REPORT_BYTES / 1024 })));
+    }
     if !lessons::messages::speaks(&new.language) {
         let known: Vec<&str> = lessons::messages::LANGUAGES.iter().map(|(code, _)| *code).collect();
         return Err(ApiError::invalid(
@@ -75,7 +91,7 @@ pub async fn submit(
         ))
         .with_code("too_many_waiting", json!({ "waiting": waiting })));
     }
-    let id = state.store.submit(student.id, &new.lesson, &new.python, blocks.as_deref(), &new.language).await?;
+    let id = state.store.submit(student.id, &new.lesson, &new.python, blocks.as_deref(), report, &new.language).await?;
     Ok((StatusCode::ACCEPTED, Json(json!({ "id": id, "status": "queued" }))))
 }
 
@@ -119,6 +135,9 @@ fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
             }
         }
         SubmissionStatus::Queued => {}
+    }
+    if let Some(report) = &submission.report {
+        value["report"] = report.as_str().into();
     }
     if with_program {
         value["python"] = submission.python.as_str().into();

@@ -19,6 +19,8 @@ pub struct SubmissionRow {
     pub python: String,
     /// The blocks (Blockly JSON text), when made with blocks.
     pub blocks: Option<String>,
+    /// The student's answers to the lesson's report questions, when written.
+    pub report: Option<String>,
     /// The language of the grade's messages (`en`, `ja`).
     pub language: String,
     /// When it arrived.
@@ -90,7 +92,7 @@ pub struct GradeRow {
 macro_rules! select_submissions {
     ($tail:literal) => {
         concat!(
-            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.language, s.created_ms, ",
+            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.report, s.language, s.created_ms, ",
             "g.score, g.passed, g.grade, j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
@@ -99,11 +101,12 @@ macro_rules! select_submissions {
     };
 }
 
-/// The same for lists: without the programs either (a class list of a term's hand-ins must not load them all).
+/// The same for lists: without the programs either (a class list of a term's hand-ins must not load them all), but
+/// with the report answers (a few lines each, for the teacher's dashboard and the grades CSV).
 macro_rules! select_submission_summaries {
     ($tail:literal) => {
         concat!(
-            "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, ",
+            "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, s.report, ",
             "s.language, s.created_ms, g.score, g.passed, g.grade, ",
             "j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
@@ -127,6 +130,7 @@ fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
         lesson: row.try_get("lesson")?,
         python: row.try_get("python")?,
         blocks: row.try_get("blocks")?,
+        report: row.try_get("report")?,
         language: row.try_get("language")?,
         created_ms: row.try_get("created_ms")?,
         grade,
@@ -149,17 +153,20 @@ impl Store {
         lesson: &str,
         python: &str,
         blocks: Option<&str>,
+        report: Option<&str>,
         language: &str,
     ) -> Result<i64, sqlx::Error> {
         let now = now_ms();
         let mut transaction = self.pool().begin().await?;
         let id: i64 = sqlx::query(
-            "INSERT INTO submissions (student_id, lesson, python, blocks, language, created_ms) VALUES ($1, $2, $3, $4, $5, $6) RETURNING id",
+            "INSERT INTO submissions (student_id, lesson, python, blocks, report, language, created_ms) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id",
         )
         .bind(student_id)
         .bind(lesson)
         .bind(python)
         .bind(blocks)
+        .bind(report)
         .bind(language)
         .bind(now)
         .fetch_one(&mut *transaction)
@@ -266,7 +273,7 @@ mod tests {
         let program = "motors(50, 50)\n".repeat(1000);
         let replays = format!("[{{\"check\": 0, \"replay\": \"{}\"}}]", "x".repeat(2_000_000));
         for _ in 0..3 {
-            let id = store.submit(student.id, "first-steps#drive-forward", &program, None, "en").await.unwrap();
+            let id = store.submit(student.id, "first-steps#drive-forward", &program, None, None, "en").await.unwrap();
             let job = store.claim_job("w", &format!("lease-{id}"), 60_000).await.unwrap().unwrap();
             assert!(store.finish_grade(&job, id, 40, false, "{\"score\": 40}", &replays).await.unwrap());
         }
