@@ -584,6 +584,19 @@ fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("visual impact is 14: give 0 to 12"));
 }
 
+/// `arena grade` of a class folder for the first lesson, into the CSV `out`.
+fn grade_folder(dir: &Path, out: &Path) -> Output {
+    arena(&[
+        "grade",
+        "--lesson",
+        "first-steps#drive-forward",
+        "--submissions",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn report_answers_in_a_handed_in_file_reach_the_grades_csv() {
     let dir = temp("reports");
@@ -598,15 +611,7 @@ fn report_answers_in_a_handed_in_file_reach_the_grades_csv() {
     std::fs::write(dir.join("aiko.submission.json"), file.to_string()).unwrap();
     std::fs::write(dir.join("ben.py"), "stop()\n").unwrap();
     let out = temp("reports.csv");
-    let run = arena(&[
-        "grade",
-        "--lesson",
-        "first-steps#drive-forward",
-        "--submissions",
-        dir.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let run = grade_folder(&dir, &out);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let text = std::fs::read_to_string(out).unwrap();
     let mut rows = csv::Reader::from_reader(text.as_bytes());
@@ -634,15 +639,7 @@ fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
     std::fs::write(dir.join("student29.py"), [0xff, 0xfe, 0x00]).unwrap();
     let grade_all = |csv: &str| {
         let out = temp(csv);
-        let run = arena(&[
-            "grade",
-            "--lesson",
-            "first-steps#drive-forward",
-            "--submissions",
-            dir.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let run = grade_folder(&dir, &out);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         assert!(String::from_utf8_lossy(&run.stdout).contains("29 submissions graded, 1 could not be graded"));
         std::fs::read_to_string(out).unwrap()
