@@ -117,8 +117,8 @@ pub fn run(command: &CourseCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// A built-in course by name, or a course file.
-fn load(name_or_file: &str) -> Result<Course, InputError> {
+/// A built-in course by name, or a course file (ours or a CMS map export).
+pub(crate) fn load(name_or_file: &str) -> Result<Course, InputError> {
     if sim_core::builtin::COURSES.iter().any(|(n, _, _)| *n == name_or_file) {
         return sim_core::builtin::course(name_or_file).map_err(|e| InputError(e.to_string()));
     }

@@ -58,27 +58,21 @@ pub fn run(map: &str, record: &Path, json: bool) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A CMS map export, or one of our courses (built in or a file) as the CMS would store it.
+/// A CMS map export as it is (several floors too), or one of our courses (built in or a file) as the CMS would
+/// store it.
 fn load_map(name_or_file: &str) -> Result<ScoredMap, InputError> {
     let path = Path::new(name_or_file);
     let is_builtin = sim_core::builtin::COURSES.iter().any(|(n, _, _)| *n == name_or_file);
-    let map: CmsMap = if !is_builtin && path.exists() {
-        let text = read_text(path)?;
-        let file = path.display().to_string();
-        if sim_core::rescue::convert::looks_like_cms_map(&text) {
-            sim_core::data::parse_strict(&file, &text).map_err(|e| InputError(e.to_string()))?
-        } else {
-            let course = sim_core::rescue::convert::course_from_text(&file, &text).map_err(InputError)?;
-            sim_core::rescue::convert::course_to_cms(&course).map_err(|e| InputError(format!("{file}: {e}")))?
+    let cms_text = if is_builtin || !path.exists() { None } else { Some(read_text(path)?) }
+        .filter(|text| sim_core::rescue::convert::looks_like_cms_map(text));
+    let map: CmsMap = match cms_text {
+        Some(text) => {
+            sim_core::data::parse_strict(&path.display().to_string(), &text).map_err(|e| InputError(e.to_string()))?
         }
-    } else {
-        let course = sim_core::builtin::course(name_or_file).map_err(|_| {
-            InputError(format!(
-                "there is no built-in course or file called '{name_or_file}' (built-in: {})",
-                sim_core::builtin::course_names()
-            ))
-        })?;
-        sim_core::rescue::convert::course_to_cms(&course).map_err(|e| InputError(e.to_string()))?
+        None => {
+            let course = crate::course::load(name_or_file)?;
+            sim_core::rescue::convert::course_to_cms(&course).map_err(|e| InputError(format!("{name_or_file}: {e}")))?
+        }
     };
     let path = sim_core::rescue::path::find(&map).map_err(|e| InputError(format!("{name_or_file}: {e}")))?;
     let checkpoint_at: std::collections::BTreeMap<Coord, bool> =

@@ -64,8 +64,6 @@ pub(crate) struct RescueJudge {
     /// Checkpoint section the robot is in (0 before the first checkpoint; 1 from the start when the start tile
     /// is a checkpoint, as the CMS counts it).
     section: usize,
-    /// Per path position: its items have been judged (the robot went on from it).
-    items_done: Vec<bool>,
     /// The path position whose line runs into the evacuation zone.
     before_zone: Option<usize>,
     /// Since which tick the robot has been somewhere it should not be.
@@ -89,7 +87,6 @@ impl RescueJudge {
     /// A judge for the course of the scenario's arena, if it has one with a path.
     pub(crate) fn new(course: &Course, no_progress_secs: f32, skip_after_three: bool, tick_us: u64) -> Option<Self> {
         let path = course_path(course).ok()?;
-        let path_len = path.steps.len();
         let before_zone = path.steps.iter().position(|step| {
             step.exit.is_some_and(|exit| {
                 let next = step.coord.beside(exit);
@@ -153,7 +150,6 @@ impl RescueJudge {
             position: 0,
             restart: 0,
             section: usize::from(start_is_checkpoint),
-            items_done: vec![false; path_len],
             before_zone,
             astray_since: None,
             last_progress_tick: 0,
@@ -233,11 +229,9 @@ impl RescueJudge {
         }
     }
 
-    /// The robot went on from path position `done`: the items it crossed there score.
+    /// The robot went on from path position `done`: the items it crossed there score (each once: a scored
+    /// item stays scored).
     fn finish_items(&mut self, pitch: &mut Pitch<'_>, done: usize) {
-        if std::mem::replace(&mut self.items_done[done], true) {
-            return;
-        }
         let mut earned = Vec::new();
         for scored in &mut self.run.tiles[done].scored_items {
             let (kind, label, points) = match scored.item.as_str() {
