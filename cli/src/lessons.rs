@@ -27,6 +27,19 @@ pub enum LessonsCommand {
         /// Pack files to check (the built-in packs when none are given).
         files: Vec<PathBuf>,
     },
+    /// The teacher's guide of a lesson (`PACK#LESSON`), of every lesson of a pack (`PACK`) or of a course plan's
+    /// lessons week by week (`plan:ID`), as Markdown to print or read: objectives, prerequisites, misconceptions,
+    /// the answer key, a rubric and the timing. With nothing given, lists the course plans.
+    Guide {
+        /// `PACK#LESSON`, `PACK` or `plan:ID` (see `arena lessons guide` for the plans).
+        what: Option<String>,
+        /// More packs besides the built-in ones (JSON files).
+        #[arg(long = "pack", value_name = "FILE")]
+        packs: Vec<PathBuf>,
+        /// The language (`en`, `ja`).
+        #[arg(long, default_value = "en")]
+        language: String,
+    },
     /// The Python a blocks workspace makes, as the grader makes it again from a blocks hand-in. Given a JSON list
     /// of `{ "blocks": …, "python": … }` instead, says for each whether that Python is what the blocks make
     /// (exit 2 when one is not).
@@ -99,6 +112,11 @@ pub fn lessons(command: LessonsCommand) -> anyhow::Result<std::process::ExitCode
         }
         LessonsCommand::Check { files } => check(&files),
         LessonsCommand::Blocks { file } => blocks(&file),
+        LessonsCommand::Guide { what, packs: files, language } => {
+            let packs = packs(&files)?;
+            crate::emit(&guide(&packs, what.as_deref(), &language)?);
+            Ok(std::process::ExitCode::SUCCESS)
+        }
     }
 }
 
@@ -133,6 +151,40 @@ fn blocks(file: &Path) -> anyhow::Result<std::process::ExitCode> {
     Ok(if all_same { std::process::ExitCode::SUCCESS } else { std::process::ExitCode::from(2) })
 }
 
+/// The Markdown `arena lessons guide WHAT` prints.
+fn guide(packs: &[LessonPack], what: Option<&str>, language: &str) -> anyhow::Result<String> {
+    let plans = lessons::plan::builtin_plans();
+    let Some(what) = what else {
+        let mut out = String::new();
+        for plan in plans {
+            let weeks = plan.weeks.len();
+            out.push_str(&format!("plan:{:<24} {} ({weeks} weeks)\n", plan.id, localised(&plan.title, language)));
+        }
+        out.push_str("\nPrint one: arena lessons guide plan:ID, a pack's guides: arena lessons guide PACK, one lesson's: arena lessons guide PACK#LESSON\n");
+        return Ok(out);
+    };
+    if let Some(id) = what.strip_prefix("plan:") {
+        let plan = plans.iter().find(|p| p.id == id).ok_or_else(|| {
+            let known: Vec<&str> = plans.iter().map(|p| p.id.as_str()).collect();
+            InputError(format!("there is no course plan '{id}' (plans: {})", known.join(", ")))
+        })?;
+        return Ok(lessons::plan::plan_markdown(plan, packs, language));
+    }
+    if what.contains('#') {
+        let (pack, lesson) = lessons::find(packs, what).map_err(InputError)?;
+        return Ok(lessons::guide::guide_markdown(pack, lesson, language));
+    }
+    let pack = packs.iter().find(|p| p.id == what).ok_or_else(|| {
+        let known: Vec<&str> = packs.iter().map(|p| p.id.as_str()).collect();
+        InputError(format!("'{what}' is not a pack, PACK#LESSON or plan:ID (packs: {})", known.join(", ")))
+    })?;
+    let mut out = format!("# {}\n\n", localised(&pack.title, language));
+    for lesson in &pack.lessons {
+        out.push_str(&lessons::guide::guide_markdown(pack, lesson, language));
+    }
+    Ok(out)
+}
+
 fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
     // `(file name, JSON text)` of each pack to check: the files given, or the built-in packs.
     let sources: Vec<(String, String)> = if files.is_empty() {
@@ -165,10 +217,21 @@ fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
         }
     }
     bar.finish_and_clear();
+    // The course plans string the built-in lessons together: checked with the built-in packs.
+    let plans = if files.is_empty() { lessons::plan::builtin_plans().len() } else { 0 };
+    if files.is_empty() {
+        if lessons::plan::builtin_plans().len() != lessons::plan::PLANS.len() {
+            problems.push("a built-in course plan does not parse (run the lessons crate's tests)".to_owned());
+        }
+        for plan in lessons::plan::builtin_plans() {
+            problems.extend(lessons::plan::plan_problems(plan, &loaded).iter().map(ToString::to_string));
+        }
+    }
     if problems.is_empty() {
         println!(
-            "{} packs, {total} lessons: all fine (every solution and alternative passes in every condition; every starter, do-nothing program and adversarial submission fails).",
-            loaded.len()
+            "{} packs, {total} lessons{}: all fine (every solution and alternative passes in every condition; every starter, do-nothing program and adversarial submission fails).",
+            loaded.len(),
+            if plans > 0 { format!(", {plans} course plans") } else { String::new() }
         );
         Ok(std::process::ExitCode::SUCCESS)
     } else {

@@ -90,8 +90,8 @@ enum Command {
     Backup(classroom::BackupArgs),
     /// Print the JSON Schema of a data format.
     Schema {
-        /// `scenario`, `kit`, `course`, `song` or `lesson-pack`.
-        #[arg(value_parser = ["scenario", "kit", "course", "song", "lesson-pack"])]
+        /// `scenario`, `kit`, `course`, `song`, `lesson-pack` or `course-plan`.
+        #[arg(value_parser = ["scenario", "kit", "course", "song", "lesson-pack", "course-plan"])]
         format: String,
     },
 }
@@ -257,6 +257,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
                 "course" => sim_core::schema::course_schema(),
                 "song" => sim_core::schema::song_schema(),
                 "lesson-pack" => ::lessons::pack_schema(),
+                "course-plan" => ::lessons::plan::plan_schema(),
                 _ => sim_core::schema::scenario_schema(),
             };
             print!("{text}");

@@ -216,6 +216,7 @@ fn committed_schemas_match_the_rust_types() {
         ("course", "assets/schema/course.schema.json"),
         ("song", "assets/schema/song.schema.json"),
         ("lesson-pack", "lessons/schema/lesson-pack.schema.json"),
+        ("course-plan", "lessons/schema/course-plan.schema.json"),
     ] {
         let out = arena(&["schema", format]);
         let committed = std::fs::read_to_string(repo().join(file)).unwrap_or_default();

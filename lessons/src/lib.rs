@@ -6,7 +6,8 @@
 //! `sim-core` and gives 0–100 with every check explained in the student's language ([`messages`]). It has no
 //! files, clock or threads, so the CLI, the server and the browser (wasm) give the same grade. [`verify`] is
 //! what `arena lessons check` runs: every text translated, every reference solution passing, every starter
-//! failing.
+//! failing. A lesson's teacher's guide is in [`guide`]; the suggested ten-week courses that string lessons together
+//! are in [`plan`].
 
 #![forbid(unsafe_code)]
 
@@ -17,9 +18,11 @@ pub mod expression;
 #[cfg(test)]
 mod fuzz;
 pub mod grade;
+pub mod guide;
 pub mod json;
 pub mod messages;
 pub mod pack;
+pub mod plan;
 pub mod source;
 pub mod submission;
 pub mod verify;

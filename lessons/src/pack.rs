@@ -85,6 +85,10 @@ pub struct Lesson {
     pub report: Option<Text>,
     /// About how long the lesson takes, in minutes.
     pub minutes: u32,
+    /// The teacher's guide: objectives, prerequisites, misconceptions, answers, rubric, timing (see
+    /// [`crate::guide`]). Not shown in a student's lesson view.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guide: Option<crate::guide::Guide>,
     /// More setups every check that runs the program is also run in (another start, another seed, weaker
     /// motors, another course), so that timing cannot stand in for sensing: a check passes only when it passes in
     /// the lesson's own setup and in every one of these.
@@ -184,13 +188,33 @@ pub struct Program {
 }
 
 /// A scenario by built-in name or written out.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(untagged)]
 pub enum ScenarioRef {
     /// The name of a built-in scenario, e.g. `sandbox`.
     Named(String),
     /// A scenario written out in the lesson.
     Inline(Box<Scenario>),
+}
+
+/// A name is a string; anything else is read as a scenario, and its own error (the field inside the scenario and
+/// what is wrong with it) is the error — not serde's "did not match any variant of untagged enum".
+impl<'de> Deserialize<'de> for ScenarioRef {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let value = serde_json::Value::deserialize(deserializer)?;
+        if let serde_json::Value::String(name) = value {
+            return Ok(Self::Named(name));
+        }
+        serde_path_to_error::deserialize(value).map(|s| Self::Inline(Box::new(s))).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            if path == "." {
+                serde::de::Error::custom(format!("a scenario (its name, or the scenario written out): {inner}"))
+            } else {
+                serde::de::Error::custom(format!("at `{path}` in the scenario: {inner}"))
+            }
+        })
+    }
 }
 
 impl ScenarioRef {

@@ -91,6 +91,25 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
         if let Some(question) = &lesson.report {
             texts(&at, "report", question, &mut report);
         }
+        if let Some(guide) = &lesson.guide {
+            for (name, text) in guide.texts() {
+                texts(&at, &format!("guide.{name}"), text, &mut report);
+            }
+            for (p, prerequisite) in guide.prerequisites.iter().enumerate() {
+                let id = crate::guide::full_id(pack, prerequisite);
+                let field = format!("guide.prerequisites[{p}]");
+                let earlier = match crate::split_id(&id) {
+                    Some((pack_id, lesson_id)) if pack_id == pack.id => {
+                        pack.lessons[..i].iter().any(|other| other.id == lesson_id)
+                    }
+                    _ => crate::find(crate::builtin_packs(), &id).is_ok(),
+                };
+                if !earlier {
+                    let message = format!("'{prerequisite}' is not an earlier lesson of this pack or a built-in lesson");
+                    report(&at, &field, message);
+                }
+            }
+        }
         if lesson.skills.is_empty() {
             report(&at, "skills", "name at least one skill the lesson trains".to_owned());
         }

@@ -29,6 +29,7 @@ function applyLanguage() {
   document.documentElement.lang = language;
   for (const el of document.querySelectorAll('[data-i18n]')) el.textContent = t(el.dataset.i18n);
   for (const el of document.querySelectorAll('[data-i18n-label]')) el.setAttribute('aria-label', t(el.dataset.i18nLabel));
+  for (const el of document.querySelectorAll('[data-i18n-title]')) el.title = t(el.dataset.i18nTitle);
   $('language').value = language;
   document.title = t('app.title');
 }
@@ -224,6 +225,7 @@ async function main() {
     $('scenario-description').textContent = lesson ? '' : scenarios.find((s) => s.name === name).description;
     $('scenario-description').hidden = Boolean(lesson);
     const state = JSON.parse(handle.state());
+    $('seed').value = String(state.seed);
     showConsole(state.outcome);
     showScore(state.outcome.score, state);
     setStatus('status.ready');
@@ -578,6 +580,18 @@ async function main() {
     showConsole(JSON.parse(handle.state()).outcome);
   });
   $('tab-blocks').addEventListener('click', () => showTab('blocks'));
+  // Another seed: another random Rescue course, other sensor noise, another kick-off draw — from the start.
+  $('seed').addEventListener('change', (e) => {
+    const seed = Math.max(0, Math.floor(Number(e.target.value) || 0));
+    e.target.value = String(seed);
+    try {
+      handle.setSeed(seed);
+      const state = JSON.parse(handle.state());
+      showConsole(state.outcome);
+      showScore(state.outcome.score, state);
+      setStatus('status.ready');
+    } catch (err) { setStatus('status.error', { error: String(err.message ?? err) }); }
+  });
   $('tab-python').addEventListener('click', () => showTab('python'));
   $('help').addEventListener('click', () => {
     const help = $('help-text');

@@ -232,6 +232,16 @@ impl WebHandle {
         Ok(())
     }
 
+    /// Runs the loaded scenario again from the start with another seed (like `arena run --seed`): another random
+    /// Rescue course, other sensor noise, another kick-off draw.
+    #[wasm_bindgen(js_name = setSeed)]
+    pub fn set_seed(&self, seed: f64) -> Result<(), JsValue> {
+        let seed = if seed.is_finite() { seed.clamp(0.0, 1e15) as u64 } else { 1 };
+        self.session.borrow_mut().override_run(Some(seed), None).map_err(js_error)?;
+        self.repaint();
+        Ok(())
+    }
+
     /// Runs to the end away from the screen; returns the `arena run --json` object as JSON text.
     #[wasm_bindgen(js_name = runHeadless)]
     pub fn run_headless(&self, seed: Option<f64>, duration_secs: Option<f32>) -> Result<String, JsValue> {
@@ -246,6 +256,7 @@ impl WebHandle {
         let world = session.world();
         let state = serde_json::json!({
             "scenario": session.scenario_name(),
+            "seed": session.scenario().seed,
             "tick": world.tick(),
             "shown_tick": session.shown_tick(),
             "total_ticks": world.total_ticks(),

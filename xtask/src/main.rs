@@ -156,6 +156,7 @@ fn schemas(root: &Path) -> anyhow::Result<()> {
         ("course", "assets/schema/course.schema.json"),
         ("song", "assets/schema/song.schema.json"),
         ("lesson-pack", "lessons/schema/lesson-pack.schema.json"),
+        ("course-plan", "lessons/schema/course-plan.schema.json"),
     ] {
         step(&format!("arena schema {format} > {file}"));
         let output = Command::new("cargo")

@@ -59,6 +59,11 @@ pub const COURSES: &[(&str, &str, &str)] = &[
         "assets/courses/rescue-obstacles-and-ramps.json",
         include_str!("../../../assets/courses/rescue-obstacles-and-ramps.json"),
     ),
+    (
+        "rescue-sharp-corners",
+        "assets/courses/rescue-sharp-corners.json",
+        include_str!("../../../assets/courses/rescue-sharp-corners.json"),
+    ),
     ("rescue-zone", "assets/courses/rescue-zone.json", include_str!("../../../assets/courses/rescue-zone.json")),
 ];
 
@@ -109,6 +114,16 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "rescue-random",
         "assets/scenarios/rescue-random.json",
         include_str!("../../../assets/scenarios/rescue-random.json"),
+    ),
+    (
+        "rescue-random-easy",
+        "assets/scenarios/rescue-random-easy.json",
+        include_str!("../../../assets/scenarios/rescue-random-easy.json"),
+    ),
+    (
+        "rescue-sharp-corners",
+        "assets/scenarios/rescue-sharp-corners.json",
+        include_str!("../../../assets/scenarios/rescue-sharp-corners.json"),
     ),
     ("rescue-zone", "assets/scenarios/rescue-zone.json", include_str!("../../../assets/scenarios/rescue-zone.json")),
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../../assets/scenarios/sandbox.json")),

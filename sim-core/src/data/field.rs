@@ -330,9 +330,9 @@ pub(crate) fn arena_or_field_name<'de, D: serde::Deserializer<'de>>(deserializer
                     .map(|field| field.to_arena())
                     .map_err(|err| E::custom(err.message()));
             }
-            if name == "rescue-random" {
+            if let Some(random) = crate::data::generate::named_random(name) {
                 // Made again from the scenario's seed once it is known (`Scenario::remake_random_course`).
-                return crate::data::generate::builtin_random(1, None)
+                return crate::data::generate::builtin_random(1, Some(random))
                     .map(|course| course.to_arena())
                     .map_err(|err| E::custom(err.to_string()));
             }

@@ -75,11 +75,24 @@ pub fn generate(request: Request) -> Result<Course, GenerateError> {
     )))
 }
 
+/// The built-in random courses by name: a scenario on one makes a new course from its seed. `rescue-random` is
+/// the full course (12 tiles, difficulty 3); `rescue-random-easy` has curves, zig-zags, gaps and speed bumps only
+/// (10 tiles, difficulty 2), for robots that follow a line but do not yet read green markers or pass bricks.
+pub const RANDOM_COURSES: &[(&str, crate::data::course::RandomCourse)] = &[
+    ("rescue-random", crate::data::course::RandomCourse { tiles: 12, difficulty: 3 }),
+    ("rescue-random-easy", crate::data::course::RandomCourse { tiles: 10, difficulty: 2 }),
+];
+
+/// What the built-in random course `name` asks the generator for.
+pub fn named_random(name: &str) -> Option<crate::data::course::RandomCourse> {
+    RANDOM_COURSES.iter().find(|(n, _)| *n == name).map(|(_, random)| *random)
+}
+
 /// The built-in `rescue-random` course made from `seed`: 12 tiles, difficulty 3, unless `random` says otherwise.
 pub fn builtin_random(seed: u64, random: Option<crate::data::course::RandomCourse>) -> Result<Course, GenerateError> {
-    let random = random.unwrap_or(crate::data::course::RandomCourse { tiles: 12, difficulty: 3 });
+    let random = random.unwrap_or(RANDOM_COURSES[0].1);
     let mut course = generate(Request { seed, tiles: random.tiles, difficulty: random.difficulty })?;
-    course.name = "rescue-random".to_owned();
+    course.name = RANDOM_COURSES.iter().find(|(_, r)| *r == random).map_or("rescue-random", |(n, _)| n).to_owned();
     course.random = Some(random);
     Ok(course)
 }
