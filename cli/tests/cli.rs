@@ -711,3 +711,35 @@ fn lessons_are_listed_by_id_and_the_built_in_packs_check_out() {
     let check = arena(&["lessons", "check"]);
     assert!(check.status.success(), "{}", String::from_utf8_lossy(&check.stderr));
 }
+
+#[test]
+fn lessons_guide_prints_a_plan_a_pack_or_a_lesson_and_names_what_there_is_when_asked_wrongly() {
+    let plans = arena(&["lessons", "guide"]);
+    let text = String::from_utf8_lossy(&plans.stdout).into_owned();
+    assert!(
+        plans.status.success() && text.contains("plan:soccer-ten-weeks") && text.contains("plan:dance-ten-weeks"),
+        "{text}"
+    );
+    let plan = arena(&["lessons", "guide", "plan:rescue-line-ten-weeks", "--language", "ja"]);
+    let text = String::from_utf8_lossy(&plan.stdout).into_owned();
+    assert!(
+        plan.status.success() && text.contains("# 10 週間でレスキューライン") && text.contains("## 第 10 週"),
+        "{text}"
+    );
+    assert!(text.contains("### 評価の目安"), "the plan prints every lesson's guide");
+    let lesson = arena(&["lessons", "guide", "first-steps#count-the-lines"]);
+    let text = String::from_utf8_lossy(&lesson.stdout).into_owned();
+    assert!(
+        text.contains("## Count the lines (first-steps#count-the-lines, 25 min)") && text.contains("### Answer key"),
+        "{text}"
+    );
+    let wrong = arena(&["lessons", "guide", "plan:chess"]);
+    let err = String::from_utf8_lossy(&wrong.stderr).into_owned();
+    assert!(
+        !wrong.status.success() && err.contains("no course plan 'chess'") && err.contains("soccer-ten-weeks"),
+        "{err}"
+    );
+    let wrong = arena(&["lessons", "guide", "socer"]);
+    let err = String::from_utf8_lossy(&wrong.stderr).into_owned();
+    assert!(!wrong.status.success() && err.contains("'socer' is not a pack") && err.contains("first-steps"), "{err}");
+}

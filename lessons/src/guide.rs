@@ -66,13 +66,9 @@ fn heading(key: &str, language: &str) -> &'static str {
 
 /// A lesson's guide as Markdown in `language`, headed by the lesson's id, title and minutes.
 pub fn guide_markdown(pack: &LessonPack, lesson: &Lesson, language: &str) -> String {
-    let mut out = format!(
-        "## {} ({}#{}, {} min)\n\n",
-        localised(&lesson.title, language),
-        pack.id,
-        lesson.id,
-        lesson.minutes
-    );
+    let min = if language == "ja" { "分" } else { "min" };
+    let mut out =
+        format!("## {} ({}#{}, {} {min})\n\n", localised(&lesson.title, language), pack.id, lesson.id, lesson.minutes);
     let Some(guide) = &lesson.guide else {
         out.push_str(heading("no_guide", language));
         out.push_str("\n\n");

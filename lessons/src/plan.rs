@@ -65,7 +65,11 @@ pub struct FinalTournament {
 }
 
 /// `(file, JSON text)` of every built-in plan.
-pub const PLANS: &[(&str, &str)] = &[];
+pub const PLANS: &[(&str, &str)] = &[
+    ("lessons/plans/rescue-line.json", include_str!("../plans/rescue-line.json")),
+    ("lessons/plans/soccer.json", include_str!("../plans/soccer.json")),
+    ("lessons/plans/dance.json", include_str!("../plans/dance.json")),
+];
 
 /// The most a week may ask beyond the meeting's minutes (a lesson can finish at home or the next week).
 pub const WEEK_SLACK_MINUTES: u32 = 15;
@@ -73,9 +77,8 @@ pub const WEEK_SLACK_MINUTES: u32 = 15;
 /// Every built-in plan, parsed once (a broken one is a bug a test catches).
 pub fn builtin_plans() -> &'static [CoursePlan] {
     static PARSED: std::sync::OnceLock<Vec<CoursePlan>> = std::sync::OnceLock::new();
-    PARSED.get_or_init(|| {
-        PLANS.iter().filter_map(|(file, text)| sim_core::data::parse_strict(file, text).ok()).collect()
-    })
+    PARSED
+        .get_or_init(|| PLANS.iter().filter_map(|(file, text)| sim_core::data::parse_strict(file, text).ok()).collect())
 }
 
 /// The JSON Schema of a course plan, as committed in `lessons/schema/course-plan.schema.json`.
@@ -139,7 +142,10 @@ pub fn plan_problems(plan: &CoursePlan, packs: &[LessonPack]) -> Vec<PackProblem
             let soccer = lesson.challenge == Challenge::Soccer;
             match (&tournament.format, soccer) {
                 (Some(format), true) if !["round-robin", "knockout", "friendship"].contains(&format.as_str()) => {
-                    report("final_tournament.format".into(), format!("'{format}' is not round-robin, knockout or friendship"))
+                    report(
+                        "final_tournament.format".into(),
+                        format!("'{format}' is not round-robin, knockout or friendship"),
+                    )
                 }
                 (None, true) => report("final_tournament.format".into(), "a Soccer tournament needs a format".into()),
                 (Some(_), false) => report(
@@ -166,14 +172,17 @@ pub fn plan_problems(plan: &CoursePlan, packs: &[LessonPack]) -> Vec<PackProblem
 pub fn plan_markdown(plan: &CoursePlan, packs: &[LessonPack], language: &str) -> String {
     use crate::pack::localised;
     let ja = language == "ja";
-    let mut out = format!("# {}\n\n{}\n\n", localised(&plan.title, language), localised(&plan.description, language).trim());
+    let mut out =
+        format!("# {}\n\n{}\n\n", localised(&plan.title, language), localised(&plan.description, language).trim());
     for (w, week) in plan.weeks.iter().enumerate() {
         let found: Vec<_> = week.lessons.iter().filter_map(|id| crate::find(packs, id).ok()).collect();
         let minutes: u32 = found.iter().map(|(_, l)| l.minutes).sum();
         let label = if ja { format!("第 {} 週", w + 1) } else { format!("Week {}", w + 1) };
-        out.push_str(&format!("## {label}: {} ({minutes} min)\n\n", localised(&week.title, language)));
+        let min = if ja { "分" } else { "min" };
+        out.push_str(&format!("## {label}: {} ({minutes} {min})\n\n", localised(&week.title, language)));
         for (pack, lesson) in &found {
-            out.push_str(&format!("- {} ({}#{}, {} min)\n", localised(&lesson.title, language), pack.id, lesson.id, lesson.minutes));
+            let title = localised(&lesson.title, language);
+            out.push_str(&format!("- {title} ({}#{}, {} {min})\n", pack.id, lesson.id, lesson.minutes));
         }
         out.push_str(&format!("\n{}\n\n", localised(&week.notes, language).trim()));
     }

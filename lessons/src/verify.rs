@@ -105,7 +105,8 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                     _ => crate::find(crate::builtin_packs(), &id).is_ok(),
                 };
                 if !earlier {
-                    let message = format!("'{prerequisite}' is not an earlier lesson of this pack or a built-in lesson");
+                    let message =
+                        format!("'{prerequisite}' is not an earlier lesson of this pack or a built-in lesson");
                     report(&at, &field, message);
                 }
             }

@@ -3,9 +3,9 @@
 // `arena grade`: every check with a tick or a cross), progress kept in the browser, and the student's work and
 // grade exported as a file that `arena grade` re-grades to the same result.
 import { explainError } from './api.js';
-import { marked } from 'marked';
 import { download } from './download.js';
-import { safeLinkRenderer } from './safe-link.js';
+import { markdown, markdownInline, localised } from './markdown.js';
+import { guideElement } from './guide.js';
 
 const PROGRESS_KEY = 'junior-arena:lesson-progress';
 const HINTS_KEY = (id) => `junior-arena:lesson-hints:${id}`;
@@ -15,14 +15,7 @@ const REPORT_KEY = (id) => `junior-arena:lesson-report:${id}`;
 export const SUBMISSION_FORMAT = 'junior-arena-submission';
 const SKILLS = ['math', 'physics', 'programming', 'mechanics', 'electronics', 'science', 'communication', 'teamwork', 'personal'];
 
-const escapeHtml = (text) => text.replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
-// Lesson texts are Markdown; raw HTML in them is shown as text, never run, and links go only where safeLink says
-// (a link elsewhere is shown as its text).
-marked.use({ renderer: { html: (token) => escapeHtml(token.text ?? token.raw ?? ''), ...safeLinkRenderer } });
-const markdown = (text) => marked.parse(text ?? '', { async: false });
-
-/// The text of a `{ en, ja }` map in `language` (English, else the first there is, when missing).
-export const localised = (text, language) => text?.[language] ?? text?.en ?? Object.values(text ?? {})[0] ?? '';
+export { localised };
 
 /// `{ pack, lesson }` for `PACK#LESSON` among `packs`, or null.
 export function findLesson(packs, id) {
@@ -41,6 +34,12 @@ export class Lessons {
     Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom });
     this.current = null;
     this.filter = { pack: '', skill: '' };
+  }
+
+  /// Shows the teacher's guide in the lesson panel (a teacher is signed in on the dashboard) or not.
+  setTeacher(teacher) {
+    this.teacher = teacher;
+    this.render();
   }
 
   /// `{ pack, lesson }` for `PACK#LESSON`, or null.
@@ -97,7 +96,7 @@ export class Lessons {
       h.textContent = localised(pack.title, lang);
       const about = document.createElement('p');
       about.className = 'lesson-pack-about';
-      about.innerHTML = marked.parseInline(localised(pack.description, lang), { async: false });
+      about.innerHTML = markdownInline(localised(pack.description, lang));
       // How far the student is through the pack (lessons passed in this browser).
       const passed = pack.lessons.filter((l) => progress[`${pack.id}#${l.id}`]?.passed).length;
       const meter = Object.assign(document.createElement('progress'), { max: pack.lessons.length, value: passed });
@@ -181,6 +180,15 @@ export class Lessons {
       // Open when there is an answer to see; saved as it is typed, like the program.
       q('.lesson-report').open = saved !== '';
       answer.addEventListener('input', () => localStorage.setItem(REPORT_KEY(this.current), answer.value));
+    }
+    if (this.teacher) {
+      const details = document.createElement('details');
+      details.className = 'lesson-guide';
+      const summary = document.createElement('summary');
+      summary.textContent = t('guide.title');
+      const titleOf = (id) => { const f = this.find(id.includes('#') ? id : `${pack.id}#${id}`); return f ? localised(f.lesson.title, lang) : id; };
+      details.append(summary, guideElement(lesson, lang, t, titleOf));
+      q('.lesson-actions').before(details);
     }
     const hints = q('.lesson-hints');
     lesson.hints.slice(0, shownHints).forEach((hint, i) => {

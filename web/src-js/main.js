@@ -9,6 +9,7 @@ import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor } from './course-editor.js';
+import { api as serverApi } from './api.js';
 import { Lessons, findLesson, localised } from './lessons.js';
 import { Classroom, cachedClassPacks } from './classroom.js';
 import { download } from './download.js';
@@ -551,7 +552,17 @@ async function main() {
   classroom.onChange = () => { lessons.render(); refreshClassPacks(); };
   // Before the page says it is ready: the Class button appears (or not) without moving the toolbar later, and the
   // class's own lesson packs are in the picker.
-  if (await classroom.init()) await refreshClassPacks();
+  if (await classroom.init()) {
+    await refreshClassPacks();
+    // A teacher signed in on the dashboard sees each lesson's teacher's guide in the lesson panel too.
+    const teacherToken = localStorage.getItem('junior-arena:teacher-session');
+    if (teacherToken) {
+      try {
+        const me = await serverApi('GET', '/api/me', { token: teacherToken });
+        lessons.setTeacher(me.role === 'teacher');
+      } catch { lessons.setTeacher(false); }
+    }
+  }
   $('open-lessons').addEventListener('click', () => {
     if (!lessonOf(scenario)) localStorage.setItem('junior-arena:scenario-before-lesson', scenario);
     lessons.togglePicker();

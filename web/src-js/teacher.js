@@ -3,6 +3,8 @@
 // class's hand-ins and show their standings live on the projector, every match one click from its replay.
 import { api, explainError } from './api.js';
 import { localised } from './lessons.js';
+import { guideElement } from './guide.js';
+import { markdown } from './markdown.js';
 import { download } from './download.js';
 import en from '../../assets/i18n/en.json';
 import ja from '../../assets/i18n/ja.json';
@@ -21,6 +23,7 @@ const token = () => localStorage.getItem(SESSION_KEY);
 const call = (method, path, body) => api(method, path, { token: token(), body });
 let lessonTitles = {};
 let lessonChallenges = {};
+let allPacks = [];
 let stream = null;
 let view = () => showClasses();
 
@@ -83,7 +86,8 @@ async function showClasses() {
     open.addEventListener('click', () => showClass(c.code));
     return el('li', {}, open);
   }));
-  show(el('h2', { textContent: t('teacher.classes') }), classes.length ? list : el('p', { textContent: t('teacher.no_classes') }), form);
+  show(el('h2', { textContent: t('teacher.classes') }), classes.length ? list : el('p', { textContent: t('teacher.no_classes') }), form,
+    plansButton(null));
 }
 
 async function showClass(code) {
@@ -139,9 +143,79 @@ async function showClass(code) {
     open.addEventListener('click', () => showCompetition(c.id, code));
     return el('li', {}, open);
   }));
-  show(back, el('h2', { textContent: klass.name }), join,
+  show(back, el('h2', { textContent: klass.name }), join, plansButton(code),
     students.length ? el('table', { className: 'progress-table' }, el('thead', {}, head), el('tbody', {}, ...rows)) : el('p', { textContent: t('teacher.no_students') }),
     csv, ...reports, problemList(problems), packSection(code, packs), el('h3', { textContent: t('teacher.competitions') }), cups, cup);
+}
+
+/// The button that opens the course plans and the teacher's guides (for `code`'s class, or none).
+function plansButton(code) {
+  const open = el('button', { className: 'plans-open', textContent: t('teacher.plans') });
+  open.addEventListener('click', () => showPlans(code));
+  return el('p', {}, open);
+}
+
+/// A lesson's title from its `PACK#LESSON` id, in the page's language now.
+function titleOf(id) {
+  const [packId, lessonId] = id.split('#');
+  const lesson = allPacks.find((p) => p.id === packId)?.lessons.find((l) => l.id === lessonId);
+  return lesson ? localised(lesson.title, language) : lessonTitles[id] ?? id;
+}
+
+/// The suggested ten-week courses: pick one, read it week by week with every lesson's teacher's guide, print it,
+/// and (from a class) start its final tournament with the students' hand-ins.
+async function showPlans(code, planId = null) {
+  view = () => showPlans(code, planId);
+  const plans = await api('GET', '/api/plans');
+  const plan = plans.find((p) => p.id === planId) ?? plans[0];
+  const back = el('button', { className: 'link', textContent: `← ${code ? t('teacher.back_to_class') : t('teacher.classes')}` });
+  back.addEventListener('click', () => (code ? showClass(code) : showClasses()));
+  const picker = el('select', { id: 'plan-picker', ariaLabel: t('teacher.plans') },
+    ...plans.map((p) => el('option', { value: p.id, textContent: localised(p.title, language), selected: p.id === plan.id })));
+  picker.addEventListener('change', () => showPlans(code, picker.value));
+  const print = el('button', { textContent: t('teacher.print') });
+  print.addEventListener('click', () => {
+    for (const d of document.querySelectorAll('.plan details')) d.open = true;
+    window.print();
+  });
+  const lessonOf = (id) => {
+    const [packId, lessonId] = id.split('#');
+    const pack = allPacks.find((p) => p.id === packId);
+    return pack?.lessons.find((l) => l.id === lessonId) ?? null;
+  };
+  const weeks = plan.weeks.map((week, i) => {
+    const found = week.lessons.map((id) => [id, lessonOf(id)]).filter(([, l]) => l);
+    const minutes = found.reduce((sum, [, l]) => sum + l.minutes, 0);
+    const items = found.map(([id, lesson]) => el('details', { className: 'plan-lesson' },
+      el('summary', { textContent: t('teacher.plan_lesson', { title: titleOf(id), minutes: lesson.minutes }) }),
+      guideElement(lesson, language, t, (p) => titleOf(p.includes('#') ? p : `${id.split('#')[0]}#${p}`))));
+    const notes = el('div', { className: 'plan-notes' });
+    notes.innerHTML = markdown(localised(week.notes, language));
+    return el('section', { className: 'plan-week' },
+      el('h3', { textContent: t('teacher.plan_week', { n: i + 1, title: localised(week.title, language), minutes }) }),
+      notes, ...items);
+  });
+  const final = plan.final_tournament;
+  const finalNotes = el('div');
+  finalNotes.innerHTML = markdown(localised(final.notes, language));
+  const finalBox = el('section', { className: 'plan-final' }, el('h3', { textContent: t('teacher.plan_final') }),
+    el('p', { textContent: titleOf(final.lesson) }), finalNotes);
+  if (code) {
+    const start = el('button', { className: 'primary', id: 'start-final', textContent: t('teacher.start_final') });
+    start.addEventListener('click', async () => {
+      const body = { class: code, name: localised(plan.title, language), lesson: final.lesson, seeds: final.seeds, duration_secs: final.minutes * 60 };
+      if (final.format) body.format = final.format;
+      const made = await call('POST', '/api/competitions', body).catch(failure);
+      if (made) showCompetition(made.id, code);
+    });
+    finalBox.append(start);
+  } else {
+    finalBox.append(el('p', { className: 'muted', textContent: t('teacher.final_from_class') }));
+  }
+  const about = el('div', { className: 'plan-about' });
+  about.innerHTML = markdown(localised(plan.description, language));
+  show(back, el('div', { className: 'plan-tools' }, picker, print),
+    el('article', { className: 'plan' }, el('h2', { textContent: localised(plan.title, language) }), about, ...weeks, finalBox));
 }
 
 /// The lesson packs published to the class: each with a button to take it off, and a file picker to publish one
@@ -305,6 +379,7 @@ async function main() {
   });
   try {
     const packs = await api('GET', '/api/lessons');
+    allPacks = packs;
     for (const pack of packs) {
       for (const l of pack.lessons) {
         lessonTitles[`${pack.id}#${l.id}`] = localised(l.title, language);

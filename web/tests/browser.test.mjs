@@ -767,3 +767,70 @@ test('errors are explained in Japanese when the interface is Japanese', async ()
   assert.match(text, /wait\(\) を入れましょう/);
   await page.close();
 });
+
+test('a teacher picks a ten-week plan, reads a lesson guide, and sees the guide beside the lesson; a student does not', async () => {
+  const arena = repo + 'target/release/arena';
+  const data = process.env.ARENA_DATA_DIR ?? repo + 'arena-data';
+  const added = spawnSync(arena, ['teacher', 'add', 'mr-ito', '--password-stdin', '--data', data], { input: 'plan-ahead-77\n', encoding: 'utf8' });
+  assert.equal(added.status, 0, added.stderr);
+  const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
+  const context = await browser.newContext({ viewport: { width: 1366, height: 900 } });
+  const teacher = await context.newPage();
+  const problems = [];
+  teacher.on('pageerror', (e) => problems.push(e.message));
+  await teacher.goto(url + 'teacher.html');
+  await teacher.fill('input[name=name]', 'mr-ito');
+  await teacher.fill('input[name=password]', 'plan-ahead-77');
+  await teacher.click('button[type=submit]');
+  await teacher.waitForSelector('text=Make a class');
+  await teacher.fill('input[name=name]', '2A robot club');
+  await teacher.click('button[type=submit]');
+  await teacher.waitForSelector('.join-code strong');
+  await teacher.click('.plans-open');
+  await teacher.waitForSelector('.plan h2');
+  // Three plans, ten weeks each; the Rescue plan is first, with the final time trial.
+  assert.equal(await teacher.locator('#plan-picker option').count(), 3);
+  assert.equal(await teacher.locator('.plan-week').count(), 10);
+  assert.match(await teacher.textContent('.plan h2'), /Rescue Line in ten weeks/);
+  assert.match(await teacher.textContent('.plan-week h3 >> nth=0'), /Week 1: .* \(85 min\)/);
+  // A lesson's guide opens in place: objectives, misconceptions, the answer key, rubric and timing.
+  const lesson = teacher.locator('.plan-lesson').filter({ has: teacher.locator('summary', { hasText: /^Sharp corners/ }) });
+  await lesson.locator('summary').click();
+  for (const heading of ['Objectives', 'Common misconceptions', 'Report question', 'Answer key', 'Rubric', 'Timing', 'Before this lesson']) {
+    assert.match(await lesson.textContent(), new RegExp(heading));
+  }
+  assert.match(await lesson.textContent(), /Your first Rescue Line course/);
+  await lesson.scrollIntoViewIfNeeded();
+  await teacher.screenshot({ path: `${shots}/teacher-guide.png` });
+  assert.equal(await teacher.locator('#start-final').count(), 1);
+  // In Japanese.
+  await teacher.selectOption('#language', 'ja');
+  await teacher.waitForFunction(() => document.querySelector('.plan h2')?.textContent === '10 週間でレスキューライン');
+  assert.match(await teacher.textContent('.plan-week h3 >> nth=0'), /第 1 週：.*（85 分）/);
+  assert.match(await teacher.textContent('.plan'), /するどい角/);
+  await teacher.selectOption('#language', 'en');
+  // The soccer plan ends in a round robin.
+  await teacher.selectOption('#plan-picker', 'soccer-ten-weeks');
+  await teacher.waitForFunction(() => document.querySelector('.plan h2')?.textContent === 'Soccer in ten weeks');
+  assert.match(await teacher.textContent('.plan-final'), /round robin/);
+  // The same teacher in the simulator sees the guide beside the lesson.
+  const page = await context.newPage();
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(url);
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  await page.evaluate(() => window.juniorArena.lessons.open('rescue-line#sharp-corners'));
+  await page.waitForSelector('.lesson-guide summary');
+  assert.match(await page.textContent('.lesson-guide summary'), /Teacher's guide/);
+  await page.click('.lesson-guide summary');
+  assert.match(await page.textContent('.lesson-guide'), /Answer key/);
+  // A student (no teacher session) sees no guide.
+  const student = await browser.newPage({ viewport: { width: 1366, height: 768 } });
+  await student.goto(url);
+  await student.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  await student.evaluate(() => window.juniorArena.lessons.open('rescue-line#sharp-corners'));
+  await student.waitForSelector('#lesson-title');
+  assert.equal(await student.locator('.lesson-guide').count(), 0);
+  assert.deepEqual(problems, []);
+  await student.close();
+  await context.close();
+});

@@ -18,6 +18,11 @@ pub async fn health(State(state): State<AppState>) -> Result<Json<Value>, ApiErr
     })))
 }
 
+/// `GET /api/plans`: the suggested ten-week course plans.
+pub async fn plans() -> Json<Value> {
+    Json(serde_json::to_value(lessons::plan::builtin_plans()).unwrap_or(Value::Null))
+}
+
 /// `GET /api/lessons`: the lesson packs this server grades.
 pub async fn lessons() -> Json<Value> {
     Json(serde_json::to_value(lessons::builtin_packs()).unwrap_or(Value::Null))

@@ -37,6 +37,7 @@ pub fn router(state: AppState, site: Option<PathBuf>) -> Router {
         .route("/health", get(health::health))
         .route("/openapi.json", get(openapi::openapi))
         .route("/lessons", get(health::lessons))
+        .route("/plans", get(health::plans))
         .route("/teachers/login", post(teachers::login))
         .route("/logout", post(teachers::logout))
         .route("/me", get(teachers::me))
