@@ -115,8 +115,13 @@ fn guides_are_checked_like_the_rest_of_the_pack() {
 }
 
 #[test]
-fn every_new_curriculum_lesson_has_a_guide_and_the_printed_guide_has_every_section() {
+fn every_built_in_lesson_has_a_guide_and_the_printed_guide_has_every_section() {
     let packs = lessons::builtin_packs();
+    for pack in packs {
+        for lesson in &pack.lessons {
+            assert!(lesson.guide.is_some(), "{}#{} has no teacher's guide", pack.id, lesson.id);
+        }
+    }
     let (pack, lesson) = lessons::find(packs, "rescue-line#lost-line").unwrap();
     let en = lessons::guide::guide_markdown(pack, lesson, "en");
     for heading in [

@@ -834,3 +834,25 @@ test('a teacher picks a ten-week plan, reads a lesson guide, and sees the guide 
   await student.close();
   await context.close();
 });
+
+test('the Seed box runs the scenario again with another seed: another random course, the same one for the same seed', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => window.juniorArena.load('rescue-random-easy'));
+  assert.equal(await page.inputValue('#seed'), '1');
+  const first = await page.evaluate(() => window.juniorArena.run({ duration: 5 }));
+  await page.fill('#seed', '7');
+  await page.dispatchEvent('#seed', 'change');
+  assert.equal(await page.evaluate(() => window.juniorArena.state().seed), 7);
+  const seventh = await page.evaluate(() => window.juniorArena.run({ duration: 5 }));
+  assert.equal(seventh.seed, 7);
+  assert.notEqual(seventh.state_hash, first.state_hash, 'seed 7 is another course');
+  // The same seed again gives the same run, as natively.
+  const native = spawnSync(repo + 'target/release/arena', ['run', 'rescue-random-easy', '--seed', '7', '--duration', '5', '--json'], { encoding: 'utf8' });
+  assert.equal(JSON.parse(native.stdout).state_hash, seventh.state_hash);
+  // Nonsense in the box becomes a seed, not an error.
+  await page.fill('#seed', '-3');
+  await page.dispatchEvent('#seed', 'change');
+  assert.equal(await page.inputValue('#seed'), '0');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
