@@ -226,7 +226,9 @@ async function main() {
     $('scenario-description').textContent = lesson ? '' : scenarios.find((s) => s.name === name).description;
     $('scenario-description').hidden = Boolean(lesson);
     const state = JSON.parse(handle.state());
+    // The Seed box where a seed makes another course: the random Rescue courses.
     $('seed').value = String(state.seed);
+    $('seed-box').hidden = !state.random_course;
     showConsole(state.outcome);
     showScore(state.outcome.score, state);
     setStatus('status.ready');

@@ -257,6 +257,7 @@ impl WebHandle {
         let state = serde_json::json!({
             "scenario": session.scenario_name(),
             "seed": session.scenario().seed,
+            "random_course": session.scenario().arena.rescue.as_ref().is_some_and(|c| c.random.is_some()),
             "tick": world.tick(),
             "shown_tick": session.shown_tick(),
             "total_ticks": world.total_ticks(),

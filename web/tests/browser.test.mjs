@@ -404,7 +404,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 24, 'four packs, 24 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 40, 'four packs, 40 lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
@@ -837,7 +837,9 @@ test('a teacher picks a ten-week plan, reads a lesson guide, and sees the guide 
 
 test('the Seed box runs the scenario again with another seed: another random course, the same one for the same seed', async () => {
   const { page, problems } = await openPage();
+  assert.equal(await page.isVisible('#seed'), false, 'no Seed box where a seed makes no other course');
   await page.evaluate(() => window.juniorArena.load('rescue-random-easy'));
+  assert.equal(await page.isVisible('#seed'), true);
   assert.equal(await page.inputValue('#seed'), '1');
   const first = await page.evaluate(() => window.juniorArena.run({ duration: 5 }));
   await page.fill('#seed', '7');
