@@ -218,20 +218,18 @@ fn check(files: &[PathBuf]) -> anyhow::Result<std::process::ExitCode> {
     }
     bar.finish_and_clear();
     // The course plans string the built-in lessons together: checked with the built-in packs.
-    let plans = if files.is_empty() { lessons::plan::builtin_plans().len() } else { 0 };
-    if files.is_empty() {
-        if lessons::plan::builtin_plans().len() != lessons::plan::PLANS.len() {
-            problems.push("a built-in course plan does not parse (run the lessons crate's tests)".to_owned());
-        }
-        for plan in lessons::plan::builtin_plans() {
-            problems.extend(lessons::plan::plan_problems(plan, &loaded).iter().map(ToString::to_string));
-        }
+    let plans: &[lessons::plan::CoursePlan] = if files.is_empty() { lessons::plan::builtin_plans() } else { &[] };
+    if files.is_empty() && plans.len() != lessons::plan::PLANS.len() {
+        problems.push("a built-in course plan does not parse (run the lessons crate's tests)".to_owned());
+    }
+    for plan in plans {
+        problems.extend(lessons::plan::plan_problems(plan, &loaded).iter().map(ToString::to_string));
     }
     if problems.is_empty() {
         println!(
             "{} packs, {total} lessons{}: all fine (every solution and alternative passes in every condition; every starter, do-nothing program and adversarial submission fails).",
             loaded.len(),
-            if plans > 0 { format!(", {plans} course plans") } else { String::new() }
+            if plans.is_empty() { String::new() } else { format!(", {} course plans", plans.len()) }
         );
         Ok(std::process::ExitCode::SUCCESS)
     } else {

@@ -40,42 +40,18 @@ impl Guide {
     }
 }
 
-/// Headings of a printed guide, per language.
-fn heading(key: &str, language: &str) -> &'static str {
-    let ja = language == "ja";
-    match key {
-        "objectives" if ja => "ねらい",
-        "objectives" => "Objectives",
-        "prerequisites" if ja => "前に学ぶレッスン",
-        "prerequisites" => "Before this lesson",
-        "misconceptions" if ja => "よくあるつまずき",
-        "misconceptions" => "Common misconceptions",
-        "answers" if ja => "解答（算数・数学と報告の問い）",
-        "answers" => "Answer key (maths and report question)",
-        "rubric" if ja => "評価の目安",
-        "rubric" => "Rubric",
-        "timing" if ja => "時間配分",
-        "timing" => "Timing",
-        "report" if ja => "報告の問い",
-        "report" => "Report question",
-        "no_guide" if ja => "このレッスンには教師用ガイドがまだありません。",
-        "no_guide" => "This lesson has no teacher's guide yet.",
-        _ => "",
-    }
-}
-
 /// A lesson's guide as Markdown in `language`, headed by the lesson's id, title and minutes.
 pub fn guide_markdown(pack: &LessonPack, lesson: &Lesson, language: &str) -> String {
-    let min = if language == "ja" { "分" } else { "min" };
-    let mut out =
-        format!("## {} ({}#{}, {} {min})\n\n", localised(&lesson.title, language), pack.id, lesson.id, lesson.minutes);
+    // The headings are the page's (`guide.*` in `assets/i18n/LANG.json`): a new language is one more file.
+    let say = |key: &str| crate::messages::say(language, key, &[]);
+    let mut out = format!("## {}\n\n", lesson_line(pack, lesson, language));
     let Some(guide) = &lesson.guide else {
-        out.push_str(heading("no_guide", language));
+        out.push_str(&say("guide.none"));
         out.push_str("\n\n");
         return out;
     };
     let section = |out: &mut String, key: &str, body: &str| {
-        out.push_str(&format!("### {}\n\n{}\n\n", heading(key, language), body.trim()));
+        out.push_str(&format!("### {}\n\n{}\n\n", say(&format!("guide.{key}")), body.trim()));
     };
     section(&mut out, "objectives", localised(&guide.objectives, language));
     if !guide.prerequisites.is_empty() {
@@ -89,6 +65,16 @@ pub fn guide_markdown(pack: &LessonPack, lesson: &Lesson, language: &str) -> Str
     section(&mut out, "rubric", localised(&guide.rubric, language));
     section(&mut out, "timing", localised(&guide.timing, language));
     out
+}
+
+/// A lesson as one line in `language`: its title, `PACK#LESSON` id and minutes.
+pub fn lesson_line(pack: &LessonPack, lesson: &Lesson, language: &str) -> String {
+    let params = [
+        ("title", localised(&lesson.title, language).to_owned()),
+        ("id", format!("{}#{}", pack.id, lesson.id)),
+        ("minutes", lesson.minutes.to_string()),
+    ];
+    crate::messages::say(language, "guide.heading", &params)
 }
 
 /// A prerequisite as a full `PACK#LESSON` id (a bare `LESSON` is in `pack`).

@@ -1,5 +1,6 @@
 //! The grader's words in every language: the `grade.*` entries of the interface's translation files
-//! (`assets/i18n/LANG.json`), so a new language is one more file for the page and the grader alike.
+//! (`assets/i18n/LANG.json`), so a new language is one more file for the page and the grader alike. A printed
+//! teacher's guide and course plan use the same files' `guide.*` and `teacher.plan_*` entries.
 
 use std::collections::BTreeMap;
 use std::sync::OnceLock;

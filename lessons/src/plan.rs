@@ -94,10 +94,8 @@ pub fn plan_problems(plan: &CoursePlan, packs: &[LessonPack]) -> Vec<PackProblem
     let at = format!("plan {}", plan.id);
     let mut report = |field: String, message: String| problems.push(PackProblem { at: at.clone(), field, message });
     let texts = |field: String, text: &Text, report: &mut dyn FnMut(String, String)| {
-        for language in &plan.languages {
-            if text.get(language).is_none_or(|t| t.trim().is_empty()) {
-                report(field.clone(), format!("has no '{language}' text"));
-            }
+        for language in crate::verify::untranslated(&plan.languages, text) {
+            report(field.clone(), format!("has no '{language}' text"));
         }
     };
     if plan.languages.first().map(String::as_str) != Some("en") {
@@ -168,35 +166,40 @@ pub fn plan_problems(plan: &CoursePlan, packs: &[LessonPack]) -> Vec<PackProblem
     problems
 }
 
-/// A plan as Markdown in `language`: the weeks with their lessons and notes, then every lesson's guide.
+/// A plan as Markdown in `language`: the weeks with their lessons and notes, then every lesson's guide. The words
+/// around the plan's own texts are the dashboard's (`teacher.plan_*` in `assets/i18n/LANG.json`).
 pub fn plan_markdown(plan: &CoursePlan, packs: &[LessonPack], language: &str) -> String {
     use crate::pack::localised;
-    let ja = language == "ja";
+    let say = |key: &str, params: &[(&str, String)]| crate::messages::say(language, key, params);
     let mut out =
         format!("# {}\n\n{}\n\n", localised(&plan.title, language), localised(&plan.description, language).trim());
-    for (w, week) in plan.weeks.iter().enumerate() {
-        let found: Vec<_> = week.lessons.iter().filter_map(|id| crate::find(packs, id).ok()).collect();
+    let weeks: Vec<Vec<_>> = plan
+        .weeks
+        .iter()
+        .map(|week| week.lessons.iter().filter_map(|id| crate::find(packs, id).ok()).collect())
+        .collect();
+    for (w, (week, found)) in plan.weeks.iter().zip(&weeks).enumerate() {
         let minutes: u32 = found.iter().map(|(_, l)| l.minutes).sum();
-        let label = if ja { format!("第 {} 週", w + 1) } else { format!("Week {}", w + 1) };
-        let min = if ja { "分" } else { "min" };
-        out.push_str(&format!("## {label}: {} ({minutes} {min})\n\n", localised(&week.title, language)));
-        for (pack, lesson) in &found {
-            let title = localised(&lesson.title, language);
-            out.push_str(&format!("- {title} ({}#{}, {} {min})\n", pack.id, lesson.id, lesson.minutes));
+        let params = [
+            ("n", (w + 1).to_string()),
+            ("title", localised(&week.title, language).to_owned()),
+            ("minutes", minutes.to_string()),
+        ];
+        out.push_str(&format!("## {}\n\n", say("teacher.plan_week", &params)));
+        for (pack, lesson) in found {
+            out.push_str(&format!("- {}\n", crate::guide::lesson_line(pack, lesson, language)));
         }
         out.push_str(&format!("\n{}\n\n", localised(&week.notes, language).trim()));
     }
     let tournament = &plan.final_tournament;
     out.push_str(&format!(
         "## {}\n\n{} — {}\n\n",
-        if ja { "最後のクラス大会" } else { "Final class tournament" },
+        say("teacher.plan_final", &[]),
         tournament.lesson,
         localised(&tournament.notes, language).trim()
     ));
-    for week in &plan.weeks {
-        for (pack, lesson) in week.lessons.iter().filter_map(|id| crate::find(packs, id).ok()) {
-            out.push_str(&crate::guide::guide_markdown(pack, lesson, language));
-        }
+    for (pack, lesson) in weeks.iter().flatten() {
+        out.push_str(&crate::guide::guide_markdown(pack, lesson, language));
     }
     out
 }

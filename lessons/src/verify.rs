@@ -47,6 +47,11 @@ const DANCE_METRICS: &[&str] = &[
     "duration_secs",
 ];
 
+/// The languages of `languages` that `text` has no (or only a blank) text in.
+pub(crate) fn untranslated<'a>(languages: &'a [String], text: &'a Text) -> impl Iterator<Item = &'a str> {
+    languages.iter().map(String::as_str).filter(|language| text.get(*language).is_none_or(|t| t.trim().is_empty()))
+}
+
 /// Everything wrong with `pack` that can be seen without running anything.
 pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
     let mut problems = Vec::new();
@@ -66,10 +71,8 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
         }
     }
     let texts = |at: &str, field: &str, text: &Text, report: &mut dyn FnMut(&str, &str, String)| {
-        for language in &pack.languages {
-            if text.get(language).is_none_or(|t| t.trim().is_empty()) {
-                report(at, field, format!("has no '{language}' text"));
-            }
+        for language in untranslated(&pack.languages, text) {
+            report(at, field, format!("has no '{language}' text"));
         }
     };
     texts(&pack.id, "title", &pack.title, &mut report);
