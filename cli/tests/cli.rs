@@ -585,9 +585,9 @@ fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("visual impact is 14: give 0 to 12"));
 }
 
-/// `arena grade` of a class folder for the first lesson, into the CSV `out`.
-fn grade_folder(dir: &Path, out: &Path) -> Output {
-    arena(&[
+/// `arena grade` of a class folder for the first lesson, into the CSV `out`, with `more` arguments.
+fn grade_folder(dir: &Path, out: &Path, more: &[&str]) -> Output {
+    let mut args = vec![
         "grade",
         "--lesson",
         "first-steps#drive-forward",
@@ -595,7 +595,9 @@ fn grade_folder(dir: &Path, out: &Path) -> Output {
         dir.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-    ])
+    ];
+    args.extend_from_slice(more);
+    arena(&args)
 }
 
 #[test]
@@ -612,7 +614,7 @@ fn report_answers_in_a_handed_in_file_reach_the_grades_csv() {
     std::fs::write(dir.join("aiko.submission.json"), file.to_string()).unwrap();
     std::fs::write(dir.join("ben.py"), "stop()\n").unwrap();
     let out = temp("reports.csv");
-    let run = grade_folder(&dir, &out);
+    let run = grade_folder(&dir, &out, &[]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let text = std::fs::read_to_string(out).unwrap();
     let mut rows = csv::Reader::from_reader(text.as_bytes());
@@ -640,7 +642,7 @@ fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
     std::fs::write(dir.join("student29.py"), [0xff, 0xfe, 0x00]).unwrap();
     let grade_all = |csv: &str| {
         let out = temp(csv);
-        let run = grade_folder(&dir, &out);
+        let run = grade_folder(&dir, &out, &[]);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         assert!(String::from_utf8_lossy(&run.stdout).contains("29 submissions graded, 1 could not be graded"));
         std::fs::read_to_string(out).unwrap()
@@ -661,17 +663,7 @@ fn a_class_folder_is_graded_into_a_csv_with_replays_the_same_every_time() {
 
     // In Japanese the whole sheet is Japanese: header, yes/no and the summary.
     let ja = temp("results-ja.csv");
-    let run = arena(&[
-        "grade",
-        "--lesson",
-        "first-steps#drive-forward",
-        "--language",
-        "ja",
-        "--submissions",
-        dir.to_str().unwrap(),
-        "--out",
-        ja.to_str().unwrap(),
-    ]);
+    let run = grade_folder(&dir, &ja, &["--language", "ja"]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert!(String::from_utf8_lossy(&run.stdout).contains("29 件の提出を採点しました、1 件は採点できませんでした"));
     let sheet = std::fs::read_to_string(ja).unwrap();

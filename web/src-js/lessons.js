@@ -4,7 +4,8 @@
 // grade exported as a file that `arena grade` re-grades to the same result.
 import { explainError } from './api.js';
 import { download } from './download.js';
-import { markdown, markdownInline, localised } from './markdown.js';
+import { markdown, markdownInline } from './markdown.js';
+import { findLesson, localised } from './packs.js';
 import { guideElement } from './guide.js';
 
 const PROGRESS_KEY = 'junior-arena:lesson-progress';
@@ -14,16 +15,6 @@ const STUDENT_KEY = 'junior-arena:student';
 const REPORT_KEY = (id) => `junior-arena:lesson-report:${id}`;
 export const SUBMISSION_FORMAT = 'junior-arena-submission';
 const SKILLS = ['math', 'physics', 'programming', 'mechanics', 'electronics', 'science', 'communication', 'teamwork', 'personal'];
-
-export { localised };
-
-/// `{ pack, lesson }` for `PACK#LESSON` among `packs`, or null.
-export function findLesson(packs, id) {
-  const [packId, lessonId] = id.split('#');
-  const pack = packs.find((p) => p.id === packId);
-  const lesson = pack?.lessons.find((l) => l.id === lessonId);
-  return lesson ? { pack, lesson } : null;
-}
 
 export class Lessons {
   /// `handle` is the wasm app and `packs` its lesson packs; `t` translates interface strings; `language()` is the
@@ -186,8 +177,7 @@ export class Lessons {
       details.className = 'lesson-guide';
       const summary = document.createElement('summary');
       summary.textContent = t('guide.title');
-      const titleOf = (id) => { const f = this.find(id.includes('#') ? id : `${pack.id}#${id}`); return f ? localised(f.lesson.title, lang) : id; };
-      details.append(summary, guideElement(lesson, lang, t, titleOf));
+      details.append(summary, guideElement(pack, lesson, lang, t, this.packs));
       q('.lesson-actions').before(details);
     }
     const hints = q('.lesson-hints');

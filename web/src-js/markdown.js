@@ -9,8 +9,5 @@ marked.use({ renderer: { html: (token) => escapeHtml(token.text ?? token.raw ?? 
 /// `text` (Markdown) as safe HTML.
 export const markdown = (text) => marked.parse(text ?? '', { async: false });
 
-/// The text of a `{ en, ja }` map in `language` (English, else the first there is, when missing).
-export const localised = (text, language) => text?.[language] ?? text?.en ?? Object.values(text ?? {})[0] ?? '';
-
 /// One line of Markdown (no paragraph) as safe HTML.
 export const markdownInline = (text) => marked.parseInline(text ?? '', { async: false });

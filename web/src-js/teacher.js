@@ -2,7 +2,7 @@
 // every student's progress per lesson with their PINs, download the grades as CSV, start competitions from the
 // class's hand-ins and show their standings live on the projector, every match one click from its replay.
 import { api, explainError } from './api.js';
-import { localised } from './lessons.js';
+import { findLesson, localised } from './packs.js';
 import { guideElement } from './guide.js';
 import { markdown } from './markdown.js';
 import { download } from './download.js';
@@ -157,9 +157,8 @@ function plansButton(code) {
 
 /// A lesson's title from its `PACK#LESSON` id, in the page's language now.
 function titleOf(id) {
-  const [packId, lessonId] = id.split('#');
-  const lesson = allPacks.find((p) => p.id === packId)?.lessons.find((l) => l.id === lessonId);
-  return lesson ? localised(lesson.title, language) : lessonTitles[id] ?? id;
+  const found = findLesson(allPacks, id);
+  return found ? localised(found.lesson.title, language) : lessonTitles[id] ?? id;
 }
 
 /// The suggested ten-week courses: pick one, read it week by week with every lesson's teacher's guide, print it,
@@ -178,17 +177,12 @@ async function showPlans(code, planId = null) {
     for (const d of document.querySelectorAll('.plan details')) d.open = true;
     window.print();
   });
-  const lessonOf = (id) => {
-    const [packId, lessonId] = id.split('#');
-    const pack = allPacks.find((p) => p.id === packId);
-    return pack?.lessons.find((l) => l.id === lessonId) ?? null;
-  };
   const weeks = plan.weeks.map((week, i) => {
-    const found = week.lessons.map((id) => [id, lessonOf(id)]).filter(([, l]) => l);
-    const minutes = found.reduce((sum, [, l]) => sum + l.minutes, 0);
-    const items = found.map(([id, lesson]) => el('details', { className: 'plan-lesson' },
-      el('summary', { textContent: t('teacher.plan_lesson', { title: titleOf(id), minutes: lesson.minutes }) }),
-      guideElement(lesson, language, t, (p) => titleOf(p.includes('#') ? p : `${id.split('#')[0]}#${p}`))));
+    const found = week.lessons.map((id) => findLesson(allPacks, id)).filter(Boolean);
+    const minutes = found.reduce((sum, { lesson }) => sum + lesson.minutes, 0);
+    const items = found.map(({ pack, lesson }) => el('details', { className: 'plan-lesson' },
+      el('summary', { textContent: t('teacher.plan_lesson', { title: localised(lesson.title, language), minutes: lesson.minutes }) }),
+      guideElement(pack, lesson, language, t, allPacks)));
     const notes = el('div', { className: 'plan-notes' });
     notes.innerHTML = markdown(localised(week.notes, language));
     return el('section', { className: 'plan-week' },

@@ -528,26 +528,32 @@ test('a soccer lesson is graded in a worker: the page stays usable until the gra
   await page.close();
 });
 
-test('a class on the classroom server: the teacher makes it, students join and hand in, a cup plays live', async () => {
-  // A teacher account in the server's store (the one `cargo xtask test` gave it, or `cargo xtask serve`'s).
-  const arena = repo + 'target/release/arena';
+/// A teacher account `name` in the server's store (the one `cargo xtask test` gave it, or `cargo xtask serve`'s),
+/// signed in on the dashboard in a browser context of its own, with a class `className` made: `{ context, teacher,
+/// problems, code }` (the page's errors collect in `problems`).
+async function teacherWithClass(name, password, className, viewport = { width: 1366, height: 768 }) {
   const data = process.env.ARENA_DATA_DIR ?? repo + 'arena-data';
-  const added = spawnSync(arena, ['teacher', 'add', 'ms-sato', '--password-stdin', '--data', data], { input: 'tea-time-42\n', encoding: 'utf8' });
+  const added = spawnSync(repo + 'target/release/arena', ['teacher', 'add', name, '--password-stdin', '--data', data], { input: `${password}\n`, encoding: 'utf8' });
   assert.equal(added.status, 0, added.stderr);
-  const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
-  const teacherContext = await browser.newContext({ viewport: { width: 1366, height: 768 } });
-  const teacher = await teacherContext.newPage();
+  const context = await browser.newContext({ viewport });
+  const teacher = await context.newPage();
   const problems = [];
   teacher.on('pageerror', (e) => problems.push(e.message));
   await teacher.goto(url + 'teacher.html');
-  await teacher.fill('input[name=name]', 'ms-sato');
-  await teacher.fill('input[name=password]', 'tea-time-42');
+  await teacher.fill('input[name=name]', name);
+  await teacher.fill('input[name=password]', password);
   await teacher.click('button[type=submit]');
   await teacher.waitForSelector('text=Make a class');
-  await teacher.fill('input[name=name]', '5B robotics');
+  await teacher.fill('input[name=name]', className);
   await teacher.click('button[type=submit]');
   await teacher.waitForSelector('.join-code strong');
   const code = (await teacher.textContent('.join-code strong')).trim();
+  return { context, teacher, problems, code };
+}
+
+test('a class on the classroom server: the teacher makes it, students join and hand in, a cup plays live', async () => {
+  const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
+  const { context: teacherContext, teacher, problems, code } = await teacherWithClass('ms-sato', 'tea-time-42', '5B robotics');
   assert.match(code, /^[A-Z2-9]{6}$/);
   // A student in a browser of her own (in `language`, if given) opens Class and joins with `classCode`.
   const joinClass = async (classCode, nickname, { language } = {}) => {
@@ -769,23 +775,8 @@ test('errors are explained in Japanese when the interface is Japanese', async ()
 });
 
 test('a teacher picks a ten-week plan, reads a lesson guide, and sees the guide beside the lesson; a student does not', async () => {
-  const arena = repo + 'target/release/arena';
-  const data = process.env.ARENA_DATA_DIR ?? repo + 'arena-data';
-  const added = spawnSync(arena, ['teacher', 'add', 'mr-ito', '--password-stdin', '--data', data], { input: 'plan-ahead-77\n', encoding: 'utf8' });
-  assert.equal(added.status, 0, added.stderr);
   const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
-  const context = await browser.newContext({ viewport: { width: 1366, height: 900 } });
-  const teacher = await context.newPage();
-  const problems = [];
-  teacher.on('pageerror', (e) => problems.push(e.message));
-  await teacher.goto(url + 'teacher.html');
-  await teacher.fill('input[name=name]', 'mr-ito');
-  await teacher.fill('input[name=password]', 'plan-ahead-77');
-  await teacher.click('button[type=submit]');
-  await teacher.waitForSelector('text=Make a class');
-  await teacher.fill('input[name=name]', '2A robot club');
-  await teacher.click('button[type=submit]');
-  await teacher.waitForSelector('.join-code strong');
+  const { context, teacher, problems } = await teacherWithClass('mr-ito', 'plan-ahead-77', '2A robot club', { width: 1366, height: 900 });
   await teacher.click('.plans-open');
   await teacher.waitForSelector('.plan h2');
   // Three plans, ten weeks each; the Rescue plan is first, with the final time trial.
