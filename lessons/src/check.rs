@@ -171,6 +171,12 @@ pub enum CheckKind {
         /// Goals let in over all matches, at most (a goalkeeper is judged on what it keeps out).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_conceded: Option<u32>,
+        /// Fouls over all matches, at most: out of bounds, pushing, too long in a penalty area and a ball kicked
+        /// out called on the student's robot, and multiple defence called on its team (the call names the robot
+        /// further from the ball, often the goalkeeper the student's robot crowded); a "pushed out" is no foul.
+        /// Lightweight and Open play clean: a robot that is often off the field is no striker.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_fouls: Option<u32>,
         /// Count only the goals the student's own robot scored (it touched the ball last), not a teammate's or an
         /// opponent's own goal: for a striker in a team.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
@@ -225,7 +231,8 @@ pub enum CheckKind {
     Expression {
         /// The expression (numbers, `+ - * /`, comparisons, `&& || !`); names are the outcome's numbers by path:
         /// `score.…`, `robots.SLOT.x_cm` / `y_cm` / `heading_deg` / `distance_travelled_cm` / `wall_hits`,
-        /// `sim_secs`, `errors`.
+        /// `sim_secs`, `errors`, and in soccer the referee's calls by rule and robot or team,
+        /// `calls.out_of_bounds.yellow1`, `calls.goal.blue` (0 when there were none).
         expr: String,
         /// What the student reads when it is not true, per language, with `{name}` for a number the expression
         /// names, e.g. `{"en": "{score.yellow} goals so far.", "ja": "これまで {score.yellow} 点。"}`; without it

@@ -1,10 +1,12 @@
 //! Teachers' own checks: a boolean expression (evalexpr) over the numbers of a run's outcome, each named by its
 //! path — `score.total`, `score.metrics.beat_sync`, `robots.robot.x_cm`, `robots.robot.wall_hits`, `sim_secs`,
-//! `errors` — with `true`/`false` counted as 1/0. Built-in functions are off, so only arithmetic and comparisons
+//! `errors`, and in soccer the referee's calls by rule and robot or team, `calls.out_of_bounds.yellow1` — with
+//! `true`/`false` counted as 1/0. Built-in functions are off, so only arithmetic and comparisons
 //! run: the same result on every machine.
 
 use evalexpr::{Context as _, ContextWithMutableVariables as _, HashMapContext, Value};
 use sim_core::Outcome;
+use sim_core::events::{EventKind, RefereeRule};
 
 /// The outcome's numbers by path, sorted.
 pub fn numbers(outcome: &Outcome) -> Vec<(String, f64)> {
@@ -22,8 +24,48 @@ pub fn numbers(outcome: &Outcome) -> Vec<(String, f64)> {
             out.push((format!("{at}.{name}"), value));
         }
     }
+    referee_calls(outcome, &mut out);
     out.sort_by(|a, b| a.0.cmp(&b.0));
     out
+}
+
+/// Soccer: how many calls of each rule concerned each robot (`calls.multiple_defence.yellow1`) and each team
+/// (`calls.goal.blue`), 0 for a rule nobody broke — every rule, every robot and both teams, so that "no fouls" reads
+/// `calls.out_of_bounds.yellow1 == 0` whether or not one happened. Nothing outside soccer.
+fn referee_calls(outcome: &Outcome, out: &mut Vec<(String, f64)>) {
+    let calls: Vec<_> = outcome
+        .events
+        .iter()
+        .filter_map(|e| match &e.kind {
+            EventKind::Referee(call) => Some(call),
+            _ => None,
+        })
+        .collect();
+    if calls.is_empty() {
+        return;
+    }
+    let who: Vec<&str> = outcome.robots.iter().map(|r| r.slot.as_str()).chain(["yellow", "blue"]).collect();
+    for rule in RefereeRule::ALL {
+        for &name in &who {
+            let count = calls
+                .iter()
+                .filter(|c| c.kind == rule && (c.slot.as_deref() == Some(name) || c.team.as_deref() == Some(name)))
+                .count();
+            out.push((format!("calls.{}.{name}", rule.name()), count as f64));
+        }
+    }
+}
+
+/// The known names for a message: every name, but the referee's calls as one pattern (there are dozens).
+fn listed(known: &[(String, f64)]) -> String {
+    let mut names: Vec<&str> = known.iter().map(|(n, _)| n.as_str()).filter(|n| !n.starts_with("calls.")).collect();
+    let pattern;
+    if known.iter().any(|(n, _)| n.starts_with("calls.")) {
+        let rules: Vec<&str> = RefereeRule::ALL.iter().map(|r| r.name()).collect();
+        pattern = format!("calls.RULE.SLOT or calls.RULE.TEAM (RULE one of {})", rules.join(", "));
+        names.push(&pattern);
+    }
+    names.join(", ")
 }
 
 fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, f64)>) {
@@ -90,10 +132,9 @@ pub fn holds(expr: &str, outcome: &Outcome) -> Result<bool, String> {
         context.set_value(name.clone(), value).map_err(|e| e.to_string())?;
     }
     evalexpr::eval_boolean_with_context(expr, &context).map_err(|e| match e {
-        evalexpr::EvalexprError::VariableIdentifierNotFound(name) => format!(
-            "'{name}' is not a number of this run's outcome; there are: {}",
-            known.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
-        ),
+        evalexpr::EvalexprError::VariableIdentifierNotFound(name) => {
+            format!("'{name}' is not a number of this run's outcome; there are: {}", listed(&known))
+        }
         other => format!("the expression '{expr}' cannot be worked out: {other}"),
     })
 }
@@ -183,6 +224,57 @@ mod tests {
         let unknown = holds("score.points > 1", &outcome()).unwrap_err();
         assert!(unknown.contains("score.points") && unknown.contains("score.total"), "{unknown}");
         assert!(parses("score.total >=").is_err());
+    }
+
+    fn soccer_outcome() -> Outcome {
+        use sim_core::events::{Event, RefereeCall};
+        use sim_core::outcome::RobotSummary;
+        let call = |kind, slot: &str, team: &str| Event {
+            t_secs: 1.0,
+            kind: EventKind::Referee(RefereeCall {
+                kind,
+                slot: Some(slot.to_owned()),
+                team: Some(team.to_owned()),
+                at_cm: [0.0, 0.0],
+                explanation: String::new(),
+            }),
+        };
+        let robot = |slot: &str| RobotSummary {
+            slot: slot.to_owned(),
+            kit: "omni-soccer".to_owned(),
+            x_cm: 0.0,
+            y_cm: 0.0,
+            heading_deg: 0.0,
+            distance_travelled_cm: 0.0,
+            program: "running".to_owned(),
+            on_field: true,
+            wall_hits: 0,
+        };
+        Outcome {
+            score: serde_json::json!({ "yellow": 1, "blue": 0 }),
+            events: vec![
+                call(RefereeRule::OutOfBounds, "yellow1", "yellow"),
+                call(RefereeRule::OutOfBounds, "yellow1", "yellow"),
+                call(RefereeRule::Goal, "yellow1", "yellow"),
+            ],
+            robots: vec![robot("yellow1"), robot("blue1")],
+            ..outcome()
+        }
+    }
+
+    /// A rule nobody broke reads 0, for every robot and team; a misspelt rule gets the pattern and the rules.
+    #[test]
+    fn soccer_calls_count_by_rule_and_robot_or_team() {
+        let soccer = soccer_outcome();
+        assert_eq!(holds("calls.out_of_bounds.yellow1 == 2 && calls.out_of_bounds.blue1 == 0", &soccer), Ok(true));
+        assert_eq!(holds("calls.multiple_defence.yellow1 + calls.pushing.yellow1 == 0", &soccer), Ok(true));
+        assert_eq!(holds("calls.goal.yellow == 1 && calls.goal.blue == 0", &soccer), Ok(true));
+        let misspelt = holds("calls.offside.yellow1 == 0", &soccer).unwrap_err();
+        assert!(misspelt.contains("calls.RULE.SLOT") && misspelt.contains("multiple_defence"), "{misspelt}");
+        assert!(!misspelt.contains("calls.goal.blue"), "the calls are listed as one pattern: {misspelt}");
+        assert_eq!(values_in("calls.out_of_bounds.yellow1 <= 1", &soccer), "calls.out_of_bounds.yellow1 = 2");
+        // Outside soccer there are no calls to count.
+        assert!(holds("calls.goal.yellow == 0", &outcome()).is_err());
     }
 
     /// Issue 20: a teacher's pack with an expression 20 000 brackets deep overflowed a server thread's stack.

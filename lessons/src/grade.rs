@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sim_core::brain::PythonLimits;
-use sim_core::events::{ErrorCode, ProgramError};
+use sim_core::events::{ErrorCode, EventKind, ProgramError, RefereeRule};
 use sim_core::replay::Replay;
 use sim_core::{Outcome, Program, Scenario, World};
 
@@ -255,8 +255,18 @@ struct SoccerTargets {
     min_goals: Option<u32>,
     min_wins: Option<u32>,
     max_conceded: Option<u32>,
+    max_fouls: Option<u32>,
     scored_by_robot: bool,
 }
+
+/// The calls that are fouls by the robot they name (a "pushed out" is not: an opponent did it).
+const FOULS: [RefereeRule; 5] = [
+    RefereeRule::OutOfBounds,
+    RefereeRule::MultipleDefence,
+    RefereeRule::Pushing,
+    RefereeRule::PenaltyAreaStay,
+    RefereeRule::BallOut,
+];
 
 /// A finished run, kept so that several checks can look at it.
 struct Run {
@@ -349,11 +359,12 @@ impl Grader<'_> {
                 }
                 return Ok((result, None));
             }
-            CheckKind::Soccer { opponent, seeds, min_goals, min_wins, max_conceded, scored_by_robot } => {
+            CheckKind::Soccer { opponent, seeds, min_goals, min_wins, max_conceded, max_fouls, scored_by_robot } => {
                 let targets = SoccerTargets {
                     min_goals: *min_goals,
                     min_wins: *min_wins,
                     max_conceded: *max_conceded,
+                    max_fouls: *max_fouls,
                     scored_by_robot: *scored_by_robot,
                 };
                 let failed_run = self.soccer(check, &mut result, opponent, *seeds, targets)?;
@@ -517,10 +528,11 @@ impl Grader<'_> {
         seeds: u32,
         targets: SoccerTargets,
     ) -> Result<Option<String>, String> {
-        let SoccerTargets { min_goals, min_wins, max_conceded, scored_by_robot } = targets;
+        let SoccerTargets { min_goals, min_wins, max_conceded, max_fouls, scored_by_robot } = targets;
         let opponent_program = Program::builtin_from_ref(opponent)
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
-        let (mut goals, mut wins, mut conceded, mut failed) = (0u32, 0u32, 0u32, None);
+        let (mut goals, mut wins, mut conceded, mut fouls, mut failed, mut fouled) =
+            (0u32, 0u32, 0u32, 0u32, None, None);
         let mut team = String::new();
         // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
         // condition, …), so a condition's start, ball or motors also change a match; each match keeps its own seed.
@@ -543,26 +555,37 @@ impl Grader<'_> {
             let theirs = score.as_object().map_or(0, |s| {
                 s.iter().filter(|(k, _)| *k != &team).filter_map(|(_, v)| v.as_u64()).sum::<u64>() as u32
             });
-            goals += if scored_by_robot {
-                let run = &self.runs[&key];
-                let own = run.outcome.events.iter().filter(|event| match &event.kind {
-                    sim_core::events::EventKind::Referee(call) => {
-                        call.kind == sim_core::events::RefereeRule::Goal
-                            && call.team.as_deref() == Some(team.as_str())
-                            && call.slot.as_deref() == Some(run.slot.as_str())
-                    }
+            let run = &self.runs[&key];
+            let calls_on_robot = |rules: &[RefereeRule]| {
+                let calls = run.outcome.events.iter().filter(|event| match &event.kind {
+                    EventKind::Referee(call) if rules.contains(&call.kind) => match call.kind {
+                        // A goal names the robot that touched the ball last: ours only when it was for our team.
+                        RefereeRule::Goal => {
+                            call.slot.as_deref() == Some(run.slot.as_str())
+                                && call.team.as_deref() == Some(team.as_str())
+                        }
+                        // Multiple defence names the robot further from the ball, often the goalkeeper the student's
+                        // robot crowded: it is the team's foul, and a lesson's team is the student's robot and bots.
+                        RefereeRule::MultipleDefence => call.team.as_deref() == Some(team.as_str()),
+                        _ => call.slot.as_deref() == Some(run.slot.as_str()),
+                    },
                     _ => false,
                 });
-                u32::try_from(own.count()).unwrap_or(u32::MAX)
-            } else {
-                ours
+                u32::try_from(calls.count()).unwrap_or(u32::MAX)
             };
+            goals += if scored_by_robot { calls_on_robot(&[RefereeRule::Goal]) } else { ours };
+            let fouls_here = calls_on_robot(&FOULS);
+            fouls += fouls_here;
             conceded += theirs;
-            // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in.
+            // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in, or
+            // when a foul was called on it and fouls are judged.
             let good = match (min_wins, max_conceded) {
                 (None, Some(_)) => theirs == 0,
                 _ => ours > theirs,
             };
+            if fouls_here > 0 && fouled.is_none() {
+                fouled = Some((seed, key.clone()));
+            }
             if ours > theirs {
                 wins += 1;
             }
@@ -579,6 +602,8 @@ impl Grader<'_> {
             ("min_wins", min_wins.unwrap_or(0).to_string()),
             ("conceded", conceded.to_string()),
             ("max_conceded", max_conceded.unwrap_or(0).to_string()),
+            ("fouls", fouls.to_string()),
+            ("max_fouls", max_fouls.unwrap_or(0).to_string()),
             ("team", team),
         ];
         let mut goal = match (min_goals, min_wins) {
@@ -592,6 +617,10 @@ impl Grader<'_> {
             let keep = self.say("grade.soccer.goal_conceded", &params);
             goal = if goal.is_empty() { keep } else { format!("{goal} {keep}") };
         }
+        if max_fouls.is_some() {
+            let clean = self.say("grade.soccer.goal_fouls", &params);
+            goal = if goal.is_empty() { clean } else { format!("{goal} {clean}") };
+        }
         result.goal = goal;
         let goal_share = min_goals.map_or(1.0, |g| if g == 0 { 1.0 } else { f64::from(goals) / f64::from(g) });
         let win_share = min_wins.map_or(1.0, |w| if w == 0 { 1.0 } else { f64::from(wins) / f64::from(w) });
@@ -600,17 +629,35 @@ impl Grader<'_> {
             let over = f64::from(conceded.saturating_sub(most));
             (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
         });
-        let passed = goal_share >= 1.0 && win_share >= 1.0 && max_conceded.is_none_or(|most| conceded <= most);
+        // Each foul over the limit costs a share the same way.
+        let clean_share = max_fouls.map_or(1.0, |most| {
+            let over = f64::from(fouls.saturating_sub(most));
+            (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
+        });
+        let others_met = goal_share >= 1.0 && win_share >= 1.0 && max_conceded.is_none_or(|most| conceded <= most);
+        let passed = others_met && max_fouls.is_none_or(|most| fouls <= most);
         result.passed = passed;
-        result.earned = if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0) * keep_share).min(0.99) };
+        result.earned =
+            if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0) * keep_share * clean_share).min(0.99) };
         let keeper = min_goals.is_none() && min_wins.is_none();
-        result.result = match (passed, keeper) {
+        // Only the fouls failed: the replay to watch is a match with a foul, not one that was lost.
+        let only_fouls = !passed && max_fouls.is_some_and(|most| fouls > most) && others_met;
+        result.result = match (passed || only_fouls, keeper) {
             (true, _) => self.say("grade.soccer.pass", &params),
             (false, false) => self.say("grade.soccer.fail", &params),
             (false, true) => self.say("grade.soccer.fail_keeper", &params),
         };
+        if only_fouls {
+            failed = fouled;
+        }
         if max_conceded.is_some() {
             result.result = format!("{} {}", result.result, self.say("grade.soccer.conceded", &params));
+        }
+        if max_fouls.is_some() {
+            result.result = format!("{} {}", result.result, self.say("grade.soccer.fouls", &params));
+        }
+        if only_fouls {
+            result.result = format!("{} {}", result.result, self.say("grade.soccer.fail_fouls", &params));
         }
         if passed {
             return Ok(None);

@@ -130,6 +130,11 @@ pub struct Condition {
     /// The ball (the scenario's first) starts here instead, `[x, y]` in cm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball: Option<[f32; 2]>,
+    /// Dance: the music is this built-in song instead (`march`, `matsuri`, `waltz`, `pop-beat`), so that a routine
+    /// that keeps to the beat with `beat()` and `wait_until_beat()` dances at any tempo and one timed in
+    /// milliseconds does not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub music: Option<String>,
     /// Another scenario instead of the lesson's (a check with its own scenario keeps it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<ScenarioRef>,
@@ -331,6 +336,12 @@ impl Lesson {
             let ball = scenario.balls.first_mut().ok_or("the condition moves the ball, and the scenario has none")?;
             ball.x_cm = x;
             ball.y_cm = y;
+        }
+        if let Some(name) = &condition.music {
+            let sim_core::data::scenario::Scoring::Dance { music, .. } = &mut scenario.scoring else {
+                return Err(format!("the condition plays the song '{name}', and the scenario is not a dance"));
+            };
+            *music = sim_core::builtin::song(name).map_err(|e| e.message())?;
         }
         let slot = self.slot_in(&scenario)?;
         let Some(robot) = scenario.robots.iter_mut().find(|r| r.slot == slot) else { return Ok(scenario) };

@@ -69,7 +69,7 @@ fn a_block_budget_counts_the_blocks_a_student_placed_not_the_numbers_in_them() {
     let lesson = pack.lesson("square-dance").unwrap();
     let budget = |grade: &lessons::Grade| grade.checks.iter().find(|c| c.kind == "block_budget").unwrap().clone();
     // The loop, four blocks in it and stop: 6 blocks (their 5 number shadows do not count).
-    assert_eq!(budget(&solution_grade("square-dance", "en")).result, "6 blocks.");
+    assert_eq!(budget(&solution_grade("square-dance", "en")).result, "Blocks: 6.");
     // The same square with every side written out (and no stop): 16 blocks, over the budget of 8.
     let blocks = lesson.solution.blocks.clone().unwrap();
     let body = blocks["blocks"]["blocks"][0]["inputs"]["DO"]["block"].clone();
@@ -86,7 +86,7 @@ fn a_block_budget_counts_the_blocks_a_student_placed_not_the_numbers_in_them() {
     let submission = Submission { python, blocks: Some(unrolled), ..submit("") };
     let graded = grade(&pack, lesson, &submission, "en").unwrap().grade;
     let check = budget(&graded);
-    assert!(!check.passed && check.result.starts_with("16 blocks: that is more than 8"), "{check:?}");
+    assert!(!check.passed && check.result.starts_with("Blocks: 16, more than 8"), "{check:?}");
     // Typed Python has no blocks to count: the lesson's statement budget judges it instead.
     let typed = grade(&pack, lesson, &submit(&lesson.solution.python), "en").unwrap().grade;
     assert!(budget(&typed).passed && budget(&typed).result.contains("statement budget"), "{:?}", budget(&typed));
@@ -459,4 +459,44 @@ fn a_program_stopped_by_the_interpreters_clock_gets_the_same_grade_on_every_mach
         }
         assert_eq!(report.replays.len(), 1, "one replay: the run the clock stopped");
     }
+}
+
+/// Issue 23: a striker is judged on fouls too. A robot that drives into the side wall is called out of bounds
+/// (a foul); the result counts it, in the student's language, and points at the match with the foul. The
+/// referee's calls can also be counted by a teacher's expression, 0 for a rule nobody broke.
+#[test]
+fn a_striker_that_fouls_fails_a_clean_play_check_and_is_shown_the_match_with_the_foul() {
+    let mut pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let lesson = pack.lessons.iter_mut().find(|l| l.id == "team-striker").unwrap();
+    lesson.conditions.clear();
+    lesson.checks = vec![
+        serde_json::from_value(serde_json::json!({
+            "kind": "soccer", "opponent": "bot:level1", "seeds": 1, "max_fouls": 0, "duration_secs": 8
+        }))
+        .unwrap(),
+        serde_json::from_value(serde_json::json!({
+            "kind": "expression", "duration_secs": 8,
+            "expr": "calls.out_of_bounds.yellow1 == 0 && calls.penalty_area_stay.yellow == 0",
+            "message": { "en": "No out of bounds.", "ja": "アウトオブバウンズなし。" },
+            "result": { "en": "Out of bounds: {calls.out_of_bounds.yellow1}.", "ja": "{calls.out_of_bounds.yellow1} 回。" }
+        }))
+        .unwrap(),
+    ];
+    let lesson = lesson.clone();
+    // Sideways into the wall on the left (drive's direction 90 = left), facing the attacked goal.
+    let into_the_wall = submit("while True:\n    drive(90, 80, -heading())\n    wait(20)\n");
+    let fouled = grade(&pack, &lesson, &into_the_wall, "en").unwrap().grade;
+    let soccer = &fouled.checks[0];
+    assert!(!soccer.passed && soccer.result.contains("Fouls: 1 (at most 0)."), "{soccer:?}");
+    assert!(soccer.result.contains("match with a foul") && soccer.seed == Some(1), "{soccer:?}");
+    assert!(
+        !fouled.checks[1].passed && fouled.checks[1].result.contains("Out of bounds: 1."),
+        "{:?}",
+        fouled.checks[1]
+    );
+    let ja = grade(&pack, &lesson, &into_the_wall, "ja").unwrap().grade;
+    assert!(ja.checks[0].result.contains("反則：1 回"), "{:?}", ja.checks[0]);
+    let standing = grade(&pack, &lesson, &submit("while True:\n    drive(0, 0, -heading())\n    wait(20)\n"), "en");
+    let standing = standing.unwrap().grade;
+    assert!(standing.checks[1].passed, "no call is 0 calls: {:?}", standing.checks[1]);
 }

@@ -237,6 +237,46 @@ pub enum RefereeRule {
     BallOut,
 }
 
+impl RefereeRule {
+    /// Every rule, in the order above (for tools that count calls by rule, e.g. a lesson's expression check).
+    pub const ALL: [RefereeRule; 14] = [
+        Self::Kickoff,
+        Self::Goal,
+        Self::GoalDisallowed,
+        Self::HalfTime,
+        Self::FullTime,
+        Self::OutOfBounds,
+        Self::BackInPlay,
+        Self::LackOfProgress,
+        Self::Damaged,
+        Self::MultipleDefence,
+        Self::Pushing,
+        Self::PushedOut,
+        Self::PenaltyAreaStay,
+        Self::BallOut,
+    ];
+
+    /// The rule's name as events write it (`out_of_bounds`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Kickoff => "kickoff",
+            Self::Goal => "goal",
+            Self::GoalDisallowed => "goal_disallowed",
+            Self::HalfTime => "half_time",
+            Self::FullTime => "full_time",
+            Self::OutOfBounds => "out_of_bounds",
+            Self::BackInPlay => "back_in_play",
+            Self::LackOfProgress => "lack_of_progress",
+            Self::Damaged => "damaged",
+            Self::MultipleDefence => "multiple_defence",
+            Self::Pushing => "pushing",
+            Self::PushedOut => "pushed_out",
+            Self::PenaltyAreaStay => "penalty_area_stay",
+            Self::BallOut => "ball_out",
+        }
+    }
+}
+
 /// One line a program printed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConsoleLine {
@@ -299,4 +339,22 @@ pub struct ProgramError {
     pub message: String,
     /// The interpreter's own traceback, for advanced students.
     pub detail: String,
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::RefereeRule;
+
+    /// `name()` is what the events say, for every rule: an expression counting `calls.out_of_bounds.…` counts the
+    /// calls the replay shows.
+    #[test]
+    fn every_rules_name_is_its_event_kind() {
+        for rule in RefereeRule::ALL {
+            assert_eq!(serde_json::to_value(rule).unwrap(), serde_json::json!(rule.name()));
+        }
+        let mut names: Vec<_> = RefereeRule::ALL.iter().map(|r| r.name()).collect();
+        names.dedup();
+        assert_eq!(names.len(), RefereeRule::ALL.len());
+    }
 }
