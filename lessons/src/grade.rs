@@ -533,6 +533,8 @@ impl Grader<'_> {
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
         let (mut goals, mut wins, mut conceded, mut fouls, mut failed, mut fouled) =
             (0u32, 0u32, 0u32, 0u32, None, None);
+        // A drill has no other team: its "matches" are drills, and winning one means nothing.
+        let mut drill = true;
         let mut team = String::new();
         // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
         // condition, …), so a condition's start, ball or motors also change a match; each match keeps its own seed.
@@ -549,6 +551,7 @@ impl Grader<'_> {
                 .filter(|r| !r.slot.starts_with(team.as_str()))
                 .map(|r| (r.slot.clone(), opponent_program.clone()))
                 .collect();
+            drill &= others.is_empty();
             let key = self.run_with(scenario, others)?;
             let score = &self.runs[&key].outcome.score;
             let ours = score[team.as_str()].as_u64().unwrap_or(0) as u32;
@@ -607,6 +610,7 @@ impl Grader<'_> {
             ("team", team),
         ];
         let mut goal = match (min_goals, min_wins) {
+            (Some(_), None) if drill => self.say("grade.soccer.goal_goals_drill", &params),
             (Some(_), Some(_)) => self.say("grade.soccer.goal_goals_wins", &params),
             (Some(_), None) if scored_by_robot => self.say("grade.soccer.goal_own_goals", &params),
             (Some(_), None) => self.say("grade.soccer.goal_goals", &params),
@@ -643,6 +647,8 @@ impl Grader<'_> {
         // Only the fouls failed: the replay to watch is a match with a foul, not one that was lost.
         let only_fouls = !passed && max_fouls.is_some_and(|most| fouls > most) && others_met;
         result.result = match (passed || only_fouls, keeper) {
+            (true, _) if drill => self.say("grade.soccer.drills", &params),
+            (false, _) if drill => self.say("grade.soccer.drills_fail", &params),
             (true, _) => self.say("grade.soccer.pass", &params),
             (false, false) => self.say("grade.soccer.fail", &params),
             (false, true) => self.say("grade.soccer.fail_keeper", &params),
