@@ -496,7 +496,7 @@ test('a lesson that starts in blocks offers only its blocks, counts them and sho
   assert.equal(await page.evaluate(() => window.juniorArena.blocks.python()), lesson.solution.python);
   await page.click('#lesson-check');
   await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent));
-  assert.match(await page.textContent('#lesson-results'), /6 blocks\./);
+  assert.match(await page.textContent('#lesson-results'), /Blocks: 6\./);
   page.once('dialog', (dialog) => dialog.accept('Ren'));
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#lesson-export')]);
   const file = JSON.parse(await readFile(await download.path(), 'utf8'));
