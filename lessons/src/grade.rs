@@ -268,6 +268,13 @@ const FOULS: [RefereeRule; 5] = [
     RefereeRule::BallOut,
 ];
 
+/// The share of a soccer check earned with `count` goals let in (or fouls) against a limit of `most`: all of it
+/// within the limit, then less for each one over, nothing at twice the limit plus one.
+fn share_within(count: u32, most: u32) -> f64 {
+    let over = f64::from(count.saturating_sub(most));
+    (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
+}
+
 /// A finished run, kept so that several checks can look at it.
 struct Run {
     world: World,
@@ -580,8 +587,8 @@ impl Grader<'_> {
             let fouls_here = calls_on_robot(&FOULS);
             fouls += fouls_here;
             conceded += theirs;
-            // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in, or
-            // when a foul was called on it and fouls are judged.
+            // A match counts against the robot when it is not won, or (for a goalkeeper) when it let goals in; the
+            // first match with a foul is kept apart, the replay to show when only the fouls fail.
             let good = match (min_wins, max_conceded) {
                 (None, Some(_)) => theirs == 0,
                 _ => ours > theirs,
@@ -629,15 +636,9 @@ impl Grader<'_> {
         let goal_share = min_goals.map_or(1.0, |g| if g == 0 { 1.0 } else { f64::from(goals) / f64::from(g) });
         let win_share = min_wins.map_or(1.0, |w| if w == 0 { 1.0 } else { f64::from(wins) / f64::from(w) });
         // Each goal let in over the limit costs a share, down to nothing at twice the limit plus one.
-        let keep_share = max_conceded.map_or(1.0, |most| {
-            let over = f64::from(conceded.saturating_sub(most));
-            (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
-        });
+        let keep_share = max_conceded.map_or(1.0, |most| share_within(conceded, most));
         // Each foul over the limit costs a share the same way.
-        let clean_share = max_fouls.map_or(1.0, |most| {
-            let over = f64::from(fouls.saturating_sub(most));
-            (1.0 - over / (f64::from(most) + 1.0)).clamp(0.0, 1.0)
-        });
+        let clean_share = max_fouls.map_or(1.0, |most| share_within(fouls, most));
         let others_met = goal_share >= 1.0 && win_share >= 1.0 && max_conceded.is_none_or(|most| conceded <= most);
         let passed = others_met && max_fouls.is_none_or(|most| fouls <= most);
         result.passed = passed;

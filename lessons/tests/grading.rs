@@ -500,3 +500,21 @@ fn a_striker_that_fouls_fails_a_clean_play_check_and_is_shown_the_match_with_the
     let standing = standing.unwrap().grade;
     assert!(standing.checks[1].passed, "no call is 0 calls: {:?}", standing.checks[1]);
 }
+
+/// Issue 23: a condition can play another song, so a routine timed in milliseconds is caught; a song that does not
+/// exist, or a song for a scenario that is not a dance, is refused with a message naming it.
+#[test]
+fn a_condition_plays_another_song_only_in_a_dance() {
+    let dance = lessons::builtin_packs().iter().find(|p| p.id == "dance").unwrap();
+    let on_the_beat = dance.lesson("on-the-beat").unwrap();
+    let condition = |music: &str| -> lessons::pack::Condition {
+        serde_json::from_value(serde_json::json!({ "name": { "en": "x", "ja": "x" }, "music": music })).unwrap()
+    };
+    let march = on_the_beat.scenario_in(None, Some(&condition("march"))).unwrap();
+    let own = on_the_beat.scenario_in(None, None).unwrap();
+    assert_ne!(march.song().bpm_at(0.0), own.song().bpm_at(0.0), "the march is another tempo");
+    assert!(on_the_beat.scenario_in(None, Some(&condition("polka"))).unwrap_err().contains("polka"));
+    let not_a_dance = first_steps();
+    let error = not_a_dance.lessons[0].scenario_in(None, Some(&condition("march"))).unwrap_err();
+    assert!(error.contains("'march'") && error.contains("not a dance"), "{error}");
+}

@@ -354,6 +354,7 @@ mod tests {
             assert_eq!(serde_json::to_value(rule).unwrap(), serde_json::json!(rule.name()));
         }
         let mut names: Vec<_> = RefereeRule::ALL.iter().map(|r| r.name()).collect();
+        names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), RefereeRule::ALL.len());
     }
