@@ -101,6 +101,11 @@ pub enum CheckKind {
         /// Seconds it may take (the whole run when left out).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         within_secs: Option<f32>,
+        /// The ball may be moved at most this far from where it started in the whole run, in cm: the robot creeps up
+        /// on the ball and stops at it instead of knocking it away (a robot that rams the ball is near it before it
+        /// pushes it, so only the whole run tells).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_push_cm: Option<f32>,
     },
     /// The robot is inside a zone when the run ends (parked in a garage, back at the start).
     EndIn {

@@ -764,11 +764,23 @@ impl Grader<'_> {
                     }
                 }
             }
-            CheckKind::ReachBall { within_cm, within_secs } => {
-                let within = within_secs.map(|s| self.say("grade.within", &[("secs", f1(f64::from(s)))]));
-                let goal = self.say("grade.reach_ball.goal", &[("within", within.unwrap_or_default())]);
+            CheckKind::ReachBall { within_cm, within_secs, max_push_cm } => {
+                let within =
+                    within_secs.map(|s| self.say("grade.within", &[("secs", f1(f64::from(s)))])).unwrap_or_default();
+                let goal = match max_push_cm {
+                    Some(cm) => {
+                        self.say("grade.reach_ball.goal_gently", &[("within", within), ("cm", f1(f64::from(*cm)))])
+                    }
+                    None => self.say("grade.reach_ball.goal", &[("within", within)]),
+                };
                 let (reached, start, closest) = reach_ball(run, *within_cm, *within_secs);
+                let pushed = ball_pushed_cm(run);
                 match reached {
+                    Some(_) if max_push_cm.is_some_and(|max| pushed > max) => {
+                        let params =
+                            [("moved", f1(f64::from(pushed))), ("cm", f1(f64::from(max_push_cm.unwrap_or(0.0))))];
+                        (goal, Judged::Fail(self.say("grade.reach_ball.pushed", &params), 0.5))
+                    }
                     Some(secs) => (goal, Judged::Pass(self.say("grade.reach_ball.pass", &[("secs", f1(secs))]))),
                     None => {
                         let earned = progress(start, closest) * 0.5;
@@ -1025,6 +1037,25 @@ fn reach_ball(run: &Run, within_cm: f32, within_secs: Option<f32>) -> (Option<f6
         closest = closest.min(gap);
     }
     (None, start.unwrap_or(0.0), closest)
+}
+
+/// The furthest the scenario's first ball got from where it started in `run`, in cm (0 without a ball).
+fn ball_pushed_cm(run: &Run) -> f32 {
+    let robots = run.world.scenario().robots.len();
+    if run.world.scenario().balls.is_empty() {
+        return 0.0;
+    }
+    let frames = run.world.recorder();
+    let bodies = frames.bodies as usize;
+    let at = |tick: usize| {
+        let ball = (tick * bodies + robots) * 3;
+        Some((*frames.data.get(ball)? as f32 / 100.0, *frames.data.get(ball + 1)? as f32 / 100.0))
+    };
+    let Some((x0, y0)) = at(0) else { return 0.0 };
+    (1..frames.frame_count())
+        .map_while(at)
+        .map(|(x, y)| ((x - x0).powi(2) + (y - y0).powi(2)).sqrt())
+        .fold(0.0, f32::max)
 }
 
 /// Headings of a mirror image may be this far off, in degrees.

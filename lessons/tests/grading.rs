@@ -518,3 +518,34 @@ fn a_condition_plays_another_song_only_in_a_dance() {
     let error = not_a_dance.lessons[0].scenario_in(None, Some(&condition("march"))).unwrap_err();
     assert!(error.contains("'march'") && error.contains("not a dance"), "{error}");
 }
+
+/// Issue 23 (`ball_pulses`): getting to the ball is not stopping at it. A robot that rams the ball is near it before
+/// it pushes it, so the push is judged over the whole run; a robot that stops short of the ball fails as before.
+#[test]
+fn a_robot_that_knocks_the_ball_away_has_not_stopped_at_it() {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let mut lesson = pack.lessons.iter().find(|l| l.id == "creep-up").unwrap().clone();
+    lesson.conditions.clear();
+    let ram = submit("while True:\n    seen = ball()\n    if seen:\n        drive(seen[0], 100)\n    wait(10)\n");
+    let rammed = grade(&pack, &lesson, &ram, "en").unwrap().grade;
+    let reach = &rammed.checks[0];
+    assert!(
+        !reach.passed && reach.result.contains("it was pushed") && reach.result.contains("(at most 3.0 cm)"),
+        "{reach:?}"
+    );
+    assert!(reach.earned > 0.0 && reach.earned < 1.0, "half for getting there: {reach:?}");
+    let ja = grade(&pack, &lesson, &ram, "ja").unwrap().grade;
+    assert!(ja.checks[0].result.contains("押してしまいました"), "{:?}", ja.checks[0]);
+    // Stopping 20 cm early is not at the ball; pushing is not the only way to fail.
+    let shy = "while True:\n    seen = ball()\n    if seen and seen[1] < 70:\n        drive(seen[0], 40)\n    else:\n        stop()\n    wait(10)\n";
+    let shy = grade(&pack, &lesson, &submit(shy), "en").unwrap().grade;
+    assert!(!shy.checks[0].passed && shy.checks[0].result.contains("Not at the ball"), "{:?}", shy.checks[0]);
+    // Without `max_push_cm` the same ramming robot is at the ball.
+    let mut lenient = lesson.clone();
+    lenient.checks[0] = serde_json::from_value(serde_json::json!({
+        "kind": "reach_ball", "within_cm": 20, "within_secs": 2.8, "duration_secs": 8
+    }))
+    .unwrap();
+    let lenient = grade(&pack, &lenient, &ram, "en").unwrap().grade;
+    assert!(lenient.checks[0].passed, "{:?}", lenient.checks[0]);
+}
