@@ -7,11 +7,13 @@
 //!   benchmark of the browser app.
 //! - `bench-web` — the browser benchmark in headless Chromium (download size, frame CPU, in-page runs).
 //! - `bless-hashes` — rewrite `tests/wasm/golden.json` after an intended change of results.
+//! - `vendor-patch` — write `vendor/monty.patch`, the vendored interpreter's difference from the published crates.
 //! - `schemas` — regenerate `assets/schema/*.schema.json` and `lessons/schema/lesson-pack.schema.json`.
 //! - `screenshot` — the browser tests, keeping `docs/screenshot.png`.
 
 #![forbid(unsafe_code)]
 
+mod vendor;
 mod wasm;
 mod web;
 
@@ -32,10 +34,12 @@ fn main() -> anyhow::Result<()> {
         "bench-web" => web::browser_bench(&root),
         "bless-hashes" => bless_hashes(),
         "schemas" => schemas(&root),
+        "vendor-patch" => vendor::write_patch(&root),
+        "vendor-check" => vendor::check(&root),
         "screenshot" => web::browser_tests(&root, Some(&root.join("docs"))),
         _ => {
             eprintln!(
-                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/ (--optimize: also wasm-opt)\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed and the browser app's frame cost (native)\n  bench-web     measure the browser app in headless Chromium (size, start-up, frame CPU, run speed)\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
+                "usage: cargo xtask <task>\n\n  serve         build the browser app and serve it on http://127.0.0.1:8080/ (--optimize: also wasm-opt)\n  demo          build and run the headless line-follower demo\n  test          run every check CI runs\n  bench         measure simulation speed and the browser app's frame cost (native)\n  bench-web     measure the browser app in headless Chromium (size, start-up, frame CPU, run speed)\n  bless-hashes  rewrite the golden state hashes after an intended change\n  schemas       regenerate assets/schema/*.schema.json from the Rust types\n  vendor-patch  write vendor/monty.patch from the vendored interpreter (after changing vendor/)\n  vendor-check  check that vendor/ is the published monty plus vendor/monty.patch\n  screenshot    run the browser tests and keep the main-screen screenshot in docs/"
             );
             if task.is_empty() || task == "help" || task == "--help" { Ok(()) } else { bail!("unknown task '{task}'") }
         }
@@ -111,6 +115,7 @@ fn demo(root: &Path) -> anyhow::Result<()> {
 
 fn test(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["fmt", "--all", "--check"])?;
+    vendor::check(root)?;
     run("cargo", &["clippy", "--workspace", "--all-targets", "--release", "--", "-D", "warnings"])?;
     // The classroom server is also tested against a real PostgreSQL server the test starts.
     web::ensure_postgres()?;
