@@ -17,9 +17,9 @@
 use std::borrow::Cow;
 use std::time::Duration;
 
-use monty::{FunctionCall, MontyRun, RunProgress};
+use monty::{MontyRun, RunProgress};
 use monty_types::{
-    CallArgs, CompileOptions, DateTimeSource, ExcType, ExtFunctionResult, MontyException, MontyObject,
+    CallArgs, CompileOptions, DateTimeSource, ExcType, ExtFunctionResult, InlineCall, MontyException, MontyObject,
     NameLookupResult, ObjectRef, OsFunctionCall, OsPolicy, PrintWriter, PrintWriterCallback, RandomSeed, RandomStart,
     ResourceLimits, ResourceTracker, SleepMode,
 };
@@ -51,6 +51,10 @@ pub struct PythonLimits {
     /// made of them is stopped here — later on a slow machine than on a fast one, but always, and far beyond what
     /// any robot program needs.
     pub total_wall_backstop: Duration,
+    /// Robot calls are answered inside the interpreter's loop while their robot time stays in the current tick
+    /// (`vendor/PATCHES.md`): about three times fewer instructions a call, the same results. Off, every call
+    /// suspends the interpreter, as monty does by itself: the reference the tests compare the fast path with.
+    pub answer_calls_inline: bool,
 }
 
 impl Default for PythonLimits {
@@ -65,6 +69,7 @@ impl Default for PythonLimits {
             max_memory_bytes: 128 * 1024 * 1024,
             wall_backstop: Duration::from_secs(20),
             total_wall_backstop: Duration::from_secs(30),
+            answer_calls_inline: true,
         }
     }
 }
@@ -156,6 +161,59 @@ impl PrintWriterCallback for Host {
     }
 }
 
+/// The print writer the interpreter runs with during one tick: the [`Host`]'s output and budgets, and the robot,
+/// so that a robot call is answered inside the interpreter's loop (no snapshot, see `vendor/PATCHES.md`) as long as
+/// robot time stays inside the tick. A call that would cross the tick's end is carried out here and its answer held
+/// in [`PythonBrain::held`]; the interpreter then suspends at it as before and is resumed with it when the world
+/// has caught up — the same order of robot calls and world steps as when every call suspended.
+struct TickHost<'h, 'a, 'w> {
+    host: &'h mut Host,
+    held: &'h mut Option<Answer>,
+    api: &'a mut RobotApi<'w>,
+    until_us: u64,
+}
+
+impl PrintWriterCallback for TickHost<'_, '_, '_> {
+    fn stdout_write(&mut self, output: Cow<'_, str>) -> Result<(), MontyException> {
+        self.host.stdout_write(output)
+    }
+
+    fn stdout_push(&mut self, end: char) -> Result<(), MontyException> {
+        self.host.stdout_push(end)
+    }
+
+    fn poll_flush(&mut self) -> Result<(), MontyException> {
+        self.host.poll_flush()
+    }
+
+    fn answers_calls(&self) -> bool {
+        self.host.limits.answer_calls_inline
+    }
+
+    fn call_external(&mut self, function_name: &str, args: &CallArgs) -> InlineCall {
+        // Lines printed since the last call get the robot's time now, as after a suspension.
+        for line in self.host.lines.drain(..) {
+            self.api.print(line);
+        }
+        // Over budget (the student caught the error), or no robot time left in this tick: suspend, and the
+        // suspended path stops the program or waits for the world.
+        if self.host.fault.is_some() || self.api.clock_us() >= self.until_us {
+            return InlineCall::Suspend;
+        }
+        self.host.checkpoints = 0;
+        let answer = answer_call(self.api, function_name, args);
+        self.host.robot_us = self.api.clock_us();
+        match answer {
+            Answer::Value(value) if self.api.clock_us() < self.until_us => InlineCall::Return(value),
+            Answer::Raise(exc) if self.api.clock_us() < self.until_us => InlineCall::Error(exc),
+            held => {
+                *self.held = Some(held);
+                InlineCall::Suspend
+            }
+        }
+    }
+}
+
 /// Where the program is.
 enum State {
     /// Compiled, not yet started.
@@ -178,6 +236,9 @@ pub struct PythonBrain {
     /// state is about 2 KB and is handed back at every robot call.
     suspended: Box<Option<RunProgress>>,
     host: Host,
+    /// The answer of the call the interpreter is suspended at, already carried out inside the interpreter's loop
+    /// (its robot time crossed the tick, or it stops the program): given when the program resumes.
+    held: Option<Answer>,
     /// Lines of the dance-move helpers put before the program (0 when it uses none); error lines are the program's.
     prelude_lines: u32,
     seed: i64,
@@ -195,6 +256,7 @@ impl PythonBrain {
         Self {
             state,
             suspended: Box::new(None),
+            held: None,
             host: Host {
                 limits,
                 lines: Vec::new(),
@@ -264,7 +326,8 @@ impl PythonBrain {
     /// Answers the suspended interpreter and runs it on, unless the answer's robot time reaches past `until_us`.
     fn step(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Step {
         let waiting = match &*self.suspended {
-            Some(RunProgress::FunctionCall(_)) => true,
+            // A held call that stops the program stops it now, as it would have when it was carried out.
+            Some(RunProgress::FunctionCall(_)) => !matches!(self.held, Some(Answer::Abort(..))),
             _ => matches!(self.state, State::Answered(_)),
         };
         if waiting && api.clock_us() >= until_us {
@@ -277,10 +340,11 @@ impl PythonBrain {
                 let run = run.with_os_policy(self.policy());
                 let inputs = api_names().map(|name| MontyObject::function(name, None)).collect();
                 let tracker = self.tracker();
-                let started = run.start(inputs, tracker, PrintWriter::Callback(&mut self.host));
+                let mut tick = TickHost { host: &mut self.host, held: &mut self.held, api: &mut *api, until_us };
+                let started = run.start(inputs, tracker, PrintWriter::Callback(&mut tick));
                 self.ran(api, started)
             }
-            State::Answered(answer) => self.resume(api, answer),
+            State::Answered(answer) => self.resume(api, answer, until_us),
             State::Suspended => self.answer_suspended(api, until_us),
         }
     }
@@ -289,13 +353,19 @@ impl PythonBrain {
     fn answer_suspended(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Step {
         let answer = match self.suspended.as_ref() {
             Some(RunProgress::FunctionCall(call)) => {
-                if let Some(fault) = self.host.fault {
-                    // Over budget and the student caught the error: stop for good.
-                    return self.abort(api, fault.exception(), None);
-                }
-                self.host.checkpoints = 0;
-                let answer = answer_call(api, call);
-                self.host.robot_us = api.clock_us();
+                let answer = match self.held.take() {
+                    Some(held) => held,
+                    None => {
+                        if let Some(fault) = self.host.fault {
+                            // Over budget and the student caught the error: stop for good.
+                            return self.abort(api, fault.exception(), None);
+                        }
+                        self.host.checkpoints = 0;
+                        let answer = answer_call(api, &call.function_name, &call.args);
+                        self.host.robot_us = api.clock_us();
+                        answer
+                    }
+                };
                 match answer {
                     Answer::Value(value) => ExtFunctionResult::Return(value),
                     Answer::Raise(exc) => ExtFunctionResult::Error(exc),
@@ -320,7 +390,8 @@ impl PythonBrain {
             },
             Some(RunProgress::NameLookup(_)) => {
                 let Some(RunProgress::NameLookup(lookup)) = self.suspended.take() else { unreachable!() };
-                let resumed = lookup.resume(NameLookupResult::Undefined, PrintWriter::Callback(&mut self.host));
+                let mut tick = TickHost { host: &mut self.host, held: &mut self.held, api: &mut *api, until_us };
+                let resumed = lookup.resume(NameLookupResult::Undefined, PrintWriter::Callback(&mut tick));
                 return self.ran(api, resumed);
             }
             Some(RunProgress::ResolveFutures(_)) => {
@@ -343,12 +414,13 @@ impl PythonBrain {
             self.state = State::Answered(answer);
             return Step::WaitForWorld;
         }
-        self.resume(api, answer)
+        self.resume(api, answer, until_us)
     }
 
-    /// Resumes the suspended call with its answer.
-    fn resume(&mut self, api: &mut RobotApi<'_>, answer: ExtFunctionResult) -> Step {
-        let print = PrintWriter::Callback(&mut self.host);
+    /// Resumes the suspended call with its answer; the program runs on to the end of the tick at `until_us`.
+    fn resume(&mut self, api: &mut RobotApi<'_>, answer: ExtFunctionResult, until_us: u64) -> Step {
+        let mut tick = TickHost { host: &mut self.host, held: &mut self.held, api: &mut *api, until_us };
+        let print = PrintWriter::Callback(&mut tick);
         let resumed = match self.suspended.take() {
             Some(RunProgress::FunctionCall(call)) => call.resume(answer, print),
             Some(RunProgress::OsCall(call)) => call.resume(answer, print),
@@ -521,8 +593,8 @@ fn type_error(message: String) -> MontyException {
 }
 
 /// Carries out one robot API call.
-fn answer_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Answer {
-    match run_call(api, call) {
+fn answer_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Answer {
+    match run_call(api, function_name, args) {
         Ok(value) => Answer::Value(value),
         Err(CallError::Python(exc)) => Answer::Raise(exc),
         Err(CallError::Api(err)) => {
@@ -561,14 +633,14 @@ fn none() -> MontyObject {
     MontyObject::none()
 }
 
-fn run_call(api: &mut RobotApi<'_>, call: &FunctionCall) -> Result<MontyObject, CallError> {
-    let Some(function) = FUNCTIONS.iter().find(|f| f.name == call.function_name) else {
+fn run_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Result<MontyObject, CallError> {
+    let Some(function) = FUNCTIONS.iter().find(|f| f.name == function_name) else {
         return Err(CallError::Python(MontyException::new(
             ExcType::NameError,
-            Some(format!("name '{}' is not defined", call.function_name)),
+            Some(format!("name '{function_name}' is not defined")),
         )));
     };
-    let a = Args::new(function.name, &call.args);
+    let a = Args::new(function.name, args);
     let value = match function.name {
         "motors" => {
             a.check_count(&["left", "right"], 2)?;
