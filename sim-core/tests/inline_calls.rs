@@ -63,7 +63,11 @@ fn calls_inside_functions_and_recursion_and_native_helpers() {
 
 #[test]
 fn a_missing_sensor_stops_the_program_at_the_same_time_and_line() {
-    let out = both("line-oval", 1.0, "for i in range(20):\n    light(0)\n    wait(7)\ntry:\n    ball()\nexcept Exception:\n    print('caught')\n");
+    let out = both(
+        "line-oval",
+        1.0,
+        "for i in range(20):\n    light(0)\n    wait(7)\ntry:\n    ball()\nexcept Exception:\n    print('caught')\n",
+    );
     let error = out.errors.first().expect("stopped");
     assert_eq!(error.line, Some(5), "{error:?}");
 }
