@@ -774,15 +774,20 @@ impl Grader<'_> {
                     None => self.say("grade.reach_ball.goal", &[("within", within)]),
                 };
                 let (reached, start, closest) = reach_ball(run, *within_cm, *within_secs);
-                let pushed = ball_pushed_cm(run);
-                match reached {
-                    Some(_) if max_push_cm.is_some_and(|max| pushed > max) => {
-                        let params =
-                            [("moved", f1(f64::from(pushed))), ("cm", f1(f64::from(max_push_cm.unwrap_or(0.0))))];
+                // The push is only looked at when the robot got there: getting there is the first thing asked.
+                let pushed_too_far = match (reached, max_push_cm) {
+                    (Some(_), Some(max)) => Some((ball_pushed_cm(run), *max)).filter(|(pushed, max)| pushed > max),
+                    _ => None,
+                };
+                match (reached, pushed_too_far) {
+                    (Some(_), Some((pushed, max))) => {
+                        let params = [("moved", f1(f64::from(pushed))), ("cm", f1(f64::from(max)))];
                         (goal, Judged::Fail(self.say("grade.reach_ball.pushed", &params), 0.5))
                     }
-                    Some(secs) => (goal, Judged::Pass(self.say("grade.reach_ball.pass", &[("secs", f1(secs))]))),
-                    None => {
+                    (Some(secs), None) => {
+                        (goal, Judged::Pass(self.say("grade.reach_ball.pass", &[("secs", f1(secs))])))
+                    }
+                    (None, _) => {
                         let earned = progress(start, closest) * 0.5;
                         (
                             goal,
@@ -1015,21 +1020,17 @@ fn reach_ball(run: &Run, within_cm: f32, within_secs: Option<f32>) -> (Option<f6
         return (None, 0.0, f32::MAX);
     }
     let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
     let (mut start, mut closest) = (None, f32::MAX);
     for tick in 0..frames.frame_count() {
         let secs = tick as f64 * sim_core::SimParams::STANDARD.tick_us as f64 / 1e6;
         if within_secs.is_some_and(|limit| secs > f64::from(limit)) {
             break;
         }
-        let robot = (tick * bodies + index) * 3;
-        let ball = (tick * bodies + robots) * 3;
-        let (Some(rx), Some(ry), Some(bx), Some(by)) =
-            (frames.data.get(robot), frames.data.get(robot + 1), frames.data.get(ball), frames.data.get(ball + 1))
+        let (Some((rx, ry)), Some((bx, by))) = (frames.position_cm(tick, index), frames.position_cm(tick, robots))
         else {
             break;
         };
-        let gap = (((rx - bx) as f32 / 100.0).powi(2) + ((ry - by) as f32 / 100.0).powi(2)).sqrt() - within_cm;
+        let gap = ((rx - bx).powi(2) + (ry - by).powi(2)).sqrt() - within_cm;
         let start = *start.get_or_insert(gap);
         if gap <= 0.0 {
             return (Some(secs), start, 0.0);
@@ -1046,14 +1047,9 @@ fn ball_pushed_cm(run: &Run) -> f32 {
         return 0.0;
     }
     let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
-    let at = |tick: usize| {
-        let ball = (tick * bodies + robots) * 3;
-        Some((*frames.data.get(ball)? as f32 / 100.0, *frames.data.get(ball + 1)? as f32 / 100.0))
-    };
-    let Some((x0, y0)) = at(0) else { return 0.0 };
+    let Some((x0, y0)) = frames.position_cm(0, robots) else { return 0.0 };
     (1..frames.frame_count())
-        .map_while(at)
+        .map_while(|tick| frames.position_cm(tick, robots))
         .map(|(x, y)| ((x - x0).powi(2) + (y - y0).powi(2)).sqrt())
         .fold(0.0, f32::max)
 }

@@ -46,6 +46,13 @@ impl FrameRecorder {
     pub fn frame_count(&self) -> usize {
         if self.bodies == 0 { 0 } else { self.data.len() / (3 * self.bodies as usize) }
     }
+
+    /// Where body `body` (robots first, in scenario order, then the balls) was in frame `frame`, in cm; `None` past
+    /// the recording.
+    pub fn position_cm(&self, frame: usize, body: usize) -> Option<(f32, f32)> {
+        let at = (frame * self.bodies as usize + body) * 3;
+        Some((*self.data.get(at)? as f32 / 100.0, *self.data.get(at + 1)? as f32 / 100.0))
+    }
 }
 
 /// A replay file.

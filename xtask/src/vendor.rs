@@ -29,10 +29,11 @@ const PATCH: &str = "vendor/monty.patch";
 pub fn check(root: &Path) -> anyhow::Result<()> {
     step(&format!("vendored monty = the registry's {} plus {PATCH}", CRATES[0].1));
     let (scratch, expected) = expected_trees(root)?;
-    let mut problems = Vec::new();
+    let (mut problems, mut compared) = (Vec::new(), 0);
     for (name, _) in CRATES {
         let want = files(&expected.join(name))?;
         let have = files(&root.join("vendor").join(name))?;
+        compared += have.len();
         for (path, bytes) in &want {
             match have.get(path) {
                 None => problems.push(format!("vendor/{name}/{path} is missing")),
@@ -52,10 +53,7 @@ pub fn check(root: &Path) -> anyhow::Result<()> {
             problems.join("\n  ")
         );
     }
-    println!(
-        "vendored trees match ({} files)",
-        CRATES.iter().map(|(n, _)| files(&root.join("vendor").join(n)).map_or(0, |f| f.len())).sum::<usize>()
-    );
+    println!("vendored trees match ({compared} files)");
     Ok(())
 }
 

@@ -127,6 +127,17 @@ impl Host {
     }
 }
 
+impl Host {
+    /// Carries out a robot call: the step budget between calls starts again, and the run's budget grows with the
+    /// robot time the call reached. The one place both the inline and the suspended path answer a call.
+    fn carry_out(&mut self, api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Answer {
+        self.checkpoints = 0;
+        let answer = answer_call(api, function_name, args);
+        self.robot_us = api.clock_us();
+        answer
+    }
+}
+
 impl PrintWriterCallback for Host {
     fn stdout_write(&mut self, output: Cow<'_, str>) -> Result<(), MontyException> {
         self.write(&output)
@@ -200,10 +211,7 @@ impl PrintWriterCallback for TickHost<'_, '_, '_> {
         if self.host.fault.is_some() || self.api.clock_us() >= self.until_us {
             return InlineCall::Suspend;
         }
-        self.host.checkpoints = 0;
-        let answer = answer_call(self.api, function_name, args);
-        self.host.robot_us = self.api.clock_us();
-        match answer {
+        match self.host.carry_out(self.api, function_name, args) {
             Answer::Value(value) if self.api.clock_us() < self.until_us => InlineCall::Return(value),
             Answer::Raise(exc) if self.api.clock_us() < self.until_us => InlineCall::Error(exc),
             held => {
@@ -360,10 +368,7 @@ impl PythonBrain {
                             // Over budget and the student caught the error: stop for good.
                             return self.abort(api, fault.exception(), None);
                         }
-                        self.host.checkpoints = 0;
-                        let answer = answer_call(api, &call.function_name, &call.args);
-                        self.host.robot_us = api.clock_us();
-                        answer
+                        self.host.carry_out(api, &call.function_name, &call.args)
                     }
                 };
                 match answer {
