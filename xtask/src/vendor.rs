@@ -34,16 +34,7 @@ pub fn check(root: &Path) -> anyhow::Result<()> {
         let want = files(&expected.join(name))?;
         let have = files(&root.join("vendor").join(name))?;
         compared += have.len();
-        for (path, bytes) in &want {
-            match have.get(path) {
-                None => problems.push(format!("vendor/{name}/{path} is missing")),
-                Some(b) if b != bytes => {
-                    problems.push(format!("vendor/{name}/{path} differs from the published file plus the patch"))
-                }
-                Some(_) => {}
-            }
-        }
-        problems.extend(have.keys().filter(|p| !want.contains_key(*p)).map(|p| format!("vendor/{name}/{p} is extra")));
+        problems.extend(differences(name, &want, &have));
     }
     let _ = std::fs::remove_dir_all(&scratch);
     if !problems.is_empty() {
@@ -55,6 +46,23 @@ pub fn check(root: &Path) -> anyhow::Result<()> {
     }
     println!("vendored trees match ({compared} files)");
     Ok(())
+}
+
+/// Every file of `want` (the published crate plus the patch) that `have` (the vendored copy of crate `name`) lacks
+/// or holds otherwise, and every file `have` has beyond it.
+fn differences(name: &str, want: &BTreeMap<String, Vec<u8>>, have: &BTreeMap<String, Vec<u8>>) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (path, bytes) in want {
+        match have.get(path) {
+            None => problems.push(format!("vendor/{name}/{path} is missing")),
+            Some(b) if b != bytes => {
+                problems.push(format!("vendor/{name}/{path} differs from the published file plus the patch"))
+            }
+            Some(_) => {}
+        }
+    }
+    problems.extend(have.keys().filter(|p| !want.contains_key(*p)).map(|p| format!("vendor/{name}/{p} is extra")));
+    problems
 }
 
 /// `cargo xtask vendor-patch`: writes `vendor/monty.patch`, the difference from the published crates to the vendored
@@ -200,4 +208,30 @@ fn files(dir: &Path) -> anyhow::Result<BTreeMap<String, Vec<u8>>> {
     let mut out = BTreeMap::new();
     walk(dir, dir, &mut out)?;
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tree(files: &[(&str, &str)]) -> BTreeMap<String, Vec<u8>> {
+        files.iter().map(|(p, b)| ((*p).to_owned(), b.as_bytes().to_vec())).collect()
+    }
+
+    /// A vendored copy edited without its patch, with a file added or one dropped, is named file by file.
+    #[test]
+    fn an_edited_added_or_missing_vendored_file_is_named() {
+        let published = tree(&[("src/lib.rs", "pub fn f() {}\n"), ("README.md", "monty\n")]);
+        assert!(differences("monty", &published, &published).is_empty());
+        let edited = tree(&[("src/lib.rs", "pub fn f() {} // junior-arena: unrecorded\n"), ("README.md", "monty\n")]);
+        assert_eq!(
+            differences("monty", &published, &edited),
+            ["vendor/monty/src/lib.rs differs from the published file plus the patch"]
+        );
+        let mut added = published.clone();
+        added.insert("src/extra.rs".to_owned(), Vec::new());
+        assert_eq!(differences("monty", &published, &added), ["vendor/monty/src/extra.rs is extra"]);
+        let missing = tree(&[("src/lib.rs", "pub fn f() {}\n")]);
+        assert_eq!(differences("monty", &published, &missing), ["vendor/monty/README.md is missing"]);
+    }
 }
