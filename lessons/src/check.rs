@@ -247,18 +247,65 @@ pub enum CheckKind {
     },
 }
 
-/// A circle on the floor.
+/// A place on the floor: a circle (`radius_cm`) or a rectangle (`size_cm`, e.g. a penalty area).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Zone {
     /// Centre `[x, y]` in cm.
     pub center: [f32; 2],
-    /// Radius in cm.
-    pub radius_cm: f32,
+    /// A circle of this radius, in cm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_cm: Option<f32>,
+    /// A rectangle `[width along x, height along y]` in cm instead of a circle; it needs a `label`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size_cm: Option<[f32; 2]>,
     /// What the student sees there, per language, e.g. `{"en": "the third blue dot", "ja": "3 つ目の青い点"}`:
     /// the check names the zone so instead of by its coordinates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<crate::pack::Text>,
+}
+
+impl Zone {
+    /// How far a robot centred at `(x, y)` is outside the zone, in cm: the distance to its edge, 0 or less
+    /// inside (minus the distance to the nearest edge).
+    pub fn gap_cm(&self, x: f32, y: f32) -> f32 {
+        let (dx, dy) = (x - self.center[0], y - self.center[1]);
+        match (self.size_cm, self.radius_cm) {
+            (Some([width, height]), _) => {
+                let (over_x, over_y) = (dx.abs() - width / 2.0, dy.abs() - height / 2.0);
+                if over_x <= 0.0 && over_y <= 0.0 {
+                    over_x.max(over_y)
+                } else {
+                    let (ox, oy) = (over_x.max(0.0), over_y.max(0.0));
+                    (ox * ox + oy * oy).sqrt()
+                }
+            }
+            (None, radius) => (dx * dx + dy * dy).sqrt() - radius.unwrap_or(0.0),
+        }
+    }
+
+    /// Whether `(x, y)` is in the zone (on its edge counts).
+    pub fn contains(&self, x: f32, y: f32) -> bool {
+        self.gap_cm(x, y) <= 0.0
+    }
+
+    /// What is wrong with the zone as written, if anything.
+    pub fn problem(&self) -> Option<String> {
+        let sizes = |values: &[f32]| values.iter().all(|v| v.is_finite() && (0.5..=2000.0).contains(v));
+        match (self.radius_cm, self.size_cm) {
+            (Some(_), Some(_)) => Some("give a radius_cm (a circle) or a size_cm (a rectangle), not both".to_owned()),
+            (None, None) => Some("give the zone a radius_cm (a circle) or a size_cm (a rectangle)".to_owned()),
+            (Some(r), None) if !sizes(&[r]) => Some(format!("radius_cm {r}: give a radius from 0.5 to 2000 cm")),
+            (None, Some(size)) if !sizes(&size) => {
+                Some(format!("size_cm {size:?}: give a width and a height from 0.5 to 2000 cm"))
+            }
+            (None, Some(_)) if self.label.is_none() => {
+                Some("a rectangle needs a label saying what it is (e.g. \"your penalty area\")".to_owned())
+            }
+            _ if !self.center.iter().all(|v| v.is_finite()) => Some("center: give two numbers in cm".to_owned()),
+            _ => None,
+        }
+    }
 }
 
 /// A construct a program may be asked to use.
@@ -321,6 +368,14 @@ impl CheckKind {
             Self::StatementBudget { .. } => "statement_budget",
             Self::Expression { .. } => "expression",
             Self::ReactsTo { .. } => "reacts_to",
+        }
+    }
+
+    /// The zone the check is about, if it has one.
+    pub fn zone(&self) -> Option<&Zone> {
+        match self {
+            Self::Reach { zone, .. } | Self::EndIn { zone } | Self::StayIn { zone, .. } => Some(zone),
+            _ => None,
         }
     }
 

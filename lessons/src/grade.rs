@@ -540,7 +540,9 @@ impl Grader<'_> {
             .ok_or_else(|| format!("the soccer check's opponent '{opponent}' is not a built-in bot (bot:NAME)"))?;
         let (mut goals, mut wins, mut conceded, mut fouls, mut failed, mut fouled) =
             (0u32, 0u32, 0u32, 0u32, None, None);
-        // A drill has no other team: its "matches" are drills, and winning one means nothing.
+        let mut kept_out = 0u32;
+        // A drill has no other team (or one that does nothing, a taker standing aside): its "matches" are drills,
+        // and winning one means nothing.
         let mut drill = true;
         let mut team = String::new();
         // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
@@ -558,7 +560,7 @@ impl Grader<'_> {
                 .filter(|r| !r.slot.starts_with(team.as_str()))
                 .map(|r| (r.slot.clone(), opponent_program.clone()))
                 .collect();
-            drill &= others.is_empty();
+            drill &= others.is_empty() || opponent == "bot:idle";
             let key = self.run_with(scenario, others)?;
             let score = &self.runs[&key].outcome.score;
             let ours = score[team.as_str()].as_u64().unwrap_or(0) as u32;
@@ -599,6 +601,9 @@ impl Grader<'_> {
             if ours > theirs {
                 wins += 1;
             }
+            if theirs == 0 {
+                kept_out += 1;
+            }
             if !good && failed.is_none() {
                 failed = Some((seed, key));
             }
@@ -611,6 +616,7 @@ impl Grader<'_> {
             ("min_goals", min_goals.unwrap_or(0).to_string()),
             ("min_wins", min_wins.unwrap_or(0).to_string()),
             ("conceded", conceded.to_string()),
+            ("kept", kept_out.to_string()),
             ("max_conceded", max_conceded.unwrap_or(0).to_string()),
             ("fouls", fouls.to_string()),
             ("max_fouls", max_fouls.unwrap_or(0).to_string()),
@@ -624,8 +630,10 @@ impl Grader<'_> {
             (None, Some(_)) => self.say("grade.soccer.goal_wins", &params),
             (None, None) => String::new(),
         };
+        let keeper = min_goals.is_none() && min_wins.is_none();
         if max_conceded.is_some() {
-            let keep = self.say("grade.soccer.goal_conceded", &params);
+            let key = if drill { "grade.soccer.goal_conceded_drill" } else { "grade.soccer.goal_conceded" };
+            let keep = self.say(key, &params);
             goal = if goal.is_empty() { keep } else { format!("{goal} {keep}") };
         }
         if max_fouls.is_some() {
@@ -644,10 +652,11 @@ impl Grader<'_> {
         result.passed = passed;
         result.earned =
             if passed { 1.0 } else { (goal_share.min(1.0) * win_share.min(1.0) * keep_share * clean_share).min(0.99) };
-        let keeper = min_goals.is_none() && min_wins.is_none();
         // Only the fouls failed: the replay to watch is a match with a foul, not one that was lost.
         let only_fouls = !passed && max_fouls.is_some_and(|most| fouls > most) && others_met;
         result.result = match (passed || only_fouls, keeper) {
+            (true, true) if drill => self.say("grade.soccer.drills_keeper", &params),
+            (false, true) if drill => self.say("grade.soccer.drills_keeper_fail", &params),
             (true, _) if drill => self.say("grade.soccer.drills", &params),
             (false, _) if drill => self.say("grade.soccer.drills_fail", &params),
             (true, _) => self.say("grade.soccer.pass", &params),
@@ -799,18 +808,18 @@ impl Grader<'_> {
             CheckKind::EndIn { zone } => {
                 let goal = self.zone_goal("grade.end_in", zone, &zone_params(zone));
                 let Some(robot) = robot else { return (goal, Judged::Fail(String::new(), 0.0)) };
-                let gap = ((robot.x_cm - zone.center[0]).powi(2) + (robot.y_cm - zone.center[1]).powi(2)).sqrt();
+                let gap = zone.gap_cm(robot.x_cm, robot.y_cm);
                 let place = [("x", f1(f64::from(robot.x_cm))), ("y", f1(f64::from(robot.y_cm)))];
                 // Finishing where it started is coming back, not staying put: a robot that never left the zone
                 // earns nothing for being in it.
                 if start_gap(run, zone) <= 0.0 && !leaves(run, zone) {
                     (goal, Judged::Fail(self.say("grade.end_in.never_left", &[]), 0.0))
-                } else if gap <= zone.radius_cm {
+                } else if gap <= 0.0 {
                     (goal, Judged::Pass(self.say("grade.end_in.pass", &place)))
                 } else {
                     let mut params = place.to_vec();
-                    params.push(("cm", f1(f64::from(gap - zone.radius_cm))));
-                    let earned = progress(start_gap(run, zone), gap - zone.radius_cm) * 0.5;
+                    params.push(("cm", f1(f64::from(gap))));
+                    let earned = progress(start_gap(run, zone), gap) * 0.5;
                     (goal, Judged::Fail(self.say("grade.end_in.fail", &params), earned))
                 }
             }
@@ -1005,7 +1014,7 @@ fn zone_params(zone: &Zone) -> Vec<(&'static str, String)> {
     vec![
         ("x", format!("{}", zone.center[0])),
         ("y", format!("{}", zone.center[1])),
-        ("r", format!("{}", zone.radius_cm)),
+        ("r", zone.radius_cm.map_or_else(String::new, |r| format!("{r}"))),
     ]
 }
 
@@ -1093,41 +1102,26 @@ fn mirrored_pct(run: &Run, of: &str, within_cm: f32) -> f64 {
 
 /// The share of `run`'s frames, in percent, with the robot's centre in `zone`.
 fn time_in(run: &Run, zone: &Zone) -> f64 {
-    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return 0.0 };
+    let track = track_of(run);
+    let inside = track.iter().filter(|(x, y)| zone.contains(*x, *y)).count();
+    if track.is_empty() { 0.0 } else { 100.0 * inside as f64 / track.len() as f64 }
+}
+
+/// Where the student's robot of `run` was in each recorded frame, in cm (none when the slot has no robot).
+fn track_of(run: &Run) -> Vec<(f32, f32)> {
+    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return Vec::new() };
     let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
-    let count = frames.frame_count();
-    let inside = (0..count)
-        .filter(|tick| {
-            let at = (tick * bodies + index) * 3;
-            let (Some(x), Some(y)) = (frames.data.get(at), frames.data.get(at + 1)) else { return false };
-            let (x, y) = (*x as f32 / 100.0, *y as f32 / 100.0);
-            ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() <= zone.radius_cm
-        })
-        .count();
-    if count == 0 { 0.0 } else { 100.0 * inside as f64 / count as f64 }
+    (0..frames.frame_count()).map_while(|frame| frames.position_cm(frame, index)).collect()
 }
 
 /// How far from `zone`'s edge the robot of `run` started (its first recorded frame).
 fn start_gap(run: &Run, zone: &Zone) -> f32 {
-    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return 0.0 };
-    let frames = run.world.recorder();
-    let at = index * 3;
-    let (Some(x), Some(y)) = (frames.data.get(at), frames.data.get(at + 1)) else { return 0.0 };
-    let (x, y) = (*x as f32 / 100.0, *y as f32 / 100.0);
-    ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() - zone.radius_cm
+    track_of(run).first().map_or(0.0, |(x, y)| zone.gap_cm(*x, *y))
 }
 
 /// Whether the robot is ever outside `zone`.
 fn leaves(run: &Run, zone: &Zone) -> bool {
-    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return false };
-    let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
-    (0..frames.frame_count()).any(|tick| {
-        let at = (tick * bodies + index) * 3;
-        let (x, y) = (frames.data[at] as f32 / 100.0, frames.data[at + 1] as f32 / 100.0);
-        ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() > zone.radius_cm
-    })
+    track_of(run).iter().any(|(x, y)| !zone.contains(*x, *y))
 }
 
 /// The share of the way from `start_gap` to 0 that was made, ending `gap` away (0 when no nearer).
@@ -1138,20 +1132,13 @@ fn progress(start_gap: f32, gap: f32) -> f64 {
 /// When the robot of `run` first had its centre in `zone` (within `within_secs`), and how close to the zone's
 /// edge it came, from the recorded frames.
 fn reach(run: &Run, zone: &Zone, within_secs: Option<f32>) -> (Option<f64>, f32) {
-    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else {
-        return (None, f32::MAX);
-    };
-    let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
     let mut closest = f32::MAX;
-    for tick in 0..frames.frame_count() {
+    for (tick, (x, y)) in track_of(run).into_iter().enumerate() {
         let secs = tick as f64 * sim_core::SimParams::STANDARD.tick_us as f64 / 1e6;
         if within_secs.is_some_and(|limit| secs > f64::from(limit)) {
             break;
         }
-        let at = (tick * bodies + index) * 3;
-        let (x, y) = (frames.data[at] as f32 / 100.0, frames.data[at + 1] as f32 / 100.0);
-        let gap = ((x - zone.center[0]).powi(2) + (y - zone.center[1]).powi(2)).sqrt() - zone.radius_cm;
+        let gap = zone.gap_cm(x, y);
         if gap <= 0.0 {
             return (Some(secs), 0.0);
         }

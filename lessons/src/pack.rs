@@ -130,6 +130,10 @@ pub struct Condition {
     /// The ball (the scenario's first) starts here instead, `[x, y]` in cm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball: Option<[f32; 2]>,
+    /// The ball (the scenario's first) starts rolling at this point at this speed: a shot for a goalkeeper to
+    /// save.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shot: Option<Shot>,
     /// Dance: the music is this built-in song instead (`march`, `matsuri`, `waltz`, `pop-beat`), so that a routine
     /// that keeps to the beat with `beat()` and `wait_until_beat()` dances at any tempo and one timed in
     /// milliseconds does not.
@@ -138,6 +142,31 @@ pub struct Condition {
     /// Another scenario instead of the lesson's (a check with its own scenario keeps it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<ScenarioRef>,
+}
+
+/// A ball rolled at a point, as a coach rolls it at the goal for a keeper to save.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Shot {
+    /// The point it rolls towards, `[x, y]` in cm (e.g. a corner of the goal's mouth).
+    pub at: [f32; 2],
+    /// How fast it starts, in cm/s (it slows as it rolls; a robot's kick is about 250).
+    pub speed_cm_per_s: f32,
+}
+
+impl Shot {
+    /// The velocity of a ball at `from` rolled at this shot's point, in cm/s, or why there is none.
+    pub fn velocity_from(&self, from: [f32; 2]) -> Result<[f32; 2], String> {
+        let (dx, dy) = (self.at[0] - from[0], self.at[1] - from[1]);
+        let length = (dx * dx + dy * dy).sqrt(); // IEEE square root: the same in wasm
+        if !(1.0..=600.0).contains(&self.speed_cm_per_s) {
+            return Err(format!("shot.speed_cm_per_s {}: give a speed from 1 to 600 cm/s", self.speed_cm_per_s));
+        }
+        if !length.is_finite() || length < 1.0 {
+            return Err(format!("shot.at {:?}: the ball starts there; aim the shot somewhere else", self.at));
+        }
+        Ok([dx / length * self.speed_cm_per_s, dy / length * self.speed_cm_per_s])
+    }
 }
 
 /// Where a robot starts.
@@ -336,6 +365,10 @@ impl Lesson {
             let ball = scenario.balls.first_mut().ok_or("the condition moves the ball, and the scenario has none")?;
             ball.x_cm = x;
             ball.y_cm = y;
+        }
+        if let Some(shot) = &condition.shot {
+            let ball = scenario.balls.first_mut().ok_or("the condition rolls the ball, and the scenario has none")?;
+            ball.velocity_cm_per_s = shot.velocity_from([ball.x_cm, ball.y_cm])?;
         }
         if let Some(name) = &condition.music {
             let sim_core::data::scenario::Scoring::Dance { music, .. } = &mut scenario.scoring else {

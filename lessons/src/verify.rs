@@ -173,6 +173,14 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
             if let Some(message) = &check.message {
                 texts(&at, &format!("{field}.message"), message, &mut report);
             }
+            if let Some(zone) = check.kind.zone() {
+                if let Some(problem) = zone.problem() {
+                    report(&at, &format!("{field}.zone"), problem);
+                }
+                if let Some(label) = &zone.label {
+                    texts(&at, &format!("{field}.zone.label"), label, &mut report);
+                }
+            }
             if let Some(reference) = &check.scenario
                 && let Err(message) = reference.resolve()
             {

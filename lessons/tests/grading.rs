@@ -549,3 +549,90 @@ fn a_robot_that_knocks_the_ball_away_has_not_stopped_at_it() {
     let lenient = grade(&pack, &lenient, &ram, "en").unwrap().grade;
     assert!(lenient.checks[0].passed, "{:?}", lenient.checks[0]);
 }
+
+/// The keeper drill of *Save the shot* with only its first `shots` shots.
+fn penalty_save(shots: usize) -> (LessonPack, lessons::Lesson) {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let mut lesson = pack.lessons.iter().find(|l| l.id == "penalty-save").unwrap().clone();
+    lesson.conditions.truncate(shots);
+    for check in &mut lesson.checks {
+        if let lessons::check::CheckKind::Soccer { seeds, .. } = &mut check.kind {
+            *seeds = shots as u32 + 1;
+        }
+    }
+    (pack, lesson)
+}
+
+#[test]
+fn a_keeper_drill_counts_the_shots_kept_out_and_a_keeper_fully_in_its_area_is_called_out() {
+    let (pack, lesson) = penalty_save(2);
+    // Standing still: the ball lying on the spot stays out, both corner shots go in.
+    let still = submit("while True:\n    stop()\n    wait(100)\n");
+    let graded = grade(&pack, &lesson, &still, "en").unwrap().grade;
+    let drill = &graded.checks[0];
+    assert!(!drill.passed, "{drill:?}");
+    assert!(drill.goal.starts_with("Over 3 drills: let in at most 1 in all."), "{}", drill.goal);
+    assert!(drill.result.contains("Kept the ball out in 1 of 3 drills") && drill.result.contains("Goals let in: 2"));
+    assert_eq!(drill.seed, Some(2), "the replay shown is the first shot that went in");
+    let ja = grade(&pack, &lesson, &still, "ja").unwrap().grade;
+    assert!(ja.checks[0].result.contains("3 回の練習のうち 1 回"), "{:?}", ja.checks[0]);
+    // The reference saves both; the same keeper parked on the goal line is fully inside its penalty area.
+    let solution = submit(lesson.solution.python.as_str());
+    let saved = grade(&pack, &lesson, &solution, "en").unwrap().grade;
+    assert!(saved.checks.iter().all(|c| c.passed), "{:?}", saved.checks);
+    let deep = lesson.solution.python.replace("KEEP_BACK = 18", "KEEP_BACK = 4");
+    let deep = grade(&pack, &lesson, &submit(&deep), "en").unwrap().grade;
+    assert!(!deep.checks[0].passed && deep.checks[0].result.contains("Fouls: "), "{:?}", deep.checks[0]);
+}
+
+#[test]
+fn a_rectangle_zone_measures_from_its_edges_and_a_circle_from_its_centre() {
+    let area: lessons::check::Zone = serde_json::from_value(serde_json::json!({
+        "center": [89.5, 0], "size_cm": [40, 100], "label": {"en": "in front of the goal", "ja": "ゴールの前"}
+    }))
+    .unwrap();
+    assert!(area.contains(89.5, 0.0) && area.contains(69.5, 50.0), "the middle and a corner are in");
+    assert!((area.gap_cm(89.5, 0.0) + 20.0).abs() < 1e-4, "20 cm from the nearest edge");
+    assert!((area.gap_cm(59.5, 0.0) - 10.0).abs() < 1e-4, "10 cm in front of it");
+    assert!((area.gap_cm(66.5, 54.0) - 5.0).abs() < 1e-4, "3-4-5 from the corner");
+    assert!(!area.contains(89.5, 50.01));
+    let circle: lessons::check::Zone =
+        serde_json::from_value(serde_json::json!({"center": [0, 0], "radius_cm": 10})).unwrap();
+    assert!((circle.gap_cm(30.0, 40.0) - 40.0).abs() < 1e-4 && circle.contains(6.0, 8.0));
+}
+
+#[test]
+fn a_zone_or_a_shot_written_wrong_is_named_by_the_pack_check() {
+    let (mut pack, mut lesson) = penalty_save(1);
+    let zone = |value: serde_json::Value| serde_json::from_value::<lessons::check::Zone>(value).unwrap();
+    let wrong = [
+        (zone(serde_json::json!({"center": [0, 0], "radius_cm": 5, "size_cm": [5, 5]})), "not both"),
+        (zone(serde_json::json!({"center": [0, 0]})), "give the zone a radius_cm"),
+        (zone(serde_json::json!({"center": [0, 0], "size_cm": [40, 100]})), "needs a label"),
+        (zone(serde_json::json!({"center": [0, 0], "radius_cm": -3})), "radius_cm -3"),
+        (zone(serde_json::json!({"center": [0, 0], "size_cm": [0, 9], "label": {"en": "x", "ja": "x"}})), "size_cm"),
+    ];
+    for (zone, expected) in wrong {
+        if let lessons::check::CheckKind::StayIn { zone: z, .. } = &mut lesson.checks[1].kind {
+            *z = zone;
+        }
+        pack.lessons = vec![lesson.clone()];
+        let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+        assert!(
+            problems.iter().any(|p| p.contains("soccer#penalty-save: checks[1].zone:") && p.contains(expected)),
+            "{expected}: {problems:?}"
+        );
+    }
+    // A shot of no speed, or aimed at where the ball already is, cannot be rolled.
+    let (mut pack, mut lesson) = penalty_save(1);
+    lesson.conditions[0].ball = Some([50.0, 0.0]);
+    for (shot, expected) in [
+        (serde_json::json!({"at": [109.5, 0], "speed_cm_per_s": 0}), "speed from 1 to 600"),
+        (serde_json::json!({"at": [50, 0], "speed_cm_per_s": 100}), "the ball starts there"),
+    ] {
+        lesson.conditions[0].shot = Some(serde_json::from_value(shot).unwrap());
+        pack.lessons = vec![lesson.clone()];
+        let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+        assert!(problems.iter().any(|p| p.contains("conditions[0]") && p.contains(expected)), "{problems:?}");
+    }
+}

@@ -170,6 +170,7 @@ impl Physics {
     pub fn add_ball(&mut self, ball: &BallPlacement) -> RigidBodyHandle {
         let body = RigidBodyBuilder::dynamic()
             .translation(Vector::new(ball.x_cm / CM_PER_M, ball.y_cm / CM_PER_M))
+            .linvel(Vector::new(ball.velocity_cm_per_s[0] / CM_PER_M, ball.velocity_cm_per_s[1] / CM_PER_M))
             .linear_damping(BALL_ROLLING_DAMPING)
             .angular_damping(1.0)
             .ccd_enabled(true)

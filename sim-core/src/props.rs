@@ -152,6 +152,7 @@ mod tests {
                 diameter_cm: 7.4,
                 mass_g: 80.0,
                 kind: crate::data::scenario::BallKind::Ir,
+                velocity_cm_per_s: [0.0, 0.0],
             }),
             _ => physics.add_robot(&kit, at),
         };

@@ -91,8 +91,14 @@ fn victims_start_in_the_zone_where_the_seed_puts_them() {
 /// evacuation point (the triangle in the north-west corner, corner (-45, 30)).
 fn victim_in_front(program: &str) -> sim_core::Outcome {
     let mut scenario = placed("rescue-zone", -25.0, -5.0, 0.0, 3.0);
-    scenario.balls =
-        vec![BallPlacement { x_cm: -25.0, y_cm: 7.0, diameter_cm: 4.5, mass_g: 60.0, kind: BallKind::Live }];
+    scenario.balls = vec![BallPlacement {
+        x_cm: -25.0,
+        y_cm: 7.0,
+        diameter_cm: 4.5,
+        mass_g: 60.0,
+        kind: BallKind::Live,
+        velocity_cm_per_s: [0.0, 0.0],
+    }];
     run(scenario, python(program))
 }
 
@@ -121,7 +127,14 @@ fn a_victim_carried_to_the_green_point_and_released_is_rescued() {
 fn a_victim_pushed_nowhere_near_a_point_is_not_rescued_and_grab_needs_a_gripper() {
     // In the middle of the zone, facing the judges' side: the victim is pushed south, far from both points.
     let mut scenario = placed("rescue-zone", 0.0, 15.0, 180.0, 3.0);
-    scenario.balls = vec![BallPlacement { x_cm: 0.0, y_cm: 3.0, diameter_cm: 4.5, mass_g: 60.0, kind: BallKind::Live }];
+    scenario.balls = vec![BallPlacement {
+        x_cm: 0.0,
+        y_cm: 3.0,
+        diameter_cm: 4.5,
+        mass_g: 60.0,
+        kind: BallKind::Live,
+        velocity_cm_per_s: [0.0, 0.0],
+    }];
     let world_pushed = {
         let mut world = sim_core::World::new(scenario, python("motors(30, 30)\nwait(300)\nstop()\n")).unwrap();
         world.run_to_end();

@@ -94,7 +94,14 @@ fn encoders_count_wheel_degrees() {
 fn soccer_sandbox() -> sim_core::Scenario {
     let mut s = scenario("sandbox", 2.0);
     s.robots[0].kit = sim_core::data::scenario::KitRef::Named("omni-soccer".to_owned());
-    s.balls.push(BallPlacement { x_cm: -40.0, y_cm: 0.0, diameter_cm: 7.4, mass_g: 80.0, kind: Default::default() });
+    s.balls.push(BallPlacement {
+        x_cm: -40.0,
+        y_cm: 0.0,
+        diameter_cm: 7.4,
+        mass_g: 80.0,
+        kind: Default::default(),
+        velocity_cm_per_s: [0.0, 0.0],
+    });
     s
 }
 

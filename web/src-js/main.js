@@ -73,7 +73,25 @@ async function main() {
     const pack = lessonPacks.find((p) => p.id === packId);
     return pack ? JSON.stringify(pack) : undefined;
   };
-  const loadLesson = (id) => handle.loadLesson(id, packJson(id));
+  // A lesson with conditions is graded in each of its setups (a shot from the left, tired motors): the Setup list
+  // opens the lesson in any of them, remembered per lesson (0 is the lesson's own).
+  const setupKey = (id) => `junior-arena:setup:${id}`;
+  const setupOf = (id) => {
+    const count = findLesson(lessonPacks, id)?.lesson.conditions?.length ?? 0;
+    const picked = Number(localStorage.getItem(setupKey(id)) ?? 0);
+    return Number.isInteger(picked) && picked >= 0 && picked <= count ? picked : 0;
+  };
+  const loadLesson = (id) => handle.loadLesson(id, packJson(id), setupOf(id));
+  const showSetups = (lesson, id) => {
+    const conditions = lesson?.conditions ?? [];
+    $('setup-box').hidden = conditions.length === 0;
+    if (!conditions.length) return;
+    $('setup').replaceChildren(
+      new Option(t('toolbar.setup_lesson'), '0'),
+      ...conditions.map((c, i) => new Option(localised(c.name, language), String(i + 1))),
+    );
+    $('setup').value = String(setupOf(id));
+  };
   setClassPacks(cachedClassPacks());
   const lessonOf = (name) => (name?.startsWith(LESSON) ? findLesson(lessonPacks, name.slice(LESSON.length))?.lesson ?? null : null);
   const lessonEntry = (name, slot) => {
@@ -212,6 +230,7 @@ async function main() {
     const lesson = lessonOf(name);
     blocks.setAllowed(lesson?.allowed ?? null);
     if (lesson) { fillScenarios(); lessons.show(name.slice(LESSON.length)); } else lessons.hide();
+    showSetups(lesson, name.slice(LESSON.length));
     const song = localStorage.getItem(`junior-arena:song:${name}`);
     if (song && JSON.parse(handle.music())) {
       try {
@@ -222,6 +241,7 @@ async function main() {
     showWork();
     $('slot').replaceChildren(...slotsOf().map((slot) => new Option(slot, slot)));
     $('slot').value = slotOf();
+    handle.setStudentSlot(slotOf());
     showMusicControls();
     // An open lesson says what it is about in its own panel.
     $('scenario-description').textContent = lesson ? '' : scenarios.find((s) => s.name === name).description;
@@ -486,6 +506,7 @@ async function main() {
     saveWork();
     localStorage.setItem(`junior-arena:slot:${scenario}`, e.target.value);
     showWork();
+    handle.setStudentSlot(slotOf());
   });
 
   const fillScenarios = () => {
@@ -585,6 +606,7 @@ async function main() {
     localStorage.setItem('junior-arena:language', language);
     applyLanguage();
     fillScenarios();
+    showSetups(lessonOf(scenario), scenario.slice(LESSON.length));
     courseEditor?.refresh();
     lessons.render();
     if (!$('lesson-picker').hidden) lessons.renderPicker();
@@ -605,6 +627,10 @@ async function main() {
       showScore(state.outcome.score, state);
       setStatus('status.ready');
     } catch (err) { setStatus('status.error', { error: String(err.message ?? err) }); }
+  });
+  $('setup').addEventListener('change', (e) => {
+    localStorage.setItem(setupKey(scenario.slice(LESSON.length)), e.target.value);
+    loadScenario(scenario);
   });
   $('tab-python').addEventListener('click', () => showTab('python'));
   $('help').addEventListener('click', () => {

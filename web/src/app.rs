@@ -82,8 +82,11 @@ pub struct ArenaApp {
     options: Rc<RefCell<ViewOptions>>,
     /// Plotted series, as `slot · call` titles.
     plotted: BTreeSet<String>,
-    /// The robot whose readings the HUD shows and whose values the plot offers (the first slot until chosen).
+    /// The robot whose readings the HUD shows and whose values the plot offers, when the student picked one (else
+    /// the robot the editor programs).
     focus: Option<String>,
+    /// The robot the editor programmed when `focus` was chosen: the choice lasts until the editor moves on.
+    focus_chosen_beside: Option<String>,
     /// `scenario/slot` the default plot series were last chosen for.
     defaults_for: String,
     /// Shared with the page: frame CPU times.
@@ -105,6 +108,7 @@ impl ArenaApp {
             options,
             plotted: BTreeSet::new(),
             focus: None,
+            focus_chosen_beside: None,
             defaults_for: String::new(),
             stats,
             clock_ms: None,
@@ -145,12 +149,18 @@ impl ArenaApp {
         });
     }
 
-    /// The focused robot's slot: the one chosen, if it is still in the scenario, else the first.
+    /// The focused robot's slot: the one chosen, if it is still in the scenario, else the robot the editor
+    /// programs, else the first.
     fn focus_slot(&self, session: &Session) -> String {
         let slots: Vec<&str> = session.scenario().robots.iter().map(|r| r.slot.as_str()).collect();
+        let student = session.student_slot().filter(|slot| slots.contains(slot));
         match &self.focus {
-            Some(slot) if slots.contains(&slot.as_str()) => slot.clone(),
-            _ => slots.first().map_or_else(String::new, |s| (*s).to_owned()),
+            Some(slot)
+                if slots.contains(&slot.as_str()) && self.focus_chosen_beside.as_deref() == session.student_slot() =>
+            {
+                slot.clone()
+            }
+            _ => student.or_else(|| slots.first().copied()).map_or_else(String::new, ToOwned::to_owned),
         }
     }
 
@@ -179,6 +189,7 @@ impl ArenaApp {
                 });
                 if chosen != focus {
                     self.focus = Some(chosen);
+                    self.focus_chosen_beside = session.student_slot().map(ToOwned::to_owned);
                 }
             }
             // A plotted value's button starts with a dot in its line's colour: the key to the plot, so the plot

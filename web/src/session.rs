@@ -39,6 +39,8 @@ pub struct Session {
     scrub_tick: Option<u64>,
     /// Ticks already run when the last error appeared (for the editor's marker).
     last_build_error: Option<String>,
+    /// The robot the editor programs (a lesson's keeper is `blue1`): the readings and the plot follow it.
+    student_slot: Option<String>,
 }
 
 impl Session {
@@ -56,6 +58,7 @@ impl Session {
             speed: Speed::Times(1.0),
             accumulator_secs: 0.0,
             scrub_tick: None,
+            student_slot: None,
             last_build_error: None,
         };
         session.record();
@@ -87,6 +90,16 @@ impl Session {
         };
         *music = song;
         self.reset()
+    }
+
+    /// Says which robot the editor programs, so the readings and the plot show it first.
+    pub fn set_student_slot(&mut self, slot: &str) {
+        self.student_slot = Some(slot.to_owned());
+    }
+
+    /// The robot the editor programs, when the page said.
+    pub fn student_slot(&self) -> Option<&str> {
+        self.student_slot.as_deref()
     }
 
     /// Name of the loaded scenario.

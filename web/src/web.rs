@@ -232,6 +232,14 @@ impl WebHandle {
         Ok(())
     }
 
+    /// Says which robot the editor programs (its slot): the sensor readings and the plot show that robot
+    /// until the student picks another.
+    #[wasm_bindgen(js_name = setStudentSlot)]
+    pub fn set_student_slot(&self, slot: &str) {
+        self.session.borrow_mut().set_student_slot(slot);
+        self.repaint();
+    }
+
     /// Runs the loaded scenario again from the start with another seed (like `arena run --seed`): another random
     /// Rescue course, other sensor noise, another kick-off draw.
     #[wasm_bindgen(js_name = setSeed)]

@@ -404,7 +404,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 42, 'four packs, 42 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 43, 'four packs, 43 lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
@@ -846,6 +846,40 @@ test('the Seed box runs the scenario again with another seed: another random cou
   await page.fill('#seed', '-3');
   await page.dispatchEvent('#seed', 'change');
   assert.equal(await page.inputValue('#seed'), '0');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a lesson with setups opens in any of them: the keeper sees the shot it is graded on', async () => {
+  const { page, problems } = await openPage();
+  assert.equal(await page.isVisible('#setup'), false, 'no Setup list outside a lesson with conditions');
+  await page.evaluate(() => window.juniorArena.lessons.open('soccer#penalty-save'));
+  await page.waitForSelector('#setup', { state: 'visible' });
+  const names = await page.$$eval('#setup option', (options) => options.map((o) => o.textContent));
+  assert.equal(names.length, 13, 'the lesson itself and its 12 shots');
+  assert.equal(names[0], 'As in the lesson');
+  assert.match(names[1], /shot from the middle at the top corner/);
+  const still = 'while True:\n    stop()\n    wait(100)\n';
+  // As in the lesson the ball lies on the spot: nothing goes in.
+  await page.evaluate((source) => window.juniorArena.setProgram('blue1', source), still);
+  const resting = await page.evaluate(() => window.juniorArena.run({ duration: 3 }));
+  assert.equal(resting.score.yellow, 0);
+  // The first shot rolls past a keeper that stands still, as the grader's drill does.
+  await page.selectOption('#setup', '1');
+  await page.evaluate((source) => window.juniorArena.setProgram('blue1', source), still);
+  const shot = await page.evaluate(() => window.juniorArena.run({ duration: 3 }));
+  assert.equal(shot.score.yellow, 1, 'the rolled shot went in');
+  // The setup is kept over a reload, per lesson, and speaks the student's language.
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.equal(await page.inputValue('#setup'), '1');
+  await page.selectOption('#language', 'ja');
+  assert.equal(await page.textContent('#setup option >> nth=0'), 'レッスンのとおり');
+  assert.match(await page.textContent('#setup option >> nth=1'), /シュートが真ん中から上のすみへ来るとき/);
+  await page.selectOption('#language', 'en');
+  // A lesson without conditions has no Setup list.
+  await page.evaluate(() => window.juniorArena.lessons.open('soccer#goalie'));
+  assert.equal(await page.isVisible('#setup'), false);
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -249,6 +249,14 @@ pub struct BallPlacement {
     /// (`orange`, cameras).
     #[serde(default)]
     pub kind: BallKind,
+    /// How fast and which way it is rolling at the start, in cm/s (field frame; default at rest): a shot rolled
+    /// at a goal for a goalkeeper to save, a pass to take.
+    #[serde(default, skip_serializing_if = "is_at_rest")]
+    pub velocity_cm_per_s: [f32; 2],
+}
+
+fn is_at_rest(velocity: &[f32; 2]) -> bool {
+    *velocity == [0.0, 0.0]
 }
 
 /// Which sensors see a ball.

@@ -129,6 +129,7 @@ pub fn victim_placements(course: &Course, seed: u64) -> Vec<BallPlacement> {
                 diameter_cm: VICTIM_DIAMETER_CM,
                 mass_g: VICTIM_MASS_G,
                 kind,
+                velocity_cm_per_s: [0.0, 0.0],
             });
             break;
         }

@@ -97,6 +97,9 @@ pub struct Referee {
     pub(crate) home: Vec<BodyPose>,
     /// Where the ball starts at a first-half kick-off (the centre spot, or a drill's spot).
     pub(crate) ball_home: Vec2,
+    /// How the ball rolls when play first starts (a drill's shot; at rest in a match). Later kick-offs put it
+    /// down at rest.
+    ball_start_velocity: Vec2,
     pub(crate) state: MatchState,
     /// The team that kicked off the match (the other one kicks off the second half).
     pub(crate) first_kickoff: Team,
@@ -133,6 +136,10 @@ impl Referee {
             teams: teams?,
             home,
             ball_home: scenario.balls.first().map_or(Vec2::default(), |b| Vec2::new(b.x_cm, b.y_cm)),
+            ball_start_velocity: scenario
+                .balls
+                .first()
+                .map_or(Vec2::default(), |b| Vec2::new(b.velocity_cm_per_s[0], b.velocity_cm_per_s[1])),
             state: MatchState {
                 half: 1,
                 goals: [0, 0],
@@ -191,6 +198,11 @@ impl Referee {
             kickoff::kick_off(self, pitch, team, &text);
         } else {
             kickoff::kick_off(self, pitch, Team::Yellow, "The match starts: yellow kicks off.");
+        }
+        if self.ball_start_velocity != Vec2::default()
+            && let Some(ball) = pitch.balls.first()
+        {
+            pitch.physics.set_velocity(ball.body, self.ball_start_velocity);
         }
     }
 

@@ -20,11 +20,18 @@ impl WebHandle {
     }
 
     /// Opens lesson `PACK#LESSON` (of the built-in packs, or of the pack `pack_json` when given) in the simulator
-    /// (as the scenario `lesson:PACK#LESSON`); returns the slot the student programs.
+    /// (as the scenario `lesson:PACK#LESSON`), in its setup number `setup` (0 or none: the lesson's own, 1: its
+    /// first condition — the ball elsewhere, a shot, tired motors — and so on, as the grader tries them); returns
+    /// the slot the student programs.
     #[wasm_bindgen(js_name = loadLesson)]
-    pub fn load_lesson(&self, id: &str, pack_json: Option<String>) -> Result<String, JsValue> {
+    pub fn load_lesson(&self, id: &str, pack_json: Option<String>, setup: Option<u32>) -> Result<String, JsValue> {
         let (scenario, slot) = with_lesson(id, pack_json, |_, lesson| {
-            let scenario = lesson.scenario().map_err(js_error)?;
+            let setups = lesson.setups();
+            let index = setup.unwrap_or(0) as usize;
+            let condition = *setups.get(index).ok_or_else(|| {
+                js_error(format!("the lesson has {} setups; there is no setup {index}", setups.len()))
+            })?;
+            let scenario = lesson.scenario_in(None, condition).map_err(js_error)?;
             let slot = lesson.slot_in(&scenario).map_err(js_error)?;
             Ok((scenario, slot))
         })?;

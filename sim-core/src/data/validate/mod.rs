@@ -66,6 +66,8 @@ const MAX_ARENA_CM: f32 = 2000.0;
 pub const MAX_ROBOTS: usize = 16;
 /// Most balls, floor shapes, floor tiles, walls and points of one line in a scenario.
 const MAX_BALLS: usize = 16;
+/// The fastest a ball may start rolling, in cm/s (a hard kick is about 300).
+const MAX_BALL_SPEED_CM_PER_S: f32 = 600.0;
 const MAX_SHAPES: usize = 5000;
 const MAX_TILES: usize = 2500;
 const MAX_WALLS: usize = 2000;
@@ -175,6 +177,10 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
         check.range(format!("{at}.y_cm"), ball.y_cm, -half_h, half_h, "cm");
         check.range(format!("{at}.diameter_cm"), ball.diameter_cm, 1.0, 30.0, "cm");
         check.range(format!("{at}.mass_g"), ball.mass_g, 1.0, 2000.0, "g");
+        for (i, value) in ball.velocity_cm_per_s.into_iter().enumerate() {
+            let path = format!("{at}.velocity_cm_per_s[{i}]");
+            check.range(path, value, -MAX_BALL_SPEED_CM_PER_S, MAX_BALL_SPEED_CM_PER_S, "cm/s");
+        }
     }
     let noise = &scenario.sensor_noise;
     for (name, value) in [
