@@ -239,7 +239,7 @@ impl<'de> Deserialize<'de> for ScenarioRef {
         if let serde_json::Value::String(name) = value {
             return Ok(Self::Named(name));
         }
-        serde_path_to_error::deserialize(value).map(|s| Self::Inline(Box::new(s))).map_err(|e| {
+        let mut scenario: Scenario = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             if path == "." {
@@ -247,7 +247,13 @@ impl<'de> Deserialize<'de> for ScenarioRef {
             } else {
                 serde::de::Error::custom(format!("at `{path}` in the scenario: {inner}"))
             }
-        })
+        })?;
+        // As a scenario file is loaded: a random Rescue course is made from the scenario's own seed (serde alone
+        // leaves the course of the default seed under a scenario that says another).
+        scenario
+            .remake_random_course()
+            .map_err(|e| serde::de::Error::custom(format!("at `arena` in the scenario: {e}")))?;
+        Ok(Self::Inline(Box::new(scenario)))
     }
 }
 

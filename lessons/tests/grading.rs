@@ -636,3 +636,20 @@ fn a_zone_or_a_shot_written_wrong_is_named_by_the_pack_check() {
         assert!(problems.iter().any(|p| p.contains("conditions[0]") && p.contains(expected)), "{problems:?}");
     }
 }
+
+#[test]
+fn a_random_course_written_out_in_a_lesson_is_laid_from_its_own_seed() {
+    // Before, serde left the default seed's course (and the robot where the file put it) under a scenario that
+    // said seed 3: a lesson graded "on seed 3" ran another course than `arena run --seed 3` and the page showed.
+    let text = sim_core::builtin::SCENARIOS.iter().find(|(n, _, _)| *n == "rescue-random-easy").unwrap().2;
+    let mut json: serde_json::Value = serde_json::from_str(text).unwrap();
+    json["seed"] = 3.into();
+    let from_file = sim_core::data::parse_scenario("seed-3.json", &json.to_string()).unwrap();
+    let in_lesson: lessons::pack::ScenarioRef = serde_json::from_value(json.clone()).unwrap();
+    let in_lesson = in_lesson.resolve().unwrap();
+    assert_eq!(in_lesson.arena, from_file.arena);
+    assert_eq!(in_lesson.robots, from_file.robots, "on the course's start tile");
+    json["seed"] = 1.into();
+    let first = sim_core::data::parse_scenario("seed-1.json", &json.to_string()).unwrap();
+    assert_ne!(first.arena, from_file.arena, "seed 1 is another course");
+}
