@@ -636,8 +636,9 @@ impl Grader<'_> {
             let keep = self.say(key, &params);
             goal = if goal.is_empty() { keep } else { format!("{goal} {keep}") };
         }
-        if max_fouls.is_some() {
-            let clean = self.say("grade.soccer.goal_fouls", &params);
+        if let Some(most) = max_fouls {
+            let key = if most == 0 { "grade.soccer.goal_no_fouls" } else { "grade.soccer.goal_fouls" };
+            let clean = self.say(key, &params);
             goal = if goal.is_empty() { clean } else { format!("{goal} {clean}") };
         }
         result.goal = goal;
@@ -673,7 +674,8 @@ impl Grader<'_> {
             result.result = format!("{} {}", result.result, self.say("grade.soccer.fouls", &params));
         }
         if only_fouls {
-            result.result = format!("{} {}", result.result, self.say("grade.soccer.fail_fouls", &params));
+            let key = if drill { "grade.soccer.fail_fouls_drill" } else { "grade.soccer.fail_fouls" };
+            result.result = format!("{} {}", result.result, self.say(key, &params));
         }
         if passed {
             return Ok(None);
@@ -1077,14 +1079,7 @@ fn mirrored_pct(run: &Run, of: &str, within_cm: f32) -> f64 {
         return 0.0;
     };
     let frames = run.world.recorder();
-    let bodies = frames.bodies as usize;
-    let pose = |tick: usize, index: usize| {
-        let at = (tick * bodies + index) * 3;
-        match (frames.data.get(at), frames.data.get(at + 1), frames.data.get(at + 2)) {
-            (Some(x), Some(y), Some(a)) => Some((*x as f32 / 100.0, *y as f32 / 100.0, *a as f32 / 100.0)),
-            _ => None,
-        }
-    };
+    let pose = |tick: usize, index: usize| frames.pose(tick, index);
     let (Some(start_ours), Some(start_theirs)) = (pose(0, ours), pose(0, theirs)) else { return 0.0 };
     let count = frames.frame_count();
     let mirrored = (0..count)

@@ -582,7 +582,9 @@ fn a_keeper_drill_counts_the_shots_kept_out_and_a_keeper_fully_in_its_area_is_ca
     assert!(saved.checks.iter().all(|c| c.passed), "{:?}", saved.checks);
     let deep = lesson.solution.python.replace("KEEP_BACK = 18", "KEEP_BACK = 4");
     let deep = grade(&pack, &lesson, &submit(&deep), "en").unwrap().grade;
-    assert!(!deep.checks[0].passed && deep.checks[0].result.contains("Fouls: "), "{:?}", deep.checks[0]);
+    let called = &deep.checks[0];
+    assert!(!called.passed && called.result.contains("Watch the replay of a drill with a foul."), "{called:?}");
+    assert!(called.goal.contains("Play clean: no fouls at all"), "{}", called.goal);
 }
 
 #[test]

@@ -50,8 +50,18 @@ impl FrameRecorder {
     /// Where body `body` (robots first, in scenario order, then the balls) was in frame `frame`, in cm; `None` past
     /// the recording.
     pub fn position_cm(&self, frame: usize, body: usize) -> Option<(f32, f32)> {
+        self.pose(frame, body).map(|(x, y, _)| (x, y))
+    }
+
+    /// Where body `body` was in frame `frame` and which way it faced: `(x cm, y cm, degrees counter-clockwise from
+    /// +x)`; `None` past the recording.
+    pub fn pose(&self, frame: usize, body: usize) -> Option<(f32, f32, f32)> {
+        if body >= self.bodies as usize {
+            return None; // not the next frame's first body
+        }
         let at = (frame * self.bodies as usize + body) * 3;
-        Some((*self.data.get(at)? as f32 / 100.0, *self.data.get(at + 1)? as f32 / 100.0))
+        let value = |i: usize| self.data.get(at + i).map(|v| *v as f32 / 100.0);
+        Some((value(0)?, value(1)?, value(2)?))
     }
 }
 
@@ -256,5 +266,25 @@ impl Replay {
             first_differing_event,
             stopped_by_clock: world.errors().iter().any(|e| e.code == ErrorCode::ComputingTime),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vec2;
+
+    #[test]
+    fn a_recorded_pose_reads_back_in_cm_and_degrees_and_nothing_past_the_end() {
+        let mut frames = FrameRecorder::new(2);
+        let at = |x: f32, y: f32, deg: f32| BodyPose { position_cm: Vec2::new(x, y), angle_rad: deg.to_radians() };
+        frames.push(&[at(1.5, -2.25, 90.0), at(10.0, 20.0, -45.0)]);
+        frames.push(&[at(3.0, 0.0, 0.0), at(0.0, 0.0, 0.0)]);
+        assert_eq!(frames.frame_count(), 2);
+        assert_eq!(frames.pose(0, 0), Some((1.5, -2.25, 90.0)));
+        assert_eq!(frames.position_cm(0, 1), Some((10.0, 20.0)));
+        assert_eq!(frames.pose(0, 1).map(|p| p.2), Some(-45.0));
+        assert_eq!(frames.pose(2, 0), None, "past the recording");
+        assert_eq!(frames.pose(0, 2), None, "no such body (not the next frame's first)");
     }
 }
