@@ -637,6 +637,20 @@ fn a_zone_or_a_shot_written_wrong_is_named_by_the_pack_check() {
         let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
         assert!(problems.iter().any(|p| p.contains("conditions[0]") && p.contains(expected)), "{problems:?}");
     }
+    // A shot where there is no ball to roll.
+    let mut pack = lessons::builtin_packs().iter().find(|p| p.id == "first-steps").unwrap().clone();
+    let mut lesson = pack.lessons.iter().find(|l| l.id == "drive-forward").unwrap().clone();
+    let condition: lessons::pack::Condition = serde_json::from_value(serde_json::json!({
+        "name": {"en": "with a shot", "ja": "シュート"}, "shot": {"at": [0, 0], "speed_cm_per_s": 100}
+    }))
+    .unwrap();
+    lesson.conditions = vec![condition];
+    pack.lessons = vec![lesson];
+    let problems: Vec<String> = lessons::verify::static_problems(&pack).iter().map(ToString::to_string).collect();
+    assert!(
+        problems.iter().any(|p| p.contains("conditions[0]") && p.contains("the scenario has none")),
+        "{problems:?}"
+    );
 }
 
 #[test]
