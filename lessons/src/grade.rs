@@ -1079,12 +1079,11 @@ fn mirrored_pct(run: &Run, of: &str, within_cm: f32) -> f64 {
         return 0.0;
     };
     let frames = run.world.recorder();
-    let pose = |tick: usize, index: usize| frames.pose(tick, index);
-    let (Some(start_ours), Some(start_theirs)) = (pose(0, ours), pose(0, theirs)) else { return 0.0 };
+    let (Some(start_ours), Some(start_theirs)) = (frames.pose(0, ours), frames.pose(0, theirs)) else { return 0.0 };
     let count = frames.frame_count();
     let mirrored = (0..count)
         .filter(|&tick| {
-            let (Some(a), Some(b)) = (pose(tick, ours), pose(tick, theirs)) else { return false };
+            let (Some(a), Some(b)) = (frames.pose(tick, ours), frames.pose(tick, theirs)) else { return false };
             let (dx_a, dy_a, turn_a) = (a.0 - start_ours.0, a.1 - start_ours.1, a.2 - start_ours.2);
             let (dx_b, dy_b, turn_b) = (b.0 - start_theirs.0, b.1 - start_theirs.1, b.2 - start_theirs.2);
             let off_cm = ((dx_a + dx_b).powi(2) + (dy_a - dy_b).powi(2)).sqrt();
@@ -1104,14 +1103,20 @@ fn time_in(run: &Run, zone: &Zone) -> f64 {
 
 /// Where the student's robot of `run` was in each recorded frame, in cm (none when the slot has no robot).
 fn track_of(run: &Run) -> Vec<(f32, f32)> {
-    let Some(index) = run.world.scenario().robots.iter().position(|r| r.slot == run.slot) else { return Vec::new() };
+    let Some(index) = student_body(run) else { return Vec::new() };
     let frames = run.world.recorder();
     (0..frames.frame_count()).map_while(|frame| frames.position_cm(frame, index)).collect()
 }
 
+/// The student's robot's body in `run`'s recording (robots come first, in scenario order).
+fn student_body(run: &Run) -> Option<usize> {
+    run.world.scenario().robots.iter().position(|r| r.slot == run.slot)
+}
+
 /// How far from `zone`'s edge the robot of `run` started (its first recorded frame).
 fn start_gap(run: &Run, zone: &Zone) -> f32 {
-    track_of(run).first().map_or(0.0, |(x, y)| zone.gap_cm(*x, *y))
+    let start = student_body(run).and_then(|index| run.world.recorder().position_cm(0, index));
+    start.map_or(0.0, |(x, y)| zone.gap_cm(x, y))
 }
 
 /// Whether the robot is ever outside `zone`.
