@@ -46,6 +46,35 @@ fn a_ramp_down_tilts_the_other_way() {
     assert_eq!(printed(&back), ["20.0"], "facing back up it");
 }
 
+/// `rescue-obstacles-and-ramps` with its ramp up (tile (4, 1)) at another steepness, as a course file says it.
+fn ramp_course(slope: &str) -> String {
+    include_str!("../../assets/courses/rescue-obstacles-and-ramps.json")
+        .replace(r#""turns": 1, "ramp": true }"#, &format!(r#""turns": 1, "ramp": true{slope} }}"#))
+}
+
+#[test]
+fn a_course_sets_a_ramp_steepness_and_a_wrong_one_is_named() {
+    let course = sim_core::data::parse_course("steep.json", &ramp_course(r#", "ramp_slope_deg": 25"#)).unwrap();
+    // `on_course` puts the robot on the start tile and gives the course's time limit: move it back onto the ramp.
+    let mut scenario = common::scenario("rescue-obstacles-and-ramps", 0.5).on_course(&course).unwrap();
+    let robot = &mut scenario.robots[0];
+    (robot.x_cm, robot.y_cm, robot.heading_deg) = (60.0, 0.0, 180.0);
+    scenario.duration_secs = 0.5;
+    assert_eq!(printed(&run(scenario, python("print(tilt())\n"))), ["25.0"], "facing up a 25° ramp");
+    for (bad, expected) in
+        [(r#", "ramp_slope_deg": 40"#, "tiles[5].ramp_slope_deg"), (r#", "ramp_slope_deg": -5"#, "from 5 to 25")]
+    {
+        let error = sim_core::data::parse_course("steep.json", &ramp_course(bad)).unwrap_err().to_string();
+        assert!(error.contains(expected), "{bad}: {error}");
+    }
+    let flat_with_slope = include_str!("../../assets/courses/rescue-obstacles-and-ramps.json").replace(
+        r#""tile": "tile-0", "checkpoint": true }"#,
+        r#""tile": "tile-0", "checkpoint": true, "ramp_slope_deg": 10 }"#,
+    );
+    let error = sim_core::data::parse_course("steep.json", &flat_with_slope).unwrap_err().to_string();
+    assert!(error.contains("ramp_slope_deg but no ramp"), "{error}");
+}
+
 #[test]
 fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
     let program = "motors(50, 50)\nwait(600)\nstop()\n";

@@ -146,7 +146,7 @@ export class CourseEditor {
         if (!tile) break;
         if (!tile.ramp) tile.ramp = true;
         else if (!tile.ramp_down) tile.ramp_down = true;
-        else { delete tile.ramp; delete tile.ramp_down; }
+        else { delete tile.ramp; delete tile.ramp_down; delete tile.ramp_slope_deg; }
         break;
       case 'obstacle': cycle('obstacles'); break;
       case 'speed_bump': cycle('speed_bumps'); break;
@@ -207,7 +207,7 @@ export class CourseEditor {
     const button = (key, onclick, extra = {}) => el('button', { type: 'button', 'data-i18n': key, onclick, ...extra }, t(key));
     const builtins = el('select', { id: 'course-builtin', 'aria-label': t('course_editor.open_builtin') },
       new Option(t('course_editor.open_builtin'), ''));
-    for (const name of ['rescue-first-line', 'rescue-gaps-and-turns', 'rescue-obstacles-and-ramps', 'rescue-intersections', 'rescue-zone', 'rescue-championship']) {
+    for (const name of this.handle.builtinCourseNames()) {
       builtins.append(new Option(name, name));
     }
     builtins.addEventListener('change', () => {

@@ -117,6 +117,12 @@ impl WebHandle {
         to_json(&sim_core::rescue::palette::palette())
     }
 
+    /// The built-in courses' names, sorted, for the editor's "open a built-in course" list.
+    #[wasm_bindgen(js_name = builtinCourseNames)]
+    pub fn builtin_course_names(&self) -> Vec<String> {
+        sim_core::builtin::COURSES.iter().map(|(name, _, _)| (*name).to_owned()).collect()
+    }
+
     /// A built-in course's JSON text, to start a design from.
     #[wasm_bindgen(js_name = builtinCourse)]
     pub fn builtin_course(&self, name: &str) -> Result<String, JsValue> {

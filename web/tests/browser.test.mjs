@@ -250,6 +250,11 @@ test('a teacher builds a course in the course editor, sees it checked, and drive
 test('the course editor lays an evacuation zone and opens built-in courses', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-course-editor');
+  // Every built-in course is offered (the list comes from the app, not a copy in the page).
+  const offered = await page.$$eval('#course-builtin option', (els) => els.map((o) => o.value).filter(Boolean));
+  for (const name of ['rescue-first-line', 'rescue-sharp-corners', 'rescue-zone', 'rescue-championship']) {
+    assert.ok(offered.includes(name), `${name} in ${offered}`);
+  }
   await page.selectOption('#course-builtin', 'rescue-zone');
   await page.waitForSelector('#course-status.fine');
   assert.equal(await page.$$eval('#course-grid img', (els) => els.length), 19);

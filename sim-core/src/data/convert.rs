@@ -56,6 +56,7 @@ pub fn course_from_cms(map: &CmsMap, name: Option<&str>) -> Result<Course, Conve
             speed_bumps: tile.items.speedbumps,
             ramp: tile.items.ramp_points,
             ramp_down: false,
+            ramp_slope_deg: None,
             zone_entrance: None,
             zone_exit: None,
             evacuation_point: None,

@@ -100,6 +100,9 @@ pub struct CourseTile {
     /// The ramp on this tile goes down the way the robot drives (back down from a level reached by a ramp up).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub ramp_down: bool,
+    /// How steep the ramp on this tile is, in degrees (the rules allow up to 25°; 20° when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_slope_deg: Option<f32>,
     /// The side (`top`, `right`, `bottom`, `left`, in the map) the evacuation zone is entered by — on the zone
     /// tile there; written by the path finder when the course is loaded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -295,8 +298,8 @@ impl Course {
 /// Depth of a speed bump across the way, in cm, and its slope (≤ 1 cm high: up and down over 6 cm each).
 const BUMP_DEPTH_CM: f32 = 12.0;
 const BUMP_SLOPE_DEG: f32 = 10.0;
-/// A scoring ramp's slope (the rules allow up to 25°).
-const RAMP_SLOPE_DEG: f32 = 20.0;
+/// A scoring ramp's slope when its tile gives none (the rules allow up to 25°).
+pub const RAMP_SLOPE_DEG: f32 = 20.0;
 /// A seesaw board's tilt either side of its pivot.
 const SEESAW_SLOPE_DEG: f32 = 12.0;
 /// Side of an obstacle brick in cm.
@@ -341,7 +344,8 @@ fn tile_elements(
         |kind, slope_deg| Incline { kind, center, size_cm: [TILE_CM, TILE_CM], uphill_deg: along_deg, slope_deg };
     if tile.ramp {
         let uphill_deg = if tile.ramp_down { along_deg + 180.0 } else { along_deg };
-        inclines.push(Incline { uphill_deg, ..whole(InclineKind::Ramp, RAMP_SLOPE_DEG) });
+        inclines
+            .push(Incline { uphill_deg, ..whole(InclineKind::Ramp, tile.ramp_slope_deg.unwrap_or(RAMP_SLOPE_DEG)) });
     }
     if tile.tile == "seesaw" {
         inclines.push(whole(InclineKind::Seesaw, SEESAW_SLOPE_DEG));

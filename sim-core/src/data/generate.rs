@@ -192,6 +192,7 @@ fn lay_tiles(rng: &mut Pcg32, request: Request, walk: &[Step]) -> Course {
             speed_bumps: 0,
             ramp: false,
             ramp_down: false,
+            ramp_slope_deg: None,
             zone_entrance: None,
             zone_exit: None,
             evacuation_point: None,

@@ -30,6 +30,15 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                 format!("{:?} has ramp_down but no ramp: add \"ramp\": true", tile.at),
             );
         }
+        if let Some(slope) = tile.ramp_slope_deg {
+            if !tile.ramp {
+                check.fail(
+                    format!("{at}.ramp_slope_deg"),
+                    format!("{:?} has a ramp_slope_deg but no ramp: add \"ramp\": true", tile.at),
+                );
+            }
+            check.range(format!("{at}.ramp_slope_deg"), slope, 5.0, 25.0, "°");
+        }
         if tile.turns > 3 {
             check.fail(format!("{at}.turns"), format!("{} quarter turns: use 0, 1, 2 or 3", tile.turns));
         }
