@@ -159,8 +159,10 @@ impl Shot {
     pub fn velocity_from(&self, from: [f32; 2]) -> Result<[f32; 2], String> {
         let (dx, dy) = (self.at[0] - from[0], self.at[1] - from[1]);
         let length = (dx * dx + dy * dy).sqrt(); // IEEE square root: the same in wasm
-        if !(1.0..=600.0).contains(&self.speed_cm_per_s) {
-            return Err(format!("shot.speed_cm_per_s {}: give a speed from 1 to 600 cm/s", self.speed_cm_per_s));
+        // The scenario's own limit on a ball's start speed: a shot the scenario would refuse is refused here, by name.
+        let fastest = sim_core::data::scenario::MAX_BALL_SPEED_CM_PER_S;
+        if !(1.0..=fastest).contains(&self.speed_cm_per_s) {
+            return Err(format!("shot.speed_cm_per_s {}: give a speed from 1 to {fastest} cm/s", self.speed_cm_per_s));
         }
         if !length.is_finite() || length < 1.0 {
             return Err(format!("shot.at {:?}: the ball starts there; aim the shot somewhere else", self.at));

@@ -49,6 +49,9 @@ fn default_seed() -> u64 {
 /// Longest run a scenario may last, in simulated seconds.
 pub const MAX_DURATION_SECS: f32 = 3600.0;
 
+/// The fastest a ball may start rolling, in cm/s (a hard kick is about 300).
+pub const MAX_BALL_SPEED_CM_PER_S: f32 = 600.0;
+
 impl Scenario {
     /// The music robots hear beats from: the Dance song, or a 120 bpm metronome for other scoring.
     pub fn song(&self) -> super::music::Song {

@@ -11,7 +11,7 @@ pub(crate) use music::validate_song;
 use super::arena::{Arena, FloorShape};
 use super::field::SoccerField;
 use super::kit::{Drive, RobotKit, SensorKind};
-use super::scenario::{KitRef, Scenario};
+use super::scenario::{KitRef, MAX_BALL_SPEED_CM_PER_S, Scenario};
 
 /// One out-of-range value: where and why.
 #[derive(Debug)]
@@ -66,8 +66,6 @@ const MAX_ARENA_CM: f32 = 2000.0;
 pub const MAX_ROBOTS: usize = 16;
 /// Most balls, floor shapes, floor tiles, walls and points of one line in a scenario.
 const MAX_BALLS: usize = 16;
-/// The fastest a ball may start rolling, in cm/s (a hard kick is about 300).
-const MAX_BALL_SPEED_CM_PER_S: f32 = 600.0;
 const MAX_SHAPES: usize = 5000;
 const MAX_TILES: usize = 2500;
 const MAX_WALLS: usize = 2000;
