@@ -299,7 +299,7 @@ impl Course {
 const BUMP_DEPTH_CM: f32 = 12.0;
 const BUMP_SLOPE_DEG: f32 = 10.0;
 /// A scoring ramp's slope when its tile gives none (the rules allow up to 25°).
-pub const RAMP_SLOPE_DEG: f32 = 20.0;
+const RAMP_SLOPE_DEG: f32 = 20.0;
 /// A seesaw board's tilt either side of its pivot.
 const SEESAW_SLOPE_DEG: f32 = 12.0;
 /// Side of an obstacle brick in cm.
