@@ -282,9 +282,11 @@ impl Generator {
         while at < breadth.len() {
             let block = breadth[at];
             at += 1;
-            if let Some(inputs) = block["inputs"].as_object() {
-                breadth.extend(inputs.values().filter_map(|input| input.get("block").or_else(|| input.get("shadow"))));
-            }
+            breadth.extend(
+                inputs_in_order(block)
+                    .into_iter()
+                    .filter_map(|input| input.get("block").or_else(|| input.get("shadow"))),
+            );
             breadth.extend(block["next"].get("block"));
         }
         let mut used = Vec::new();
@@ -503,6 +505,7 @@ impl Generator {
                 let ms = self.value_or(block, "MS", none, "200", d)?;
                 statement(format!("sound({freq}, {ms})\n"))
             }
+            "robot_send" => statement(format!("send({})\n", self.value_or(block, "MESSAGE", none, "0", d)?)),
             "robot_wait_beats" => statement(format!("wait_beats({})\n", self.value_or(block, "N", none, "1", d)?)),
             "robot_wait_until_beat" => {
                 statement(format!("wait_until_beat({})\n", self.value_or(block, "N", none, "1", d)?))
@@ -533,6 +536,7 @@ impl Generator {
             "robot_gyro" => value("gyro()".to_owned(), Order::FUNCTION_CALL),
             "robot_tilt" => value("tilt()".to_owned(), Order::FUNCTION_CALL),
             "robot_ball_pulses" => value("ball_pulses()".to_owned(), Order::FUNCTION_CALL),
+            "robot_receive" => value("receive()".to_owned(), Order::FUNCTION_CALL),
             "robot_beat" => value("beat()".to_owned(), Order::FUNCTION_CALL),
             "robot_bar" => value("bar()".to_owned(), Order::FUNCTION_CALL),
             "robot_bpm" => value("bpm()".to_owned(), Order::FUNCTION_CALL),
@@ -937,6 +941,60 @@ impl Generator {
     }
 }
 
+/// Input names in the order Blockly's blocks define them (for the blocks we generate, each block's own inputs keep
+/// this relative order); `DO` comes last, after a loop's settings.
+const INPUT_ORDER: &[&str] = &[
+    "FROM",
+    "TO",
+    "BY",
+    "TIMES",
+    "BOOL",
+    "VALUE",
+    "LOW",
+    "HIGH",
+    "A",
+    "B",
+    "LEFT",
+    "RIGHT",
+    "DIRECTION",
+    "BEATS",
+    "SPEED",
+    "TURN",
+    "FREQ",
+    "MS",
+    "DIVIDEND",
+    "DIVISOR",
+    "NUM",
+    "TEXT",
+    "N",
+    "MESSAGE",
+    "STACK",
+    "RETURN",
+    "DO",
+];
+
+/// A block's inputs in the order Blockly keeps its child blocks: the order of the block's input list, which is the
+/// order Blockly saves them in (`IF0`, `DO0`, `IF1`, `DO1`, …, `ELSE`; `ADD0` … `ADD10`) — not the names' sorted
+/// order that a JSON map without key order gives. Which variable Blockly declares first depends on it.
+fn inputs_in_order(block: &Value) -> Vec<&Value> {
+    let Some(inputs) = block["inputs"].as_object() else { return Vec::new() };
+    let rank = |name: &str| -> (usize, u64, usize) {
+        let digits = name.trim_start_matches(|c: char| !c.is_ascii_digit());
+        let stem = &name[..name.len() - digits.len()];
+        let number = digits.parse::<u64>().ok();
+        match (stem, number) {
+            ("IF", Some(n)) => (0, n, 0),
+            ("DO", Some(n)) => (0, n, 1),
+            ("ELSE", None) => (0, u64::MAX, 0),
+            (_, Some(n)) => (1, n, 0),
+            _ => (2, 0, INPUT_ORDER.iter().position(|known| *known == name).unwrap_or(INPUT_ORDER.len())),
+        }
+    };
+    let mut named: Vec<(&String, &Value)> = inputs.iter().collect();
+    named.sort_by(|(a, _), (b, _)| rank(a).cmp(&rank(b)).then_with(|| a.cmp(b)));
+    named.into_iter().map(|(_, input)| input).collect()
+}
+
 fn kind(block: &Value) -> &str {
     block["type"].as_str().unwrap_or_default()
 }
@@ -949,11 +1007,9 @@ fn collect<'v>(block: &'v Value, all: &mut Vec<&'v Value>, depth: usize) -> Resu
     let mut current = Some(block);
     while let Some(block) = current {
         all.push(block);
-        if let Some(inputs) = block["inputs"].as_object() {
-            for input in inputs.values() {
-                if let Some(inner) = input.get("block").or_else(|| input.get("shadow")) {
-                    collect(inner, all, depth + 1)?;
-                }
+        for input in inputs_in_order(block) {
+            if let Some(inner) = input.get("block").or_else(|| input.get("shadow")) {
+                collect(inner, all, depth + 1)?;
             }
         }
         current = block["next"].get("block");
@@ -1009,6 +1065,22 @@ mod tests {
                 assert_eq!(python_of(blocks).unwrap(), program.python, "{}", lesson.id);
             }
         }
+    }
+
+    #[test]
+    fn variables_are_declared_in_the_order_blockly_finds_them_not_in_the_inputs_sorted_order() {
+        // Blockly walks an if block's inputs as it lists them (IF0, DO0, …): `a` (in IF0) before `b` (in DO0),
+        // though "DO0" sorts before "IF0".
+        let mut program = workspace(serde_json::json!({
+            "type": "controls_if", "id": "if",
+            "inputs": {
+                "IF0": {"block": {"type": "variables_get", "id": "g", "fields": {"VAR": {"id": "va"}}}},
+                "DO0": {"block": {"type": "variables_set", "id": "s", "fields": {"VAR": {"id": "vb"}},
+                    "inputs": {"VALUE": {"block": {"type": "math_number", "id": "n", "fields": {"NUM": 1}}}}}}
+            }
+        }));
+        program["variables"] = serde_json::json!([{"name": "b", "id": "vb"}, {"name": "a", "id": "va"}]);
+        assert_eq!(python_of(&program).unwrap(), "a = None\nb = None\n\n\nif a:\n  b = 1\n");
     }
 
     #[test]
