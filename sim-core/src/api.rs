@@ -194,6 +194,18 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         doc: "Plays a tone of freq_hz hertz for ms milliseconds (the program does not wait for it).",
     },
     ApiFunction {
+        name: "send",
+        signature: "send(message)",
+        returns: "nothing",
+        doc: "Team radio: sends a number or a short text (up to 40 characters) to your team-mates (in soccer, the robots of your team; elsewhere every other robot). It arrives within 10 ms.",
+    },
+    ApiFunction {
+        name: "receive",
+        signature: "receive()",
+        returns: "a number, a text or None",
+        doc: "Team radio: the newest message a team-mate sent since you last called receive(), or None when nothing new came.",
+    },
+    ApiFunction {
         name: "beat",
         signature: "beat()",
         returns: "a number",
@@ -851,6 +863,38 @@ impl RobotApi<'_> {
         };
         self.events.push(event);
         Ok(())
+    }
+
+    /// `send(message)`: broadcasts `message` to the team-mates (see [`crate::radio`]).
+    pub fn send(&mut self, message: crate::radio::RadioMessage) -> Result<(), ApiError> {
+        self.charge();
+        if let crate::radio::RadioMessage::Text(text) = &message
+            && text.chars().count() > crate::radio::MAX_TEXT_CHARS
+        {
+            return Err(ApiError::BadValue {
+                function: "send",
+                message: format!(
+                    "a message may be at most {} characters long; send a number or a short word such as \"attack\"",
+                    crate::radio::MAX_TEXT_CHARS
+                ),
+            });
+        }
+        if let crate::radio::RadioMessage::Float(value) = message
+            && !value.is_finite()
+        {
+            return Err(ApiError::BadValue {
+                function: "send",
+                message: "send a real number, not nan or inf".to_owned(),
+            });
+        }
+        self.robot.radio_sent = Some(message);
+        Ok(())
+    }
+
+    /// `receive()`: the newest unread message from a team-mate, if any.
+    pub fn receive(&mut self) -> Option<crate::radio::RadioMessage> {
+        self.charge();
+        self.robot.radio_inbox.take()
     }
 
     /// `beat()`: the music's beat at the robot's time.

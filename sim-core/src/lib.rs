@@ -24,6 +24,7 @@ mod noise;
 pub mod outcome;
 pub mod physics;
 mod props;
+pub mod radio;
 pub mod replay;
 pub mod rescue;
 mod robot;

@@ -49,6 +49,10 @@ pub struct Robot {
     pub touching_wall: bool,
     /// How many times it has bumped into a wall or block (each new touch counts once).
     pub wall_hits: u32,
+    /// The newest message `send()` gave during this tick: it goes out at the end of the tick.
+    pub radio_sent: Option<crate::radio::RadioMessage>,
+    /// The newest message from a team-mate not yet read by `receive()`.
+    pub radio_inbox: Option<crate::radio::RadioMessage>,
 }
 
 impl Robot {

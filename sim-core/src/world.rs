@@ -216,6 +216,8 @@ impl World {
                 compass_zero_deg: 0.0,
                 touching_wall: false,
                 wall_hits: 0,
+                radio_sent: None,
+                radio_inbox: None,
             });
             brains.push(brain);
             program_states.push(state);
@@ -328,6 +330,7 @@ impl World {
         }
         let tick_end_us = (self.tick + 1) * self.params.tick_us;
         self.run_brains(tick_end_us);
+        crate::radio::deliver(&mut self.robots);
         self.actuate();
         self.props.walk(&mut self.physics, tick_end_us as f64 / 1e6, self.params.dt_secs());
         self.roll_balls_off_wedges();
@@ -521,6 +524,10 @@ impl World {
             }
             h.u64(robot.clock_us);
             h.bytes(robot.led.as_deref().unwrap_or("").as_bytes());
+            // Only a robot with an unread message adds to the digest, so runs without the radio keep their hashes.
+            if let Some(message) = &robot.radio_inbox {
+                h.bytes(&message.hash_bytes());
+            }
         }
         for ball in &self.balls {
             self.hash_body(&mut h, ball.body);

@@ -67,7 +67,7 @@ function randomWorkspace(seed) {
   const numberValue = (depth) => {
     if (depth > 2 || next() < 0.4) return number();
     const kind = pick(['math_arithmetic', 'math_single', 'math_round', 'math_modulo', 'math_constrain', 'math_random_int',
-      'robot_light', 'robot_distance', 'robot_heading', 'robot_time', 'robot_ball_direction', 'robot_camera_goal', 'variables_get', 'text_length']);
+      'robot_light', 'robot_distance', 'robot_heading', 'robot_time', 'robot_ball_direction', 'robot_camera_goal', 'robot_receive', 'variables_get', 'text_length']);
     const block = { type: kind, id: fresh() };
     if (kind === 'math_arithmetic') Object.assign(block, { fields: { OP: pick(['ADD', 'MINUS', 'MULTIPLY', 'DIVIDE', 'POWER']) }, inputs: { A: numberValue(depth + 1), B: numberValue(depth + 1) } });
     if (kind === 'math_single') Object.assign(block, { fields: { OP: pick(['ROOT', 'ABS', 'NEG', 'LN', 'LOG10', 'EXP', 'POW10']) }, inputs: { NUM: numberValue(depth + 1) } });
@@ -94,7 +94,7 @@ function randomWorkspace(seed) {
   };
   const statement = (depth) => {
     const kinds = ['robot_motors', 'robot_drive', 'robot_stop', 'robot_wait', 'robot_led', 'robot_sound', 'text_print', 'variables_set',
-      'math_change', 'robot_wait_until_beat', 'robot_spin', 'robot_arc', 'robot_shake', 'robot_kick', 'procedures_callnoreturn'];
+      'math_change', 'robot_wait_until_beat', 'robot_spin', 'robot_arc', 'robot_shake', 'robot_kick', 'robot_send', 'procedures_callnoreturn'];
     if (depth < 3) kinds.push('controls_if', 'controls_repeat_ext', 'controls_whileUntil', 'controls_for', 'robot_forever');
     const kind = pick(kinds);
     const block = { type: kind, id: fresh() };
@@ -103,6 +103,7 @@ function randomWorkspace(seed) {
     if (kind === 'robot_wait') block.inputs = { MS: numberValue(0) };
     if (kind === 'robot_led') block.fields = { COLOR: pick(['red', 'green', 'off']) };
     if (kind === 'robot_sound') block.inputs = { FREQ: number(), MS: number() };
+    if (kind === 'robot_send') block.inputs = next() < 0.3 ? {} : { MESSAGE: numberValue(0) };
     if (kind === 'text_print') {
       const itemCount = pick([0, 1, 2, 3]);
       const items = [{ block: { type: 'text', id: fresh(), fields: { TEXT: 'x=' } } }, numberValue(1), numberValue(1)];

@@ -28,6 +28,7 @@ use super::messages::{Fault, failure_from_exception};
 use super::{Brain, BrainStatus, ProgramFailure};
 use crate::api::{ApiError, FUNCTIONS, RobotApi};
 use crate::events::ErrorCode;
+use crate::radio::RadioMessage;
 
 /// Resource limits of one Python program.
 #[derive(Clone, Debug)]
@@ -569,6 +570,25 @@ impl<'a> Args<'a> {
         }
     }
 
+    /// `send()`'s message: a number or a text (a long text is refused by the API with its length).
+    fn radio_message(&self) -> Result<RadioMessage, MontyException> {
+        let wrong = |value: &ObjectRef<'_>| {
+            type_error(format!(
+                "send(): the message must be a number or a text such as \"attack\", but you gave {}",
+                describe(value)
+            ))
+        };
+        let Some(value) = self.get(0, "message") else {
+            return Err(type_error(format!("send() is missing 'message': {}", self.signature)));
+        };
+        match value.type_name() {
+            "int" => value.as_int().map(RadioMessage::Int).ok_or_else(|| wrong(&value)),
+            "float" => value.as_float().map(RadioMessage::Float).ok_or_else(|| wrong(&value)),
+            "str" => value.as_str().map(|text| RadioMessage::Text(text.to_owned())).ok_or_else(|| wrong(&value)),
+            _ => Err(wrong(&value)),
+        }
+    }
+
     fn text(&self, index: usize, name: &str) -> Result<String, MontyException> {
         match self.get(index, name) {
             Some(value) => value.as_str().map(str::to_owned).ok_or_else(|| {
@@ -765,6 +785,20 @@ fn run_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Res
             a.check_count(&["freq_hz", "ms"], 2)?;
             api.sound(a.number(0, "freq_hz", None)?, a.number(1, "ms", None)?)?;
             none()
+        }
+        "send" => {
+            a.check_count(&["message"], 1)?;
+            api.send(a.radio_message()?)?;
+            none()
+        }
+        "receive" => {
+            a.check_count(&[], 0)?;
+            match api.receive() {
+                None => none(),
+                Some(RadioMessage::Int(value)) => MontyObject::int(value),
+                Some(RadioMessage::Float(value)) => MontyObject::float(value),
+                Some(RadioMessage::Text(text)) => MontyObject::string(text),
+            }
         }
         "beat" => {
             a.check_count(&[], 0)?;
