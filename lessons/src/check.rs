@@ -187,6 +187,33 @@ pub enum CheckKind {
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         scored_by_robot: bool,
     },
+    /// Soccer, a team of two whose robots both run the student's program (the lesson's `also_in`): matches
+    /// against a built-in bot (as `soccer`: the same runs when the seeds and duration agree), watching how the two
+    /// share the work. Each robot shows its role with its LED: `attack_led` while it attacks, `guard_led` while it
+    /// guards the goal. The goal counts as guarded while one robot shows each colour and the guard is within
+    /// `guard_cm` of the middle of its goal line (or on its way back, 3 s after a swap); a swap — the two trading
+    /// colours and keeping them for half a second — counts as sensible when the robot taking over the attack is the
+    /// nearer to the ball. A team that
+    /// swaps on a timer swaps about as often for no reason as for one; one whose LED says one thing while it does
+    /// another leaves its goal unguarded. The first second is not judged.
+    Roles {
+        /// The opponent, e.g. `bot:level2`, put in every slot of the other team.
+        opponent: String,
+        /// How many matches (seeds 1 … n).
+        seeds: u32,
+        /// The LED colour of the attacking robot, e.g. `red`.
+        attack_led: String,
+        /// The LED colour of the robot guarding the goal, e.g. `blue`.
+        guard_led: String,
+        /// The guard is this near the middle of its own goal line (cm).
+        guard_cm: f32,
+        /// Percent of the time the goal is guarded, at least (0–100).
+        min_guarded_pct: f32,
+        /// Swaps over all matches, at least.
+        min_swaps: u32,
+        /// Percent of the swaps in which the robot taking over the attack was the nearer to the ball (0–100).
+        min_sensible_pct: f32,
+    },
     /// Dance: one of the routine's feedback metrics reaches a value.
     Dance {
         /// `beat_sync` (changes on the beat, out of all), `bars_danced` (bars of the music with a move started on
@@ -360,6 +387,7 @@ impl CheckKind {
             Self::Laps { .. } => "laps",
             Self::Rescue { .. } => "rescue",
             Self::Soccer { .. } => "soccer",
+            Self::Roles { .. } => "roles",
             Self::Dance { .. } => "dance",
             Self::WallHits { .. } => "wall_hits",
             Self::NoErrors => "no_errors",

@@ -14,6 +14,7 @@ use sim_core::{Outcome, Program, Scenario, World};
 use crate::check::{Check, CheckKind, Zone};
 use crate::messages::say;
 use crate::pack::{Condition, Lesson, LessonPack, localised};
+use crate::roles::{RoleStats, RoleTargets, role_stats};
 use crate::source::{SourceFacts, SyntaxProblem};
 
 /// What a student hands in.
@@ -377,6 +378,29 @@ impl Grader<'_> {
                 let failed_run = self.soccer(check, &mut result, opponent, *seeds, targets)?;
                 return Ok((result, failed_run));
             }
+            CheckKind::Roles {
+                opponent,
+                seeds,
+                attack_led,
+                guard_led,
+                guard_cm,
+                min_guarded_pct,
+                min_swaps,
+                min_sensible_pct,
+            } => {
+                let targets = RoleTargets {
+                    opponent: opponent.clone(),
+                    seeds: *seeds,
+                    attack_led: attack_led.clone(),
+                    guard_led: guard_led.clone(),
+                    guard_cm: *guard_cm,
+                    min_guarded_pct: *min_guarded_pct,
+                    min_swaps: *min_swaps,
+                    min_sensible_pct: *min_sensible_pct,
+                };
+                let failed_run = self.roles(check, &mut result, &targets)?;
+                return Ok((result, failed_run));
+            }
             CheckKind::ReactsTo { prop, min } => {
                 let failed_run = self.reacts_to(check, &mut result, prop, *min)?;
                 return Ok((result, failed_run));
@@ -509,10 +533,17 @@ impl Grader<'_> {
         }
         let slot = self.lesson.slot_in(&scenario)?;
         let mut programs = others;
-        programs.insert(
-            slot.clone(),
-            Program::Python { file_name: self.submission.file_name.clone(), source: self.submission.python.clone() },
-        );
+        let student =
+            Program::Python { file_name: self.submission.file_name.clone(), source: self.submission.python.clone() };
+        for also in &self.lesson.also_in {
+            if !scenario.robots.iter().any(|r| &r.slot == also) {
+                return Err(format!(
+                    "the lesson's also_in names the slot '{also}', and the scenario has no such robot"
+                ));
+            }
+            programs.insert(also.clone(), student.clone());
+        }
+        programs.insert(slot.clone(), student);
         let mut world = World::with_limits(scenario, programs, self.limits.clone()).map_err(|e| e.to_string())?;
         if self.clock_stop.is_none() {
             world.run_to_end();
@@ -525,6 +556,95 @@ impl Grader<'_> {
         }
         self.runs.insert(key.clone(), Run { world, outcome, slot });
         Ok(key)
+    }
+
+    /// Match `seed` of a soccer check against `opponent` (in every slot of the other team): the lesson's setups
+    /// taken in turn (seed 1 the lesson's own, seed 2 its first condition, …). Returns the run's key, the student's
+    /// team and whether the other team has any robot.
+    fn play_match(
+        &mut self,
+        check: &Check,
+        setups: &[Option<Condition>],
+        opponent: &Program,
+        seed: u64,
+    ) -> Result<(String, String, bool), String> {
+        let condition = setups[(seed as usize - 1) % setups.len()].as_ref();
+        let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
+        scenario.override_run(Some(seed), check.duration_secs)?;
+        let slot = self.lesson.slot_in(&scenario)?;
+        let team = slot.trim_end_matches(|c: char| c.is_ascii_digit()).to_owned();
+        let others: BTreeMap<String, Program> = scenario
+            .robots
+            .iter()
+            .filter(|r| !r.slot.starts_with(team.as_str()))
+            .map(|r| (r.slot.clone(), opponent.clone()))
+            .collect();
+        let has_opponents = !others.is_empty();
+        Ok((self.run_with(scenario, others)?, team, has_opponents))
+    }
+
+    /// A `roles` check: the matches of a team whose two robots run the student's program, and how they share
+    /// guarding the goal and going for the ball (see [`CheckKind::Roles`]).
+    fn roles(
+        &mut self,
+        check: &Check,
+        result: &mut CheckResult,
+        targets: &RoleTargets,
+    ) -> Result<Option<String>, String> {
+        let opponent_program = Program::builtin_from_ref(&targets.opponent).ok_or_else(|| {
+            format!("the roles check's opponent '{}' is not a built-in bot (bot:NAME)", targets.opponent)
+        })?;
+        let setups: Vec<Option<Condition>> =
+            self.lesson.setups().into_iter().map(Option::<&Condition>::cloned).collect();
+        let mut total = RoleStats::default();
+        let mut worst: Option<(f64, u64, String)> = None;
+        for seed in 1..=u64::from(targets.seeds.max(1)) {
+            let (key, team, _) = self.play_match(check, &setups, &opponent_program, seed)?;
+            let run = &self.runs[&key];
+            let stats = role_stats(&run.world, &run.outcome, &team, targets)?;
+            let guarded = stats.guarded_pct();
+            if worst.as_ref().is_none_or(|(pct, _, _)| guarded < *pct) {
+                worst = Some((guarded, seed, key));
+            }
+            total.add(&stats);
+        }
+        let guarded = total.guarded_pct();
+        let sensible = total.sensible_pct();
+        let params = [
+            ("opponent", targets.opponent.clone()),
+            ("seeds", targets.seeds.to_string()),
+            ("guard", format!("{}", targets.guard_cm)),
+            ("attack_led", targets.attack_led.clone()),
+            ("guard_led", targets.guard_led.clone()),
+            ("min_guarded", format!("{}", targets.min_guarded_pct)),
+            ("min_swaps", targets.min_swaps.to_string()),
+            ("min_sensible", format!("{}", targets.min_sensible_pct)),
+            ("guarded", format!("{guarded:.0}")),
+            ("swaps", total.swaps.to_string()),
+            ("sensible", format!("{sensible:.0}")),
+        ];
+        result.goal = self.say("grade.roles.goal", &params);
+        result.result = if total.shown == 0 {
+            self.say("grade.roles.no_leds", &params)
+        } else {
+            self.say("grade.roles.result", &params)
+        };
+        let share = |got: f64, want: f64| if want <= 0.0 { 1.0 } else { (got / want).clamp(0.0, 1.0) };
+        let guard_share = share(guarded, f64::from(targets.min_guarded_pct));
+        let swap_share = share(f64::from(total.swaps), f64::from(targets.min_swaps));
+        let sensible_share = match (targets.min_swaps, total.swaps) {
+            (0, _) => 1.0,
+            (_, 0) => 0.0,
+            _ => share(sensible, f64::from(targets.min_sensible_pct)),
+        };
+        result.passed = guard_share >= 1.0 && swap_share >= 1.0 && sensible_share >= 1.0;
+        result.earned = if result.passed { 1.0 } else { (guard_share * swap_share * sensible_share).min(0.99) };
+        if result.passed {
+            return Ok(None);
+        }
+        let Some((_, seed, key)) = worst else { return Ok(None) };
+        result.seed = Some(seed);
+        Ok(Some(key))
     }
 
     fn soccer(
@@ -547,21 +667,12 @@ impl Grader<'_> {
         let mut team = String::new();
         // The matches take the lesson's conditions in turn (seed 1 the lesson's own setup, seed 2 the first
         // condition, …), so a condition's start, ball or motors also change a match; each match keeps its own seed.
-        let setups = self.lesson.setups();
+        let setups: Vec<Option<Condition>> =
+            self.lesson.setups().into_iter().map(Option::<&Condition>::cloned).collect();
         for seed in 1..=u64::from(seeds.max(1)) {
-            let condition = setups[(seed as usize - 1) % setups.len()];
-            let mut scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition)?;
-            scenario.override_run(Some(seed), check.duration_secs)?;
-            let slot = self.lesson.slot_in(&scenario)?;
-            team = slot.trim_end_matches(|c: char| c.is_ascii_digit()).to_owned();
-            let others: BTreeMap<String, Program> = scenario
-                .robots
-                .iter()
-                .filter(|r| !r.slot.starts_with(team.as_str()))
-                .map(|r| (r.slot.clone(), opponent_program.clone()))
-                .collect();
-            drill &= others.is_empty() || opponent == "bot:idle";
-            let key = self.run_with(scenario, others)?;
+            let (key, match_team, has_opponents) = self.play_match(check, &setups, &opponent_program, seed)?;
+            team = match_team;
+            drill &= !has_opponents || opponent == "bot:idle";
             let score = &self.runs[&key].outcome.score;
             let ours = score[team.as_str()].as_u64().unwrap_or(0) as u32;
             let theirs = score.as_object().map_or(0, |s| {
@@ -939,7 +1050,8 @@ impl Grader<'_> {
             | CheckKind::BlockBudget { .. }
             | CheckKind::StatementBudget { .. }
             | CheckKind::ReactsTo { .. }
-            | CheckKind::Soccer { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
+            | CheckKind::Soccer { .. }
+            | CheckKind::Roles { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
         }
     }
 

@@ -23,6 +23,7 @@ pub mod json;
 pub mod messages;
 pub mod pack;
 pub mod plan;
+pub mod roles;
 pub mod source;
 pub mod submission;
 pub mod verify;

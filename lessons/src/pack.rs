@@ -61,6 +61,11 @@ pub struct Lesson {
     /// The program slot the student's program goes in (the scenario's first robot when left out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slot: Option<String>,
+    /// More slots that run the student's program: a team whose robots all run one program, as RCJ teams often
+    /// load the same program on both robots (they tell each other apart by what they sense and say on the team
+    /// radio). The checks watch `slot`'s robot; a `roles` check watches the whole team.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub also_in: Vec<String>,
     /// A robot kit for that slot instead of the scenario's (a built-in kit name).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kit: Option<String>,

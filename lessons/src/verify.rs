@@ -130,8 +130,24 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                 {
                     report(&at, "scenario", e.to_string());
                 }
-                if let Err(message) = lesson.slot_in(&scenario) {
-                    report(&at, "slot", message);
+                match lesson.slot_in(&scenario) {
+                    Err(message) => report(&at, "slot", message),
+                    Ok(slot) => {
+                        for (i, also) in lesson.also_in.iter().enumerate() {
+                            let field = format!("also_in[{i}]");
+                            if also == &slot {
+                                report(&at, &field, format!("'{also}' is the lesson's own slot already"));
+                            } else if lesson.also_in[..i].contains(also) {
+                                report(&at, &field, format!("'{also}' is listed twice"));
+                            } else if !scenario.robots.iter().any(|r| &r.slot == also) {
+                                report(
+                                    &at,
+                                    &field,
+                                    format!("the scenario '{}' has no robot slot '{also}'", scenario.name),
+                                );
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -204,6 +220,51 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                                 report(&at, &format!("{field}.result"), text);
                             }
                         }
+                    }
+                }
+                CheckKind::Roles {
+                    opponent,
+                    seeds,
+                    attack_led,
+                    guard_led,
+                    guard_cm,
+                    min_guarded_pct,
+                    min_sensible_pct,
+                    ..
+                } => {
+                    if !opponent
+                        .strip_prefix("bot:")
+                        .is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name))
+                    {
+                        report(
+                            &at,
+                            &format!("{field}.opponent"),
+                            format!("'{opponent}' is not a built-in bot (bot:NAME)"),
+                        );
+                    }
+                    if !(1..=50).contains(seeds) {
+                        report(&at, &format!("{field}.seeds"), format!("{seeds} matches: play 1 to 50"));
+                    }
+                    if attack_led == guard_led || attack_led == "off" || guard_led == "off" {
+                        let text =
+                            format!("'{attack_led}' and '{guard_led}': give two different LED colours (not \"off\")");
+                        report(&at, &format!("{field}.guard_led"), text);
+                    }
+                    if !(guard_cm.is_finite() && (5.0..=300.0).contains(guard_cm)) {
+                        report(
+                            &at,
+                            &format!("{field}.guard_cm"),
+                            format!("{guard_cm}: give a distance from 5 to 300 cm"),
+                        );
+                    }
+                    for (name, pct) in [("min_guarded_pct", min_guarded_pct), ("min_sensible_pct", min_sensible_pct)] {
+                        if !(pct.is_finite() && (0.0..=100.0).contains(pct)) {
+                            report(&at, &format!("{field}.{name}"), format!("{pct}: give a percentage from 0 to 100"));
+                        }
+                    }
+                    if lesson.also_in.is_empty() {
+                        let text = "a roles check watches a team that runs the student's program: list the team-mate's slot in the lesson's also_in".to_owned();
+                        report(&at, &format!("{field}.kind"), text);
                     }
                 }
                 CheckKind::Soccer { opponent, seeds, .. } => {

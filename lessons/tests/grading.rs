@@ -669,3 +669,42 @@ fn a_random_course_written_out_in_a_lesson_is_laid_from_its_own_seed() {
     let first = sim_core::data::parse_scenario("seed-1.json", &json.to_string()).unwrap();
     assert_ne!(first.arena, from_file.arena, "seed 1 is another course");
 }
+
+/// Issue 23 (2 v 2 roles): a team lesson's `also_in` and its `roles` check are checked when the pack loads, each
+/// mistake named by its field.
+#[test]
+fn a_team_lessons_slots_and_role_colours_are_checked_on_load() {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let problems_with = |change: &dyn Fn(&mut lessons::pack::Lesson)| -> Vec<String> {
+        let mut broken = pack.clone();
+        change(broken.lessons.iter_mut().find(|l| l.id == "switch-roles").unwrap());
+        lessons::verify::static_problems(&broken).iter().map(ToString::to_string).collect()
+    };
+    let own = problems_with(&|l| l.also_in = vec!["yellow1".to_owned()]);
+    assert!(own.iter().any(|p| p.contains("also_in[0]") && p.contains("own slot")), "{own:?}");
+    let twice = problems_with(&|l| l.also_in = vec!["yellow2".to_owned(), "yellow2".to_owned()]);
+    assert!(twice.iter().any(|p| p.contains("also_in[1]") && p.contains("twice")), "{twice:?}");
+    let missing = problems_with(&|l| l.also_in = vec!["yellow3".to_owned()]);
+    assert!(missing.iter().any(|p| p.contains("also_in[0]") && p.contains("no robot slot 'yellow3'")), "{missing:?}");
+    let alone = problems_with(&|l| l.also_in.clear());
+    assert!(alone.iter().any(|p| p.contains("checks[1].kind") && p.contains("also_in")), "{alone:?}");
+    let colours = problems_with(&|l| {
+        if let lessons::check::CheckKind::Roles { guard_led, .. } = &mut l.checks[1].kind {
+            *guard_led = "red".to_owned();
+        }
+    });
+    assert!(colours.iter().any(|p| p.contains("checks[1].guard_led")), "{colours:?}");
+}
+
+/// Issue 23 (2 v 2 roles): a team that never shows its roles is told to, not given "0 % of 0 swaps".
+#[test]
+fn a_team_without_role_lights_is_told_to_show_them() {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let lesson = pack.lesson("switch-roles").unwrap();
+    let solution = &lesson.solution.python;
+    let dark = solution.replace("led(\"red\")", "pass").replace("led(\"blue\")", "pass");
+    let grade = grade(&pack, lesson, &submit(&dark), "en").unwrap().grade;
+    let roles = grade.checks.iter().find(|c| c.kind == "roles").unwrap();
+    assert!(!roles.passed, "{roles:?}");
+    assert!(roles.result.contains("led(\"red\")") && roles.result.contains("led(\"blue\")"), "{roles:?}");
+}

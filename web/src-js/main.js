@@ -363,6 +363,8 @@ async function main() {
       if (other.python && other.python.trim()) handle.setProgram(slot, other.python);
     }
     handle.setProgram(slotOf(), code());
+    // A team lesson runs the student's program on the whole team (its also_in: both robots, as RCJ teams do).
+    for (const slot of lessonOf(scenario)?.also_in ?? []) handle.setProgram(slot, code());
   }
 
   function run() {

@@ -409,7 +409,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 43, 'four packs, 43 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 45, 'four packs, 45 lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
@@ -529,6 +529,20 @@ test('a soccer lesson is graded in a worker: the page stays usable until the gra
   assert.match(await page.textContent('#lesson-results'), /not yet/, 'the starter stands still and does not win');
   assert.match(await page.textContent('#lesson-results'), /matches/);
   assert.match(await page.textContent('#lesson-results .lesson-watch'), /Watch this match \(seed \d+\)/);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a team lesson runs the editor\'s program on both robots of the team', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => window.juniorArena.lessons.open('soccer#switch-roles'));
+  assert.match(await page.textContent('#lesson-title'), /switch roles by radio/);
+  await page.evaluate(() => window.juniorArena.setProgram('yellow1', 'led("green")\nwhile True:\n    wait(100)\n'));
+  await page.click('#run');
+  await page.waitForFunction(() => window.juniorArena.state().tick > 50, null, { timeout: 30_000 });
+  const lit = await page.evaluate(() => window.juniorArena.state().outcome.events
+    .filter((e) => e.kind === 'led' && e.color === 'green').map((e) => e.slot).sort());
+  assert.deepEqual(lit, ['yellow1', 'yellow2'], 'the team-mate runs the same program');
   assert.deepEqual(problems, []);
   await page.close();
 });
