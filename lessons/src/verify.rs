@@ -232,19 +232,7 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                     min_sensible_pct,
                     ..
                 } => {
-                    if !opponent
-                        .strip_prefix("bot:")
-                        .is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name))
-                    {
-                        report(
-                            &at,
-                            &format!("{field}.opponent"),
-                            format!("'{opponent}' is not a built-in bot (bot:NAME)"),
-                        );
-                    }
-                    if !(1..=50).contains(seeds) {
-                        report(&at, &format!("{field}.seeds"), format!("{seeds} matches: play 1 to 50"));
-                    }
+                    check_matches(opponent, *seeds, &mut |name, text| report(&at, &format!("{field}.{name}"), text));
                     if attack_led == guard_led || attack_led == "off" || guard_led == "off" {
                         let text =
                             format!("'{attack_led}' and '{guard_led}': give two different LED colours (not \"off\")");
@@ -268,19 +256,7 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                     }
                 }
                 CheckKind::Soccer { opponent, seeds, .. } => {
-                    let known = opponent
-                        .strip_prefix("bot:")
-                        .is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name));
-                    if !known {
-                        report(
-                            &at,
-                            &format!("{field}.opponent"),
-                            format!("'{opponent}' is not a built-in bot (bot:NAME)"),
-                        );
-                    }
-                    if !(1..=50).contains(seeds) {
-                        report(&at, &format!("{field}.seeds"), format!("{seeds} matches: play 1 to 50"));
-                    }
+                    check_matches(opponent, *seeds, &mut |name, text| report(&at, &format!("{field}.{name}"), text));
                 }
                 CheckKind::Dance { metric, .. } if !DANCE_METRICS.contains(&metric.as_str()) => {
                     report(
@@ -391,4 +367,17 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
         );
     }
     problems
+}
+
+/// A soccer or roles check's matches: the opponent is a built-in bot, and 1 to 50 of them are played; `report` gets
+/// the field's name and what is wrong.
+fn check_matches(opponent: &str, seeds: u32, report: &mut dyn FnMut(&str, String)) {
+    let known =
+        opponent.strip_prefix("bot:").is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name));
+    if !known {
+        report("opponent", format!("'{opponent}' is not a built-in bot (bot:NAME)"));
+    }
+    if !(1..=50).contains(&seeds) {
+        report("seeds", format!("{seeds} matches: play 1 to 50"));
+    }
 }

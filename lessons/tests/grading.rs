@@ -694,6 +694,14 @@ fn a_team_lessons_slots_and_role_colours_are_checked_on_load() {
         }
     });
     assert!(colours.iter().any(|p| p.contains("checks[1].guard_led")), "{colours:?}");
+    let matches = problems_with(&|l| {
+        if let lessons::check::CheckKind::Roles { opponent, seeds, .. } = &mut l.checks[1].kind {
+            *opponent = "bot:nobody".to_owned();
+            *seeds = 0;
+        }
+    });
+    assert!(matches.iter().any(|p| p.contains("checks[1].opponent") && p.contains("bot:nobody")), "{matches:?}");
+    assert!(matches.iter().any(|p| p.contains("checks[1].seeds") && p.contains("1 to 50")), "{matches:?}");
 }
 
 /// Issue 23 (2 v 2 roles): a team that never shows its roles is told to, not given "0 % of 0 swaps".
