@@ -233,6 +233,20 @@ pub enum CheckKind {
         /// Reactions more than without it, at least.
         min: u32,
     },
+    /// Rescue Line, for a lesson whose hand-in is a course (`hand_in: course`): the student's course is a valid
+    /// Rescue Line course of their own (not a built-in one unchanged), the `weak` robot does not get through it (no
+    /// exit, or a lack of progress), and the `strong` robot does (the exit, with at most
+    /// `strong_max_lack_of_progress`) — a course that breaks a simple robot and is still fair. Both run with the
+    /// lesson's scenario's robot and rules on the course, in the lesson's own setup and every condition.
+    BreaksRobot {
+        /// The robot the course must stop: a built-in bot, e.g. `bot:line-basic`.
+        weak: String,
+        /// The robot that must still finish it: a built-in bot, e.g. `bot:line-pro`.
+        strong: String,
+        /// Lacks of progress the strong robot may have on the way (0 when left out).
+        #[serde(default)]
+        strong_max_lack_of_progress: u32,
+    },
     /// The robot bumps into walls and blocks at most this many times.
     WallHits {
         /// Bumps allowed (0: none).
@@ -396,6 +410,7 @@ impl CheckKind {
             Self::StatementBudget { .. } => "statement_budget",
             Self::Expression { .. } => "expression",
             Self::ReactsTo { .. } => "reacts_to",
+            Self::BreaksRobot { .. } => "breaks_robot",
         }
     }
 
@@ -405,6 +420,11 @@ impl CheckKind {
             Self::Reach { zone, .. } | Self::EndIn { zone } | Self::StayIn { zone, .. } => Some(zone),
             _ => None,
         }
+    }
+
+    /// Whether the check judges a course handed in rather than a program.
+    pub fn judges_a_course(&self) -> bool {
+        matches!(self, Self::BreaksRobot { .. })
     }
 
     /// Whether the check needs the program to be run (the others read the program itself).

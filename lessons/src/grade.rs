@@ -12,6 +12,7 @@ use sim_core::replay::Replay;
 use sim_core::{Outcome, Program, Scenario, World};
 
 use crate::check::{Check, CheckKind, Zone};
+use crate::course_hand_in::CourseProblem;
 use crate::messages::say;
 use crate::pack::{Condition, Lesson, LessonPack, localised};
 use crate::roles::{RoleStats, RoleTargets, role_stats};
@@ -28,6 +29,9 @@ pub struct Submission {
     /// The file name shown in error messages, e.g. `robot.py`.
     #[serde(default = "default_file_name")]
     pub file_name: String,
+    /// The course (the course editor's JSON), in a lesson whose hand-in is a course.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub course: Option<serde_json::Value>,
 }
 
 fn default_file_name() -> String {
@@ -405,6 +409,10 @@ impl Grader<'_> {
                 let failed_run = self.reacts_to(check, &mut result, prop, *min)?;
                 return Ok((result, failed_run));
             }
+            CheckKind::BreaksRobot { weak, strong, strong_max_lack_of_progress } => {
+                let failed_run = self.breaks_robot(check, &mut result, weak, strong, *strong_max_lack_of_progress)?;
+                return Ok((result, failed_run));
+            }
             _ => {}
         }
         // The lesson's own setup, then each of its conditions: a check passes only when it passes in all of them.
@@ -556,6 +564,117 @@ impl Grader<'_> {
         }
         self.runs.insert(key.clone(), Run { world, outcome, slot });
         Ok(key)
+    }
+
+    /// Runs `programs` (slot → program, none of them the student's) in `scenario`; returns the run's key.
+    fn run_bots(&mut self, scenario: Scenario, programs: BTreeMap<String, Program>) -> Result<String, String> {
+        let key = serde_json::to_string(&("bots", &scenario, &programs)).map_err(|e| e.to_string())?;
+        if !self.runs.contains_key(&key) {
+            let slot = self.lesson.slot_in(&scenario)?;
+            let mut world = World::with_limits(scenario, programs, self.limits.clone()).map_err(|e| e.to_string())?;
+            world.run_to_end();
+            let outcome = world.outcome();
+            self.runs.insert(key.clone(), Run { world, outcome, slot });
+        }
+        Ok(key)
+    }
+
+    /// A `breaks_robot` check: the handed-in course, with the `weak` and then the `strong` robot driving it in each
+    /// of the lesson's setups (see [`CheckKind::BreaksRobot`]).
+    fn breaks_robot(
+        &mut self,
+        check: &Check,
+        result: &mut CheckResult,
+        weak: &str,
+        strong: &str,
+        strong_max: u32,
+    ) -> Result<Option<String>, String> {
+        let bot = |name: &str| {
+            Program::builtin_from_ref(name)
+                .ok_or_else(|| format!("the breaks_robot check's robot '{name}' is not a built-in bot (bot:NAME)"))
+        };
+        let (weak_program, strong_program) = (bot(weak)?, bot(strong)?);
+        let names = [("weak", weak.to_owned()), ("strong", strong.to_owned()), ("max", strong_max.to_string())];
+        let goal = if strong_max == 0 { "grade.breaks_robot.goal_clean" } else { "grade.breaks_robot.goal" };
+        result.goal = self.say(goal, &names);
+        let course = match crate::course_hand_in::read(self.submission.course.as_ref()) {
+            Ok(course) => course,
+            Err(problem) => {
+                result.result = match problem {
+                    CourseProblem::Missing => self.say("grade.breaks_robot.missing", &[]),
+                    CourseProblem::Invalid(message) if message.contains("tiles[") => {
+                        self.say("grade.breaks_robot.invalid_tile", &[("message", message)])
+                    }
+                    CourseProblem::Invalid(message) => self.say("grade.breaks_robot.invalid", &[("message", message)]),
+                    CourseProblem::BuiltIn(name) => self.say("grade.breaks_robot.built_in", &[("name", name)]),
+                };
+                return Ok(None);
+            }
+        };
+        let setups: Vec<Option<Condition>> =
+            self.lesson.setups().into_iter().map(Option::<&Condition>::cloned).collect();
+        let (mut broken, mut fair) = (0_usize, 0_usize);
+        let mut shown: Option<(String, Option<String>, u64)> = None;
+        for condition in &setups {
+            let scenario = self.lesson.scenario_in(check.scenario.as_ref(), condition.as_ref())?;
+            let mut scenario = match scenario.on_course(&course) {
+                Ok(scenario) => scenario,
+                Err(message) => {
+                    result.result = self.say("grade.breaks_robot.invalid", &[("message", message)]);
+                    return Ok(None);
+                }
+            };
+            scenario.override_run(check.seed, check.duration_secs)?;
+            let slot = self.lesson.slot_in(&scenario)?;
+            let weak_key = self.run_bots(scenario.clone(), BTreeMap::from([(slot.clone(), weak_program.clone())]))?;
+            let strong_key = self.run_bots(scenario, BTreeMap::from([(slot, strong_program.clone())]))?;
+            let (weak_exit, weak_lack) = rescue_run(&self.runs[&weak_key].outcome);
+            let (strong_exit, strong_lack) = rescue_run(&self.runs[&strong_key].outcome);
+            let weak_broken = !weak_exit || weak_lack > 0;
+            let strong_fair = strong_exit && strong_lack <= u64::from(strong_max);
+            broken += usize::from(weak_broken);
+            fair += usize::from(strong_fair);
+            let say_run = |exit: bool, lack: u64| {
+                let exit = self.say(if exit { "grade.yes" } else { "grade.no" }, &[]);
+                self.say("grade.breaks_robot.run", &[("lop", lack.to_string()), ("exit", exit)])
+            };
+            let text = self.say(
+                "grade.breaks_robot.result",
+                &[
+                    ("weak", weak.to_owned()),
+                    ("weak_run", say_run(weak_exit, weak_lack)),
+                    ("strong", strong.to_owned()),
+                    ("strong_run", say_run(strong_exit, strong_lack)),
+                ],
+            );
+            let seed = self.runs[&weak_key].outcome.seed;
+            let why = match (weak_broken, strong_fair) {
+                (true, true) => None,
+                (false, _) => Some((self.say("grade.breaks_robot.too_easy", &[("weak", weak.to_owned())]), weak_key)),
+                (true, false) => {
+                    Some((self.say("grade.breaks_robot.unfair", &[("strong", strong.to_owned())]), strong_key))
+                }
+            };
+            let failed = why.is_some();
+            if shown.is_none() || (failed && shown.as_ref().is_some_and(|(_, key, _)| key.is_none())) {
+                let (text, key) = match why {
+                    Some((why, key)) => (format!("{text} {why}"), Some(key)),
+                    None => (text, None),
+                };
+                shown = Some((text, key, seed));
+            }
+        }
+        let (text, failed_run, seed) = shown.ok_or("a check ran in no setup")?;
+        let count = setups.len();
+        result.seed = Some(seed);
+        result.passed = broken == count && fair == count;
+        result.earned = if result.passed { 1.0 } else { ((broken + fair) as f64 / (2 * count) as f64).min(0.99) };
+        result.result = if result.passed && count > 1 {
+            self.say("grade.all_conditions", &[("count", count.to_string()), ("result", text)])
+        } else {
+            text
+        };
+        Ok(failed_run)
     }
 
     /// Match `seed` of a soccer check against `opponent` (in every slot of the other team): the lesson's setups
@@ -1050,6 +1169,7 @@ impl Grader<'_> {
             | CheckKind::BlockBudget { .. }
             | CheckKind::StatementBudget { .. }
             | CheckKind::ReactsTo { .. }
+            | CheckKind::BreaksRobot { .. }
             | CheckKind::Soccer { .. }
             | CheckKind::Roles { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
         }
@@ -1103,6 +1223,12 @@ impl Grader<'_> {
             (goal, Judged::Fail(text, share))
         }
     }
+}
+
+/// A Rescue Line run's end: whether the robot reached the exit, and how many lacks of progress it had.
+fn rescue_run(outcome: &Outcome) -> (bool, u64) {
+    let score = &outcome.score;
+    (score["exit"].as_bool().unwrap_or(false), score["lack_of_progress"].as_u64().unwrap_or(0))
 }
 
 /// How far a robot must drive for an `on_line` check to count: staying on the line by standing on it is not

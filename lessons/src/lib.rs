@@ -13,6 +13,7 @@
 
 pub mod blocks;
 pub mod check;
+pub mod course_hand_in;
 pub mod export;
 pub mod expression;
 #[cfg(test)]

@@ -66,6 +66,10 @@ pub struct Lesson {
     /// radio). The checks watch `slot`'s robot; a `roles` check watches the whole team.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub also_in: Vec<String>,
+    /// What the student hands in: a program (the default), or a Rescue Line course made in the course editor
+    /// (`course`), which only `breaks_robot` checks judge.
+    #[serde(default, skip_serializing_if = "HandIn::is_program")]
+    pub hand_in: HandIn,
     /// A robot kit for that slot instead of the scenario's (a built-in kit name).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kit: Option<String>,
@@ -189,17 +193,39 @@ pub struct StartPose {
     pub heading_deg: f32,
 }
 
+/// What a lesson's students hand in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum HandIn {
+    /// A program (Python, or blocks and the Python they make).
+    #[default]
+    Program,
+    /// A Rescue Line course made in the course editor (its JSON).
+    Course,
+}
+
+impl HandIn {
+    /// Whether it is the default, a program.
+    pub fn is_program(&self) -> bool {
+        *self == Self::Program
+    }
+}
+
 /// A submission kept with a lesson to test its checks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Example {
     /// What it is, e.g. "stands still" or "waits a tuned time instead of reading the sensor".
     pub name: String,
-    /// The Python.
+    /// The Python (none in a lesson whose hand-in is a course).
+    #[serde(default)]
     pub python: String,
     /// The blocks, when it is a blocks hand-in.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<serde_json::Value>,
+    /// The course, in a lesson whose hand-in is a course (the course editor's JSON).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub course: Option<serde_json::Value>,
 }
 
 /// The RoboCupJunior challenge a lesson prepares for.
@@ -226,6 +252,10 @@ pub struct Program {
     /// The blocks (Blockly workspace JSON), for lessons that start in the block editor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blocks: Option<serde_json::Value>,
+    /// The course (the course editor's JSON), for a lesson whose hand-in is a course: the starter's is the course
+    /// the editor opens with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub course: Option<serde_json::Value>,
 }
 
 /// A scenario by built-in name or written out.

@@ -47,7 +47,7 @@ pub struct RoleStats {
     /// Of those, frames with one robot showing the attack colour, the other the guard colour, and the guard
     /// within the guard distance of its goal (or on its way back after a swap).
     pub guarded: u64,
-    /// Times the two traded colours and kept them for a second.
+    /// Times the two traded colours and kept them for half a second.
     pub swaps: u32,
     /// Of those, swaps where the robot taking over the attack was the nearer to the ball.
     pub sensible: u32,
@@ -145,7 +145,7 @@ pub fn role_stats(world: &World, outcome: &Outcome, team: &str, targets: &RoleTa
                     let (new_attacker, new_guard) = if new == 0 { (a, b) } else { (b, a) };
                     pending = Some((new, frame, gap(new_attacker, at_ball) < gap(new_guard, at_ball)));
                 }
-                // Roles that flicker are no swap: the new split must hold for a second.
+                // Roles that flicker are no swap: the new split must hold for half a second.
                 if let Some((new, since, sensible)) = pending
                     && frame - since + 1 >= HOLD_FRAMES
                 {

@@ -19,7 +19,8 @@ pub struct SubmissionFile {
     /// The student's name or nickname, if they gave one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student: Option<String>,
-    /// The program that runs.
+    /// The program that runs (empty when the hand-in is a course).
+    #[serde(default)]
     pub python: String,
     /// The blocks it was made with.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -30,6 +31,9 @@ pub struct SubmissionFile {
     /// The student's answers to the lesson's report questions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub report: Option<String>,
+    /// The course, when the lesson's hand-in is a course (the course editor's JSON).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub course: Option<serde_json::Value>,
 }
 
 /// A submission read from a file, with what the file says about itself.
@@ -54,7 +58,7 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
     // An exported submission is JSON (its name may have lost the `.json`, e.g. a browser download's temp file).
     if !file_name.ends_with(".json") && !text.trim_start().starts_with('{') {
         return Ok(ReadSubmission {
-            submission: Submission { python: text.to_owned(), blocks: None, file_name: base },
+            submission: Submission { python: text.to_owned(), blocks: None, file_name: base, course: None },
             lesson: None,
             student: None,
             browser_grade: None,
@@ -65,6 +69,16 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
     // strictly (a wrong field is named with its path).
     let value: serde_json::Value =
         crate::json::from_str(text).map_err(|e| format!("{file_name}: this is not a submission file: {e}"))?;
+    // A course saved from the course editor (it has tiles and no format) is a course hand-in as it is.
+    if value.get("format").is_none() && value.get("tiles").is_some() {
+        return Ok(ReadSubmission {
+            submission: Submission { python: String::new(), blocks: None, file_name: base, course: Some(value) },
+            lesson: None,
+            student: None,
+            browser_grade: None,
+            report: None,
+        });
+    }
     let file: SubmissionFile = serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         format!("{file_name}: {path}: {} — check the spelling and type of this field", e.into_inner())
@@ -73,7 +87,12 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
         return Err(format!("{file_name}: \"format\" is '{}', not '{SUBMISSION_FORMAT}'", file.format));
     }
     Ok(ReadSubmission {
-        submission: Submission { python: file.python, blocks: file.blocks, file_name: "robot.py".to_owned() },
+        submission: Submission {
+            python: file.python,
+            blocks: file.blocks,
+            file_name: "robot.py".to_owned(),
+            course: file.course,
+        },
         lesson: Some(file.lesson),
         student: file.student,
         browser_grade: file.grade,

@@ -7,7 +7,7 @@
 
 use crate::check::CheckKind;
 use crate::grade::{Submission, grade};
-use crate::pack::{Lesson, LessonPack, Text};
+use crate::pack::{Challenge, HandIn, Lesson, LessonPack, Text};
 
 /// One problem with a pack.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -170,6 +170,7 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                 "no check is required: mark the check that shows the skill with \"required\": true".to_owned(),
             );
         }
+        hand_in_problems(lesson, &mut |field, text| report(&at, field, text));
         if let Some(allowed) = &lesson.allowed {
             for name in allowed {
                 if !crate::pack::is_robot_function(name) {
@@ -258,6 +259,21 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
                 CheckKind::Soccer { opponent, seeds, .. } => {
                     check_matches(opponent, *seeds, &mut |name, text| report(&at, &format!("{field}.{name}"), text));
                 }
+                CheckKind::BreaksRobot { weak, strong, .. } => {
+                    for (name, bot) in [("weak", weak), ("strong", strong)] {
+                        if !is_builtin_bot(bot) {
+                            report(
+                                &at,
+                                &format!("{field}.{name}"),
+                                format!("'{bot}' is not a built-in bot (bot:NAME)"),
+                            );
+                        }
+                    }
+                    if weak == strong {
+                        let text = format!("'{weak}' both: the course must stop one robot and let another through");
+                        report(&at, &format!("{field}.strong"), text);
+                    }
+                }
                 CheckKind::Dance { metric, .. } if !DANCE_METRICS.contains(&metric.as_str()) => {
                     report(
                         &at,
@@ -294,9 +310,13 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
     let mut problem = |field: &str, message: String| {
         problems.push(PackProblem { at: at.clone(), field: field.to_owned(), message });
     };
-    let graded = |python: &str, blocks: Option<&serde_json::Value>| {
-        let submission =
-            Submission { python: python.to_owned(), blocks: blocks.cloned(), file_name: "lesson.py".to_owned() };
+    let graded = |python: &str, blocks: Option<&serde_json::Value>, course: Option<&serde_json::Value>| {
+        let submission = Submission {
+            python: python.to_owned(),
+            blocks: blocks.cloned(),
+            file_name: "lesson.py".to_owned(),
+            course: course.cloned(),
+        };
         grade(pack, lesson, &submission, "en").map(|report| report.grade)
     };
     let failures = |grade: &crate::Grade| {
@@ -309,12 +329,15 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
         failed.join("; ")
     };
     // Programs that must pass.
-    let mut passing = vec![("solution".to_owned(), &lesson.solution.python, lesson.solution.blocks.as_ref())];
+    let solution = &lesson.solution;
+    let mut passing =
+        vec![("solution".to_owned(), &solution.python, solution.blocks.as_ref(), solution.course.as_ref())];
     for (i, example) in lesson.alternatives.iter().enumerate() {
-        passing.push((format!("alternatives[{i}] ({})", example.name), &example.python, example.blocks.as_ref()));
+        let field = format!("alternatives[{i}] ({})", example.name);
+        passing.push((field, &example.python, example.blocks.as_ref(), example.course.as_ref()));
     }
-    for (field, python, blocks) in passing {
-        match graded(python, blocks) {
+    for (field, python, blocks, course) in passing {
+        match graded(python, blocks, course) {
             Err(e) => problem(&field, e.message),
             Ok(grade) if !grade.passed => problem(&field, format!("it should pass but fails: {}", failures(&grade))),
             Ok(_) => {}
@@ -327,6 +350,7 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
         "the starter".to_owned(),
         &lesson.starter.python,
         lesson.starter.blocks.as_ref(),
+        lesson.starter.course.as_ref(),
         STARTER_MAX_SCORE,
     )];
     let nothing = NOTHING.to_owned();
@@ -335,14 +359,16 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
         "a program that does nothing".to_owned(),
         &nothing,
         None,
+        None,
         NOTHING_MAX_SCORE,
     ));
     for (i, example) in lesson.adversarial.iter().enumerate() {
         let what = format!("the adversarial submission '{}'", example.name);
-        failing.push((format!("adversarial[{i}]"), what, &example.python, example.blocks.as_ref(), cap));
+        let (blocks, course) = (example.blocks.as_ref(), example.course.as_ref());
+        failing.push((format!("adversarial[{i}]"), what, &example.python, blocks, course, cap));
     }
-    for (field, what, python, blocks, most) in failing {
-        match graded(python, blocks) {
+    for (field, what, python, blocks, course, most) in failing {
+        match graded(python, blocks, course) {
             Err(e) => problem(&field, e.message),
             Ok(grade) if grade.passed => {
                 problem(&field, format!("{what} passes every check: the checks do not tell it from a solution"))
@@ -369,12 +395,48 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
     problems
 }
 
+/// What a lesson's hand-in must go with: a course lesson is a Rescue Line lesson whose starter and solution are
+/// courses and whose checks all judge the course; a program lesson has no check that judges a course.
+fn hand_in_problems(lesson: &Lesson, report: &mut dyn FnMut(&str, String)) {
+    let course_checks = lesson.checks.iter().filter(|c| c.kind.judges_a_course()).count();
+    match lesson.hand_in {
+        HandIn::Program => {
+            if course_checks > 0 {
+                let text = "a breaks_robot check judges a course: give the lesson \"hand_in\": \"course\"";
+                report("hand_in", text.to_owned());
+            }
+        }
+        HandIn::Course => {
+            if lesson.challenge != Challenge::RescueLine {
+                report("hand_in", "a course hand-in is a Rescue Line course: the challenge must be rescue_line".into());
+            }
+            for (field, course) in
+                [("starter.course", &lesson.starter.course), ("solution.course", &lesson.solution.course)]
+            {
+                if course.is_none() {
+                    report(
+                        field,
+                        "a course lesson's starter and solution are courses (the course editor's JSON)".into(),
+                    );
+                }
+            }
+            if course_checks == 0 || course_checks < lesson.checks.len() {
+                let text = "in a course lesson every check judges the course (breaks_robot): there is no program";
+                report("checks", text.to_owned());
+            }
+        }
+    }
+}
+
+/// Whether `reference` names a built-in bot (`bot:NAME`).
+fn is_builtin_bot(reference: &str) -> bool {
+    reference.strip_prefix("bot:").is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name))
+}
+
 /// A soccer or roles check's matches: the opponent is a built-in bot, and 1 to 50 of them are played; `report` gets
 /// the field's name and what is wrong.
 fn check_matches(opponent: &str, seeds: u32, report: &mut dyn FnMut(&str, String)) {
-    let known =
-        opponent.strip_prefix("bot:").is_some_and(|name| sim_core::brain::BUILTIN_BOTS.iter().any(|(n, _)| *n == name));
-    if !known {
+    if !is_builtin_bot(opponent) {
         report("opponent", format!("'{opponent}' is not a built-in bot (bot:NAME)"));
     }
     if !(1..=50).contains(&seeds) {

@@ -11,7 +11,7 @@ fn first_steps() -> LessonPack {
 }
 
 fn submit(python: &str) -> Submission {
-    Submission { python: python.to_owned(), blocks: None, file_name: "robot.py".to_owned() }
+    Submission { python: python.to_owned(), blocks: None, file_name: "robot.py".to_owned(), course: None }
 }
 
 fn graded(lesson: &str, python: &str, language: &str) -> lessons::Grade {
@@ -251,6 +251,7 @@ fn a_pack_check_names_a_starter_that_scores_too_much_and_an_adversarial_that_pas
         name: "the solution itself".to_owned(),
         python: lesson.solution.python.clone(),
         blocks: None,
+        course: None,
     });
     let lesson = pack.lesson("drive-forward").unwrap().clone();
     let problems: Vec<String> = lessons::verify::run_problems(&pack, &lesson).iter().map(ToString::to_string).collect();
@@ -277,7 +278,8 @@ fn a_blocks_hand_in_with_edited_python_is_refused_and_an_honest_one_is_graded() 
     let lesson = pack.lesson("square-dance").unwrap();
     let blocks = lesson.solution.blocks.clone();
     let hand_in = |python: &str, blocks: Option<serde_json::Value>| {
-        let submission = Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
+        let submission =
+            Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned(), course: None };
         grade(&pack, lesson, &submission, "en").unwrap().grade
     };
     let honest = hand_in(&lesson.solution.python, blocks.clone());
@@ -356,7 +358,7 @@ fn the_change_by_block_runs_on_the_robot() {
     let python = lessons::blocks::python_of(&blocks).unwrap();
     assert!(!python.contains("import"), "{python}");
     let pack = first_steps();
-    let submission = Submission { python, blocks: Some(blocks), file_name: "robot.py".to_owned() };
+    let submission = Submission { python, blocks: Some(blocks), file_name: "robot.py".to_owned(), course: None };
     let grade = grade(&pack, pack.lesson("drive-forward").unwrap(), &submission, "en").unwrap().grade;
     let errors = grade.checks.iter().find(|c| c.kind == "no_errors").unwrap();
     assert!(errors.passed, "{errors:?}");
@@ -420,6 +422,7 @@ fn a_program_nested_thousands_deep_is_a_syntax_error_not_a_crash() {
         python: format!("x = {}1\n", "-".repeat(100_000)),
         blocks: lesson.solution.blocks.clone(),
         file_name: "robot.py".to_owned(),
+        course: None,
     };
     let grade = grade(&pack, lesson, &forged, "en").unwrap().grade;
     assert_eq!((grade.score, grade.checks[0].kind.as_str()), (0, "blocks"), "{grade:?}");

@@ -211,7 +211,9 @@ struct Graded {
 fn grade(pack: &lessons::LessonPack, submission: &SubmissionRow) -> Result<Graded, String> {
     let (pack, lesson) = lessons::find(std::slice::from_ref(pack), &submission.lesson)?;
     let blocks = submission.blocks.as_deref().and_then(|text| lessons::json::from_str(text).ok());
-    let work = lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned() };
+    let course = submission.course.as_deref().and_then(|text| lessons::json::from_str(text).ok());
+    let work =
+        lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned(), course };
     let report = lessons::grade(pack, lesson, &work, &submission.language).map_err(|e| e.to_string())?;
     let replays: Vec<_> =
         report.replays.iter().map(|(check, replay)| json!({ "check": check, "replay": replay })).collect();
@@ -221,4 +223,34 @@ fn grade(pack: &lessons::LessonPack, submission: &SubmissionRow) -> Result<Grade
         grade: serde_json::to_string(&report.grade).map_err(|e| e.to_string())?,
         replays: serde_json::to_string(&replays).map_err(|e| e.to_string())?,
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The worker grades a course hand-in from its stored course text, as `arena grade` grades the course file.
+    #[test]
+    fn a_stored_course_is_graded_as_the_course() {
+        let pack = lessons::builtin_packs().iter().find(|p| p.id == "rescue-line").unwrap();
+        let course = pack.lesson("break-the-robot").unwrap().solution.course.clone().unwrap();
+        let row = |course: Option<String>| SubmissionRow {
+            id: 1,
+            student_id: 1,
+            lesson: "rescue-line#break-the-robot".to_owned(),
+            python: String::new(),
+            blocks: None,
+            course,
+            report: None,
+            language: "en".to_owned(),
+            created_ms: 0,
+            grade: None,
+            error: None,
+        };
+        let graded = grade(pack, &row(Some(course.to_string()))).unwrap();
+        assert!(graded.passed && graded.score == 100, "{}", graded.grade);
+        let without = grade(pack, &row(None)).unwrap();
+        assert!(!without.passed && without.grade.contains("no course"), "{}", without.grade);
+    }
 }

@@ -75,6 +75,27 @@ fn a_course_sets_a_ramp_steepness_and_a_wrong_one_is_named() {
     assert!(error.contains("ramp_slope_deg but no ramp"), "{error}");
 }
 
+/// A course file asking for a hundred million bricks on one tile made the simulator try to build them all (the
+/// grader of a course hand-in ran out of memory): a tile holds a few, and more is refused by name.
+#[test]
+fn a_tile_with_more_bricks_or_bumps_than_fit_is_refused_by_name() {
+    let course = include_str!("../../assets/courses/rescue-obstacles-and-ramps.json");
+    assert!(course.contains(r#""obstacles": 1"#));
+    for (count, fits) in [("4", true), ("5", false), ("100000000", false)] {
+        let many = course.replacen(r#""obstacles": 1"#, &format!(r#""obstacles": {count}"#), 1);
+        match sim_core::data::parse_course("bricks.json", &many) {
+            Ok(_) => assert!(fits, "{count} bricks on a tile were taken"),
+            Err(error) => {
+                assert!(!fits, "{count} bricks refused: {error}");
+                assert!(error.to_string().contains(".obstacles") && error.to_string().contains("at most 4"), "{error}");
+            }
+        }
+    }
+    let bumps = course.replacen(r#""obstacles": 1"#, r#""speed_bumps": 9"#, 1);
+    let error = sim_core::data::parse_course("bumps.json", &bumps).unwrap_err().to_string();
+    assert!(error.contains(".speed_bumps") && error.contains("9 speed bumps"), "{error}");
+}
+
 #[test]
 fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
     let program = "motors(50, 50)\nwait(600)\nstop()\n";

@@ -25,6 +25,28 @@ const blankCourse = () => ({
   tiles: [],
 });
 
+/// `course` as JSON text, as "Save" writes it and the simulator and the grader read it.
+const courseText = (course) => {
+  const copy = structuredClone(course);
+  copy.tiles.sort((a, b) => a.at[1] - b.at[1] || a.at[0] - b.at[0]);
+  if (!copy.tiles.some((tile) => tile.tile.startsWith('ev'))) {
+    delete copy.victims;
+    delete copy.after_zone;
+  }
+  return JSON.stringify(copy, null, 2);
+};
+
+/// The course the editor keeps in the browser, as JSON text, or null when it has none with a tile yet (the editor
+/// need not be open: a course lesson hands it in).
+export const savedCourseText = () => {
+  try {
+    const course = JSON.parse(localStorage.getItem(STORAGE_KEY))?.course;
+    return course?.tiles?.length ? courseText(course) : null;
+  } catch {
+    return null;
+  }
+};
+
 const el = (tag, attrs = {}, ...children) => {
   const node = document.createElement(tag);
   for (const [key, value] of Object.entries(attrs)) {
@@ -62,13 +84,7 @@ export class CourseEditor {
 
   /// The course as JSON text (what "Save" writes and the simulator reads).
   text() {
-    const course = structuredClone(this.course);
-    course.tiles.sort((a, b) => a.at[1] - b.at[1] || a.at[0] - b.at[0]);
-    if (!course.tiles.some((tile) => tile.tile.startsWith('ev'))) {
-      delete course.victims;
-      delete course.after_zone;
-    }
-    return JSON.stringify(course, null, 2);
+    return courseText(this.course);
   }
 
   /// Replaces the course (from a file or a built-in one), keeping the old one for undo.

@@ -1,6 +1,7 @@
 // The lesson grader in a Web Worker: the same wasm as the page (its free `gradeLesson` function), so grading a
 // lesson with several soccer matches does not freeze the page. Messages: `{ id, lesson, python, blocks, language,
-// pack? }` in (`pack`: the JSON of a pack that is not built in, one the teacher published to the class),
+// pack?, course? }` in (`pack`: the JSON of a pack that is not built in, one the teacher published to the class;
+// `course`: the course, in a lesson whose hand-in is a course),
 // `{ id, result }` (the JSON `gradeLesson` returns: the grade and the replays of failed runs) or `{ id, error }` out.
 import init, { gradeLesson } from '../dist/pkg/arena_web.js';
 
@@ -11,7 +12,9 @@ self.onmessage = async ({ data }) => {
     ready ??= init({ module_or_path: 'pkg/arena_web_bg.wasm' });
     await ready;
     const blocks = data.blocks ? JSON.stringify(data.blocks) : undefined;
-    self.postMessage({ id: data.id, result: gradeLesson(data.lesson, data.python, blocks, data.language, data.pack) });
+    const course = data.course ? JSON.stringify(data.course) : undefined;
+    const result = gradeLesson(data.lesson, data.python, blocks, data.language, data.pack, course);
+    self.postMessage({ id: data.id, result });
   } catch (err) {
     self.postMessage({ id: data.id, error: String(err?.message ?? err) });
   }

@@ -21,8 +21,10 @@ export class Lessons {
   /// interface language; `open(id)` loads a lesson into the page; `work()` is the student's `{ python, blocks }` now;
   /// `watch(replayJson, check)` shows the run behind a failed check in the simulator.
   /// `classroom` (the class session, when the page came from a classroom server) hands work in to the teacher.
-  constructor({ handle, packs, packJson, t, language, open, close, work, watch, picker, panel, classroom }) {
-    Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom });
+  /// A lesson whose hand-in is a course: `course()` is the course editor's course (JSON text, or null),
+  /// `buildCourse(starter)` opens the editor, `driveCourse(bot)` lets a built-in bot drive the course.
+  constructor({ handle, packs, packJson, t, language, open, close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse }) {
+    Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse });
     this.current = null;
     this.filter = { pack: '', skill: '' };
   }
@@ -197,7 +199,9 @@ export class Lessons {
       localStorage.setItem(HINTS_KEY(this.current), String(shownHints + 1));
       this.render();
     });
-    q('#lesson-check').textContent = t('lessons.check');
+    const courseLesson = lesson.hand_in === 'course';
+    q('#lesson-check').textContent = t(courseLesson ? 'lessons.check_course' : 'lessons.check');
+    if (courseLesson) this.addCourseButtons(lesson, q('.lesson-actions'));
     q('#lesson-check').addEventListener('click', () => this.check());
     q('#lesson-export').textContent = t('lessons.export');
     q('#lesson-export').addEventListener('click', () => this.export());
@@ -212,17 +216,52 @@ export class Lessons {
     else if (this.lastGrade?.lesson === this.current && this.lastGrade.language === lang) this.showGrade(this.lastGrade);
   }
 
+  /// A course lesson's buttons: open the course editor, and watch each robot its check names drive the course.
+  addCourseButtons(lesson, actions) {
+    const build = document.createElement('button');
+    build.id = 'lesson-build-course';
+    build.textContent = this.t('lessons.build_course');
+    build.addEventListener('click', () => this.buildCourse?.(lesson.starter.course));
+    actions.prepend(build);
+    const robots = [...new Set(lesson.checks.filter((c) => c.kind === 'breaks_robot').flatMap((c) => [c.weak, c.strong]))];
+    for (const bot of robots) {
+      const drive = document.createElement('button');
+      drive.className = 'lesson-drive-course';
+      drive.dataset.bot = bot;
+      drive.textContent = this.t('lessons.drive_course', { robot: bot.replace(/^bot:/, '') });
+      drive.addEventListener('click', () => {
+        const note = this.note('lesson-driving');
+        try {
+          this.driveCourse?.(bot);
+          note.textContent = this.t('lessons.driving_course', { robot: bot.replace(/^bot:/, '') });
+        } catch (err) {
+          note.textContent = String(err.message ?? err);
+        }
+      });
+      actions.append(drive);
+    }
+  }
+
+  /// What the student hands in for the open lesson: `{ python, blocks }`, or in a course lesson `{ python: '',
+  /// course }` (the course as an object; none when the editor has none yet, which the grader explains).
+  submission() {
+    const lesson = this.find(this.current)?.lesson;
+    if (lesson?.hand_in !== 'course') return this.work();
+    const text = this.course?.();
+    return { python: '', blocks: null, course: text ? JSON.parse(text) : null };
+  }
+
   /// Grades the student's program with the grader in wasm and shows every check. The page stays usable
   /// meanwhile (hints, the editor, the simulator); the result goes to the lesson it was asked for.
   async check() {
     const lesson = this.current;
-    const { python, blocks } = this.work();
+    const { python, blocks, course } = this.submission();
     this.checking = lesson;
     this.showChecking();
     let grade;
     let replays;
     try {
-      ({ grade, replays } = JSON.parse(await this.grade({ lesson, python, blocks, language: this.language() })));
+      ({ grade, replays } = JSON.parse(await this.grade({ lesson, python, blocks, course, language: this.language() })));
     } catch (err) {
       this.checking = null;
       this.render();
@@ -315,7 +354,8 @@ export class Lessons {
     const pack = this.packJson?.(job.lesson);
     if (!this.worker) {
       const blocks = job.blocks ? JSON.stringify(job.blocks) : undefined;
-      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language, pack));
+      const course = job.course ? JSON.stringify(job.course) : undefined;
+      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language, pack, course));
     }
     const id = (this.nextJob = (this.nextJob ?? 0) + 1);
     return new Promise((resolve, reject) => {
@@ -332,13 +372,14 @@ export class Lessons {
   /// Hands the work in to the teacher through the classroom server and shows the grade its workers give.
   async handIn() {
     const lesson = this.current;
-    const { python, blocks } = this.work();
+    const { python, blocks, course } = this.submission();
     const note = this.note('lesson-handed-in');
     const button = this.panel.querySelector('#lesson-hand-in');
     button.disabled = true;
     try {
       const body = { lesson, python, language: this.language() };
       if (blocks) body.blocks = blocks;
+      if (course) body.course = course;
       const report = this.reportAnswer().trim();
       if (report) body.report = report;
       const submission = await this.classroom.handIn(body, (text) => { note.textContent = text; });
@@ -370,10 +411,11 @@ export class Lessons {
     const student = window.prompt(this.t('lessons.student_prompt'), localStorage.getItem(STUDENT_KEY) ?? '');
     if (student === null) return;
     localStorage.setItem(STUDENT_KEY, student);
-    const { python, blocks } = this.work();
+    const { python, blocks, course } = this.submission();
     const file = { format: SUBMISSION_FORMAT, lesson: this.current, python };
     if (student.trim()) file.student = student.trim();
     if (blocks) file.blocks = blocks;
+    if (course) file.course = course;
     if (grade) file.grade = grade;
     const report = this.reportAnswer().trim();
     if (report) file.report = report;

@@ -8,7 +8,7 @@ import { setDiagnostics } from '@codemirror/lint';
 import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
-import { CourseEditor } from './course-editor.js';
+import { CourseEditor, savedCourseText } from './course-editor.js';
 import { api as serverApi } from './api.js';
 import { Lessons } from './lessons.js';
 import { findLesson, localised } from './packs.js';
@@ -117,6 +117,8 @@ async function main() {
   const freshWork = () => {
     const lesson = lessonOf(scenario);
     if (!lesson) return { mode: 'blocks', blocks: null, python: '' };
+    // A course lesson has no program: the editor says where the work is instead.
+    if (lesson.hand_in === 'course') return { mode: 'python', blocks: null, python: `# ${t('lessons.course_no_program')}\n` };
     const { python: starter = '', blocks: starterBlocks = null } = lesson.starter;
     return { mode: starterBlocks ? 'blocks' : 'python', blocks: starterBlocks, python: starter };
   };
@@ -357,6 +359,8 @@ async function main() {
   // Every robot someone wrote a program for in this scenario runs it (a duet's two robots, say); the editor's
   // robot runs what the editor shows.
   function setPrograms() {
+    // A course lesson's robot is the bot the page put there to drive the student's course: no program of theirs.
+    if (lessonOf(scenario)?.hand_in === 'course') return;
     for (const slot of slotsOf()) {
       if (slot === slotOf()) continue;
       const other = readWork(slot);
@@ -553,6 +557,21 @@ async function main() {
     picker: $('lesson-picker'),
     panel: $('lesson-panel'),
     work: () => ({ python: code(), blocks: work.mode === 'blocks' ? blocks.save() : null }),
+    // A course lesson: the course editor's course (JSON text, or null when it has none yet), the editor opened on
+    // it (on the lesson's starter course when there is none yet), and a robot driving it beside the lesson.
+    course: () => (courseEditor ? courseEditor.text() : savedCourseText()),
+    buildCourse: (starter) => {
+      showCourseEditor(true);
+      if (!courseEditor.course.tiles.length && starter) courseEditor.open(JSON.stringify(starter));
+    },
+    driveCourse: (bot) => {
+      const text = courseEditor ? courseEditor.text() : savedCourseText();
+      if (!text) throw new Error(t('lessons.no_course'));
+      handle.loadCourse(text);
+      handle.setBot(slotsOf()[0], bot.replace(/^bot:/, ''));
+      handle.play();
+      setStatus('status.running');
+    },
     // The run behind a failed check, in the simulator: re-simulated from its replay, then played from the start.
     watch: (replay) => {
       handle.loadReplay('graded-run.replay.json', replay);

@@ -127,6 +127,16 @@ impl Session {
         Ok(())
     }
 
+    /// Puts the built-in bot `name` (e.g. `line-pro`) in `slot` (takes effect at the next reset).
+    pub fn set_bot(&mut self, slot: &str, name: &str) -> Result<(), String> {
+        if !sim_core::brain::BUILTIN_BOTS.iter().any(|(bot, _)| *bot == name) {
+            return Err(format!("there is no built-in bot '{name}'"));
+        }
+        self.set_program(slot, "")?;
+        self.programs.insert(slot.to_owned(), Program::Builtin { name: name.to_owned() });
+        Ok(())
+    }
+
     /// Changes the loaded scenario's seed and/or duration (checked like `arena run --seed/--duration`), then resets.
     pub fn override_run(&mut self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<(), String> {
         self.scenario.override_run(seed, duration_secs)?;

@@ -227,6 +227,18 @@ impl WebHandle {
         Ok(())
     }
 
+    /// Puts the built-in bot `name` (e.g. `line-pro`, without `bot:`) in `slot` and resets the world so it takes
+    /// effect (a course lesson shows the robots its check uses on the student's course).
+    #[wasm_bindgen(js_name = setBot)]
+    pub fn set_bot(&self, slot: &str, name: &str) -> Result<(), JsValue> {
+        let mut session = self.session.borrow_mut();
+        session.set_bot(slot, name).map_err(js_error)?;
+        session.reset().map_err(js_error)?;
+        drop(session);
+        self.repaint();
+        Ok(())
+    }
+
     /// Sets the Python program of `slot` and resets the world so it takes effect.
     #[wasm_bindgen(js_name = setProgram)]
     pub fn set_program(&self, slot: &str, source: &str) -> Result<(), JsValue> {

@@ -409,7 +409,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 46, 'four packs, 46 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 47, 'four packs, 47 lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
@@ -543,6 +543,41 @@ test('a team lesson runs the editor\'s program on both robots of the team', asyn
   const lit = await page.evaluate(() => window.juniorArena.state().outcome.events
     .filter((e) => e.kind === 'led' && e.color === 'green').map((e) => e.slot).sort());
   assert.deepEqual(lit, ['yellow1', 'yellow2'], 'the team-mate runs the same program');
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('a course lesson: the student builds a course in the editor, watches both robots on it and checks it', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => localStorage.removeItem('junior-arena:course-editor'));
+  await page.evaluate(() => window.juniorArena.lessons.open('rescue-line#break-the-robot'));
+  assert.match(await page.textContent('#lesson-title'), /Build a course that breaks a robot/);
+  assert.equal(await page.textContent('#lesson-check'), 'Check my course');
+  // No course yet: the check says where to build one.
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade');
+  assert.match(await page.textContent('#lesson-results'), /There is no course in this hand-in/);
+  // The editor opens on the lesson's starter course: the first course, which is built in.
+  await page.click('#lesson-build-course');
+  assert.equal(await page.isVisible('#course-editor'), true);
+  assert.equal((await page.evaluate(() => window.juniorArena.courseEditor.course())).tiles.length, 9);
+  await page.click('#course-close');
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade');
+  assert.match(await page.textContent('#lesson-results'), /built-in course rescue-first-line unchanged/);
+  // A brick on the straight before the first curve: line-basic pushes against it, line-pro goes round.
+  await page.click('#lesson-build-course');
+  await page.click('.tool[data-tool="obstacle"]');
+  await page.click('#course-grid [data-at="1,0"]');
+  await page.click('#course-close');
+  await page.click('.lesson-drive-course[data-bot="bot:line-basic"]');
+  await page.waitForFunction(() => window.juniorArena.state().tick > 300, null, { timeout: 30_000 });
+  assert.match(await page.textContent('.lesson-driving'), /line-basic is driving your course/);
+  assert.equal(await page.isVisible('#lesson-title'), true, 'the lesson stays open beside the run');
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade.passed', { timeout: 60_000 });
+  assert.match(await page.textContent('#lesson-results'), /bot:line-pro: 0 lack of progress, exit reached: yes/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/course-lesson.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });

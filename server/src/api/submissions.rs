@@ -18,7 +18,7 @@ use super::classes::teaches;
 use super::{ApiError, AppState};
 use crate::auth::Caller;
 use crate::packs::Owner;
-use crate::store::{SubmissionRow, SubmissionStatus};
+use crate::store::{HandedIn, SubmissionRow, SubmissionStatus};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,6 +33,9 @@ pub struct NewSubmission {
     /// The answers to the lesson's report questions (plain text).
     #[serde(default)]
     report: Option<String>,
+    /// The course, for a lesson whose hand-in is a Rescue Line course (the course editor's JSON).
+    #[serde(default)]
+    course: Option<Value>,
     /// The language of the grade's messages: `en` (the default) or `ja`.
     #[serde(default = "english")]
     language: String,
@@ -67,6 +70,10 @@ pub async fn submit(
     if blocks.as_ref().is_some_and(|b| b.len() > limit * 4) {
         return Err(ApiError::too_large(format!("the blocks are bigger than {} KiB", limit * 4 / 1024)));
     }
+    let course = new.course.as_ref().map(Value::to_string);
+    if course.as_ref().is_some_and(|c| c.len() > limit * 4) {
+        return Err(ApiError::too_large(format!("the course is bigger than {} KiB", limit * 4 / 1024)));
+    }
     // A report is a few paragraphs; a page of text is plenty.
     let report = new.report.as_deref().map(str::trim).filter(|r| !r.is_empty());
     if report.is_some_and(|r| r.len() > REPORT_BYTES) {
@@ -91,7 +98,15 @@ pub async fn submit(
         ))
         .with_code("too_many_waiting", json!({ "waiting": waiting })));
     }
-    let id = state.store.submit(student.id, &new.lesson, &new.python, blocks.as_deref(), report, &new.language).await?;
+    let work = HandedIn {
+        lesson: &new.lesson,
+        python: &new.python,
+        blocks: blocks.as_deref(),
+        course: course.as_deref(),
+        report,
+        language: &new.language,
+    };
+    let id = state.store.submit(student.id, &work).await?;
     Ok((StatusCode::ACCEPTED, Json(json!({ "id": id, "status": "queued" }))))
 }
 
@@ -143,6 +158,9 @@ fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
         value["python"] = submission.python.as_str().into();
         if let Some(blocks) = &submission.blocks {
             value["blocks"] = serde_json::from_str(blocks).unwrap_or(Value::Null);
+        }
+        if let Some(course) = &submission.course {
+            value["course"] = serde_json::from_str(course).unwrap_or(Value::Null);
         }
     }
     value

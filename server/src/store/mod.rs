@@ -18,7 +18,7 @@ use sqlx::{AnyPool, Executor as _};
 pub use accounts::{ClassRow, StudentRow, TeacherRow};
 pub use competitions::{CompetitionRow, EntryRow, MatchRow, NewMatch};
 pub use jobs::{ClaimedJob, JobCounts, JobFailure, JobKind};
-pub use submissions::{GradeRow, SubmissionError, SubmissionRow, SubmissionStatus};
+pub use submissions::{GradeRow, HandedIn, SubmissionError, SubmissionRow, SubmissionStatus};
 
 /// Which database the store talks to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -19,6 +19,8 @@ pub struct SubmissionRow {
     pub python: String,
     /// The blocks (Blockly JSON text), when made with blocks.
     pub blocks: Option<String>,
+    /// The course (JSON text), when the lesson's hand-in is a course.
+    pub course: Option<String>,
     /// The student's answers to the lesson's report questions, when written.
     pub report: Option<String>,
     /// The language of the grade's messages (`en`, `ja`).
@@ -29,6 +31,23 @@ pub struct SubmissionRow {
     pub grade: Option<GradeRow>,
     /// Why it could not be graded (the job failed), when it could not.
     pub error: Option<SubmissionError>,
+}
+
+/// What a student hands in, as it is stored.
+#[derive(Clone, Copy, Debug)]
+pub struct HandedIn<'a> {
+    /// `PACK#LESSON`.
+    pub lesson: &'a str,
+    /// The program (empty when the hand-in is a course).
+    pub python: &'a str,
+    /// The blocks (Blockly JSON text), when made with blocks.
+    pub blocks: Option<&'a str>,
+    /// The course (JSON text), when the lesson's hand-in is a course.
+    pub course: Option<&'a str>,
+    /// The answers to the report questions.
+    pub report: Option<&'a str>,
+    /// The language of the grade's messages.
+    pub language: &'a str,
 }
 
 /// Why a submission could not be graded, as stored (see [`super::jobs::JobFailure`]).
@@ -92,7 +111,7 @@ pub struct GradeRow {
 macro_rules! select_submissions {
     ($tail:literal) => {
         concat!(
-            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.report, s.language, s.created_ms, ",
+            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.course, s.report, s.language, s.created_ms, ",
             "g.score, g.passed, g.grade, j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
@@ -106,7 +125,8 @@ macro_rules! select_submissions {
 macro_rules! select_submission_summaries {
     ($tail:literal) => {
         concat!(
-            "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, s.report, ",
+            "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, ",
+            "CAST(NULL AS TEXT) AS course, s.report, ",
             "s.language, s.created_ms, g.score, g.passed, g.grade, ",
             "j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
@@ -130,6 +150,7 @@ fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
         lesson: row.try_get("lesson")?,
         python: row.try_get("python")?,
         blocks: row.try_get("blocks")?,
+        course: row.try_get("course")?,
         report: row.try_get("report")?,
         language: row.try_get("language")?,
         created_ms: row.try_get("created_ms")?,
@@ -147,27 +168,20 @@ fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
 
 impl Store {
     /// Stores a submission and queues its grading, in one transaction; the new submission's id.
-    pub async fn submit(
-        &self,
-        student_id: i64,
-        lesson: &str,
-        python: &str,
-        blocks: Option<&str>,
-        report: Option<&str>,
-        language: &str,
-    ) -> Result<i64, sqlx::Error> {
+    pub async fn submit(&self, student_id: i64, work: &HandedIn<'_>) -> Result<i64, sqlx::Error> {
         let now = now_ms();
         let mut transaction = self.pool().begin().await?;
         let id: i64 = sqlx::query(
-            "INSERT INTO submissions (student_id, lesson, python, blocks, report, language, created_ms) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id",
+            "INSERT INTO submissions (student_id, lesson, python, blocks, course, report, language, created_ms) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id",
         )
         .bind(student_id)
-        .bind(lesson)
-        .bind(python)
-        .bind(blocks)
-        .bind(report)
-        .bind(language)
+        .bind(work.lesson)
+        .bind(work.python)
+        .bind(work.blocks)
+        .bind(work.course)
+        .bind(work.report)
+        .bind(work.language)
         .bind(now)
         .fetch_one(&mut *transaction)
         .await?
@@ -273,7 +287,15 @@ mod tests {
         let program = "motors(50, 50)\n".repeat(1000);
         let replays = format!("[{{\"check\": 0, \"replay\": \"{}\"}}]", "x".repeat(2_000_000));
         for _ in 0..3 {
-            let id = store.submit(student.id, "first-steps#drive-forward", &program, None, None, "en").await.unwrap();
+            let work = super::HandedIn {
+                lesson: "first-steps#drive-forward",
+                python: &program,
+                blocks: None,
+                course: None,
+                report: None,
+                language: "en",
+            };
+            let id = store.submit(student.id, &work).await.unwrap();
             let job = store.claim_job("w", &format!("lease-{id}"), 60_000).await.unwrap().unwrap();
             assert!(store.finish_grade(&job, id, 40, false, "{\"score\": 40}", &replays).await.unwrap());
         }
@@ -293,6 +315,27 @@ mod tests {
         assert_eq!(one.python, program);
         assert_eq!(store.submission_replays(1).await.unwrap().unwrap().len(), replays.len());
         assert_eq!(store.submission_replays(99).await.unwrap(), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A course lesson's hand-in keeps its course (issue 23), beside an empty program; lists do not carry it.
+    #[tokio::test]
+    async fn a_course_hand_in_keeps_its_course() {
+        let (store, student, dir) = super::super::scratch_store("course").await;
+        let course = r#"{"name": "my-course", "start": [0, 0], "tiles": []}"#;
+        let work = super::HandedIn {
+            lesson: "rescue-line#break-the-robot",
+            python: "",
+            blocks: None,
+            course: Some(course),
+            report: Some("The brick stops it."),
+            language: "ja",
+        };
+        let id = store.submit(student.id, &work).await.unwrap();
+        let one = store.submission(id).await.unwrap().unwrap();
+        assert_eq!((one.course.as_deref(), one.python.as_str(), one.language.as_str()), (Some(course), "", "ja"));
+        let listed = store.submissions_of(student.id, None, 50).await.unwrap();
+        assert_eq!(listed[0].course, None, "lists carry no courses, as no programs");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

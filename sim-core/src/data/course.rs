@@ -88,10 +88,10 @@ pub struct CourseTile {
     /// A checkpoint: after a lack of progress the robot restarts on the last one it reached.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub checkpoint: bool,
-    /// Obstacles (bricks) placed on the tile.
+    /// Obstacles (bricks) placed on the tile (at most 4).
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub obstacles: u32,
-    /// Speed bumps on the tile.
+    /// Speed bumps on the tile (at most 4).
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub speed_bumps: u32,
     /// The tile is a scoring ramp: up the way the robot drives, or down it with `ramp_down`.

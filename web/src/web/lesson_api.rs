@@ -49,8 +49,9 @@ impl WebHandle {
         blocks_json: Option<String>,
         language: &str,
         pack_json: Option<String>,
+        course_json: Option<String>,
     ) -> Result<String, JsValue> {
-        grade_lesson(id, python, blocks_json, language, pack_json)
+        grade_lesson(id, python, blocks_json, language, pack_json, course_json)
     }
 }
 
@@ -73,8 +74,9 @@ fn with_lesson<T>(
     }
 }
 
-/// Grades `python` (and the blocks it was made with, as JSON, when it was) for lesson `PACK#LESSON` (of the
-/// built-in packs, or of `pack_json` when given), with messages in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
+/// Grades `python` (and the blocks it was made with, as JSON, when it was; or the course, as JSON, in a lesson
+/// whose hand-in is a course) for lesson `PACK#LESSON` (of the built-in packs, or of `pack_json` when given),
+/// with messages in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
 /// `arena grade --json` prints it, and a replay (the `arena run --replay` format) of each run a failed check
 /// looked at, under the index of the first check that failed on it, so the page can show the student that run.
 /// A free function, so the page's grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app
@@ -86,11 +88,16 @@ pub fn grade_lesson(
     blocks_json: Option<String>,
     language: &str,
     pack_json: Option<String>,
+    course_json: Option<String>,
 ) -> Result<String, JsValue> {
     let blocks = blocks_json
         .map(|text| lessons::json::from_str(&text).map_err(|e| js_error(format!("the blocks: {e}"))))
         .transpose()?;
-    let submission = lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned() };
+    let course = course_json
+        .map(|text| lessons::json::from_str(&text).map_err(|e| js_error(format!("the course: {e}"))))
+        .transpose()?;
+    let submission =
+        lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned(), course };
     let report = with_lesson(id, pack_json, |pack, lesson| {
         lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))
     })?;

@@ -7,6 +7,10 @@ use crate::data::course::Course;
 
 use super::{Checker, Problem};
 
+/// The most obstacles, and the most speed bumps, one tile may have: a brick is at least 10 cm across on a 30 cm
+/// tile (and a course file asking for millions would stop the simulator building it).
+pub const MAX_ITEMS_PER_TILE: u32 = 4;
+
 pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
     let mut check = Checker::default();
     check.range("time_limit_secs", course.time_limit_secs, 1.0, crate::data::scenario::MAX_DURATION_SECS, "s");
@@ -23,6 +27,18 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                     tile.tile
                 ),
             );
+        }
+        for (field, count) in [("obstacles", tile.obstacles), ("speed_bumps", tile.speed_bumps)] {
+            if count > MAX_ITEMS_PER_TILE {
+                check.fail(
+                    format!("{at}.{field}"),
+                    format!(
+                        "{:?} has {count} {}: a 30 cm tile holds at most {MAX_ITEMS_PER_TILE}",
+                        tile.at,
+                        field.replace('_', " ")
+                    ),
+                );
+            }
         }
         if tile.ramp_down && !tile.ramp {
             check.fail(
