@@ -96,6 +96,21 @@ fn a_tile_with_more_bricks_or_bumps_than_fit_is_refused_by_name() {
     assert!(error.contains(".speed_bumps") && error.contains("9 speed bumps"), "{error}");
 }
 
+/// The rules keep checkpoints free of elements: a brick on one made the course unfair for every robot (a robot put
+/// back after a lack of progress starts against the brick), and the course editor took it.
+#[test]
+fn a_checkpoint_with_a_brick_bump_or_ramp_on_it_is_refused_by_name() {
+    let course = include_str!("../../assets/courses/rescue-first-line.json");
+    let checkpoint = r#""turns": 1, "checkpoint": true }"#;
+    assert!(course.contains(checkpoint));
+    for element in [r#""obstacles": 1"#, r#""speed_bumps": 1"#, r#""ramp": true"#] {
+        let with = course.replace(checkpoint, &format!(r#""turns": 1, "checkpoint": true, {element} }}"#));
+        let error = sim_core::data::parse_course("cp.json", &with).unwrap_err().to_string();
+        assert!(error.contains("tiles[4].checkpoint") && error.contains("free of elements"), "{element}: {error}");
+    }
+    assert!(sim_core::data::parse_course("cp.json", course).is_ok(), "a plain checkpoint is fine");
+}
+
 #[test]
 fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
     let program = "motors(50, 50)\nwait(600)\nstop()\n";

@@ -40,6 +40,16 @@ pub(crate) fn validate_course(course: &Course) -> Vec<Problem> {
                 );
             }
         }
+        // The rules: a checkpoint is a tile without elements (a robot put back there starts on a plain line).
+        if tile.checkpoint && (tile.obstacles > 0 || tile.speed_bumps > 0 || tile.ramp) {
+            check.fail(
+                format!("{at}.checkpoint"),
+                format!(
+                    "{:?} is a checkpoint with a brick, a speed bump or a ramp on it: the rules keep checkpoints free of elements (a robot put back there starts on a plain line); move the checkpoint or the element",
+                    tile.at
+                ),
+            );
+        }
         if tile.ramp_down && !tile.ramp {
             check.fail(
                 format!("{at}.ramp_down"),
