@@ -82,6 +82,7 @@ pub async fn create(
         .map_err(|message| ApiError::invalid("lesson", message))?;
     let (_, lesson) = lessons::find(std::slice::from_ref(pack.as_ref()), &new.lesson)
         .map_err(|message| ApiError::invalid("lesson", message))?;
+    playable(lesson, &new.lesson)?;
     let friendship = new.format.as_deref() == Some("friendship");
     let scenario_name = new.scenario.clone().unwrap_or_else(|| default_scenario(lesson, friendship));
     let mut scenario = crate::matches::scenario(&scenario_name).map_err(|e| ApiError::invalid("scenario", e))?;
@@ -140,6 +141,17 @@ pub async fn create(
         StatusCode::ACCEPTED,
         Json(json!({ "id": id, "kind": kind, "format": format, "entries": entries.len(), "matches": matches.len() })),
     ))
+}
+
+/// Refuses a competition of a lesson whose students hand in a course: its hand-ins have no robot program to play.
+fn playable(lesson: &lessons::pack::Lesson, id: &str) -> Result<(), ApiError> {
+    if lesson.hand_in == lessons::pack::HandIn::Course {
+        return Err(ApiError::invalid(
+            "lesson",
+            format!("{id}'s hand-ins are courses, not robot programs: pick a lesson whose students hand in a program"),
+        ));
+    }
+    Ok(())
 }
 
 /// The scenario a competition of `lesson` plays by default: the lesson's own built-in one, else one for its
@@ -376,4 +388,17 @@ pub async fn of_class(
                           "progress": { "played": played, "total": total } }));
     }
     Ok(Json(json!({ "competitions": list })))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    /// A class's hand-ins of the course lesson are courses: a time trial of them would run robots with no program.
+    #[test]
+    fn a_course_lesson_cannot_be_played_as_a_competition() {
+        let pack = lessons::builtin_packs().iter().find(|p| p.id == "rescue-line").unwrap();
+        let refused = super::playable(pack.lesson("break-the-robot").unwrap(), "rescue-line#break-the-robot");
+        assert!(format!("{:?}", refused.unwrap_err()).contains("hand-ins are courses"));
+        assert!(super::playable(pack.lesson("random-courses").unwrap(), "rescue-line#random-courses").is_ok());
+    }
 }
