@@ -233,6 +233,18 @@ pub enum CheckKind {
         /// Reactions more than without it, at least.
         min: u32,
     },
+    /// The robot needs a sensor to pass: `check` (one look at a run, e.g. `rescue`) passes in the lesson's setup
+    /// and each condition, and the same program with `sensor` frozen — `tilt` reading level floor everywhere —
+    /// fails it in at least one of them. A robot that passes anyway (driving hard everywhere instead of where the
+    /// tilt sensor says it climbs) shows nothing about the sensor, however well it drives.
+    NeedsSensor {
+        /// The sensor frozen in the second run: `tilt`.
+        sensor: sim_core::data::scenario::FrozenSensor,
+        /// What the robot must do with the sensor working, and cannot do without it: a check that looks at one run
+        /// (`reach`, `end_in`, `travel`, `on_line`, `laps`, `rescue`, `dance`, `expression`, …), without the common
+        /// fields.
+        check: Box<CheckKind>,
+    },
     /// Rescue Line, for a lesson whose hand-in is a course (`hand_in: course`): the student's course is a valid
     /// Rescue Line course of their own (not a built-in one unchanged), the `weak` robot does not get through it (no
     /// exit, or a lack of progress), and the `strong` robot does (the exit, with at most
@@ -411,6 +423,7 @@ impl CheckKind {
             Self::Expression { .. } => "expression",
             Self::ReactsTo { .. } => "reacts_to",
             Self::BreaksRobot { .. } => "breaks_robot",
+            Self::NeedsSensor { .. } => "needs_sensor",
         }
     }
 
@@ -425,6 +438,20 @@ impl CheckKind {
     /// Whether the check judges a course handed in rather than a program.
     pub fn judges_a_course(&self) -> bool {
         matches!(self, Self::BreaksRobot { .. })
+    }
+
+    /// Whether the check looks at one run at a time (in the lesson's setup and each condition), rather than at the
+    /// program or at several runs together.
+    pub fn looks_at_one_run(&self) -> bool {
+        self.needs_a_run()
+            && !matches!(
+                self,
+                Self::Soccer { .. }
+                    | Self::Roles { .. }
+                    | Self::ReactsTo { .. }
+                    | Self::BreaksRobot { .. }
+                    | Self::NeedsSensor { .. }
+            )
     }
 
     /// Whether the check needs the program to be run (the others read the program itself).

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sim_core::brain::PythonLimits;
+use sim_core::data::scenario::FrozenSensor;
 use sim_core::events::{ErrorCode, EventKind, ProgramError, RefereeRule};
 use sim_core::replay::Replay;
 use sim_core::{Outcome, Program, Scenario, World};
@@ -407,6 +408,10 @@ impl Grader<'_> {
             }
             CheckKind::ReactsTo { prop, min } => {
                 let failed_run = self.reacts_to(check, &mut result, prop, *min)?;
+                return Ok((result, failed_run));
+            }
+            CheckKind::NeedsSensor { sensor, check: inner } => {
+                let failed_run = self.needs_sensor(check, &mut result, *sensor, inner)?;
                 return Ok((result, failed_run));
             }
             CheckKind::BreaksRobot { weak, strong, strong_max_lack_of_progress } => {
@@ -984,6 +989,83 @@ impl Grader<'_> {
         }
     }
 
+    /// A `needs_sensor` check: in the lesson's setup and each condition, `inner` judged on the student's run and on
+    /// the same run with `sensor` frozen; it passes when `inner` passes everywhere with the sensor and fails
+    /// somewhere without it.
+    fn needs_sensor(
+        &mut self,
+        check: &Check,
+        result: &mut CheckResult,
+        sensor: FrozenSensor,
+        inner: &CheckKind,
+    ) -> Result<Option<String>, String> {
+        if !inner.looks_at_one_run() {
+            return Err(format!("the needs_sensor check's check '{}' does not look at one run", inner.name()));
+        }
+        let sensor_key = match sensor {
+            FrozenSensor::Tilt => "tilt",
+        };
+        let sensor_name = self.say(&format!("grade.needs_sensor.sensor.{sensor_key}"), &[]);
+        let named = |grader: &Self, condition: Option<&Condition>, text: String| match condition {
+            Some(condition) => {
+                let name = localised(&condition.name, grader.language).to_owned();
+                grader.say("grade.condition", &[("condition", name), ("result", text)])
+            }
+            None => text,
+        };
+        let mut inner_goal = String::new();
+        let mut passes_without: Vec<String> = Vec::new();
+        let mut needed: Option<String> = None;
+        for condition in &self.lesson.setups() {
+            let scenario = self.scenario_of(check, *condition)?;
+            let mut frozen = scenario.clone();
+            let slot = self.lesson.slot_in(&frozen)?;
+            for robot in frozen.robots.iter_mut().filter(|r| r.slot == slot || self.lesson.also_in.contains(&r.slot)) {
+                robot.frozen_sensors.push(sensor);
+            }
+            let with_key = self.run_with(scenario, BTreeMap::new())?;
+            let (goal, with) = self.judge(inner, &self.runs[&with_key]);
+            inner_goal = goal;
+            if let Judged::Fail(text, _) = with {
+                // Without the sensor working first, there is nothing to take away.
+                let mut text = named(self, *condition, text);
+                let run = &self.runs[&with_key];
+                if let Some(error) = run.outcome.errors.first() {
+                    result.line = error.line;
+                    text = format!("{text} {}", self.explain(error));
+                }
+                result.goal = self.say("grade.needs_sensor.goal", &[("goal", inner_goal), ("sensor", sensor_name)]);
+                result.result = self.say("grade.needs_sensor.first", &[("result", text)]);
+                result.seed = Some(run.outcome.seed);
+                return Ok(Some(with_key));
+            }
+            let without_key = self.run_with(frozen, BTreeMap::new())?;
+            match self.judge(inner, &self.runs[&without_key]).1 {
+                Judged::Fail(text, _) => {
+                    needed.get_or_insert_with(|| named(self, *condition, text));
+                }
+                Judged::Pass(text) => passes_without.push(named(self, *condition, text)),
+            }
+        }
+        result.goal = self.say("grade.needs_sensor.goal", &[("goal", inner_goal), ("sensor", sensor_name.clone())]);
+        match needed {
+            Some(text) => {
+                result.passed = true;
+                result.earned = 1.0;
+                result.result = self.say("grade.needs_sensor.pass", &[("sensor", sensor_name), ("result", text)]);
+                Ok(None)
+            }
+            None => {
+                // It does the task, so half of it is earned; what it does not show is the sensor at work.
+                result.earned = 0.5;
+                let first = passes_without.into_iter().next().unwrap_or_default();
+                let key = format!("grade.needs_sensor.anyway.{sensor_key}");
+                result.result = self.say(&key, &[("sensor", sensor_name), ("result", first)]);
+                Ok(None)
+            }
+        }
+    }
+
     /// What a run-based check asks and what the run shows.
     fn judge(&self, kind: &CheckKind, run: &Run) -> (String, Judged) {
         let robot = run.outcome.robots.iter().find(|r| r.slot == run.slot);
@@ -1170,6 +1252,7 @@ impl Grader<'_> {
             | CheckKind::StatementBudget { .. }
             | CheckKind::ReactsTo { .. }
             | CheckKind::BreaksRobot { .. }
+            | CheckKind::NeedsSensor { .. }
             | CheckKind::Soccer { .. }
             | CheckKind::Roles { .. } => (String::new(), Judged::Fail(String::new(), 0.0)),
         }

@@ -133,9 +133,14 @@ pub struct Condition {
     /// The student's robot starts here instead.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start: Option<StartPose>,
-    /// The student's robot's motors reach only this share of their top speed, 10–100 % (tired batteries).
+    /// The student's robot's motors reach only this share of their top speed, 10–100 % (tired batteries); plain DC
+    /// motors push with the same share of their stall force, so a climb takes the same speed off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motor_speed_pct: Option<f32>,
+    /// The student's robot carries this much more, 1–2000 g (a bigger battery, a metal frame): plain DC motors feel
+    /// it on a climb.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_g: Option<f32>,
     /// The ball (the scenario's first) starts here instead, `[x, y]` in cm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball: Option<[f32; 2]>,
@@ -426,20 +431,32 @@ impl Lesson {
             robot.y_cm = start.y_cm;
             robot.heading_deg = start.heading_deg;
         }
+        if condition.motor_speed_pct.is_none() && condition.payload_g.is_none() {
+            return Ok(scenario);
+        }
+        let mut kit = match &robot.kit {
+            sim_core::data::scenario::KitRef::Named(name) => sim_core::builtin::kit(name).map_err(|e| e.to_string())?,
+            sim_core::data::scenario::KitRef::Inline(kit) => (**kit).clone(),
+        };
         if let Some(pct) = condition.motor_speed_pct {
             if !(10.0..=100.0).contains(&pct) {
                 return Err(format!("motor_speed_pct {pct}: give a share of the top speed from 10 to 100"));
             }
-            let mut kit = match &robot.kit {
-                sim_core::data::scenario::KitRef::Named(name) => {
-                    sim_core::builtin::kit(name).map_err(|e| e.to_string())?
-                }
-                sim_core::data::scenario::KitRef::Inline(kit) => (**kit).clone(),
-            };
-            kit.drive.motor_mut().max_wheel_speed_cm_per_s *= pct / 100.0;
+            let motor = kit.drive.motor_mut();
+            motor.max_wheel_speed_cm_per_s *= pct / 100.0;
+            if let Some(push) = &mut motor.stall_push_n {
+                *push *= pct / 100.0;
+            }
             kit.name = format!("{} ({pct} % motors)", kit.name);
-            robot.kit = sim_core::data::scenario::KitRef::Inline(Box::new(kit));
         }
+        if let Some(grams) = condition.payload_g {
+            if !(1.0..=2000.0).contains(&grams) {
+                return Err(format!("payload_g {grams}: give a load from 1 to 2000 g"));
+            }
+            kit.mass_g += grams;
+            kit.name = format!("{} (+{grams} g)", kit.name);
+        }
+        robot.kit = sim_core::data::scenario::KitRef::Inline(Box::new(kit));
         Ok(scenario)
     }
 

@@ -5,7 +5,7 @@
 //! adversarial submission (at least [`MIN_ADVERSARIAL`] per lesson) fail. Each problem names the pack, the lesson
 //! and the field.
 
-use crate::check::CheckKind;
+use crate::check::{Check, CheckKind};
 use crate::grade::{Submission, grade};
 use crate::pack::{Challenge, HandIn, Lesson, LessonPack, Text};
 
@@ -190,115 +190,137 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
             if let Some(message) = &check.message {
                 texts(&at, &format!("{field}.message"), message, &mut report);
             }
-            if let Some(zone) = check.kind.zone() {
-                if let Some(problem) = zone.problem() {
-                    report(&at, &format!("{field}.zone"), problem);
-                }
-                if let Some(label) = &zone.label {
-                    texts(&at, &format!("{field}.zone.label"), label, &mut report);
-                }
-            }
             if let Some(reference) = &check.scenario
                 && let Err(message) = reference.resolve()
             {
                 report(&at, &format!("{field}.scenario"), message);
             }
-            match &check.kind {
-                CheckKind::Expression { expr, result } => {
-                    if let Err(message) = crate::expression::parses(expr) {
-                        report(&at, &format!("{field}.expr"), message);
-                    }
-                    // Students read sentences, not `score.robots.robot1.move_changes`.
-                    if check.message.is_none() {
-                        let hint = "give it a 'message' saying in words what the student must do";
-                        report(&at, &format!("{field}.message"), hint.to_owned());
-                    }
-                    if let Some(result) = result {
-                        texts(&at, &format!("{field}.result"), result, &mut report);
-                        for (language, sentence) in result.iter() {
-                            for name in crate::expression::unknown_names_in(sentence, expr) {
-                                let text = format!("'{{{name}}}' ({language}) is not a number the expression uses");
-                                report(&at, &format!("{field}.result"), text);
-                            }
-                        }
-                    }
-                }
-                CheckKind::Roles {
-                    opponent,
-                    seeds,
-                    attack_led,
-                    guard_led,
-                    guard_cm,
-                    min_guarded_pct,
-                    min_sensible_pct,
-                    ..
-                } => {
-                    check_matches(opponent, *seeds, &mut |name, text| report(&at, &format!("{field}.{name}"), text));
-                    if attack_led == guard_led || attack_led == "off" || guard_led == "off" {
-                        let text =
-                            format!("'{attack_led}' and '{guard_led}': give two different LED colours (not \"off\")");
-                        report(&at, &format!("{field}.guard_led"), text);
-                    }
-                    if !(guard_cm.is_finite() && (5.0..=300.0).contains(guard_cm)) {
-                        report(
-                            &at,
-                            &format!("{field}.guard_cm"),
-                            format!("{guard_cm}: give a distance from 5 to 300 cm"),
-                        );
-                    }
-                    for (name, pct) in [("min_guarded_pct", min_guarded_pct), ("min_sensible_pct", min_sensible_pct)] {
-                        if !(pct.is_finite() && (0.0..=100.0).contains(pct)) {
-                            report(&at, &format!("{field}.{name}"), format!("{pct}: give a percentage from 0 to 100"));
-                        }
-                    }
-                    if lesson.also_in.is_empty() {
-                        let text = "a roles check watches a team that runs the student's program: list the team-mate's slot in the lesson's also_in".to_owned();
-                        report(&at, &format!("{field}.kind"), text);
-                    }
-                }
-                CheckKind::Soccer { opponent, seeds, .. } => {
-                    check_matches(opponent, *seeds, &mut |name, text| report(&at, &format!("{field}.{name}"), text));
-                }
-                CheckKind::BreaksRobot { weak, strong, .. } => {
-                    for (name, bot) in [("weak", weak), ("strong", strong)] {
-                        if !is_builtin_bot(bot) {
-                            report(
-                                &at,
-                                &format!("{field}.{name}"),
-                                format!("'{bot}' is not a built-in bot (bot:NAME)"),
-                            );
-                        }
-                    }
-                    if weak == strong {
-                        let text = format!("'{weak}' both: the course must stop one robot and let another through");
-                        report(&at, &format!("{field}.strong"), text);
-                    }
-                }
-                CheckKind::Dance { metric, .. } if !DANCE_METRICS.contains(&metric.as_str()) => {
-                    report(
-                        &at,
-                        &format!("{field}.metric"),
-                        format!("'{metric}' is not a dance metric ({})", DANCE_METRICS.join(", ")),
-                    );
-                }
-                CheckKind::ReactsTo { prop, .. } => {
-                    let scenario = match &check.scenario {
-                        Some(reference) => lesson.scenario_from(reference),
-                        None => lesson.scenario(),
-                    };
-                    if let Ok(scenario) = scenario
-                        && !scenario.props.iter().any(|p| p.name() == prop)
-                    {
-                        let names: Vec<&str> = scenario.props.iter().map(|p| p.name()).collect();
-                        let there = if names.is_empty() { "none".to_owned() } else { names.join(", ") };
-                        report(&at, &format!("{field}.prop"), format!("'{prop}' is not a prop of the stage ({there})"));
-                    }
-                }
-                _ => {}
-            }
+            kind_problems(lesson, &pack.languages, check, &check.kind, &field, &mut |name, text| {
+                report(&at, name, text)
+            });
         }
     }
     problems
+}
+
+/// What is wrong with a check's kind and its fields (`field` names its place, e.g. `checks[2]`); a `needs_sensor`
+/// check's own check is looked at the same way.
+fn kind_problems(
+    lesson: &Lesson,
+    languages: &[String],
+    check: &Check,
+    kind: &CheckKind,
+    field: &str,
+    report: &mut dyn FnMut(&str, String),
+) {
+    if let Some(zone) = kind.zone() {
+        if let Some(problem) = zone.problem() {
+            report(&format!("{field}.zone"), problem);
+        }
+        if let Some(label) = &zone.label {
+            untranslated_in(languages, &format!("{field}.zone.label"), label, report);
+        }
+    }
+    match kind {
+        CheckKind::Expression { expr, result } => {
+            if let Err(message) = crate::expression::parses(expr) {
+                report(&format!("{field}.expr"), message);
+            }
+            // Students read sentences, not `score.robots.robot1.move_changes`.
+            if check.message.is_none() {
+                let hint = "give it a 'message' saying in words what the student must do";
+                report(&format!("{field}.message"), hint.to_owned());
+            }
+            if let Some(result) = result {
+                untranslated_in(languages, &format!("{field}.result"), result, report);
+                for (language, sentence) in result.iter() {
+                    for name in crate::expression::unknown_names_in(sentence, expr) {
+                        let text = format!("'{{{name}}}' ({language}) is not a number the expression uses");
+                        report(&format!("{field}.result"), text);
+                    }
+                }
+            }
+        }
+        CheckKind::Roles {
+            opponent,
+            seeds,
+            attack_led,
+            guard_led,
+            guard_cm,
+            min_guarded_pct,
+            min_sensible_pct,
+            ..
+        } => {
+            check_matches(opponent, *seeds, &mut |name, text| report(&format!("{field}.{name}"), text));
+            if attack_led == guard_led || attack_led == "off" || guard_led == "off" {
+                let text = format!("'{attack_led}' and '{guard_led}': give two different LED colours (not \"off\")");
+                report(&format!("{field}.guard_led"), text);
+            }
+            if !(guard_cm.is_finite() && (5.0..=300.0).contains(guard_cm)) {
+                report(&format!("{field}.guard_cm"), format!("{guard_cm}: give a distance from 5 to 300 cm"));
+            }
+            for (name, pct) in [("min_guarded_pct", min_guarded_pct), ("min_sensible_pct", min_sensible_pct)] {
+                if !(pct.is_finite() && (0.0..=100.0).contains(pct)) {
+                    report(&format!("{field}.{name}"), format!("{pct}: give a percentage from 0 to 100"));
+                }
+            }
+            if lesson.also_in.is_empty() {
+                let text = "a roles check watches a team that runs the student's program: list the team-mate's slot in the lesson's also_in".to_owned();
+                report(&format!("{field}.kind"), text);
+            }
+        }
+        CheckKind::Soccer { opponent, seeds, .. } => {
+            check_matches(opponent, *seeds, &mut |name, text| report(&format!("{field}.{name}"), text));
+        }
+        CheckKind::BreaksRobot { weak, strong, .. } => {
+            for (name, bot) in [("weak", weak), ("strong", strong)] {
+                if !is_builtin_bot(bot) {
+                    report(&format!("{field}.{name}"), format!("'{bot}' is not a built-in bot (bot:NAME)"));
+                }
+            }
+            if weak == strong {
+                let text = format!("'{weak}' both: the course must stop one robot and let another through");
+                report(&format!("{field}.strong"), text);
+            }
+        }
+        CheckKind::Dance { metric, .. } if !DANCE_METRICS.contains(&metric.as_str()) => {
+            report(
+                &format!("{field}.metric"),
+                format!("'{metric}' is not a dance metric ({})", DANCE_METRICS.join(", ")),
+            );
+        }
+        CheckKind::ReactsTo { prop, .. } => {
+            let scenario = match &check.scenario {
+                Some(reference) => lesson.scenario_from(reference),
+                None => lesson.scenario(),
+            };
+            if let Ok(scenario) = scenario
+                && !scenario.props.iter().any(|p| p.name() == prop)
+            {
+                let names: Vec<&str> = scenario.props.iter().map(|p| p.name()).collect();
+                let there = if names.is_empty() { "none".to_owned() } else { names.join(", ") };
+                report(&format!("{field}.prop"), format!("'{prop}' is not a prop of the stage ({there})"));
+            }
+        }
+        CheckKind::NeedsSensor { check: inner, .. } => {
+            let field = format!("{field}.check");
+            if inner.looks_at_one_run() {
+                kind_problems(lesson, languages, check, inner, &field, report);
+            } else {
+                let text =
+                    format!("'{}' does not look at one run: give a check such as rescue, reach or laps", inner.name());
+                report(&format!("{field}.kind"), text);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Reports `field` for each of `languages` that `text` has no translation in.
+fn untranslated_in(languages: &[String], field: &str, text: &Text, report: &mut dyn FnMut(&str, String)) {
+    for language in untranslated(languages, text) {
+        report(field, format!("has no '{language}' text"));
+    }
 }
 
 /// Runs the lesson's programs through its checks: the reference solution and the alternatives must pass, the

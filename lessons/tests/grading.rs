@@ -719,3 +719,65 @@ fn a_team_without_role_lights_is_told_to_show_them() {
     assert!(!roles.passed, "{roles:?}");
     assert!(roles.result.contains("led(\"red\")") && roles.result.contains("led(\"blue\")"), "{roles:?}");
 }
+
+fn ramps_lesson() -> (LessonPack, lessons::Lesson) {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "rescue-line").unwrap().clone();
+    let lesson = pack.lesson("ramps").unwrap().clone();
+    (pack, lesson)
+}
+
+#[test]
+fn a_robot_that_climbs_without_reading_the_tilt_is_told_so_in_english_and_japanese() {
+    let (pack, lesson) = ramps_lesson();
+    let hard_everywhere =
+        "while True:\n    turn = (light(3) - light(1)) * 0.45\n    motors(70 - turn, 70 + turn)\n    wait(10)\n";
+    for (language, words) in [("en", "frozen too"), ("ja", "止めてもできてしまいます")] {
+        let grade = grade(&pack, &lesson, &submit(hard_everywhere), language).unwrap().grade;
+        let course = grade.checks.iter().find(|c| c.kind == "rescue").unwrap();
+        assert!(course.passed, "it does get through: {course:?}");
+        let needs = grade.checks.iter().find(|c| c.kind == "needs_sensor").unwrap();
+        assert!(!needs.passed && needs.earned == 0.5 && needs.result.contains(words), "{language}: {needs:?}");
+        assert!(!grade.passed, "{grade:?}");
+    }
+}
+
+#[test]
+fn a_sensor_check_must_wrap_a_check_of_one_run_and_a_payload_must_be_a_weight() {
+    let (mut pack, lesson) = ramps_lesson();
+    let problems_with = |pack: &mut LessonPack, lesson: &lessons::Lesson| {
+        pack.lessons = vec![lesson.clone()];
+        lessons::verify::static_problems(pack).iter().map(ToString::to_string).collect::<Vec<String>>()
+    };
+    let needs = |inner: serde_json::Value| {
+        serde_json::from_value::<lessons::check::Check>(
+            serde_json::json!({"kind": "needs_sensor", "sensor": "tilt", "check": inner}),
+        )
+        .unwrap()
+    };
+    let mut wrapped = lesson.clone();
+    wrapped.checks[1] = needs(serde_json::json!({"kind": "uses", "construct": "if"}));
+    let problems = problems_with(&mut pack, &wrapped);
+    assert!(
+        problems.iter().any(|p| p.contains("checks[1].check.kind") && p.contains("does not look at one run")),
+        "{problems:?}"
+    );
+    wrapped.checks[1] = needs(serde_json::json!({"kind": "reach", "zone": {"center": [0, 0], "radius_cm": -3}}));
+    let problems = problems_with(&mut pack, &wrapped);
+    assert!(problems.iter().any(|p| p.contains("checks[1].check.zone") && p.contains("-3")), "{problems:?}");
+    // Only a sensor that can be frozen; a check inside cannot carry the common fields of a check.
+    for bad in [
+        serde_json::json!({"kind": "needs_sensor", "sensor": "compass", "check": {"kind": "no_errors"}}),
+        serde_json::json!({"kind": "needs_sensor", "sensor": "tilt", "check": {"kind": "wall_hits", "max": 0, "weight": 2}}),
+    ] {
+        assert!(serde_json::from_value::<lessons::check::Check>(bad.clone()).is_err(), "{bad}");
+    }
+    for grams in [0.0, 3000.0, f32::NAN] {
+        let mut heavy = lesson.clone();
+        heavy.conditions[1].payload_g = Some(grams);
+        let problems = problems_with(&mut pack, &heavy);
+        assert!(
+            problems.iter().any(|p| p.contains("conditions[1]") && p.contains("payload_g")),
+            "{grams}: {problems:?}"
+        );
+    }
+}

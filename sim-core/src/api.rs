@@ -543,8 +543,9 @@ impl RobotApi<'_> {
         self.charge();
         self.mount("tilt", 0, "tilt sensor", |k| matches!(k, SensorKind::Tilt))?;
         let pose = self.pose();
-        let pitch =
-            crate::incline::slope_at(self.inclines, pose.position_cm).map_or(0.0, |s| s.pitch_deg(pose.angle_rad));
+        let frozen = self.robot.frozen_sensors.contains(&crate::data::scenario::FrozenSensor::Tilt);
+        let slope = if frozen { None } else { crate::incline::slope_at(self.inclines, pose.position_cm) };
+        let pitch = slope.map_or(0.0, |s| s.pitch_deg(pose.angle_rad));
         let noisy = self.robot.noise.perturb(pitch, self.noise.heading_deg);
         Ok(f64::from(round1(noisy)))
     }

@@ -6,8 +6,11 @@
 //!   the cosine of the angle between its heading and the way up.
 //! - **Gravity**: each tick the robot is pulled downhill by `g · sin(slope)`; its wheels push back within their
 //!   grip, so a robot stopped on a ramp stays put, and one rolling freely runs down.
-//! - **Motor load**: driving uphill, the motors turn slower (a DC motor slows under load): the part of the wheels'
-//!   velocity that points uphill is scaled by `1 − MOTOR_LOAD · sin(slope)`.
+//! - **Motor load**: speed-controlled motors (LEGO's) hold their speed, losing a little at the top of their power:
+//!   the part of the wheels' velocity that points uphill is scaled by `1 − MOTOR_LOAD · sin(slope)`. Plain DC
+//!   motors (a kit with `stall_push_n`) slow under load the way a DC motor does: the slope's pull along the way
+//!   the robot drives, divided by the motors' stall push, is the share of the top speed taken off going up and
+//!   added going down; a robot asking for less than that stalls (its gearbox holds it there).
 //! - **Grip on a bump**: while crossing a speed bump the wheels are partly off the floor: half the grip.
 //!
 //! A speed bump and a seesaw are ridges: the floor rises toward their middle line from both sides, so a robot
@@ -71,6 +74,28 @@ pub fn loaded_velocity(target: Vec2, slope: &Slope) -> Vec2 {
     target - slope.uphill * (up * (1.0 - slower))
 }
 
+/// Plain DC motors (no speed control) at their limits: what a slope does to them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DcMotors {
+    /// The wheels' speed at full power on level floor, in the target velocity's unit.
+    pub free_speed: f32,
+    /// The robot's weight ÷ the motors' stall push: the share of the free speed a vertical climb would take.
+    pub load: f32,
+}
+
+/// The wheels' target velocity (field frame) on `slope` with plain DC motors: slower going up, faster going down,
+/// stalled (zero) when going up takes more than the motors are asked for.
+pub fn dc_motor_velocity(target: Vec2, slope: &Slope, motors: DcMotors) -> Vec2 {
+    let speed = target.length();
+    if speed == 0.0 {
+        return target; // stopped or turning on the spot: the gearbox holds the robot
+    }
+    let direction = target * (1.0 / speed);
+    let climb = libm::sinf(slope.angle_rad) * direction.dot(slope.uphill);
+    let loaded = (speed - motors.free_speed * motors.load * climb).max(0.0);
+    direction * loaded
+}
+
 /// The share of the tyres' grip left on `slope`.
 pub fn grip_share(slope: &Slope) -> f32 {
     let share = libm::cosf(slope.angle_rad);
@@ -117,5 +142,20 @@ mod tests {
         let bump = slope_at(&[ramp(InclineKind::SpeedBump)], Vec2::new(0.0, -1.0)).expect("on the bump");
         assert!(grip_share(&bump) < 0.5 && grip_share(&slope) > 0.9);
         assert!(gravity_dv_m_per_s(&slope, 0.01).y < 0.0, "gravity pulls downhill");
+    }
+
+    #[test]
+    fn plain_dc_motors_slow_uphill_stall_when_slow_and_speed_up_downhill() {
+        let slope = slope_at(&[ramp(InclineKind::Ramp)], Vec2::default()).expect("on the ramp");
+        let motors = DcMotors { free_speed: 40.0, load: 0.6 };
+        let lost = 40.0 * 0.6 * libm::sinf(20f32.to_radians()); // 8.2 cm/s
+        let up = dc_motor_velocity(Vec2::new(0.0, 30.0), &slope, motors);
+        assert!((up.y - (30.0 - lost)).abs() < 1e-3, "{up:?}");
+        let down = dc_motor_velocity(Vec2::new(0.0, -30.0), &slope, motors);
+        assert!((down.y + 30.0 + lost).abs() < 1e-3, "{down:?}");
+        assert_eq!(dc_motor_velocity(Vec2::new(0.0, 8.0), &slope, motors), Vec2::default(), "too slow: stalled");
+        let across = dc_motor_velocity(Vec2::new(30.0, 0.0), &slope, motors);
+        assert!((across.x - 30.0).abs() < 1e-4 && across.y.abs() < 1e-4, "across the slope: no load {across:?}");
+        assert_eq!(dc_motor_velocity(Vec2::default(), &slope, motors), Vec2::default());
     }
 }

@@ -53,6 +53,8 @@ pub struct Robot {
     pub radio_sent: Option<crate::radio::RadioMessage>,
     /// The newest message from a team-mate not yet read by `receive()`.
     pub radio_inbox: Option<crate::radio::RadioMessage>,
+    /// Sensors frozen for this run (the scenario's what-if).
+    pub frozen_sensors: Vec<crate::data::scenario::FrozenSensor>,
 }
 
 impl Robot {

@@ -218,6 +218,7 @@ impl World {
                 wall_hits: 0,
                 radio_sent: None,
                 radio_inbox: None,
+                frozen_sensors: placement.frozen_sensors.clone(),
             });
             brains.push(brain);
             program_states.push(state);
@@ -434,7 +435,18 @@ impl World {
             let mut grip = traction_dv_m_per_s(robot.kit.traction, dt);
             let mut pull = Vec2::default();
             if let Some(slope) = incline::slope_at(&self.scenario.arena.inclines, pose.position_cm) {
-                target = incline::loaded_velocity(target, &slope);
+                target = match robot.kit.drive.motor().stall_push_n {
+                    Some(push) => {
+                        let weight_n = robot.kit.mass_g / 1000.0 * crate::drive::GRAVITY_M_PER_S2;
+                        let free_speed = robot.drive.max_speed_cm_per_s() / CM_PER_M;
+                        incline::dc_motor_velocity(
+                            target,
+                            &slope,
+                            incline::DcMotors { free_speed, load: weight_n / push },
+                        )
+                    }
+                    None => incline::loaded_velocity(target, &slope),
+                };
                 grip *= incline::grip_share(&slope);
                 pull = incline::gravity_dv_m_per_s(&slope, dt);
             }

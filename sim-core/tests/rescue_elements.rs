@@ -1,5 +1,6 @@
 //! The physical things on a Rescue Line course, each in a constructed
-//! situation: a ramp reads on the tilt sensor and slows a climb, an obstacle
+//! situation: a ramp reads on the tilt sensor and slows a climb (plain DC
+//! motors stall on it when driven gently, and run faster down it), an obstacle
 //! brick stops a robot, victims start where the seed puts them, and a victim
 //! carried in the gripper and dropped on the green evacuation point is rescued
 //! and multiplies the score.
@@ -121,6 +122,56 @@ fn climbing_the_ramp_is_slower_than_driving_on_the_level() {
     let driven = flat.robots[0].x_cm + 70.0;
     assert!(driven > 9.0, "on the level it drives about 11 cm: {driven}");
     assert!(climbed < driven * 0.9 && climbed > driven * 0.6, "uphill {climbed} cm vs level {driven} cm");
+}
+
+// `rescue-ramps` (kit dc-rescue, plain DC motors): its 25° ramp up is tile (2, 0), x 0…30 at y 30, rising east
+// (heading −90°); its ramp down is tile (2, 2), x 0…30 at y −30, falling west (heading 90°).
+
+/// How far the robot drives in 0.5 s at `power` from `(x, y)` facing `heading_deg` on `rescue-ramps`.
+fn driven_cm(kit: &str, x: f32, y: f32, heading_deg: f32, power: i32) -> f32 {
+    let mut scenario = placed("rescue-ramps", x, y, heading_deg, 0.5);
+    scenario.robots[0].kit = sim_core::data::scenario::KitRef::Named(kit.to_owned());
+    let outcome = run(scenario, python(&format!("motors({power}, {power})\nwait(1000)\n")));
+    let robot = &outcome.robots[0];
+    ((robot.x_cm - x).powi(2) + (robot.y_cm - y).powi(2)).sqrt()
+}
+
+#[test]
+fn plain_dc_motors_stall_on_a_climb_when_driven_gently_and_run_faster_downhill() {
+    // dc-rescue: 1 kg, stall push 16 N, so a 25° climb takes 9.81 × sin 25° ÷ 16 ≈ 26 % of the top speed off.
+    let level = driven_cm("dc-rescue", -55.0, 30.0, -90.0, 25);
+    let gentle_climb = driven_cm("dc-rescue", 2.0, 30.0, -90.0, 25);
+    let hard_climb = driven_cm("dc-rescue", 2.0, 30.0, -90.0, 75);
+    let descent = driven_cm("dc-rescue", 28.0, -30.0, 90.0, 25);
+    assert!(level > 4.0, "on the level, 25 % drives about 5 cm in 0.5 s: {level}");
+    assert!(gentle_climb < 0.5, "25 % stalls on the 25° ramp: {gentle_climb} cm");
+    assert!(hard_climb > 7.0 && hard_climb < 12.0, "75 % climbs at about half the top speed: {hard_climb} cm");
+    assert!(descent > level * 1.7, "downhill the slope pushes: {descent} cm vs {level} cm on the level");
+    // LEGO's speed-controlled motors hold their speed: the same 25 % climbs.
+    let lego_climb = driven_cm("lego-rescue", 2.0, 30.0, -90.0, 25);
+    assert!(lego_climb > level * 0.6, "lego-rescue climbs at 25 %: {lego_climb} cm");
+}
+
+#[test]
+fn a_frozen_tilt_sensor_reads_level_floor_on_a_ramp() {
+    let on_ramp = placed("rescue-ramps", 15.0, 30.0, -90.0, 0.1);
+    assert_eq!(printed(&run(on_ramp.clone(), python("print(tilt())\n"))), ["25.0"]);
+    let mut frozen = on_ramp;
+    frozen.robots[0].frozen_sensors = vec![sim_core::data::scenario::FrozenSensor::Tilt];
+    assert_eq!(printed(&run(frozen, python("print(tilt())\n"))), ["0.0"]);
+}
+
+#[test]
+fn a_kit_with_a_stall_push_out_of_range_is_refused_by_name() {
+    let kit = include_str!("../../assets/robots/dc-rescue.json");
+    for bad in ["0", "-16", "1e9"] {
+        let text = kit.replace(r#""stall_push_n": 16"#, &format!(r#""stall_push_n": {bad}"#));
+        assert_ne!(text, kit, "the kit file has the field");
+        let error = sim_core::data::parse_kit("weak.json", &text).unwrap_err().to_string();
+        assert!(error.contains("drive.stall_push_n"), "{bad}: {error}");
+    }
+    let text = kit.replace(r#""stall_push_n": 16"#, r#""stall_push_n": "strong""#);
+    assert!(sim_core::data::parse_kit("weak.json", &text).is_err(), "a word is no force");
 }
 
 #[test]

@@ -409,7 +409,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 47, 'four packs, 47 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 48, 'four packs, 48 lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');

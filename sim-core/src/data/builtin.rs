@@ -9,6 +9,7 @@ use crate::data::{DataError, parse_course, parse_field, parse_kit, parse_scenari
 
 /// `(name, file, JSON text)` of every built-in kit, sorted by name.
 pub const KITS: &[(&str, &str, &str)] = &[
+    ("dc-rescue", "assets/robots/dc-rescue.json", include_str!("../../../assets/robots/dc-rescue.json")),
     ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../../assets/robots/fischer-large.json")),
     ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../../assets/robots/lego-rescue.json")),
     ("lego-small", "assets/robots/lego-small.json", include_str!("../../../assets/robots/lego-small.json")),
@@ -59,6 +60,7 @@ pub const COURSES: &[(&str, &str, &str)] = &[
         "assets/courses/rescue-obstacles-and-ramps.json",
         include_str!("../../../assets/courses/rescue-obstacles-and-ramps.json"),
     ),
+    ("rescue-ramps", "assets/courses/rescue-ramps.json", include_str!("../../../assets/courses/rescue-ramps.json")),
     (
         "rescue-sharp-corners",
         "assets/courses/rescue-sharp-corners.json",
@@ -110,6 +112,7 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "assets/scenarios/rescue-obstacles-and-ramps.json",
         include_str!("../../../assets/scenarios/rescue-obstacles-and-ramps.json"),
     ),
+    ("rescue-ramps", "assets/scenarios/rescue-ramps.json", include_str!("../../../assets/scenarios/rescue-ramps.json")),
     (
         "rescue-random",
         "assets/scenarios/rescue-random.json",

@@ -134,6 +134,13 @@ pub struct MotorLimits {
     pub max_wheel_speed_cm_per_s: f32,
     /// How quickly a wheel can change speed, in cm/s².
     pub max_wheel_accel_cm_per_s2: f32,
+    /// Plain DC motors without speed control: the force all drive motors together push with when stalled, in
+    /// newtons, at full battery. Such motors slow under load: climbing a slope takes `weight · sin(slope) ÷
+    /// stall push` of the top speed off (a robot driving slower than that stalls), and driving down adds as much.
+    /// Left out, the motors hold their speed as LEGO's speed-controlled motors do, losing a little only at the top
+    /// of their power (see `docs/RESCUE.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stall_push_n: Option<f32>,
 }
 
 /// A kicker that pushes the ball away from the front of the robot.

@@ -139,6 +139,18 @@ pub struct RobotPlacement {
     /// How the robot looks (Dance): body colour, pattern, accessories, a name. Only its `mass_g` touches the physics.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub costume: Option<Costume>,
+    /// Sensors that tell the program nothing in this run (a what-if: a lesson's check that the program needs the
+    /// sensor runs it again with the sensor frozen).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub frozen_sensors: Vec<FrozenSensor>,
+}
+
+/// A sensor that can be frozen for a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FrozenSensor {
+    /// `tilt()` reads level floor (0, with the usual noise) everywhere, on ramps and seesaws too.
+    Tilt,
 }
 
 /// A robot's costume, drawn in the browser.

@@ -266,6 +266,9 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
     let motor = kit.drive.motor();
     check.range(p("drive.max_wheel_speed_cm_per_s"), motor.max_wheel_speed_cm_per_s, 1.0, 1000.0, "cm/s");
     check.range(p("drive.max_wheel_accel_cm_per_s2"), motor.max_wheel_accel_cm_per_s2, 1.0, 20_000.0, "cm/s²");
+    if let Some(push) = motor.stall_push_n {
+        check.range(p("drive.stall_push_n"), push, 0.1, 500.0, "N");
+    }
     check.range(p("drive.wheel_diameter_cm"), kit.drive.wheel_diameter_cm(), 0.5, 30.0, "cm");
     match &kit.drive {
         Drive::Differential { track_width_cm, .. } => {
