@@ -39,7 +39,7 @@ impl Check {
     /// Whether the lesson is not done without this check (see [`Check::required`]).
     pub fn is_required(&self) -> bool {
         self.required.unwrap_or(
-            self.kind.needs_a_run() && !matches!(self.kind, CheckKind::WallHits { .. } | CheckKind::NoErrors),
+            self.kind.needs_a_run() && !matches!(self.kind, CheckKind::WallHits { .. } | CheckKind::NoErrors {}),
         )
     }
 }
@@ -265,7 +265,8 @@ pub enum CheckKind {
         max: u32,
     },
     /// The program runs without an error and does not need to be stopped.
-    NoErrors,
+    // Braces, so that serde refuses a field it does not have (`"max": 1`) as it does for every other kind.
+    NoErrors {},
     /// The program uses a construct.
     Uses {
         /// `loop` (`for` or `while`), `for`, `while`, `if`, `function` (a `def` that is called), `parameter` (a
@@ -416,7 +417,7 @@ impl CheckKind {
             Self::Roles { .. } => "roles",
             Self::Dance { .. } => "dance",
             Self::WallHits { .. } => "wall_hits",
-            Self::NoErrors => "no_errors",
+            Self::NoErrors {} => "no_errors",
             Self::Uses { .. } => "uses",
             Self::BlockBudget { .. } => "block_budget",
             Self::StatementBudget { .. } => "statement_budget",

@@ -1217,7 +1217,7 @@ impl Grader<'_> {
                 let text = self.say("grade.wall_hits.result", &[("hits", hits.to_string())]);
                 if hits <= *max { (goal, Judged::Pass(text)) } else { (goal, Judged::Fail(text, 0.0)) }
             }
-            CheckKind::NoErrors => {
+            CheckKind::NoErrors {} => {
                 let goal = self.say("grade.no_errors.goal", &[]);
                 if run.outcome.errors.is_empty() {
                     (goal, Judged::Pass(self.say("grade.no_errors.pass", &[])))

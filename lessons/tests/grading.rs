@@ -768,6 +768,9 @@ fn a_sensor_check_must_wrap_a_check_of_one_run_and_a_payload_must_be_a_weight() 
     for bad in [
         serde_json::json!({"kind": "needs_sensor", "sensor": "compass", "check": {"kind": "no_errors"}}),
         serde_json::json!({"kind": "needs_sensor", "sensor": "tilt", "check": {"kind": "wall_hits", "max": 0, "weight": 2}}),
+        serde_json::json!({"kind": "needs_sensor", "sensor": "tilt", "check": {"kind": "no_errors", "weight": 2}}),
+        // A kind without fields of its own refuses one as well (it once took any).
+        serde_json::json!({"kind": "no_errors", "max": 1}),
     ] {
         assert!(serde_json::from_value::<lessons::check::Check>(bad.clone()).is_err(), "{bad}");
     }
