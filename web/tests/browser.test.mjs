@@ -547,6 +547,29 @@ test('a team lesson runs the editor\'s program on both robots of the team', asyn
   await page.close();
 });
 
+test('the ramps lesson: the gentle starter stalls, power that follows tilt() passes, and the robot is seen on the ramp', async () => {
+  const { page, problems } = await openPage();
+  await page.click('#open-lessons');
+  await page.click('.lesson-card[data-lesson="rescue-line#ramps"]');
+  assert.match(await page.textContent('#lesson-title'), /Ramps and a seesaw/);
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade');
+  assert.match(await page.textContent('#lesson-results'), /not yet/);
+  const pack = JSON.parse(await readFile(repo + 'lessons/packs/rescue-line.json', 'utf8'));
+  const solution = pack.lessons.find((l) => l.id === 'ramps').solution.python;
+  await page.evaluate((src) => window.juniorArena.setProgram('robot', src), solution);
+  await page.click('#lesson-check');
+  await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent), null, { timeout: 60_000 });
+  assert.match(await page.textContent('#lesson-results'), /needs the tilt sensor/);
+  // Watched: half way up the 25° ramp the readings say so.
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(4); window.juniorArena.play(); });
+  await page.waitForFunction(() => window.juniorArena.state().tick > 520, null, { timeout: 60_000 });
+  await page.evaluate(() => window.juniorArena.handle.pause());
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/rescue-ramps.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('a course lesson: the student builds a course in the editor, watches both robots on it and checks it', async () => {
   const { page, problems } = await openPage();
   await page.evaluate(() => localStorage.removeItem('junior-arena:course-editor'));
