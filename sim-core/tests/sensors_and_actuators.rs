@@ -226,3 +226,28 @@ fn position_reads_where_the_robot_is_in_the_frame_of_the_goal_it_attacks() {
 fn scenario_named(name: &str) -> sim_core::Scenario {
     scenario(name, 1.0)
 }
+
+#[test]
+fn on_a_soccer_field_only_the_boundary_and_the_penalty_areas_are_white() {
+    // As the rules' field specification says: the centre circle and the neutral spots are thin black marker, and
+    // there is no halfway line; a floor sensor seeing white is at the edge of the field or of a penalty area.
+    let reading_at = |x: f32, y: f32| {
+        let mut scenario = scenario("soccer-empty-goal", 0.02);
+        let robot = &mut scenario.robots[0];
+        (robot.x_cm, robot.y_cm, robot.heading_deg) = (x, y, -90.0);
+        let program = sim_core::Program::Python {
+            file_name: "test.py".to_owned(),
+            source: "print(light(0), light(1), light(2), light(3))\n".to_owned(),
+        };
+        let outcome = run(scenario, std::collections::BTreeMap::from([("yellow1".to_owned(), program)]));
+        printed(&outcome)[0].split(' ').map(|v| v.parse::<i64>().unwrap()).collect::<Vec<_>>()
+    };
+    // The robot's middle on the centre spot: its four sensors 9 cm away, two of them where a halfway line would be.
+    assert!(reading_at(0.0, 0.0).iter().all(|&v| v < 40), "green all round: {:?}", reading_at(0.0, 0.0));
+    // Its back sensor on the centre circle: a thin black line, a little darker than the green (the white line read 90).
+    let on_circle = reading_at(39.0, 0.0)[2];
+    assert!(on_circle <= 22, "the centre circle is black marker, no darker green than the floor: {on_circle}");
+    // The front sensor on the boundary line (x = 108.5) and on a penalty area's front line (x = 84.5) reads white.
+    assert!(reading_at(99.5, 60.0)[0] > 60, "the boundary is white");
+    assert!(reading_at(75.5, 0.0)[0] > 60, "a penalty area's line is white");
+}

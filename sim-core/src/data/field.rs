@@ -111,6 +111,15 @@ impl SoccerMarks {
 
 const WHITE: Paint = Paint { color: ColorName::White, light: None };
 
+/// The thin black marker the centre circle and the neutral spots are drawn with.
+const BLACK_MARKER: Paint = Paint { color: ColorName::Black, light: None };
+
+/// How wide a marker line is, in cm.
+const MARKER_WIDTH_CM: f32 = 0.3;
+
+/// A neutral spot is a 1 cm dot.
+const NEUTRAL_SPOT_DIAMETER_CM: f32 = 1.0;
+
 /// Height of wall the ball rolls under at a goal mouth: robots stop at the crossbar.
 const CROSSBAR_THICKNESS_CM: f32 = 1.0;
 
@@ -129,28 +138,27 @@ impl SoccerField {
             closed: true,
             paint: WHITE,
         });
-        // Halfway line and centre circle.
-        shapes.push(FloorShape::Line {
-            points: vec![[0.0, -by], [0.0, by]],
-            width_cm: lw,
-            closed: false,
-            paint: WHITE,
-        });
+        // The centre circle and the neutral spots are thin black marker, guidance for the referee at kick-off:
+        // the only white lines are the boundary and the penalty areas (the rules' field specification), so a
+        // floor sensor that sees white is at the edge of the field or of a penalty area. There is no halfway line.
         shapes.push(FloorShape::Arc {
             center: [0.0, 0.0],
-            radius_cm: self.centre_circle_diameter_cm / 2.0 - lw / 2.0,
+            radius_cm: self.centre_circle_diameter_cm / 2.0,
             start_deg: 0.0,
             sweep_deg: 360.0,
-            width_cm: lw,
-            paint: WHITE,
+            width_cm: MARKER_WIDTH_CM,
+            paint: BLACK_MARKER,
         });
         for side in [-1.0f32, 1.0] {
             shapes.extend(self.penalty_area_lines(side));
         }
-        let spot = 1.0;
         let marks = self.marks();
         for [x, y] in &marks.neutral_spots {
-            shapes.push(FloorShape::Disc { center: [*x, *y], radius_cm: spot, paint: WHITE });
+            shapes.push(FloorShape::Disc {
+                center: [*x, *y],
+                radius_cm: NEUTRAL_SPOT_DIAMETER_CM / 2.0,
+                paint: BLACK_MARKER,
+            });
         }
         let mut walls = Vec::new();
         let (gw, gd) = (self.goal_width_cm / 2.0, self.goal_depth_cm);
