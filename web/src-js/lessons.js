@@ -27,6 +27,18 @@ export class Lessons {
     Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse });
     this.current = null;
     this.filter = { pack: '', skill: '' };
+    // Escape closes the picker, and the keyboard goes back to the button that opened it.
+    document.addEventListener('keydown', (e) => {
+      if (e.key === 'Escape' && !this.picker.hidden) {
+        this.togglePicker(false);
+        document.getElementById('open-lessons')?.focus();
+      }
+    });
+    // So does a click anywhere else on the page (the toolbar, the arena), as for any menu.
+    document.addEventListener('pointerdown', (e) => {
+      const button = document.getElementById('open-lessons');
+      if (!this.picker.hidden && !this.picker.contains(e.target) && !button?.contains(e.target)) this.togglePicker(false);
+    });
   }
 
   /// Shows the teacher's guide in the lesson panel (a teacher is signed in on the dashboard) or not.
@@ -45,9 +57,16 @@ export class Lessons {
   }
 
   /// Shows or hides the picker.
+  /// It lies over the page just under the toolbar (however many lines the toolbar wraps to), so the arena and the
+  /// editor keep their size and the student sees what they had open.
   togglePicker(show = this.picker.hidden) {
     this.picker.hidden = !show;
-    if (show) this.renderPicker();
+    document.getElementById('open-lessons')?.setAttribute('aria-expanded', String(show));
+    if (show) {
+      const toolbar = document.querySelector('.toolbar');
+      this.picker.style.top = `${Math.round(toolbar?.getBoundingClientRect().bottom ?? 0)}px`;
+      this.renderPicker();
+    }
   }
 
   renderPicker() {

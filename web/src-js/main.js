@@ -611,7 +611,6 @@ async function main() {
   $('open-lessons').addEventListener('click', () => {
     if (!lessonOf(scenario)) localStorage.setItem('junior-arena:scenario-before-lesson', scenario);
     lessons.togglePicker();
-    $('open-lessons').setAttribute('aria-expanded', String(!$('lesson-picker').hidden));
   });
   $('scenario').addEventListener('change', (e) => loadScenario(e.target.value));
   $('run').addEventListener('click', run);

@@ -13,6 +13,8 @@ const url = process.env.ARENA_URL ?? 'http://127.0.0.1:8080/';
 const repo = fileURLToPath(new URL('../../', import.meta.url));
 const golden = JSON.parse(await readFile(repo + 'tests/wasm/golden.json', 'utf8'));
 const follower = await readFile(repo + 'examples/line_follower.py', 'utf8');
+// The `arena` binary `cargo xtask test` built (it says where: CARGO_TARGET_DIR may move it).
+const arenaBin = process.env.ARENA_BIN ?? repo + 'target/release/arena';
 let browser;
 
 before(async () => {
@@ -408,8 +410,18 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
 
 test('a student picks a lesson, gets hints, checks a solution with ticks and crosses and hands it in', async () => {
   const { page, problems } = await openPage();
+  const arenaHeight = async () => (await page.locator('#arena-canvas').boundingBox()).height;
+  const closedHeight = await arenaHeight();
   await page.click('#open-lessons');
   assert.equal(await page.locator('.lesson-card').count(), 48, 'four packs, 48 lessons');
+  // The picker lies over the page: the arena keeps its size. Escape closes it and gives the keyboard back.
+  assert.equal(await arenaHeight(), closedHeight, 'the arena is not squeezed while the picker is open');
+  assert.equal(await page.getAttribute('#open-lessons', 'aria-expanded'), 'true');
+  await page.keyboard.press('Escape');
+  assert.ok(await page.locator('#lesson-picker').isHidden(), 'Escape closes the picker');
+  assert.equal(await page.getAttribute('#open-lessons', 'aria-expanded'), 'false');
+  assert.equal(await page.evaluate(() => document.activeElement?.id), 'open-lessons');
+  await page.click('#open-lessons');
   await page.selectOption('#lesson-pack-filter', 'first-steps');
   await page.selectOption('#lesson-skill-filter', 'mechanics');
   assert.equal(await page.locator('.lesson-card').count(), 2, 'two First steps lessons train mechanics');
@@ -442,7 +454,7 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   assert.equal(file.lesson, 'first-steps#drive-forward');
   assert.equal(file.grade.score, 100);
   // The teacher's `arena grade` gives the same grade for the file (the binary the Rust tests built).
-  const arena = repo + 'target/release/arena';
+  const arena = arenaBin;
   if (existsSync(arena)) {
     const native = spawnSync(arena, ['grade', '--submission', await download.path(), '--json'], { encoding: 'utf8' });
     assert.equal(native.status, 0, native.stderr);
@@ -457,6 +469,7 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   // And how far the student is through each pack.
   const through = await page.locator('.lesson-pack-progress').first().textContent();
   assert.match(through, /^ ?1 of \d+ lessons passed$/, through);
+  await page.keyboard.press('Escape');
   // In Japanese, the lesson and the grader's messages are Japanese.
   await page.selectOption('#language', 'ja');
   assert.match(await page.textContent('#lesson-title'), /緑の点/);
@@ -506,7 +519,7 @@ test('a lesson that starts in blocks offers only its blocks, counts them and sho
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#lesson-export')]);
   const file = JSON.parse(await readFile(await download.path(), 'utf8'));
   assert.ok(file.blocks?.blocks, 'the blocks are handed in');
-  const arena = repo + 'target/release/arena';
+  const arena = arenaBin;
   if (existsSync(arena)) {
     const native = spawnSync(arena, ['grade', '--submission', await download.path(), '--json'], { encoding: 'utf8' });
     assert.equal(native.status, 0, native.stderr);
@@ -610,7 +623,7 @@ test('a course lesson: the student builds a course in the editor, watches both r
 /// problems, code }` (the page's errors collect in `problems`).
 async function teacherWithClass(name, password, className, viewport = { width: 1366, height: 768 }) {
   const data = process.env.ARENA_DATA_DIR ?? repo + 'arena-data';
-  const added = spawnSync(repo + 'target/release/arena', ['teacher', 'add', name, '--password-stdin', '--data', data], { input: `${password}\n`, encoding: 'utf8' });
+  const added = spawnSync(arenaBin, ['teacher', 'add', name, '--password-stdin', '--data', data], { input: `${password}\n`, encoding: 'utf8' });
   assert.equal(added.status, 0, added.stderr);
   const context = await browser.newContext({ viewport });
   const teacher = await context.newPage();
@@ -917,7 +930,7 @@ test('the Seed box runs the scenario again with another seed: another random cou
   assert.equal(seventh.seed, 7);
   assert.notEqual(seventh.state_hash, first.state_hash, 'seed 7 is another course');
   // The same seed again gives the same run, as natively.
-  const native = spawnSync(repo + 'target/release/arena', ['run', 'rescue-random-easy', '--seed', '7', '--duration', '5', '--json'], { encoding: 'utf8' });
+  const native = spawnSync(arenaBin, ['run', 'rescue-random-easy', '--seed', '7', '--duration', '5', '--json'], { encoding: 'utf8' });
   assert.equal(JSON.parse(native.stdout).state_hash, seventh.state_hash);
   // Nonsense in the box becomes a seed, not an error.
   await page.fill('#seed', '-3');

@@ -51,6 +51,15 @@ fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
 }
 
+/// Where cargo puts what it builds: `CARGO_TARGET_DIR` when set (relative to the repository root, as cargo reads
+/// it from here), else `target/`.
+pub fn target_dir(root: &Path) -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) if !dir.is_empty() => root.join(dir),
+        _ => root.join("target"),
+    }
+}
+
 /// Runs a command, failing with its name if it fails.
 pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
     step(&format!("{program} {}", args.join(" ")));
@@ -85,7 +94,7 @@ fn serve(root: &Path) -> anyhow::Result<()> {
 
 fn demo(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
-    let arena = root.join("target/release/arena");
+    let arena = target_dir(root).join("release/arena");
     let out = root.join("out");
     std::fs::create_dir_all(&out)?;
     let replay = out.join("line-oval.replay.json");
@@ -144,7 +153,7 @@ fn cms_differential(root: &Path) -> anyhow::Result<()> {
     let status = Command::new("node")
         .args(["--test", "tests/cms-official/"])
         .current_dir(root)
-        .env("ARENA_BIN", root.join("target/release/arena"))
+        .env("ARENA_BIN", target_dir(root).join("release/arena"))
         .status()
         .context("cannot run node")?;
     if !status.success() {

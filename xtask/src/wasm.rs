@@ -12,7 +12,7 @@ use crate::{run, step};
 pub fn determinism(root: &Path) -> anyhow::Result<()> {
     ensure_target("wasm32-wasip1")?;
     run("cargo", &["build", "--release", "-p", "arena-cli", "--target", "wasm32-wasip1"])?;
-    let wasm = root.join("target/wasm32-wasip1/release/arena.wasm");
+    let wasm = crate::target_dir(root).join("wasm32-wasip1/release/arena.wasm");
     let golden_path = root.join("tests/wasm/golden.json");
     let golden: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&golden_path)?)
         .with_context(|| format!("{} is not valid JSON", golden_path.display()))?;

@@ -27,7 +27,7 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     let pkg = dist.join("pkg");
     std::fs::create_dir_all(&pkg)?;
     step("wasm-bindgen (library, same version as the wasm-bindgen crate)");
-    let wasm = root.join("target/wasm32-unknown-unknown/web/arena_web.wasm");
+    let wasm = crate::target_dir(root).join("wasm32-unknown-unknown/web/arena_web.wasm");
     let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
     bindgen.input_path(&wasm).web(true)?.typescript(false).remove_name_section(true).remove_producers_section(true);
     bindgen.generate(&pkg).context("wasm-bindgen failed")?;
@@ -184,7 +184,7 @@ impl ClassroomServer {
     /// Builds `arena` and starts `arena serve` on `addr` (port 0: a free one) with `extra` arguments.
     pub fn start(root: &Path, addr: &str, data: &Path, extra: &[&str]) -> anyhow::Result<Self> {
         run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
-        let mut child = Command::new(root.join("target/release/arena"))
+        let mut child = Command::new(crate::target_dir(root).join("release/arena"))
             .args(["serve", "--addr", addr, "--site"])
             .arg(dist_dir(root))
             .arg("--data")
@@ -271,7 +271,7 @@ pub fn browser_bench(root: &Path) -> anyhow::Result<()> {
 fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, String)]) -> anyhow::Result<()> {
     build(root, false)?;
     ensure_chromium()?;
-    let data = root.join("target/browser-tests-data");
+    let data = crate::target_dir(root).join("browser-tests-data");
     let _ = std::fs::remove_dir_all(&data);
     // The tests load pages again and again from one address: no rate limit to speak of.
     let server = ClassroomServer::start(root, "127.0.0.1:0", &data, &["--rate", "100000"])?;
@@ -279,7 +279,7 @@ fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, S
     let mut env = env.to_vec();
     env.push(("ARENA_DATA_DIR", data.to_string_lossy().into_owned()));
     // The `arena` the server runs from: the blocks test compares its Python generator with Blockly's.
-    env.push(("ARENA_BIN", root.join("target/release/arena").to_string_lossy().into_owned()));
+    env.push(("ARENA_BIN", crate::target_dir(root).join("release/arena").to_string_lossy().into_owned()));
     step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
     let status = Command::new("node")
         .args(args)
