@@ -141,7 +141,7 @@ pub struct Condition {
     /// it on a climb.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub payload_g: Option<f32>,
-    /// The ball (the scenario's first) starts here instead, `[x, y]` in cm.
+    /// The ball (the scenario's first) starts here instead, `[x, y]` in cm, lying still (unless `shot` rolls it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball: Option<[f32; 2]>,
     /// The ball (the scenario's first) starts rolling at this point at this speed: a shot for a goalkeeper to
@@ -413,6 +413,9 @@ impl Lesson {
             let ball = scenario.balls.first_mut().ok_or("the condition moves the ball, and the scenario has none")?;
             ball.x_cm = x;
             ball.y_cm = y;
+            // Moved, it lies still unless the condition rolls it too: the scenario's own roll was aimed from where
+            // the scenario put the ball.
+            ball.velocity_cm_per_s = [0.0, 0.0];
         }
         if let Some(shot) = &condition.shot {
             let ball = scenario.balls.first_mut().ok_or("the condition rolls the ball, and the scenario has none")?;

@@ -784,3 +784,39 @@ fn a_sensor_check_must_wrap_a_check_of_one_run_and_a_payload_must_be_a_weight() 
         );
     }
 }
+
+#[test]
+fn a_ball_a_condition_moves_lies_still_unless_the_condition_rolls_it_too() {
+    // *Stay inside the white line* rolls its own ball at the left side line; its corner drills move the ball into
+    // a corner, where it must lie (the roll was aimed from the lesson's own start, not from the corner).
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let lesson = pack.lesson("white-line").unwrap();
+    assert_ne!(lesson.scenario_in(None, None).unwrap().balls[0].velocity_cm_per_s, [0.0, 0.0]);
+    let corner = lesson.conditions.iter().find(|c| c.shot.is_none() && c.ball.is_some()).unwrap();
+    let ball = lesson.scenario_in(None, Some(corner)).unwrap().balls[0].clone();
+    assert_eq!(([ball.x_cm, ball.y_cm], ball.velocity_cm_per_s), (corner.ball.unwrap(), [0.0, 0.0]));
+    let rolled = lesson.conditions.iter().find(|c| c.shot.is_some()).unwrap();
+    let [vx, vy] = lesson.scenario_in(None, Some(rolled)).unwrap().balls[0].velocity_cm_per_s;
+    let speed = rolled.shot.unwrap().speed_cm_per_s;
+    assert!(((vx * vx + vy * vy).sqrt() - speed).abs() < 1e-3, "rolled at {speed} cm/s");
+}
+
+#[test]
+fn a_lightweight_robot_without_the_white_line_goes_out_and_one_that_stops_at_it_scores_too_little() {
+    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let lesson = pack.lesson("white-line").unwrap();
+    let run = |python: &str, language: &str| grade(pack, lesson, &submit(python), language).unwrap().grade;
+    let solution = run(lesson.solution.python.as_str(), "en");
+    assert!(solution.passed, "{:?}", solution.checks);
+    // The starter goes round the ball as well, but never looks at the floor: out of bounds again and again.
+    let starter = run(lesson.starter.python.as_str(), "en");
+    let drills = &starter.checks[0];
+    let fouls: u32 = drills.result.split("Fouls: ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
+    assert!(!drills.passed && fouls > 4, "{drills:?}");
+    let ja = run(lesson.starter.python.as_str(), "ja");
+    assert!(ja.checks[0].result.contains(&format!("反則：{fouls} 回（最大 1 回）")), "{:?}", ja.checks[0]);
+    // Never out, because it stops for good at the first white it sees: too few goals.
+    let timid = lesson.adversarial.iter().find(|a| a.name.contains("stops for good")).unwrap();
+    let timid = run(&timid.python, "en");
+    assert!(!timid.passed && timid.checks[0].result.contains("Fouls: 0"), "{:?}", timid.checks[0]);
+}

@@ -413,7 +413,7 @@ test('a student picks a lesson, gets hints, checks a solution with ticks and cro
   const arenaHeight = async () => (await page.locator('#arena-canvas').boundingBox()).height;
   const closedHeight = await arenaHeight();
   await page.click('#open-lessons');
-  assert.equal(await page.locator('.lesson-card').count(), 48, 'four packs, 48 lessons');
+  assert.equal(await page.locator('.lesson-card').count(), 49, 'four packs, 49 lessons');
   // The picker lies over the page: the arena keeps its size. Escape closes it and gives the keyboard back.
   assert.equal(await arenaHeight(), closedHeight, 'the arena is not squeezed while the picker is open');
   assert.equal(await page.getAttribute('#open-lessons', 'aria-expanded'), 'true');
@@ -579,6 +579,34 @@ test('the ramps lesson: the gentle starter stalls, power that follows tilt() pas
   await page.waitForFunction(() => window.juniorArena.state().tick > 520, null, { timeout: 60_000 });
   await page.evaluate(() => window.juniorArena.handle.pause());
   await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/rescue-ramps.png' });
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('the white-line lesson: with the ball by the side line the starter goes out of bounds, the solution backs off and waits for the ball', async () => {
+  const { page, problems } = await openPage();
+  await page.evaluate(() => window.juniorArena.lessons.open('soccer#white-line'));
+  assert.match(await page.textContent('#lesson-title'), /Stay inside the white line/);
+  await page.waitForSelector('#setup', { state: 'visible' });
+  const names = await page.$$eval('#setup option', (options) => options.map((o) => o.textContent));
+  const byTheLine = names.findIndex((name) => /behind you by the left side line/.test(name));
+  assert.ok(byTheLine > 0, names.join(' | '));
+  await page.selectOption('#setup', String(byTheLine));
+  const pack = JSON.parse(await readFile(repo + 'lessons/packs/soccer.json', 'utf8'));
+  const lesson = pack.lessons.find((l) => l.id === 'white-line');
+  const outs = async (source) => {
+    await page.evaluate((src) => window.juniorArena.setProgram('yellow1', src), source);
+    const outcome = await page.evaluate(() => window.juniorArena.run({ duration: 15 }));
+    return outcome.events.filter((e) => e.kind === 'out_of_bounds').length;
+  };
+  assert.ok(await outs(lesson.starter.python) > 0, 'the starter never looks at the floor and touches the wall');
+  assert.equal(await outs(lesson.solution.python), 0, 'the solution backs away from the line');
+  // Watched: backed off the line, the robot waits while the wedge rolls the ball back into the field.
+  await page.evaluate((src) => window.juniorArena.setProgram('yellow1', src), lesson.solution.python);
+  await page.evaluate(() => { window.juniorArena.handle.setSpeed(2); window.juniorArena.play(); });
+  await page.waitForFunction(() => window.juniorArena.state().tick > 200, null, { timeout: 60_000 });
+  await page.evaluate(() => window.juniorArena.handle.pause());
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/soccer-white-line.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -13,6 +13,7 @@ pub const KITS: &[(&str, &str, &str)] = &[
     ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../../assets/robots/fischer-large.json")),
     ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../../assets/robots/lego-rescue.json")),
     ("lego-small", "assets/robots/lego-small.json", include_str!("../../../assets/robots/lego-small.json")),
+    ("omni-line", "assets/robots/omni-line.json", include_str!("../../../assets/robots/omni-line.json")),
     (
         "omni-open-camera",
         "assets/robots/omni-open-camera.json",
