@@ -25,9 +25,31 @@ export class Classroom {
   /// Shows the Class button when the page comes from a classroom server.
   async init() {
     this.available = await classroomServer();
-    this.button.hidden = !this.available;
+    this.showAvailability();
     this.button.addEventListener('click', () => this.toggle());
+    window.addEventListener('online', () => this.recheck());
     return this.available;
+  }
+
+  /// Joined before, but the server does not answer now: the network or the server is down. The Class button stays,
+  /// saying so; the work stays in this browser until it can be handed in.
+  get offline() {
+    return !this.available && Boolean(this.session());
+  }
+
+  showAvailability() {
+    this.button.hidden = !this.available && !this.offline;
+    this.button.classList.toggle('offline', this.offline);
+    this.button.title = this.offline ? this.t('class.offline_title') : '';
+  }
+
+  /// Asks the server again (when the network comes back, or the student asks).
+  async recheck() {
+    const was = this.available;
+    this.available = await classroomServer();
+    this.showAvailability();
+    if (!this.panel.hidden) this.render();
+    if (was !== this.available) this.onChange?.();
   }
 
   toggle(show = this.panel.hidden) {
@@ -45,6 +67,16 @@ export class Classroom {
     const message = document.createElement('p');
     message.className = 'class-message';
     message.setAttribute('role', 'status');
+    if (this.offline) {
+      title.textContent = t('class.offline_title');
+      const text = document.createElement('p');
+      text.textContent = t('class.offline', { nickname: session.nickname, class: session.className });
+      const retry = document.createElement('button');
+      retry.textContent = t('class.retry');
+      retry.addEventListener('click', () => this.recheck());
+      this.panel.append(text, retry, message);
+      return;
+    }
     if (!session) {
       title.textContent = t('class.join_title');
       const form = document.createElement('form');
@@ -124,7 +156,14 @@ export class Classroom {
   async handIn(work, progress) {
     const session = this.session();
     if (!session) throw new Error(this.t('class.join_first'));
-    const { id } = await api('POST', '/api/submissions', { token: session.token, body: work });
+    let id;
+    try {
+      ({ id } = await api('POST', '/api/submissions', { token: session.token, body: work }));
+    } catch (err) {
+      // fetch() itself failed: no answer at all, so the network or the server is down (a refusal has a status).
+      if (err instanceof TypeError) throw new Error(this.t('class.offline_hand_in'));
+      throw err;
+    }
     progress(this.t('class.handed_in'));
     const streamed = await this.awaitStreamed(id, session, progress);
     const submission = streamed ?? (await this.poll(id, session));

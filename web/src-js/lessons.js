@@ -224,7 +224,7 @@ export class Lessons {
     q('#lesson-check').addEventListener('click', () => this.check());
     q('#lesson-export').textContent = t('lessons.export');
     q('#lesson-export').addEventListener('click', () => this.export());
-    if (this.classroom?.available && this.classroom.session()) {
+    if ((this.classroom?.available || this.classroom?.offline) && this.classroom.session()) {
       const handIn = document.createElement('button');
       handIn.id = 'lesson-hand-in';
       handIn.textContent = t('lessons.hand_in');

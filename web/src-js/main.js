@@ -756,6 +756,20 @@ async function main() {
     play: () => handle.play(),
     handle,
   };
+  // Offline: the page says so while the network is down, and keeps working from the offline cache (web/sw.js).
+  const offlineNote = $('offline-note');
+  const showNetwork = () => { offlineNote.hidden = navigator.onLine; };
+  window.addEventListener('online', showNetwork);
+  window.addEventListener('offline', showNetwork);
+  showNetwork();
+  // Service workers need a secure page (https, or this computer itself): on a plain-http school address the page
+  // works as before, only not offline.
+  if ('serviceWorker' in navigator && window.isSecureContext) {
+    navigator.serviceWorker.register('sw.js')
+      .then(() => navigator.serviceWorker.ready)
+      .then((registration) => registration.active?.postMessage('fill'))
+      .catch((err) => console.warn(`offline cache not installed: ${err.message}`));
+  }
   document.body.dataset.ready = 'true';
 }
 

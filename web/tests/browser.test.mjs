@@ -3,9 +3,12 @@
 // ARENA_URL=http://127.0.0.1:8080/ node --test web/tests/ while `cargo xtask serve` runs.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { readFile } from 'node:fs/promises';
+import { readFile, mkdtemp } from 'node:fs/promises';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { once } from 'node:events';
 import { existsSync } from 'node:fs';
-import { spawnSync } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
@@ -609,6 +612,65 @@ test('the white-line lesson: with the ball by the side line the starter goes out
   await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/soccer-white-line.png' });
   assert.deepEqual(problems, []);
   await page.close();
+});
+
+test('offline: after the first visit the page loads, runs, checks a lesson and says the class is unreachable with the server gone', async () => {
+  // A classroom server of its own, so that stopping it leaves the other tests' server running.
+  const data = await mkdtemp(join(tmpdir(), 'arena-offline-'));
+  const server = spawn(arenaBin, ['serve', '--addr', '127.0.0.1:0', '--site', repo + 'web/dist', '--data', data, '--workers', '0'],
+    { stdio: ['ignore', 'pipe', 'inherit'] });
+  const own = await new Promise((resolve, reject) => {
+    let out = '';
+    server.stdout.on('data', (chunk) => {
+      out += chunk;
+      const address = out.match(/on (http:\/\/127\.0\.0\.1:\d+\/)/);
+      if (address) resolve(address[1]);
+    });
+    server.on('exit', (code) => reject(new Error(`the server stopped (${code}): ${out}`)));
+  });
+  const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+  const page = await context.newPage();
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(own);
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.equal(await page.isVisible('#offline-note'), false, 'online, no offline note');
+  // The offline cache is filled and the page is under its worker.
+  await page.waitForFunction(() => navigator.serviceWorker?.controller !== null && navigator.serviceWorker?.controller !== undefined,
+    null, { timeout: 90_000 });
+  const manifest = await page.evaluate(async () => (await fetch('manifest.webmanifest')).json());
+  assert.equal(manifest.name, 'Junior Arena');
+  // A student who joined a class on this computer before.
+  await page.evaluate(() => localStorage.setItem('junior-arena:class-session',
+    JSON.stringify({ token: 'gone', code: 'ABC234', className: '5B robotics', nickname: 'aiko', pin: '123456' })));
+  // The network drops and the server is gone.
+  server.kill();
+  await once(server, 'exit');
+  await context.setOffline(true);
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.equal(await page.isVisible('#offline-note'), true);
+  assert.match(await page.textContent('#offline-note'), /You are offline/);
+  // The simulator runs as online, to the same state hash as the native simulator.
+  const outcome = await page.evaluate((src) => {
+    window.juniorArena.load('line-oval');
+    window.juniorArena.setProgram('robot', src);
+    return window.juniorArena.run({ seed: 1, duration: 20 });
+  }, follower);
+  assert.equal(outcome.state_hash, golden.cases['line-oval-python'].state_hash);
+  // A lesson is checked by the grader's worker, its wasm from the cache too.
+  await page.evaluate(() => window.juniorArena.lessons.open('first-steps#drive-forward'));
+  await page.click('#lesson-check');
+  await page.waitForSelector('#lesson-results li.grade', { timeout: 90_000 });
+  // The Class button stays and says the class cannot be reached; handing in says the work is kept.
+  assert.equal(await page.isVisible('#open-class'), true);
+  await page.click('#open-class');
+  assert.match(await page.textContent('#class-panel'), /aiko in 5B robotics: the classroom server does not answer/);
+  await page.click('#lesson-hand-in');
+  await page.waitForFunction(() => /Your work stays saved in this browser/.test(document.querySelector('.lesson-handed-in')?.textContent ?? ''));
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/offline.png' });
+  assert.deepEqual(problems, []);
+  await context.close();
 });
 
 test('a course lesson: the student builds a course in the editor, watches both robots on it and checks it', async () => {

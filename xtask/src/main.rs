@@ -13,6 +13,7 @@
 
 #![forbid(unsafe_code)]
 
+mod offline;
 mod vendor;
 mod wasm;
 mod web;

@@ -77,6 +77,8 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     copy_dir(&root.join("web/node_modules/blockly/media"), &dist.join("blockly-media"))?;
     // The tile pictures (and their licence) for the course editor's palette and grid.
     copy_dir(&root.join("assets/tiles/cms"), &dist.join("tiles"))?;
+    // The offline cache's worker and the web app manifest (installable), after every other file.
+    crate::offline::write(root, &dist)?;
     precompress(&dist)?;
     Ok(())
 }
