@@ -40,6 +40,25 @@ async function openPage() {
   return { page, problems, log };
 }
 
+/// The line follower on line-oval for 20 s in the page (seed 1), checked against the native golden state hash.
+async function runGoldenFollower(page) {
+  const outcome = await page.evaluate((src) => {
+    window.juniorArena.load('line-oval');
+    window.juniorArena.setProgram('robot', src);
+    return window.juniorArena.run({ seed: 1, duration: 20 });
+  }, follower);
+  assert.equal(outcome.state_hash, golden.cases['line-oval-python'].state_hash);
+  return outcome;
+}
+
+/// Plays the loaded run at `speed` until it passes tick `tick`, pauses there and keeps a screenshot `shot` (for docs/).
+async function watchUntil(page, { speed, tick, shot }) {
+  await page.evaluate((s) => { window.juniorArena.handle.setSpeed(s); window.juniorArena.play(); }, speed);
+  await page.waitForFunction((t) => window.juniorArena.state().tick > t, tick, { timeout: 60_000 });
+  await page.evaluate(() => window.juniorArena.handle.pause());
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/' + shot });
+}
+
 test('the page loads on the WebGL2 path without console errors', async () => {
   const { page, problems, log } = await openPage();
   await page.waitForTimeout(500);
@@ -52,12 +71,7 @@ test('the page loads on the WebGL2 path without console errors', async () => {
 
 test('run() in the page gives the same state hash as the native simulator', async () => {
   const { page } = await openPage();
-  const outcome = await page.evaluate((src) => {
-    window.juniorArena.load('line-oval');
-    window.juniorArena.setProgram('robot', src);
-    return window.juniorArena.run({ seed: 1, duration: 20 });
-  }, follower);
-  assert.equal(outcome.state_hash, golden.cases['line-oval-python'].state_hash);
+  const outcome = await runGoldenFollower(page);
   for (const field of ['scenario', 'seed', 'sim_secs', 'ticks', 'score', 'events', 'robots', 'console', 'errors']) {
     assert.ok(field in outcome, 'missing ' + field);
   }
@@ -403,10 +417,7 @@ test('a performer walks the stage on the beat, the robot waves at her and pushes
   assert.equal(outcome.state_hash, golden_case.state_hash);
   assert.ok(outcome.events.some((e) => e.kind === 'led' && e.color === 'pink'), 'the robot waved at Aiko');
   // Watched at speed: Aiko half way across the stage, the robot turned to face her.
-  await page.evaluate(() => { window.juniorArena.handle.setSpeed(4); window.juniorArena.play(); });
-  await page.waitForFunction(() => window.juniorArena.state().tick > 1100, null, { timeout: 60_000 });
-  await page.evaluate(() => window.juniorArena.handle.pause());
-  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/dance-performer.png' });
+  await watchUntil(page, { speed: 4, tick: 1100, shot: 'dance-performer.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -578,10 +589,7 @@ test('the ramps lesson: the gentle starter stalls, power that follows tilt() pas
   await page.waitForFunction(() => /Passed: 100/.test(document.querySelector('#lesson-results').textContent), null, { timeout: 60_000 });
   assert.match(await page.textContent('#lesson-results'), /needs the tilt sensor/);
   // Watched: half way up the 25° ramp the readings say so.
-  await page.evaluate(() => { window.juniorArena.handle.setSpeed(4); window.juniorArena.play(); });
-  await page.waitForFunction(() => window.juniorArena.state().tick > 520, null, { timeout: 60_000 });
-  await page.evaluate(() => window.juniorArena.handle.pause());
-  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/rescue-ramps.png' });
+  await watchUntil(page, { speed: 4, tick: 520, shot: 'rescue-ramps.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -606,10 +614,7 @@ test('the white-line lesson: with the ball by the side line the starter goes out
   assert.equal(await outs(lesson.solution.python), 0, 'the solution backs away from the line');
   // Watched: backed off the line, the robot waits while the wedge rolls the ball back into the field.
   await page.evaluate((src) => window.juniorArena.setProgram('yellow1', src), lesson.solution.python);
-  await page.evaluate(() => { window.juniorArena.handle.setSpeed(2); window.juniorArena.play(); });
-  await page.waitForFunction(() => window.juniorArena.state().tick > 200, null, { timeout: 60_000 });
-  await page.evaluate(() => window.juniorArena.handle.pause());
-  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/soccer-white-line.png' });
+  await watchUntil(page, { speed: 2, tick: 200, shot: 'soccer-white-line.png' });
   assert.deepEqual(problems, []);
   await page.close();
 });
@@ -652,12 +657,7 @@ test('offline: after the first visit the page loads, runs, checks a lesson and s
   assert.equal(await page.isVisible('#offline-note'), true);
   assert.match(await page.textContent('#offline-note'), /You are offline/);
   // The simulator runs as online, to the same state hash as the native simulator.
-  const outcome = await page.evaluate((src) => {
-    window.juniorArena.load('line-oval');
-    window.juniorArena.setProgram('robot', src);
-    return window.juniorArena.run({ seed: 1, duration: 20 });
-  }, follower);
-  assert.equal(outcome.state_hash, golden.cases['line-oval-python'].state_hash);
+  await runGoldenFollower(page);
   // A lesson is checked by the grader's worker, its wasm from the cache too.
   await page.evaluate(() => window.juniorArena.lessons.open('first-steps#drive-forward'));
   await page.click('#lesson-check');
