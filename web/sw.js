@@ -71,7 +71,8 @@ async function networkThenCache(request) {
   const cached = async () => {
     const cache = await caches.open(CACHE);
     return (await cache.match(request, { ignoreSearch: true }))
-      ?? (request.mode === 'navigate' ? await cache.match('index.html') : undefined);
+      // The app's own page under another address ('/', '/?lesson=…'); the teacher's dashboard is not kept.
+      ?? (request.mode === 'navigate' && !new URL(request.url).pathname.endsWith('.html') ? await cache.match('index.html') : undefined);
   };
   try {
     const response = await withinTime(fetch(request), NETWORK_MS);

@@ -669,6 +669,10 @@ test('offline: after the first visit the page loads, runs, checks a lesson and s
   await page.click('#lesson-hand-in');
   await page.waitForFunction(() => /Your work stays saved in this browser/.test(document.querySelector('.lesson-handed-in')?.textContent ?? ''));
   await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/offline.png' });
+  // The teacher's dashboard needs the server: offline it fails as any page would, not as the student app.
+  const dashboard = await context.newPage();
+  await assert.rejects(dashboard.goto(own + 'teacher.html'));
+  await dashboard.close();
   assert.deepEqual(problems, []);
   await context.close();
 });
