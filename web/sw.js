@@ -1,12 +1,12 @@
 // The offline cache: after the first visit, the page, its wasm, scripts, styles, Blockly's media and the Rescue
 // tiles load from this cache when the network (or the classroom server) is gone, so a class keeps simulating,
 // reading lessons and checking its work. `cargo xtask serve`/`test` write the built copy (web/dist/sw.js) with
-// VERSION, a hash of every file listed, and FILES filled in (xtask/src/web.rs): a new build is a new cache, and the
-// old cache is deleted.
+// VERSION, a hash of every file listed, and FILES filled in (xtask/src/offline.rs): a new build is a new cache, and
+// the old cache is deleted.
 //
 // Installing fetches only what the page needs to start (CORE, Blockly's sounds included); the course editor's tiles
-// follow when the page asks for them (`fill`), one file at a time, so a class arriving together stays under the classroom server's
-// rate limit (a refused file is asked for again after the server's Retry-After).
+// follow when the page asks for them (`fill`), one file at a time, so a class arriving together stays under the
+// classroom server's rate limit (a refused file is asked for again after the server's Retry-After).
 //
 // Online, every request goes to the network as before (nothing stale is shown); the cache answers only when the
 // network fails or takes longer than NETWORK_MS. The classroom server's API (/api/) is never cached.
@@ -19,12 +19,13 @@ const CORE = FILES.filter((file) => !file.startsWith('tiles/'));
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
-/// Fetches `file` into `cache` unless it is there; waits and asks again when the server says too many requests.
+/// Fetches `file` into `cache` unless it is there (then says false: nothing was asked of the server); waits and asks
+/// again when the server says too many requests.
 async function keep(cache, file) {
-  if (await cache.match(file)) return;
+  if (await cache.match(file)) return false;
   for (let attempt = 0; attempt < 6; attempt += 1) {
     const response = await fetch(file, { cache: 'no-cache' });
-    if (response.ok) return cache.put(file, response);
+    if (response.ok) { await cache.put(file, response); return true; }
     if (response.status !== 429) throw new Error(`${file}: ${response.status}`);
     await sleep(1000 * Math.max(1, Number(response.headers.get('retry-after')) || 1) * (attempt + 1));
   }
@@ -36,9 +37,9 @@ self.addEventListener('message', (event) => {
   event.waitUntil((async () => {
     const cache = await caches.open(CACHE);
     for (const file of FILES) {
-      if (await cache.match(file)) continue;
-      try { await keep(cache, file); } catch { /* offline again, or gone: the next visit fills it */ return; }
-      await sleep(PACE_MS);
+      let fetched;
+      try { fetched = await keep(cache, file); } catch { /* offline again, or gone: the next visit fills it */ return; }
+      if (fetched) await sleep(PACE_MS);
     }
   })());
 });
@@ -70,9 +71,9 @@ self.addEventListener('fetch', (event) => {
 async function networkThenCache(request) {
   const cached = async () => {
     const cache = await caches.open(CACHE);
-    return (await cache.match(request, { ignoreSearch: true }))
-      // The app's own page under another address ('/', '/?lesson=…'); the teacher's dashboard is not kept.
-      ?? (request.mode === 'navigate' && !new URL(request.url).pathname.endsWith('.html') ? await cache.match('index.html') : undefined);
+    // The app's own page under another address ('/', '/?lesson=…'); the teacher's dashboard is not kept.
+    const appPage = request.mode === 'navigate' && !new URL(request.url).pathname.endsWith('.html');
+    return (await cache.match(request, { ignoreSearch: true })) ?? (appPage ? await cache.match('index.html') : undefined);
   };
   try {
     const response = await withinTime(fetch(request), NETWORK_MS);

@@ -6,8 +6,13 @@
 use lessons::pack::LessonPack;
 use lessons::{Submission, grade};
 
+/// The built-in pack `id`, to change or grade with.
+fn builtin(id: &str) -> LessonPack {
+    lessons::builtin_packs().iter().find(|p| p.id == id).unwrap().clone()
+}
+
 fn first_steps() -> LessonPack {
-    lessons::builtin_packs().iter().find(|p| p.id == "first-steps").unwrap().clone()
+    builtin("first-steps")
 }
 
 fn submit(python: &str) -> Submission {
@@ -368,7 +373,7 @@ fn the_change_by_block_runs_on_the_robot() {
 /// reading a sensor and moving whatever it read reacts as much without the prop, so it is no reaction to it.
 #[test]
 fn a_reaction_to_a_prop_is_one_that_does_not_happen_without_it() {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "dance").unwrap().clone();
+    let pack = builtin("dance");
     let lesson = pack.lesson("react-to-aiko").unwrap();
     let ignores = "n = 1\nwhile True:\n    wait_until_beat(n)\n    motors(20, -20)\n    wait_until_beat(n + 0.5)\n    \
                    distance(0)\n    motors(-20, 20)\n    wait_until_beat(n + 1)\n    motors(20, -20)\n    n = n + 2\n";
@@ -435,7 +440,7 @@ fn a_program_nested_thousands_deep_is_a_syntax_error_not_a_crash() {
 #[test]
 fn a_program_stopped_by_the_interpreters_clock_gets_the_same_grade_on_every_machine() {
     use std::time::Duration;
-    let soccer = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let soccer = &builtin("soccer");
     let lesson = soccer.lesson("beat-level1").unwrap();
     let between_calls = "while True:\n    for k in range(20):\n        x = [0] * 1000000\n    wait(10)\n";
     let never_calls = "x = 0\nwhile True:\n    x = [0] * 1000000\n";
@@ -469,7 +474,7 @@ fn a_program_stopped_by_the_interpreters_clock_gets_the_same_grade_on_every_mach
 /// referee's calls can also be counted by a teacher's expression, 0 for a rule nobody broke.
 #[test]
 fn a_striker_that_fouls_fails_a_clean_play_check_and_is_shown_the_match_with_the_foul() {
-    let mut pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let mut pack = builtin("soccer");
     let lesson = pack.lessons.iter_mut().find(|l| l.id == "team-striker").unwrap();
     lesson.conditions.clear();
     lesson.checks = vec![
@@ -508,7 +513,7 @@ fn a_striker_that_fouls_fails_a_clean_play_check_and_is_shown_the_match_with_the
 /// exist, or a song for a scenario that is not a dance, is refused with a message naming it.
 #[test]
 fn a_condition_plays_another_song_only_in_a_dance() {
-    let dance = lessons::builtin_packs().iter().find(|p| p.id == "dance").unwrap();
+    let dance = &builtin("dance");
     let on_the_beat = dance.lesson("on-the-beat").unwrap();
     let condition = |music: &str| -> lessons::pack::Condition {
         serde_json::from_value(serde_json::json!({ "name": { "en": "x", "ja": "x" }, "music": music })).unwrap()
@@ -526,7 +531,7 @@ fn a_condition_plays_another_song_only_in_a_dance() {
 /// it pushes it, so the push is judged over the whole run; a robot that stops short of the ball fails as before.
 #[test]
 fn a_robot_that_knocks_the_ball_away_has_not_stopped_at_it() {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let pack = builtin("soccer");
     let mut lesson = pack.lessons.iter().find(|l| l.id == "creep-up").unwrap().clone();
     lesson.conditions.clear();
     let ram = submit("while True:\n    seen = ball()\n    if seen:\n        drive(seen[0], 100)\n    wait(10)\n");
@@ -555,7 +560,7 @@ fn a_robot_that_knocks_the_ball_away_has_not_stopped_at_it() {
 
 /// The keeper drill of *Save the shot* with only its first `shots` shots.
 fn penalty_save(shots: usize) -> (LessonPack, lessons::Lesson) {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let pack = builtin("soccer");
     let mut lesson = pack.lessons.iter().find(|l| l.id == "penalty-save").unwrap().clone();
     lesson.conditions.truncate(shots);
     for check in &mut lesson.checks {
@@ -641,7 +646,7 @@ fn a_zone_or_a_shot_written_wrong_is_named_by_the_pack_check() {
         assert!(problems.iter().any(|p| p.contains("conditions[0]") && p.contains(expected)), "{problems:?}");
     }
     // A shot where there is no ball to roll.
-    let mut pack = lessons::builtin_packs().iter().find(|p| p.id == "first-steps").unwrap().clone();
+    let mut pack = builtin("first-steps");
     let mut lesson = pack.lessons.iter().find(|l| l.id == "drive-forward").unwrap().clone();
     let condition: lessons::pack::Condition = serde_json::from_value(serde_json::json!({
         "name": {"en": "with a shot", "ja": "シュート"}, "shot": {"at": [0, 0], "speed_cm_per_s": 100}
@@ -677,7 +682,7 @@ fn a_random_course_written_out_in_a_lesson_is_laid_from_its_own_seed() {
 /// mistake named by its field.
 #[test]
 fn a_team_lessons_slots_and_role_colours_are_checked_on_load() {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let pack = builtin("soccer");
     let problems_with = |change: &dyn Fn(&mut lessons::pack::Lesson)| -> Vec<String> {
         let mut broken = pack.clone();
         change(broken.lessons.iter_mut().find(|l| l.id == "switch-roles").unwrap());
@@ -710,7 +715,7 @@ fn a_team_lessons_slots_and_role_colours_are_checked_on_load() {
 /// Issue 23 (2 v 2 roles): a team that never shows its roles is told to, not given "0 % of 0 swaps".
 #[test]
 fn a_team_without_role_lights_is_told_to_show_them() {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap().clone();
+    let pack = builtin("soccer");
     let lesson = pack.lesson("switch-roles").unwrap();
     let solution = &lesson.solution.python;
     let dark = solution.replace("led(\"red\")", "pass").replace("led(\"blue\")", "pass");
@@ -721,7 +726,7 @@ fn a_team_without_role_lights_is_told_to_show_them() {
 }
 
 fn ramps_lesson() -> (LessonPack, lessons::Lesson) {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "rescue-line").unwrap().clone();
+    let pack = builtin("rescue-line");
     let lesson = pack.lesson("ramps").unwrap().clone();
     (pack, lesson)
 }
@@ -789,7 +794,7 @@ fn a_sensor_check_must_wrap_a_check_of_one_run_and_a_payload_must_be_a_weight() 
 fn a_ball_a_condition_moves_lies_still_unless_the_condition_rolls_it_too() {
     // *Stay inside the white line* rolls its own ball at the left side line; its corner drills move the ball into
     // a corner, where it must lie (the roll was aimed from the lesson's own start, not from the corner).
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let pack = &builtin("soccer");
     let lesson = pack.lesson("white-line").unwrap();
     assert_ne!(lesson.scenario_in(None, None).unwrap().balls[0].velocity_cm_per_s, [0.0, 0.0]);
     let corner = lesson.conditions.iter().find(|c| c.shot.is_none() && c.ball.is_some()).unwrap();
@@ -803,7 +808,7 @@ fn a_ball_a_condition_moves_lies_still_unless_the_condition_rolls_it_too() {
 
 #[test]
 fn a_lightweight_robot_without_the_white_line_goes_out_and_one_that_stops_at_it_scores_too_little() {
-    let pack = lessons::builtin_packs().iter().find(|p| p.id == "soccer").unwrap();
+    let pack = &builtin("soccer");
     let lesson = pack.lesson("white-line").unwrap();
     let run = |python: &str, language: &str| grade(pack, lesson, &submit(python), language).unwrap().grade;
     let solution = run(lesson.solution.python.as_str(), "en");

@@ -631,6 +631,8 @@ async function main() {
     lessons.render();
     if (!$('lesson-picker').hidden) lessons.renderPicker();
     blocks.setLanguage(language);
+    classroom.showAvailability();
+    if (!$('class-panel').hidden) classroom.render();
     showScore();
     // The referee's calls of the run so far, in the new language.
     showConsole(JSON.parse(handle.state()).outcome);

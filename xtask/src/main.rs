@@ -24,6 +24,7 @@ use std::process::Command;
 use anyhow::{Context, bail};
 
 fn main() -> anyhow::Result<()> {
+    started();
     let task = std::env::args().nth(1).unwrap_or_default();
     let root = repo_root();
     std::env::set_current_dir(&root).context("cannot enter the repository root")?;
@@ -71,9 +72,16 @@ pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Prints a step heading.
+/// Prints a step heading, with the time since the task started (to see where a slow build spends it).
 pub fn step(text: &str) {
-    println!("\n==> {text}");
+    let elapsed = started().elapsed().as_secs();
+    println!("\n==> [{:02}:{:02}] {text}", elapsed / 60, elapsed % 60);
+}
+
+/// When this task started.
+fn started() -> std::time::Instant {
+    static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    *STARTED.get_or_init(std::time::Instant::now)
 }
 
 fn bench() -> anyhow::Result<()> {
@@ -85,7 +93,19 @@ fn bench() -> anyhow::Result<()> {
 
 fn serve(root: &Path) -> anyhow::Result<()> {
     let optimize = std::env::args().any(|a| a == "--optimize");
-    web::build(root, optimize)?;
+    // The server (native) and the page (wasm) have nothing to share: building them side by side keeps both cores
+    // busy through each build's one-core stretches (the wasm's link-time optimisation), minutes on a first build.
+    step("cargo build --release -p arena-cli (beside the page's build)");
+    let mut server_build = Command::new("cargo")
+        .args(["build", "--release", "--quiet", "-p", "arena-cli"])
+        .spawn()
+        .context("cannot start cargo")?;
+    let page = web::build(root, optimize);
+    let server_built = server_build.wait().context("waiting for the server's build")?;
+    page?;
+    if !server_built.success() {
+        bail!("building the classroom server (`cargo build --release -p arena-cli`) failed");
+    }
     let port = std::env::var("PORT").ok().and_then(|p| p.parse::<u16>().ok()).unwrap_or(8080);
     // The classroom server with the app: its data (classes, submissions) in arena-data/ at the repository root.
     let server = web::ClassroomServer::start(root, &format!("127.0.0.1:{port}"), &root.join("arena-data"), &[])?;

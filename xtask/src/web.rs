@@ -15,11 +15,9 @@ pub fn dist_dir(root: &Path) -> PathBuf {
     root.join("web/dist")
 }
 
-/// The binaryen release whose `wasm-opt` `serve --optimize` uses (Debian's binaryen 108 breaks the module).
-const BINARYEN_VERSION: &str = "132.0.0";
-
-/// Builds everything the page needs into `web/dist/`; `optimize` also runs `wasm-opt` (takes minutes).
-pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
+/// Builds everything the page needs into `web/dist/`; `best_brotli` compresses with brotli's best setting (the
+/// smallest download, 40 s to 2 min more on 2 cores) rather than a quick one (seconds, 15 % bigger).
+pub fn build(root: &Path, best_brotli: bool) -> anyhow::Result<()> {
     crate::wasm::ensure_target("wasm32-unknown-unknown")?;
     // The `web` profile (Cargo.toml) optimises for size: this is what schools download.
     run("cargo", &["build", "--profile", "web", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
@@ -31,28 +29,6 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
     bindgen.input_path(&wasm).web(true)?.typescript(false).remove_name_section(true).remove_producers_section(true);
     bindgen.generate(&pkg).context("wasm-bindgen failed")?;
-    if optimize {
-        let module = pkg.join("arena_web_bg.wasm").to_string_lossy().into_owned();
-        let package = format!("--package=binaryen@{BINARYEN_VERSION}");
-        run(
-            "npm",
-            &[
-                "exec",
-                "--yes",
-                &package,
-                "--",
-                "wasm-opt",
-                "-Os",
-                "--enable-bulk-memory",
-                "--enable-nontrapping-float-to-int",
-                "--enable-sign-ext",
-                "--enable-mutable-globals",
-                &module,
-                "-o",
-                &module,
-            ],
-        )?;
-    }
     npm_ci(root)?;
     let esbuild = root.join("web/node_modules/.bin/esbuild");
     // The page, the lesson grader's Web Worker (the same wasm, so the page stays responsive while it grades) and
@@ -79,7 +55,7 @@ pub fn build(root: &Path, optimize: bool) -> anyhow::Result<()> {
     copy_dir(&root.join("assets/tiles/cms"), &dist.join("tiles"))?;
     // The offline cache's worker and the web app manifest (installable), after every other file.
     crate::offline::write(root, &dist)?;
-    precompress(&dist)?;
+    precompress(&dist, if best_brotli { BROTLI_BEST } else { BROTLI_QUICK })?;
     Ok(())
 }
 
@@ -120,14 +96,20 @@ pub fn npm_ci(root: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes `NAME.br` (brotli) and `NAME.gz` next to every compressible file so the server
-/// can send it compressed; files whose compressed copies are newer are skipped (brotli at
-/// its best setting takes about half a minute for the wasm).
-fn precompress(dir: &Path) -> anyhow::Result<()> {
+/// Brotli's best setting, for `serve --optimize` (the build for a school's server) and the download-size benchmark:
+/// the 15 MB wasm to 3.9 MB in 40 s to 2 min on 2 cores. (`wasm-opt -Os` was tried: 9 % smaller raw, but 3 %
+/// *larger* compressed — docs/PERFORMANCE.md.)
+const BROTLI_BEST: (i32, i32) = (11, 24);
+/// A quick setting for every other build: 4.5 MB in about 2.5 s.
+const BROTLI_QUICK: (i32, i32) = (5, 22);
+
+/// Writes `NAME.br` (brotli at `(quality, window)`) and `NAME.gz` next to every compressible file so the server
+/// can send it compressed; files whose compressed copies are newer are skipped.
+fn precompress(dir: &Path, (quality, lgwin): (i32, i32)) -> anyhow::Result<()> {
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
         if path.is_dir() {
-            precompress(&path)?;
+            precompress(&path, (quality, lgwin))?;
             continue;
         }
         let compressible =
@@ -148,8 +130,8 @@ fn precompress(dir: &Path) -> anyhow::Result<()> {
             step(&format!("brotli-compressing {} ({:.1} MB)", path.display(), data.len() as f64 / 1e6));
         }
         let params = brotli::enc::BrotliEncoderParams {
-            quality: 11,
-            lgwin: 24,
+            quality,
+            lgwin,
             size_hint: data.len(),
             ..brotli::enc::BrotliEncoderParams::default()
         };
@@ -261,17 +243,24 @@ pub fn browser_tests(root: &Path, screenshot_dir: Option<&Path>) -> anyhow::Resu
     if let Some(dir) = screenshot_dir {
         env.push(("ARENA_SCREENSHOT_DIR", dir.to_string_lossy().into_owned()));
     }
-    run_node_against_site(root, "browser tests", &["--test", "--test-concurrency=1", "web/tests/"], &env)
+    run_node_against_site(root, false, "browser tests", &["--test", "--test-concurrency=1", "web/tests/"], &env)
 }
 
 /// Builds the site, serves it and runs the browser benchmark (`web/bench/page.mjs`) against it.
 pub fn browser_bench(root: &Path) -> anyhow::Result<()> {
-    run_node_against_site(root, "browser benchmark", &["web/bench/page.mjs"], &[])
+    // The download as a school's server sends it (`serve --optimize`).
+    run_node_against_site(root, true, "browser benchmark", &["web/bench/page.mjs"], &[])
 }
 
 /// Builds the site, serves it on a spare port and runs `node ARGS` with `ARENA_URL` set.
-fn run_node_against_site(root: &Path, what: &str, args: &[&str], env: &[(&str, String)]) -> anyhow::Result<()> {
-    build(root, false)?;
+fn run_node_against_site(
+    root: &Path,
+    best_brotli: bool,
+    what: &str,
+    args: &[&str],
+    env: &[(&str, String)],
+) -> anyhow::Result<()> {
+    build(root, best_brotli)?;
     ensure_chromium()?;
     let data = crate::target_dir(root).join("browser-tests-data");
     let _ = std::fs::remove_dir_all(&data);
