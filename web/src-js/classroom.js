@@ -28,6 +28,13 @@ export class Classroom {
     this.showAvailability();
     this.button.addEventListener('click', () => this.toggle());
     window.addEventListener('online', () => this.recheck());
+    // Escape closes the box, and the keyboard goes back to the Class button.
+    document.addEventListener('keydown', (e) => {
+      if (e.key === 'Escape' && !this.panel.hidden) {
+        this.toggle(false);
+        this.button.focus();
+      }
+    });
     return this.available;
   }
 
@@ -52,23 +59,47 @@ export class Classroom {
     if (was !== this.available) this.onChange?.();
   }
 
+  /// Shows or hides the class box. It lies over the right of the page just under the toolbar (however many lines
+  /// the toolbar wraps to), so the lesson, the editor and the arena keep their size and place; the student can go
+  /// on working with it open (the PIN stays in view while they write it down).
   toggle(show = this.panel.hidden) {
     this.panel.hidden = !show;
     this.button.setAttribute('aria-expanded', String(show));
-    if (show) this.render();
+    if (show) {
+      const toolbar = document.querySelector('.toolbar');
+      this.panel.style.top = `${Math.round(toolbar?.getBoundingClientRect().bottom ?? 0)}px`;
+      this.render();
+      // The keyboard goes into the box: to the class code to type, else to its Close button (never to "Leave").
+      (this.panel.querySelector('input') ?? this.panel.querySelector('.class-close'))?.focus();
+    }
+  }
+
+  /// The box's heading with its Close button.
+  heading(text) {
+    const head = document.createElement('div');
+    head.className = 'class-panel-head';
+    const title = document.createElement('h2');
+    title.textContent = text;
+    const close = document.createElement('button');
+    close.className = 'class-close';
+    close.textContent = this.t('lessons.close_picker');
+    close.addEventListener('click', () => {
+      this.toggle(false);
+      this.button.focus();
+    });
+    head.append(title, close);
+    return head;
   }
 
   render() {
     const { t } = this;
     const session = this.session();
     this.panel.replaceChildren();
-    const title = document.createElement('h2');
-    this.panel.append(title);
     const message = document.createElement('p');
     message.className = 'class-message';
     message.setAttribute('role', 'status');
     if (this.offline) {
-      title.textContent = t('class.offline_title');
+      this.panel.append(this.heading(t('class.offline_title')));
       const text = document.createElement('p');
       text.textContent = t('class.offline', { nickname: session.nickname, class: session.className });
       const retry = document.createElement('button');
@@ -78,7 +109,7 @@ export class Classroom {
       return;
     }
     if (!session) {
-      title.textContent = t('class.join_title');
+      this.panel.append(this.heading(t('class.join_title')));
       const form = document.createElement('form');
       form.className = 'class-form';
       form.innerHTML = `<label><span></span><input name="code" autocomplete="off" maxlength="12" required></label>
@@ -113,7 +144,7 @@ export class Classroom {
       this.panel.append(form, message, teacher);
       return;
     }
-    title.textContent = t('class.joined_title', { class: session.className, nickname: session.nickname });
+    const head = this.heading(t('class.joined_title', { class: session.className, nickname: session.nickname }));
     const pin = document.createElement('p');
     pin.textContent = t('class.your_pin', { pin: session.pin, code: session.code });
     const list = document.createElement('ol');
@@ -125,7 +156,7 @@ export class Classroom {
       this.render();
       this.onChange?.();
     });
-    this.panel.append(title, pin, list, message, leave);
+    this.panel.append(head, pin, list, message, leave);
     api('GET', '/api/submissions', { token: session.token }).then(({ submissions }) => {
       if (!submissions.length) list.replaceWith(Object.assign(document.createElement('p'), { textContent: t('class.none_yet') }));
       for (const s of submissions) {

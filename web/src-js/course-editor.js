@@ -257,7 +257,7 @@ export class CourseEditor {
       button('course_editor.try', () => this.tryIt(), { id: 'course-try', class: 'primary' }),
       button('course_editor.close', () => this.onClose(), { id: 'course-close' }),
     );
-    this.paletteBox = el('div', { class: 'course-palette', role: 'listbox', 'aria-label': t('course_editor.palette') });
+    this.paletteBox = el('div', { class: 'course-palette', role: 'group', 'aria-label': t('course_editor.palette') });
     this.buildPalette();
     this.grid = el('div', { class: 'course-grid', id: 'course-grid', role: 'grid' });
     this.grid.addEventListener('contextmenu', (e) => e.preventDefault());
@@ -308,7 +308,7 @@ export class CourseEditor {
       for (const p of tiles) {
         const img = el('img', { src: `tiles/${p.tile}.png`, alt: p.tile, draggable: 'false' });
         row.append(el('button', {
-          type: 'button', class: 'palette-tile', 'data-tile': p.tile, title: p.tile, role: 'option',
+          type: 'button', class: 'palette-tile', 'data-tile': p.tile, title: p.tile, 'aria-pressed': 'false',
           onclick: () => this.choose({ kind: 'tile', tile: p.tile, turns: this.brush.turns ?? 0 }),
         }, img));
       }
@@ -330,7 +330,7 @@ export class CourseEditor {
   refreshPalette() {
     for (const b of this.paletteBox.querySelectorAll('.palette-tile')) {
       const on = this.brush.kind === 'tile' && b.dataset.tile === this.brush.tile;
-      b.setAttribute('aria-selected', String(on));
+      b.setAttribute('aria-pressed', String(on));
       b.firstChild.style.transform = on ? `rotate(${90 * this.brush.turns}deg)` : '';
     }
     for (const b of this.paletteBox.querySelectorAll('.tool')) {
@@ -360,15 +360,15 @@ export class CourseEditor {
       order.set(key, [...(order.get(key) ?? []), i + 1]);
     });
     const bad = new Set(this.report.problems.filter((p) => p.at).map((p) => `${p.at[0]},${p.at[1]}`));
-    const cells = [];
+    const gridRows = [];
     for (let row = 0; row < rows; row++) {
+      const cells = [];
       for (let column = 0; column < columns; column++) {
         const tile = this.tileAt(column, row);
         const key = `${column},${row}`;
         const cell = el('div', {
           class: 'course-cell' + (bad.has(key) ? ' bad' : '') + (tile ? '' : ' empty'),
           role: 'gridcell', 'data-at': key, tabindex: '-1',
-          'aria-label': `(${column}, ${row}) ${tile ? tile.tile : this.t('course_editor.empty')}`,
         });
         if (tile) {
           cell.append(el('img', { src: `tiles/${tile.tile}.png`, alt: '', draggable: 'false', style: `transform: rotate(${90 * (tile.turns ?? 0)}deg)` }));
@@ -383,6 +383,11 @@ export class CourseEditor {
         if (this.course.after_zone && this.course.after_zone[0] === column && this.course.after_zone[1] === row) marks.push(['after', '↪']);
         if (marks.length) cell.append(el('div', { class: 'marks' }, ...marks.map(([cls, text]) => el('span', { class: 'mark ' + cls }, text))));
         if (order.has(key)) cell.append(el('span', { class: 'order' }, order.get(key).join(',')));
+        // What a screen reader says: where, which tile, and every mark drawn on it (the visible text included).
+        const said = [`(${column}, ${row})`, tile ? tile.tile : this.t('course_editor.empty'), ...marks.map(([, text]) => text)];
+        if (order.has(key)) said.push(order.get(key).join(','));
+        if (bad.has(key)) said.push(this.t('course_editor.problem_here'));
+        cell.setAttribute('aria-label', said.join(' '));
         cell.addEventListener('mousedown', (e) => {
           e.preventDefault();
           if (e.button === 2) {
@@ -395,8 +400,9 @@ export class CourseEditor {
         cell.addEventListener('mouseenter', () => { if (this.painting) this.apply(column, row, { dragging: true }); });
         cells.push(cell);
       }
+      gridRows.push(el('div', { class: 'course-row', role: 'row' }, ...cells));
     }
-    this.grid.replaceChildren(...cells);
+    this.grid.replaceChildren(...gridRows);
   }
 
   drawReport() {

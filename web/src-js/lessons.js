@@ -66,6 +66,8 @@ export class Lessons {
       const toolbar = document.querySelector('.toolbar');
       this.picker.style.top = `${Math.round(toolbar?.getBoundingClientRect().bottom ?? 0)}px`;
       this.renderPicker();
+      // The keyboard goes into the picker (it comes after the whole toolbar in the page's order).
+      this.picker.querySelector('select, button')?.focus();
     }
   }
 

@@ -13,6 +13,7 @@ import { api as serverApi } from './api.js';
 import { Lessons } from './lessons.js';
 import { findLesson, localised } from './packs.js';
 import { Classroom, cachedClassPacks } from './classroom.js';
+import { SimSummary } from './summary.js';
 import { download } from './download.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
@@ -386,21 +387,26 @@ async function main() {
     setStatus('status.running');
   }
 
-  // Console and status follow the simulation.
+  // Console, status and the spoken summary follow the simulation.
+  const summary = new SimSummary({ element: $('sim-summary'), t, readings: () => handle.readings(), slot: () => slotOf() });
   let lastTick = -1;
   let lastShown = -1;
+  let lastPlaying = false;
   setInterval(() => {
     const state = JSON.parse(handle.state());
-    if (state.tick === lastTick && state.shown_tick === lastShown) return;
+    if (state.tick === lastTick && state.shown_tick === lastShown && state.playing === lastPlaying) return;
     lastTick = state.tick;
     lastShown = state.shown_tick;
+    lastPlaying = state.playing;
     showConsole(state.outcome);
     showScore(state.outcome.score, state);
     if (state.outcome.errors.length) setStatus('status.error');
     else if (state.playing && state.shown_tick < state.tick) setStatus('status.replaying');
     else if (state.finished) setStatus('status.finished');
     else if (state.playing) setStatus('status.running');
-    else setStatus('status.paused');
+    // Not started yet: it stays "Ready. Press Run".
+    else if (state.tick > 0) setStatus('status.paused');
+    summary.update(state, $('status').textContent, $('score').textContent);
   }, 250);
 
   // Dance: the song picker, the music switch and the player that follows the simulation clock.
@@ -634,8 +640,10 @@ async function main() {
     classroom.showAvailability();
     if (!$('class-panel').hidden) classroom.render();
     showScore();
-    // The referee's calls of the run so far, in the new language.
-    showConsole(JSON.parse(handle.state()).outcome);
+    // The referee's calls of the run so far, and the spoken summary, in the new language.
+    const state = JSON.parse(handle.state());
+    showConsole(state.outcome);
+    summary.update(state, $('status').textContent, $('score').textContent);
   });
   $('tab-blocks').addEventListener('click', () => showTab('blocks'));
   // Another seed: another random Rescue course, other sensor noise, another kick-off draw — from the start.
@@ -694,12 +702,26 @@ async function main() {
     if (e.ctrlKey && e.key === 'Enter') { e.preventDefault(); run(); return; }
     if (!$('course-editor').hidden) return;
     if (e.target.closest('.cm-editor') || ['INPUT', 'SELECT', 'TEXTAREA'].includes(e.target.tagName)) return;
+    // Space on a focused button presses that button (the keyboard user's click); Blockly has keys of its own.
+    if (e.target.closest('button, a, summary, .injectionDiv')) return;
     if (e.key === ' ') { e.preventDefault(); JSON.parse(handle.state()).playing ? handle.pause() : handle.play(); }
     else if (e.key === 'ArrowRight') handle.step();
     else if (e.key === 'r' || e.key === 'R') handle.reset();
   });
 
+  // Tab always leaves the simulator view (egui would keep it for its own widgets: a keyboard trap); its controls
+  // have keys of their own (Space, →, R) and its readings are in the spoken summary.
+  $('arena-canvas').parentElement.addEventListener('keydown', (e) => {
+    if (e.key === 'Tab' && e.target !== e.currentTarget) e.stopPropagation();
+  }, true);
   await handle.start($('arena-canvas'));
+  // egui's hidden text input beside the canvas (it takes the keys typed into the view): named for screen readers.
+  // It is invisible, so Tab passes it by (egui still focuses it itself when it wants typing).
+  for (const input of $('arena-canvas').parentElement.querySelectorAll('input')) {
+    input.tabIndex = -1;
+    input.dataset.i18nLabel = 'a11y.canvas_keys';
+    input.setAttribute('aria-label', t('a11y.canvas_keys'));
+  }
   loadScenario(scenario);
   // A competition match from the classroom server's standings (`#replay=/api/competitions/…`): fetched with this
   // browser's teacher or class session, then shown like an opened replay file.
@@ -771,6 +793,14 @@ async function main() {
       .then(() => navigator.serviceWorker.ready)
       .then((registration) => registration.active?.postMessage('fill'))
       .catch((err) => console.warn(`offline cache not installed: ${err.message}`));
+  }
+  // egui takes the focus in its first frames; the keyboard starts at the top of the page instead, as on any page.
+  await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve)));
+  if ($('arena-canvas').parentElement.contains(document.activeElement)) {
+    // Focusing the page itself (not blurring) also moves where the next Tab starts from.
+    document.body.tabIndex = -1;
+    document.body.focus({ preventScroll: true });
+    document.body.removeAttribute('tabindex');
   }
   document.body.dataset.ready = 'true';
 }

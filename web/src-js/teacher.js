@@ -30,6 +30,7 @@ let view = () => showClasses();
 function applyLanguage() {
   document.documentElement.lang = language;
   for (const node of document.querySelectorAll('[data-i18n]')) node.textContent = t(node.dataset.i18n);
+  for (const node of document.querySelectorAll('[data-i18n-label]')) node.setAttribute('aria-label', t(node.dataset.i18nLabel));
   $('language').value = language;
   document.title = `${t('app.title')} — ${t('teacher.title')}`;
 }

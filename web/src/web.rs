@@ -294,6 +294,18 @@ impl WebHandle {
         to_json(&state)
     }
 
+    /// Every robot's sensor readings at the tick on screen, as JSON `[{slot, call, text}]` (what the readout beside
+    /// the arena shows): the page's spoken summary for screen readers reads them.
+    pub fn readings(&self) -> Result<String, JsValue> {
+        let session = self.session.borrow();
+        let readings: Vec<_> = session
+            .history()
+            .readings_at(session.shown_tick() as usize)
+            .map(|(slot, call, text)| serde_json::json!({ "slot": slot, "call": call, "text": text }))
+            .collect();
+        to_json(&readings)
+    }
+
     /// Plays from the live end.
     pub fn play(&self) {
         self.session.borrow_mut().play();

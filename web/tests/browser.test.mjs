@@ -10,9 +10,8 @@ import { once } from 'node:events';
 import { existsSync } from 'node:fs';
 import { spawn, spawnSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { launchChromium, openPage as openPageIn, seriousViolations, url } from './page.mjs';
 
-const url = process.env.ARENA_URL ?? 'http://127.0.0.1:8080/';
 const repo = fileURLToPath(new URL('../../', import.meta.url));
 const golden = JSON.parse(await readFile(repo + 'tests/wasm/golden.json', 'utf8'));
 const follower = await readFile(repo + 'examples/line_follower.py', 'utf8');
@@ -20,25 +19,10 @@ const follower = await readFile(repo + 'examples/line_follower.py', 'utf8');
 const arenaBin = process.env.ARENA_BIN ?? repo + 'target/release/arena';
 let browser;
 
-before(async () => {
-  browser = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run'],
-  });
-});
+before(async () => { browser = await launchChromium(); });
 after(async () => browser?.close());
 
-async function openPage() {
-  const page = await browser.newPage({ viewport: { width: 1366, height: 768 } });
-  const problems = [];
-  const log = [];
-  page.on('console', (m) => { log.push(m.text()); if (m.type() === 'error') problems.push(m.text()); });
-  page.on('pageerror', (e) => problems.push(e.message));
-  await page.goto(url);
-  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
-  return { page, problems, log };
-}
+const openPage = () => openPageIn(browser);
 
 /// The line follower on line-oval for 20 s in the page (seed 1), checked against the native golden state hash.
 async function runGoldenFollower(page) {
@@ -802,6 +786,7 @@ test('a class on the classroom server: the teacher makes it, students join and h
   assert.match(table, /ren/);
   assert.match(table, /Beat level 1|level 1/i);
   assert.match(await teacher.textContent('.problems'), /not yet for \d of 2/, 'where the class is stuck');
+  assert.deepEqual(await seriousViolations(teacher), [], "the dashboard's class page: serious accessibility violations");
   // Their report answers, one per student, under the table (✎ in the table says who wrote one).
   assert.match(table, /✎/);
   const answers = await teacher.textContent('.report-answers');

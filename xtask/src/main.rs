@@ -13,6 +13,7 @@
 
 #![forbid(unsafe_code)]
 
+mod compress;
 mod offline;
 mod vendor;
 mod wasm;
@@ -92,7 +93,6 @@ fn bench() -> anyhow::Result<()> {
 }
 
 fn serve(root: &Path) -> anyhow::Result<()> {
-    let optimize = std::env::args().any(|a| a == "--optimize");
     // The server (native) and the page (wasm) have nothing to share: building them side by side keeps both cores
     // busy through each build's one-core stretches (the wasm's link-time optimisation), minutes on a first build.
     step("cargo build --release -p arena-cli (beside the page's build)");
@@ -100,7 +100,7 @@ fn serve(root: &Path) -> anyhow::Result<()> {
         .args(["build", "--release", "--quiet", "-p", "arena-cli"])
         .spawn()
         .context("cannot start cargo")?;
-    let page = web::build(root, optimize);
+    let page = web::build(root, compress::Effort::Best);
     let server_built = server_build.wait().context("waiting for the server's build")?;
     page?;
     if !server_built.success() {

@@ -29,7 +29,7 @@ pub fn write(root: &Path, dist: &Path) -> anyhow::Result<()> {
     let mut files = Vec::new();
     list(dist, dist, &mut files)?;
     files.sort();
-    let mut version = Fnv::default();
+    let mut version = crate::compress::Fnv::default();
     let mut urls = vec!["./".to_owned()];
     for (relative, path) in files.iter().filter(|(relative, _)| kept_offline(relative)) {
         version.add(relative.as_bytes());
@@ -60,21 +60,4 @@ fn list(base: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) -> anyhow::Re
         }
     }
     Ok(())
-}
-
-/// FNV-1a, 64 bits: enough to tell one build's files from another's.
-struct Fnv(u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    fn add(&mut self, bytes: &[u8]) {
-        for byte in bytes {
-            self.0 = (self.0 ^ u64::from(*byte)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
 }

@@ -2,12 +2,13 @@
 //! (wasm-bindgen, the library at the exact version of the crate), the page's
 //! npm packages and bundle (esbuild), then a static server on 127.0.0.1.
 
-use std::io::{BufRead as _, BufReader, Read as _, Write as _};
+use std::io::{BufRead as _, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
 use anyhow::{Context, bail};
 
+use crate::compress::Effort;
 use crate::{run, step};
 
 /// Where the built site goes.
@@ -15,9 +16,8 @@ pub fn dist_dir(root: &Path) -> PathBuf {
     root.join("web/dist")
 }
 
-/// Builds everything the page needs into `web/dist/`; `best_brotli` compresses with brotli's best setting (the
-/// smallest download, 40 s to 2 min more on 2 cores) rather than a quick one (seconds, 15 % bigger).
-pub fn build(root: &Path, best_brotli: bool) -> anyhow::Result<()> {
+/// Builds everything the page needs into `web/dist/`, its compressed copies with brotli at `effort`.
+pub fn build(root: &Path, effort: Effort) -> anyhow::Result<()> {
     crate::wasm::ensure_target("wasm32-unknown-unknown")?;
     // The `web` profile (Cargo.toml) optimises for size: this is what schools download.
     run("cargo", &["build", "--profile", "web", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
@@ -55,7 +55,7 @@ pub fn build(root: &Path, best_brotli: bool) -> anyhow::Result<()> {
     copy_dir(&root.join("assets/tiles/cms"), &dist.join("tiles"))?;
     // The offline cache's worker and the web app manifest (installable), after every other file.
     crate::offline::write(root, &dist)?;
-    precompress(&dist, if best_brotli { BROTLI_BEST } else { BROTLI_QUICK })?;
+    crate::compress::site(&dist, &crate::target_dir(root).join("brotli-cache"), effort)?;
     Ok(())
 }
 
@@ -94,65 +94,6 @@ pub fn npm_ci(root: &Path) -> anyhow::Result<()> {
         bail!("npm ci failed in web/");
     }
     Ok(())
-}
-
-/// Brotli's best setting, for `serve --optimize` (the build for a school's server) and the download-size benchmark:
-/// the 15 MB wasm to 3.9 MB in 40 s to 2 min on 2 cores. (`wasm-opt -Os` was tried: 9 % smaller raw, but 3 %
-/// *larger* compressed — docs/PERFORMANCE.md.)
-const BROTLI_BEST: (i32, i32) = (11, 24);
-/// A quick setting for every other build: 4.5 MB in about 2.5 s.
-const BROTLI_QUICK: (i32, i32) = (5, 22);
-
-/// Writes `NAME.br` (brotli at `(quality, window)`) and `NAME.gz` next to every compressible file so the server
-/// can send it compressed; files whose compressed copies are newer are skipped.
-fn precompress(dir: &Path, (quality, lgwin): (i32, i32)) -> anyhow::Result<()> {
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.is_dir() {
-            precompress(&path, (quality, lgwin))?;
-            continue;
-        }
-        let compressible =
-            matches!(path.extension().and_then(|e| e.to_str()), Some("wasm" | "js" | "css" | "html" | "json"));
-        if !compressible {
-            continue;
-        }
-        let (gz, br) = (with_suffix(&path, ".gz"), with_suffix(&path, ".br"));
-        if is_newer(&gz, &path) && is_newer(&br, &path) {
-            continue;
-        }
-        let mut data = Vec::new();
-        std::fs::File::open(&path)?.read_to_end(&mut data)?;
-        let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-        encoder.write_all(&data)?;
-        std::fs::write(&gz, encoder.finish()?)?;
-        if data.len() > 1_000_000 {
-            step(&format!("brotli-compressing {} ({:.1} MB)", path.display(), data.len() as f64 / 1e6));
-        }
-        let params = brotli::enc::BrotliEncoderParams {
-            quality,
-            lgwin,
-            size_hint: data.len(),
-            ..brotli::enc::BrotliEncoderParams::default()
-        };
-        let mut compressed = Vec::new();
-        brotli::BrotliCompress(&mut data.as_slice(), &mut compressed, &params)
-            .with_context(|| format!("brotli-compressing {}", path.display()))?;
-        std::fs::write(&br, compressed)?;
-    }
-    Ok(())
-}
-
-fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(suffix);
-    PathBuf::from(name)
-}
-
-/// Whether `derived` exists and was written after `source` changed.
-fn is_newer(derived: &Path, source: &Path) -> bool {
-    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
-    matches!((modified(derived), modified(source)), (Some(d), Some(s)) if d >= s)
 }
 
 /// The classroom server (`arena serve`) serving `web/dist` on 127.0.0.1 with its data in `data`: what the Quick
@@ -243,24 +184,24 @@ pub fn browser_tests(root: &Path, screenshot_dir: Option<&Path>) -> anyhow::Resu
     if let Some(dir) = screenshot_dir {
         env.push(("ARENA_SCREENSHOT_DIR", dir.to_string_lossy().into_owned()));
     }
-    run_node_against_site(root, false, "browser tests", &["--test", "--test-concurrency=1", "web/tests/"], &env)
+    run_node_against_site(root, Effort::Quick, "browser tests", &["--test", "--test-concurrency=1", "web/tests/"], &env)
 }
 
 /// Builds the site, serves it and runs the browser benchmark (`web/bench/page.mjs`) against it.
 pub fn browser_bench(root: &Path) -> anyhow::Result<()> {
-    // The download as a school's server sends it (`serve --optimize`).
-    run_node_against_site(root, true, "browser benchmark", &["web/bench/page.mjs"], &[])
+    // The download as the classroom server sends it.
+    run_node_against_site(root, Effort::Best, "browser benchmark", &["web/bench/page.mjs"], &[])
 }
 
 /// Builds the site, serves it on a spare port and runs `node ARGS` with `ARENA_URL` set.
 fn run_node_against_site(
     root: &Path,
-    best_brotli: bool,
+    effort: Effort,
     what: &str,
     args: &[&str],
     env: &[(&str, String)],
 ) -> anyhow::Result<()> {
-    build(root, best_brotli)?;
+    build(root, effort)?;
     ensure_chromium()?;
     let data = crate::target_dir(root).join("browser-tests-data");
     let _ = std::fs::remove_dir_all(&data);
