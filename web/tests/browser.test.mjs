@@ -603,6 +603,43 @@ test('the white-line lesson: with the ball by the side line the starter goes out
   await page.close();
 });
 
+test("over the classroom server's rate limit (a class arriving at once): the kept copy instead of a refusal, refused tiles asked again", async () => {
+  const context = await browser.newContext({ viewport: { width: 1366, height: 768 } });
+  // The server refuses one tile once, as it does when a whole class fills its offline caches together.
+  let tileRefusals = 0;
+  await context.route(/\/tiles\/007\.png$/, (route) => {
+    if (tileRefusals++ === 0) return route.fulfill({ status: 429, headers: { 'retry-after': '1' }, body: 'Too many requests' });
+    return route.continue();
+  });
+  const page = await context.newPage();
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(url);
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  await page.waitForFunction(() => navigator.serviceWorker?.controller != null, null, { timeout: 90_000 });
+  // The refused tile is asked for again after the server's Retry-After, and kept.
+  for (let i = 0; i < 180 && !(await page.evaluate(async () => Boolean(await caches.match('tiles/007.png')))); i += 1) {
+    await page.waitForTimeout(500);
+  }
+  assert.ok(await page.evaluate(async () => Boolean(await caches.match('tiles/007.png'))), 'the refused tile was never kept');
+  assert.ok(tileRefusals >= 2, `the tile was asked for ${tileRefusals} time(s)`);
+  // Now the server refuses the page's biggest files: the page still starts, from the kept copies.
+  const refused = [];
+  await context.route(/\/(app\.js|pkg\/arena_web_bg\.wasm|style\.css)$/, (route) => {
+    refused.push(new URL(route.request().url()).pathname);
+    return route.fulfill({ status: 429, headers: { 'retry-after': '1' }, body: 'Too many requests' });
+  });
+  const fromWorker = [];
+  page.on('response', (response) => { if (response.url().endsWith('/app.js') && response.fromServiceWorker()) fromWorker.push(response.status()); });
+  await page.reload();
+  await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
+  assert.deepEqual(refused.sort(), ['/app.js', '/pkg/arena_web_bg.wasm', '/style.css']);
+  assert.deepEqual(fromWorker, [200], 'app.js came from the offline cache');
+  await runGoldenFollower(page);
+  assert.deepEqual(problems, []);
+  await context.close();
+});
+
 test('offline: after the first visit the page loads, runs, checks a lesson and says the class is unreachable with the server gone', async () => {
   // A classroom server of its own, so that stopping it leaves the other tests' server running.
   const data = await mkdtemp(join(tmpdir(), 'arena-offline-'));

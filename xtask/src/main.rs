@@ -63,6 +63,11 @@ pub fn target_dir(root: &Path) -> PathBuf {
     }
 }
 
+/// The `arena` CLI that `cargo build --release -p arena-cli` writes.
+pub fn arena_bin(root: &Path) -> PathBuf {
+    target_dir(root).join("release/arena")
+}
+
 /// Runs a command, failing with its name if it fails.
 pub fn run(program: &str, args: &[&str]) -> anyhow::Result<()> {
     step(&format!("{program} {}", args.join(" ")));
@@ -115,7 +120,7 @@ fn serve(root: &Path) -> anyhow::Result<()> {
 
 fn demo(root: &Path) -> anyhow::Result<()> {
     run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
-    let arena = target_dir(root).join("release/arena");
+    let arena = arena_bin(root);
     let out = root.join("out");
     std::fs::create_dir_all(&out)?;
     let replay = out.join("line-oval.replay.json");
@@ -174,7 +179,7 @@ fn cms_differential(root: &Path) -> anyhow::Result<()> {
     let status = Command::new("node")
         .args(["--test", "tests/cms-official/"])
         .current_dir(root)
-        .env("ARENA_BIN", target_dir(root).join("release/arena"))
+        .env("ARENA_BIN", arena_bin(root))
         .status()
         .context("cannot run node")?;
     if !status.success() {

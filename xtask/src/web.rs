@@ -109,7 +109,7 @@ impl ClassroomServer {
     /// Builds `arena` and starts `arena serve` on `addr` (port 0: a free one) with `extra` arguments.
     pub fn start(root: &Path, addr: &str, data: &Path, extra: &[&str]) -> anyhow::Result<Self> {
         run("cargo", &["build", "--release", "--quiet", "-p", "arena-cli"])?;
-        let mut child = Command::new(crate::target_dir(root).join("release/arena"))
+        let mut child = Command::new(crate::arena_bin(root))
             .args(["serve", "--addr", addr, "--site"])
             .arg(dist_dir(root))
             .arg("--data")
@@ -211,7 +211,7 @@ fn run_node_against_site(
     let mut env = env.to_vec();
     env.push(("ARENA_DATA_DIR", data.to_string_lossy().into_owned()));
     // The `arena` the server runs from: the blocks test compares its Python generator with Blockly's.
-    env.push(("ARENA_BIN", crate::target_dir(root).join("release/arena").to_string_lossy().into_owned()));
+    env.push(("ARENA_BIN", crate::arena_bin(root).to_string_lossy().into_owned()));
     step(&format!("{what} (node {}, Chromium headless) against {url}", args.join(" ")));
     let status = Command::new("node")
         .args(args)
