@@ -138,7 +138,12 @@ fn blocks(file: &Path) -> anyhow::Result<std::process::ExitCode> {
                 Ok(python) => {
                     let same = lessons::blocks::same_program(given, &python) == Some(true);
                     all_same &= same;
-                    serde_json::json!({ "same": same, "exact": python == given, "python": python })
+                    // And back: the Blocks tab makes these blocks again from the Python (lessons::python_blocks).
+                    let back = lessons::python_blocks::blocks_of(given).err();
+                    serde_json::json!({
+                        "same": same, "exact": python == given, "python": python,
+                        "back_to_blocks": back.is_none(), "no_block": back,
+                    })
                 }
                 Err(problem) => {
                     all_same = false;

@@ -24,6 +24,7 @@ pub mod json;
 pub mod messages;
 pub mod pack;
 pub mod plan;
+pub mod python_blocks;
 pub mod roles;
 pub mod source;
 pub mod submission;

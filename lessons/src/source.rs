@@ -80,17 +80,19 @@ fn first_line(found: &BTreeMap<&'static str, u32>, construct: Construct) -> Opti
 }
 
 /// Byte offset → line, in O(log n) per lookup (a 10 MB program has as many lookups as it has names).
-struct LineIndex {
+/// Line numbers of byte offsets in a source text.
+pub(crate) struct LineIndex {
     starts: Vec<usize>,
 }
 
 impl LineIndex {
-    fn new(source: &str) -> Self {
+    pub(crate) fn new(source: &str) -> Self {
         let starts = std::iter::once(0).chain(source.match_indices('\n').map(|(i, _)| i + 1)).collect();
         Self { starts }
     }
 
-    fn line_of(&self, offset: usize) -> u32 {
+    /// The 1-based line `offset` is on.
+    pub(crate) fn line_of(&self, offset: usize) -> u32 {
         let line = self.starts.partition_point(|&start| start <= offset);
         u32::try_from(line.max(1)).unwrap_or(u32::MAX)
     }

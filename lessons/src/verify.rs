@@ -71,9 +71,7 @@ pub fn static_problems(pack: &LessonPack) -> Vec<PackProblem> {
         }
     }
     let texts = |at: &str, field: &str, text: &Text, report: &mut dyn FnMut(&str, &str, String)| {
-        for language in untranslated(&pack.languages, text) {
-            report(at, field, format!("has no '{language}' text"));
-        }
+        untranslated_in(&pack.languages, field, text, &mut |field, message| report(at, field, message));
     };
     texts(&pack.id, "title", &pack.title, &mut report);
     texts(&pack.id, "description", &pack.description, &mut report);

@@ -196,8 +196,19 @@ async function main() {
 
   function showTab(tab) {
     if (tab === 'blocks' && work.mode === 'python' && work.python.trim() !== blocks.python().trim()) {
-      if (!window.confirm(t('editor.confirm_back_to_blocks'))) return;
-      localStorage.setItem(storageKey() + ':python-backup', work.python);
+      // The typed Python as blocks, when every line has one (checked: the blocks make the same program again);
+      // else the student chooses between staying in Python and the blocks they had.
+      const made = JSON.parse(handle.blocksFromPython(work.python));
+      if (made.blocks && blocks.load(made.blocks)) {
+        localStorage.setItem(storageKey() + ':python-backup', work.python);
+        $('status').textContent = t(work.python.includes('#') ? 'editor.made_blocks_comments' : 'editor.made_blocks');
+      } else {
+        const why = made.no_block?.syntax
+          ? t('editor.no_block_syntax', { line: made.no_block.line, message: made.no_block.code })
+          : t('editor.no_block', { line: made.no_block?.line ?? 1, code: made.no_block?.code ?? '' });
+        if (!window.confirm(`${why}\n\n${t('editor.confirm_back_to_blocks')}`)) return;
+        localStorage.setItem(storageKey() + ':python-backup', work.python);
+      }
     }
     if (tab === 'blocks') {
       work.mode = 'blocks';
@@ -759,6 +770,7 @@ async function main() {
       clear: () => { showTab('blocks'); blocks.load({}); },
       load: (state) => { showTab('blocks'); blocks.load(state); },
       toolbox: () => blocks.toolboxContents(),
+      save: () => blocks.save(),
       tab: () => (work.mode === 'blocks' && !$('blocks-pane').hidden ? 'blocks' : 'python'),
       functions: () => BLOCK_FUNCTIONS,
     },

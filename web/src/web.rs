@@ -294,6 +294,17 @@ impl WebHandle {
         to_json(&state)
     }
 
+    /// The blocks `python` is made of, for the Blocks tab: JSON `{"blocks": workspace}` (Blockly's saved
+    /// workspace), or `{"no_block": {"line", "code", "syntax"}}` naming the first line that has no block.
+    #[wasm_bindgen(js_name = blocksFromPython)]
+    pub fn blocks_from_python(&self, python: &str) -> Result<String, JsValue> {
+        let answer = match lessons::python_blocks::blocks_of(python) {
+            Ok(blocks) => serde_json::json!({ "blocks": blocks }),
+            Err(no_block) => serde_json::json!({ "no_block": no_block }),
+        };
+        to_json(&answer)
+    }
+
     /// Every robot's sensor readings at the tick on screen, as JSON `[{slot, call, text}]` (what the readout beside
     /// the arena shows): the page's spoken summary for screen readers reads them.
     pub fn readings(&self) -> Result<String, JsValue> {

@@ -948,24 +948,61 @@ test('a blocks program generates readable Python that follows the line', async (
   await page.close();
 });
 
-test('going back from edited Python to blocks asks first and keeps a backup', async () => {
-  const { page } = await openPage();
+test('typed Python goes back to blocks when every line has one; otherwise the page names the line and asks first', async () => {
+  const { page, problems } = await openPage();
   await page.evaluate(() => { window.juniorArena.load('sandbox'); window.juniorArena.blocks.clear(); });
   await page.click('#tab-python');
   await page.click('.cm-content');
   await page.keyboard.type('motors(10, 10)  # typed by hand');
-  let asked = 0;
-  page.once('dialog', (dialog) => { asked += 1; dialog.dismiss(); });
+  // Every line has a block: the Blocks tab opens on them, without a question.
+  let asked = [];
+  page.on('dialog', (dialog) => { asked.push(dialog.message()); dialog.dismiss(); });
   await page.click('#tab-blocks');
-  assert.equal(asked, 1);
-  assert.equal(await page.getAttribute('#tab-python', 'aria-selected'), 'true');
-  assert.match(await page.textContent('.cm-content'), /typed by hand/);
-  page.once('dialog', (dialog) => { asked += 1; dialog.accept(); });
-  await page.click('#tab-blocks');
-  assert.equal(asked, 2);
+  assert.deepEqual(asked, []);
   assert.equal(await page.getAttribute('#tab-blocks', 'aria-selected'), 'true');
-  const backup = await page.evaluate(() => localStorage.getItem('junior-arena:work:sandbox:robot:python-backup'));
-  assert.match(backup, /typed by hand/);
+  const made = await page.evaluate(() => window.juniorArena.blocks.save().blocks.blocks.map((b) => b.type));
+  assert.deepEqual(made, ['robot_motors']);
+  assert.equal(await page.evaluate(() => window.juniorArena.blocks.python()), 'motors(10, 10)\n');
+  assert.match(await page.textContent('#status'), /blocks do not keep # comments/);
+  assert.match(await page.evaluate(() => localStorage.getItem('junior-arena:work:sandbox:robot:python-backup')), /typed by hand/);
+  // A line without a block: the question names it; Cancel stays in Python with the text as typed.
+  await page.click('#tab-python');
+  await page.click('.cm-content');
+  await page.keyboard.press('Control+a');
+  await page.keyboard.type('speeds = [10, 20]\nmotors(speeds[0], 10)');
+  await page.click('#tab-blocks');
+  assert.equal(asked.length, 1);
+  assert.match(asked[0], /Line 1 has no block: speeds = \[10, 20\]/);
+  assert.equal(await page.getAttribute('#tab-python', 'aria-selected'), 'true');
+  assert.match(await page.textContent('.cm-content'), /speeds = \[10, 20\]/);
+  // OK goes back to the blocks there were, the typed Python kept as a backup.
+  page.removeAllListeners('dialog');
+  page.once('dialog', (dialog) => { asked.push(dialog.message()); dialog.accept(); });
+  await page.click('#tab-blocks');
+  assert.equal(asked.length, 2);
+  assert.equal(await page.getAttribute('#tab-blocks', 'aria-selected'), 'true');
+  assert.equal(await page.evaluate(() => window.juniorArena.blocks.python()), 'motors(10, 10)\n');
+  assert.match(await page.evaluate(() => localStorage.getItem('junior-arena:work:sandbox:robot:python-backup')), /speeds = \[10, 20\]/);
+  // In Japanese, the line is named in Japanese.
+  await page.selectOption('#language', 'ja');
+  await page.click('#tab-python');
+  await page.click('.cm-content');
+  await page.keyboard.press('Control+a');
+  await page.keyboard.type('x = {}');
+  page.once('dialog', (dialog) => { asked.push(dialog.message()); dialog.dismiss(); });
+  await page.click('#tab-blocks');
+  assert.match(asked[2], /1 行目にはブロックがありません：x = \{\}/);
+  // A whole line follower, typed in Python, as blocks (docs/python-to-blocks.png).
+  await page.selectOption('#language', 'en');
+  const follower = 'edge = 50\nwhile True:\n    if light(0) < edge:\n        motors(40, 10)\n    else:\n        motors(10, 40)\n    wait(10)\n';
+  await page.evaluate((source) => window.juniorArena.setProgram('robot', source), follower);
+  await page.click('#tab-blocks');
+  assert.equal(asked.length, 3, 'no question: every line has a block');
+  const top = await page.evaluate(() => window.juniorArena.blocks.save().blocks.blocks.map((b) => b.type));
+  assert.deepEqual(top, ['variables_set']);
+  assert.match(await page.evaluate(() => window.juniorArena.blocks.python()), /while True:\n {2}if light\(0\) < edge:/);
+  await page.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/python-to-blocks.png' });
+  assert.deepEqual(problems, []);
   await page.close();
 });
 

@@ -176,4 +176,12 @@ test('the grader makes the same Python as Blockly from every block program of th
   // The same program is what the grader checks (the same statements once parsed); here it is letter for letter.
   assert.deepEqual(all.filter((r) => !r.same).slice(0, 3), [], 'the grader would refuse honest blocks');
   assert.deepEqual(all.filter((r) => !r.exact).slice(0, 3), [], 'the grader\'s Python differs from Blockly\'s');
+  // And back to blocks (the Blocks tab after the Python tab): every program of the packs; the random ones as far
+  // as the converter reaches (the rest are refused with a line, never changed).
+  const stuck = all.filter((r) => !r.back_to_blocks);
+  assert.deepEqual(stuck.filter((r) => !r.id.startsWith('random')).slice(0, 3), [], 'a pack\'s block program does not come back from its Python');
+  for (const r of stuck) assert.ok(r.no_block.line >= 1 && r.no_block.code, `${r.id}: no line named`);
+  const random = all.filter((r) => r.id.startsWith('random'));
+  console.log(`back to blocks: ${random.length - stuck.length} of ${random.length} random block programs`);
+  assert.ok(stuck.length <= random.length / 4, `only ${random.length - stuck.length} of ${random.length} random block programs come back:\n${stuck.slice(0, 3).map((r) => `${r.id} line ${r.no_block.line}: ${r.no_block.code}`).join('\n')}`);
 });
