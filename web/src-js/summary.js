@@ -1,7 +1,7 @@
 // The simulation in words, for screen readers: the clock, the status, the score and the student's robot's sensor
-// readings at the moment on screen (as the readout beside the arena shows them), in a polite live region (read when the reader is idle, never interrupting). Paused,
-// stepped or finished, it follows at once; while the simulation plays it speaks at most every SPEAK_EVERY_MS, so a
-// running match is not a flood of words.
+// readings at the moment on screen (as the readout beside the arena shows them), in a polite live region (read when
+// the reader is idle, never interrupting). Paused, stepped or finished, it follows at once; while the simulation
+// plays it speaks at most every SPEAK_EVERY_MS, so a running match is not a flood of words.
 const SPEAK_EVERY_MS = 5000;
 
 export class SimSummary {
