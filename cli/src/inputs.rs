@@ -81,7 +81,12 @@ fn course_scenario(file: &str, text: &str) -> Result<Scenario, InputError> {
     sim_core::builtin::course_scenario(&course).map_err(|err| InputError(format!("{file}: {err}")))
 }
 
-/// Parses `SLOT=FILE.py` / `SLOT=bot:NAME` arguments.
+/// Largest program file `--program` reads as JSON (a recorded drive: ~60 bytes an input, at most
+/// [`sim_core::brain::remote::MAX_REMOTE_INPUTS`] of them).
+const MAX_PROGRAM_JSON_BYTES: u64 = 16 << 20;
+
+/// Parses `SLOT=FILE.py` / `SLOT=bot:NAME` / `SLOT=FILE.json` arguments. A `.json` file is a drive by hand as a
+/// replay stores it: `{"kind": "remote", "inputs": [{"at_us": 0, "forward": 60, "turn": 0}, …]}`.
 pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, InputError> {
     let mut programs = BTreeMap::new();
     for spec in specs {
@@ -92,6 +97,23 @@ pub fn load_programs(specs: &[String]) -> Result<BTreeMap<String, Program>, Inpu
         };
         let program = match Program::builtin_from_ref(target) {
             Some(program) => program,
+            None if target.ends_with(".json") => {
+                let text = read_text_at_most(Path::new(target), MAX_PROGRAM_JSON_BYTES)?;
+                let mut reader = serde_json::Deserializer::from_str(&text);
+                let program: Program = serde_path_to_error::deserialize(&mut reader).map_err(|err| {
+                    InputError(format!(
+                        "--program {spec}: {target} is not a drive (a replay's {{\"kind\": \"remote\", \"inputs\": [...]}}): at `{}`: {}",
+                        err.path(),
+                        err.inner()
+                    ))
+                })?;
+                if !matches!(program, Program::Remote { .. }) {
+                    return Err(InputError(format!(
+                        "--program {spec}: a .json program is a drive by hand (\"kind\": \"remote\"); give Python as a .py file and a bot as bot:NAME"
+                    )));
+                }
+                program
+            }
             None => {
                 let path = Path::new(target);
                 let source = read_text_at_most(path, MAX_PROGRAM_BYTES)?;

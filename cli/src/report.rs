@@ -255,6 +255,10 @@ pub fn replay_show(path: &Path) -> anyhow::Result<ExitCode> {
                 format!("{file_name} ({} lines)", source.lines().count())
             }
             sim_core::Program::Builtin { name } => format!("bot:{name}"),
+            sim_core::Program::Remote { inputs } => {
+                let secs = inputs.last().map_or(0.0, |last| last.at_us as f64 / 1e6);
+                format!("driven by hand ({} changes over {secs:.1} s)", inputs.len())
+            }
         };
         println!("  {slot}: {what}");
     }

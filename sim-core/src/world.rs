@@ -50,6 +50,14 @@ pub enum WorldError {
         /// What is wrong, with the limit.
         message: String,
     },
+    /// A driven robot's inputs are out of range or order (an edited replay).
+    #[error("{slot}'s remote-control inputs: {message}")]
+    BadRemoteInputs {
+        /// The slot.
+        slot: String,
+        /// What is wrong, naming the input.
+        message: String,
+    },
     /// `bot:NAME` with an unknown name.
     #[error("there is no built-in bot called '{name}' (built-in bots: {known})")]
     UnknownBot {
@@ -134,7 +142,7 @@ impl World {
         scenario.robots.retain(|r| !r.optional || programs.contains_key(&r.slot));
         for placement in &scenario.robots {
             if !programs.contains_key(&placement.slot)
-                && let Some(default) = placement.default_program.as_deref().and_then(Program::builtin_from_ref)
+                && let Some(default) = placement.default_program.as_deref().and_then(Program::from_default)
             {
                 programs.insert(placement.slot.clone(), default);
             }
@@ -194,6 +202,11 @@ impl World {
                         known: crate::brain::BUILTIN_BOTS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
                     })?;
                     (brain, ProgramState::Running)
+                }
+                Some(Program::Remote { inputs }) => {
+                    crate::brain::remote::check_inputs(inputs)
+                        .map_err(|message| WorldError::BadRemoteInputs { slot: placement.slot.clone(), message })?;
+                    (Box::new(crate::brain::remote::RemoteBrain::new(inputs.clone())), ProgramState::Running)
                 }
             };
             robots.push(Robot {
@@ -291,6 +304,37 @@ impl World {
     /// The scenario being run.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+
+    /// A driver's hold for the robot in `slot` from the next tick on (remote control): kept in the robot's
+    /// [`Program::Remote`], so the replay drives it the same way. Nothing is stored when the hold is what it was.
+    /// Refused for a slot that is not driven by hand, or once a robot has [`MAX_REMOTE_INPUTS`] inputs.
+    ///
+    /// [`MAX_REMOTE_INPUTS`]: crate::brain::remote::MAX_REMOTE_INPUTS
+    pub fn remote_input(&mut self, slot: &str, hold: crate::brain::remote::RemoteInput) -> Result<(), String> {
+        let Some(Program::Remote { inputs }) = self.programs.get_mut(slot) else {
+            return Err(format!("{slot} is not driven by remote control in this run"));
+        };
+        let input = crate::brain::remote::RemoteInput { at_us: self.tick * self.params.tick_us, ..hold };
+        let held = inputs.last().map_or(crate::brain::remote::RemoteInput::default(), |last| *last);
+        if input.same_hold(&held) {
+            return Ok(());
+        }
+        crate::brain::remote::check_input(inputs.len(), &input, inputs.last())?;
+        if inputs.len() >= crate::brain::remote::MAX_REMOTE_INPUTS {
+            return Err(format!(
+                "{slot} has had {} remote-control changes in this run, the most one run keeps: press Reset to drive again",
+                inputs.len()
+            ));
+        }
+        let Some(index) = self.robots.iter().position(|r| r.slot == slot) else {
+            return Err(format!("{slot} is not in this run"));
+        };
+        inputs.push(input);
+        if !self.brains[index].accept_remote(input) {
+            return Err(format!("{slot} is not driven by remote control in this run"));
+        }
+        Ok(())
     }
 
     /// The programs by slot (including defaults filled in from the scenario).

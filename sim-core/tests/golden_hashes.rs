@@ -33,6 +33,12 @@ fn run_golden_case(case: &serde_json::Value) -> String {
     let mut programs = BTreeMap::new();
     for (slot, file) in case["programs"].as_object().unwrap() {
         let file = file.as_str().unwrap();
+        // A `.json` program is a drive by hand, as `arena run --program SLOT=FILE.json` reads it.
+        if file.ends_with(".json") {
+            let text = std::fs::read_to_string(repo_root().join(file)).unwrap();
+            programs.insert(slot.clone(), serde_json::from_str(&text).unwrap());
+            continue;
+        }
         let program = Program::builtin_from_ref(file).unwrap_or_else(|| Program::Python {
             file_name: Path::new(file).file_name().unwrap().to_string_lossy().into_owned(),
             source: std::fs::read_to_string(repo_root().join(file)).unwrap(),

@@ -14,6 +14,7 @@ import { Lessons } from './lessons.js';
 import { findLesson, localised } from './packs.js';
 import { Classroom, cachedClassPacks } from './classroom.js';
 import { SimSummary } from './summary.js';
+import { RemoteControl, secondDriver } from './remote.js';
 import { download } from './download.js';
 import { MusicPlayer } from './music.js';
 import { detectBeatMap, recordingSong, tapTempo } from './beats.js';
@@ -256,6 +257,9 @@ async function main() {
     $('slot').replaceChildren(...slotsOf().map((slot) => new Option(slot, slot)));
     $('slot').value = slotOf();
     handle.setStudentSlot(slotOf());
+    // A remote-control scenario starts with the drive pad on; any other starts with programs.
+    const drivenByDefault = scenarios.find((s) => s.name === name).driven ?? [];
+    setDriving(drivenByDefault.includes(slotOf()));
     showMusicControls();
     // An open lesson says what it is about in its own panel.
     $('scenario-description').textContent = lesson ? '' : scenarios.find((s) => s.name === name).description;
@@ -373,6 +377,18 @@ async function main() {
   function setPrograms() {
     // A course lesson's robot is the bot the page put there to drive the student's course: no program of theirs.
     if (lessonOf(scenario)?.hand_in === 'course') return;
+    // Driven by hand: the driven robots get the drive pad instead of a program (the others keep theirs).
+    if (driving) {
+      const driven = drivenSlots();
+      for (const slot of slotsOf()) {
+        if (driven.includes(slot)) continue;
+        const other = slot === slotOf() ? { python: code() } : readWork(slot);
+        if (other.python && other.python.trim()) handle.setProgram(slot, other.python);
+      }
+      for (const slot of driven) handle.setRemote(slot);
+      startDriving();
+      return;
+    }
     for (const slot of slotsOf()) {
       if (slot === slotOf()) continue;
       const other = readWork(slot);
@@ -381,6 +397,51 @@ async function main() {
     handle.setProgram(slotOf(), code());
     // A team lesson runs the student's program on the whole team (its also_in: both robots, as RCJ teams do).
     for (const slot of lessonOf(scenario)?.also_in ?? []) handle.setProgram(slot, code());
+  }
+
+  // Drive it yourself: the robot in the editor's slot (and with 2 players, the other team's first robot) is driven
+  // with the keyboard, a gamepad or the on-screen pad instead of a program.
+  let driving = false;
+  const remote = new RemoteControl({
+    pads: $('drive-pads'),
+    t,
+    send: (slot, hold) => {
+      try { handle.remote(slot, hold.forward, hold.strafe, hold.turn, hold.kick); } catch (e) { $('console').textContent = String(e.message ?? e); }
+    },
+  });
+  const drivenSlots = () => {
+    const first = slotOf();
+    const second = $('drive-players').value === '2' ? secondDriver(slotsOf(), first) : null;
+    return second ? [first, second] : [first];
+  };
+  function startDriving() {
+    const kits = JSON.parse(handle.drivers());
+    remote.start(drivenSlots().map((slot) => kits.find((k) => k.slot === slot) ?? { slot, omni: false, kicker: false }));
+    showDriveHint();
+  }
+  function showDriveHint() {
+    const players = remote.active ? remote.players : drivenSlots().map((slot) => ({ slot, omni: false, kicker: false }));
+    const extras = (player, n) => (player.omni ? t(`drive.strafe_${n}`) : '') + (player.kicker ? t(`drive.kick_${n}`) : '');
+    $('drive-hint').textContent = players.length === 2
+      ? t('drive.hint_two', { slot1: players[0].slot, extra1: extras(players[0], 1), slot2: players[1].slot, extra2: extras(players[1], 2) })
+      : t('drive.hint_one', { slot: players[0].slot, extra: extras(players[0], 1) });
+  }
+  function setDriving(on) {
+    driving = on;
+    $('drive').setAttribute('aria-pressed', String(on));
+    $('drive-bar').hidden = !on;
+    // Two players need a second robot to drive: the other team's, or another robot of the scenario.
+    $('drive-players-box').hidden = !secondDriver(slotsOf(), slotOf());
+    if (!secondDriver(slotsOf(), slotOf())) $('drive-players').value = '1';
+    if (on) {
+      for (const slot of drivenSlots()) handle.setRemote(slot);
+      startDriving();
+    } else {
+      remote.stop();
+      // Back to programs: the robot stands until Run gives it the editor's program.
+      if (slotsOf().length) handle.reset();
+    }
+    setStatus('status.ready');
   }
 
   function run() {
@@ -530,6 +591,8 @@ async function main() {
     localStorage.setItem(`junior-arena:slot:${scenario}`, e.target.value);
     showWork();
     handle.setStudentSlot(slotOf());
+    // Driving another robot: the scenario again (the robot driven before gets its own program back), then drive.
+    if (driving) { loadScenario(scenario); setDriving(true); }
   });
 
   const fillScenarios = () => {
@@ -631,9 +694,12 @@ async function main() {
   });
   $('scenario').addEventListener('change', (e) => loadScenario(e.target.value));
   $('run').addEventListener('click', run);
+  $('drive').addEventListener('click', () => setDriving(!driving));
+  $('drive-players').addEventListener('change', () => { if (driving) setDriving(true); });
+  $('drive-power').addEventListener('input', (e) => { remote.setPower(e.target.value); $('drive-power-value').textContent = `${e.target.value} %`; });
   $('pause').addEventListener('click', () => { handle.pause(); setStatus('status.paused'); });
   $('step').addEventListener('click', () => handle.step());
-  $('reset').addEventListener('click', () => { handle.reset(); setStatus('status.ready'); });
+  $('reset').addEventListener('click', () => { handle.reset(); remote.restart(); setStatus('status.ready'); });
   $('speed').addEventListener('change', (e) => handle.setSpeed(Number(e.target.value)));
   const overlays = () => handle.setOverlays($('show-sensors').checked, $('show-trail').checked);
   $('show-sensors').addEventListener('change', overlays);
@@ -651,6 +717,7 @@ async function main() {
     classroom.showAvailability();
     if (!$('class-panel').hidden) classroom.render();
     showScore();
+    if (driving) { showDriveHint(); remote.renderPads(); }
     // The referee's calls of the run so far, and the spoken summary, in the new language.
     const state = JSON.parse(handle.state());
     showConsole(state.outcome);
@@ -717,7 +784,7 @@ async function main() {
     if (e.target.closest('button, a, summary, .injectionDiv')) return;
     if (e.key === ' ') { e.preventDefault(); JSON.parse(handle.state()).playing ? handle.pause() : handle.play(); }
     else if (e.key === 'ArrowRight') handle.step();
-    else if (e.key === 'r' || e.key === 'R') handle.reset();
+    else if (e.key === 'r' || e.key === 'R') { handle.reset(); remote.restart(); }
   });
 
   // Tab always leaves the simulator view (egui would keep it for its own widgets: a keyboard trap); its controls

@@ -137,6 +137,23 @@ impl Session {
         Ok(())
     }
 
+    /// Drives `slot` by hand (remote control) instead of a program (takes effect at the next reset).
+    pub fn set_remote(&mut self, slot: &str) -> Result<(), String> {
+        self.set_program(slot, "")?;
+        self.programs.insert(slot.to_owned(), Program::Remote { inputs: Vec::new() });
+        Ok(())
+    }
+
+    /// What the driver of `slot` holds now: it takes effect at the next tick and goes into the replay. Ignored
+    /// (`Ok(false)`) while the timeline shows an earlier moment or once the run is over: the past is not driven.
+    pub fn remote_input(&mut self, slot: &str, hold: sim_core::brain::remote::RemoteInput) -> Result<bool, String> {
+        if self.scrub_tick.is_some() || self.world.is_finished() {
+            return Ok(false);
+        }
+        self.world.remote_input(slot, hold)?;
+        Ok(true)
+    }
+
     /// Changes the loaded scenario's seed and/or duration (checked like `arena run --seed/--duration`), then resets.
     pub fn override_run(&mut self, seed: Option<u64>, duration_secs: Option<f32>) -> Result<(), String> {
         self.scenario.override_run(seed, duration_secs)?;
@@ -418,6 +435,30 @@ mod tests {
         assert_eq!(other.shown_tick(), 0);
         assert_eq!(other.world().tick(), 300);
         assert!(other.load_replay("bad.json", "{}").unwrap_err().contains("not a Junior Arena replay"));
+    }
+
+    #[test]
+    fn a_drive_by_hand_is_saved_in_the_replay_and_opens_to_the_same_run() {
+        let mut session = Session::new("rc-first-drive").unwrap();
+        session.set_remote("robot").unwrap();
+        session.reset().unwrap();
+        session.play();
+        let ahead = sim_core::brain::remote::RemoteInput { forward: 50, ..Default::default() };
+        assert!(session.remote_input("robot", ahead).unwrap());
+        session.advance(1.0, 0);
+        let moved = session.robot_views()[0].position_cm;
+        assert!((moved.y - 30.0).abs() > 10.0 || (moved.x + 45.0).abs() > 10.0, "the robot drove: {moved:?}");
+        // Watching back an earlier moment does not drive the past.
+        session.scrub_to(10);
+        assert!(!session.remote_input("robot", Default::default()).unwrap());
+        let text = serde_json::to_string(&session.replay()).unwrap();
+        let mut other = Session::new("sandbox").unwrap();
+        assert!(other.load_replay("drive.json", &text).unwrap(), "the driven run re-simulates to its hash");
+        assert_eq!(other.world().tick(), 100);
+        // Back at the live end: a slot that is not driven is refused by name.
+        session.scrub_to(u64::MAX);
+        let err = session.remote_input("nobody", ahead).unwrap_err();
+        assert!(err.contains("nobody is not driven"), "{err}");
     }
 
     #[test]

@@ -91,14 +91,21 @@ impl WebHandle {
         to_json(&list)
     }
 
-    /// The built-in scenarios as JSON: `[{name, description, slots}]`.
+    /// The built-in scenarios as JSON: `[{name, description, slots, driven}]`.
     pub fn scenarios(&self) -> Result<String, JsValue> {
         let list: Vec<serde_json::Value> = sim_core::builtin::SCENARIOS
             .iter()
             .filter_map(|(_, file, text)| sim_core::data::parse_scenario(file, text).ok())
             .map(|s| {
                 let slots: Vec<&str> = s.robots.iter().map(|r| r.slot.as_str()).collect();
-                serde_json::json!({ "name": s.name, "description": s.description, "slots": slots })
+                // Robots driven by hand unless given a program: the page turns the drive pad on for them.
+                let driven: Vec<&str> = s
+                    .robots
+                    .iter()
+                    .filter(|r| r.default_program.as_deref() == Some("remote"))
+                    .map(|r| r.slot.as_str())
+                    .collect();
+                serde_json::json!({ "name": s.name, "description": s.description, "slots": slots, "driven": driven })
             })
             .collect();
         to_json(&list)
@@ -237,6 +244,39 @@ impl WebHandle {
         drop(session);
         self.repaint();
         Ok(())
+    }
+
+    /// Drives `slot` by hand (remote control) and resets the world so it takes effect.
+    #[wasm_bindgen(js_name = setRemote)]
+    pub fn set_remote(&self, slot: &str) -> Result<(), JsValue> {
+        let mut session = self.session.borrow_mut();
+        session.set_remote(slot).map_err(js_error)?;
+        session.reset().map_err(js_error)?;
+        drop(session);
+        self.repaint();
+        Ok(())
+    }
+
+    /// What the driver of `slot` holds (powers −100 … 100 %; `kick`: the kick button went down): recorded for the
+    /// next tick. Returns false when ignored (the timeline shows the past, or the run is over).
+    pub fn remote(&self, slot: &str, forward: i32, strafe: i32, turn: i32, kick: bool) -> Result<bool, JsValue> {
+        let hold = sim_core::brain::remote::RemoteInput { at_us: 0, forward, strafe, turn, kick };
+        self.session.borrow_mut().remote_input(slot, hold).map_err(js_error)
+    }
+
+    /// What a driver of each robot can do, as JSON `[{slot, omni, kicker}]`: omni robots also move sideways, and
+    /// only robots with a kicker kick (the drive pad shows those buttons).
+    pub fn drivers(&self) -> Result<String, JsValue> {
+        let session = self.session.borrow();
+        let list: Vec<serde_json::Value> = session
+            .robot_views()
+            .iter()
+            .map(|view| {
+                let omni = matches!(view.kit.drive, sim_core::data::kit::Drive::Omni { .. });
+                serde_json::json!({ "slot": view.slot, "omni": omni, "kicker": view.kit.kicker.is_some() })
+            })
+            .collect();
+        to_json(&list)
     }
 
     /// Sets the Python program of `slot` and resets the world so it takes effect.

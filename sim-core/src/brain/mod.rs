@@ -7,6 +7,7 @@ mod dance_bot;
 pub mod dance_moves;
 mod messages;
 mod python;
+pub mod remote;
 mod rescue_bots;
 mod sim_soccer_bot;
 mod soccer_bots;
@@ -38,12 +39,26 @@ pub enum Program {
         /// Bot name (see [`BUILTIN_BOTS`]).
         name: String,
     },
+    /// Driven by a person (remote control): what they held, in time order.
+    Remote {
+        /// The driver's inputs (the page adds to them while the robot is driven).
+        #[serde(default)]
+        inputs: Vec<remote::RemoteInput>,
+    },
 }
 
 impl Program {
     /// Parses a command-line style program reference: `bot:NAME` is a built-in bot.
     pub fn builtin_from_ref(reference: &str) -> Option<Self> {
         reference.strip_prefix("bot:").map(|name| Self::Builtin { name: name.to_owned() })
+    }
+
+    /// A scenario's `default_program`: a built-in bot (`bot:NAME`), or `remote` for a robot driven by hand.
+    pub fn from_default(reference: &str) -> Option<Self> {
+        if reference == "remote" {
+            return Some(Self::Remote { inputs: Vec::new() });
+        }
+        Self::builtin_from_ref(reference)
     }
 }
 
@@ -74,6 +89,11 @@ pub struct ProgramFailure {
 pub trait Brain: Send {
     /// Runs the program until the robot's clock reaches `until_us` (or it ends).
     fn run_until(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Result<BrainStatus, ProgramFailure>;
+
+    /// Takes what a driver holds from now on; `false` for a brain that is not driven by hand.
+    fn accept_remote(&mut self, _input: remote::RemoteInput) -> bool {
+        false
+    }
 }
 
 /// A brain that does nothing (a robot without a program).

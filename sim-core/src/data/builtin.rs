@@ -89,6 +89,16 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("line-oval", "assets/scenarios/line-oval.json", include_str!("../../../assets/scenarios/line-oval.json")),
     ("line-sumo", "assets/scenarios/line-sumo.json", include_str!("../../../assets/scenarios/line-sumo.json")),
     (
+        "rc-first-drive",
+        "assets/scenarios/rc-first-drive.json",
+        include_str!("../../../assets/scenarios/rc-first-drive.json"),
+    ),
+    (
+        "rc-soccer-1v1",
+        "assets/scenarios/rc-soccer-1v1.json",
+        include_str!("../../../assets/scenarios/rc-soccer-1v1.json"),
+    ),
+    (
         "rescue-championship",
         "assets/scenarios/rescue-championship.json",
         include_str!("../../../assets/scenarios/rescue-championship.json"),

@@ -130,7 +130,8 @@ pub struct RobotPlacement {
     /// Start heading in degrees (0 = facing north / +y, 90 = facing west).
     #[serde(default)]
     pub heading_deg: f32,
-    /// Program used when none is given on the command line, e.g. `bot:wanderer`.
+    /// Program used when none is given on the command line: a built-in bot (`bot:wanderer`), or `remote` for a
+    /// robot driven by hand (the page shows the drive pad; a replay keeps the drive).
     #[serde(default)]
     pub default_program: Option<String>,
     /// The robot only takes part when it is given a program (a dance stage has room for four; a solo uses one).

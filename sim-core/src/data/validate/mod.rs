@@ -113,6 +113,15 @@ pub(crate) fn validate_scenario(scenario: &Scenario) -> Vec<Problem> {
         if scenario.robots[..i].iter().any(|other| other.slot == robot.slot) {
             check.fail(format!("{at}.slot"), format!("slot '{}' is used twice", robot.slot));
         }
+        if let Some(default) = &robot.default_program
+            && default != "remote"
+            && default.strip_prefix("bot:").is_none_or(str::is_empty)
+        {
+            check.fail(
+                format!("{at}.default_program"),
+                format!("'{default}' is neither a built-in bot (\"bot:NAME\", e.g. \"bot:chaser\") nor \"remote\" (driven by hand)"),
+            );
+        }
         check.range(format!("{at}.x_cm"), robot.x_cm, -half_w, half_w, "cm");
         check.range(format!("{at}.y_cm"), robot.y_cm, -half_h, half_h, "cm");
         check.range(format!("{at}.heading_deg"), robot.heading_deg, -360.0, 360.0, "°");
