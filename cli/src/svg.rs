@@ -11,8 +11,8 @@ use sim_core::replay::FrameRecorder;
 /// Colours of robot paths, in slot order.
 const PATH_COLOURS: &[&str] = &["#e4572e", "#2e86ab", "#7cb518", "#a23b72", "#f3a712"];
 
-fn fill(paint: &Paint) -> &'static str {
-    match paint.color {
+fn fill(paint: &Paint) -> String {
+    let named = match paint.color {
         ColorName::White => "#ffffff",
         ColorName::Black => "#111111",
         ColorName::Green => "#2f9e44",
@@ -20,8 +20,16 @@ fn fill(paint: &Paint) -> &'static str {
         ColorName::Red => "#d62828",
         ColorName::Blue => "#1d4ed8",
         ColorName::Yellow => "#facc15",
-        ColorName::Other => "#888888",
-    }
+        // A grey as light as a floor sensor reads it (a greyscale soccer mat), else mid-grey.
+        ColorName::Other => match paint.light {
+            Some(light) => {
+                let level = (light.clamp(0.0, 100.0) * 2.55).round() as u8;
+                return format!("#{level:02x}{level:02x}{level:02x}");
+            }
+            None => "#888888",
+        },
+    };
+    named.to_owned()
 }
 
 /// SVG of the arena with the robots' recorded paths (y up, 1 unit = 1 cm).

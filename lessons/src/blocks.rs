@@ -562,6 +562,18 @@ impl Generator {
                 ),
                 Order::MEMBER,
             ),
+            "robot_beacon_seen" => value(
+                format!("beacon(\"{}\") is not None", Self::choice(block, "GOAL", &["yellow", "blue"])?),
+                Order::RELATIONAL,
+            ),
+            "robot_beacon" => value(
+                format!(
+                    "(beacon(\"{}\") or (0, 0))[{}]",
+                    Self::choice(block, "GOAL", &["yellow", "blue"])?,
+                    Self::choice(block, "PART", &["0", "1"])?
+                ),
+                Order::MEMBER,
+            ),
             "robot_camera_victim" => value(
                 format!("(camera_victim() or (0, 0, \"\"))[{}]", Self::choice(block, "PART", &["0", "1"])?),
                 Order::MEMBER,

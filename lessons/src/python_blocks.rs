@@ -580,6 +580,7 @@ impl Builder<'_> {
             ("camera_ball", true) => ("robot_camera_ball", json!({ "PART": part.to_string() })),
             ("camera_victim", true) => ("robot_camera_victim", json!({ "PART": part.to_string() })),
             ("camera_goal", false) => ("robot_camera_goal", json!({ "GOAL": text_arg()?, "PART": part.to_string() })),
+            ("beacon", false) => ("robot_beacon", json!({ "GOAL": text_arg()?, "PART": part.to_string() })),
             ("camera_corner", false) => {
                 ("robot_camera_corner", json!({ "CORNER": text_arg()?, "PART": part.to_string() }))
             }
@@ -652,13 +653,18 @@ impl Builder<'_> {
         if *op == CmpOp::IsNot && right.is_none_literal_expr() {
             let Expr::Call(call) = left else { return None };
             let Expr::Name(name) = call.func.as_ref() else { return None };
-            if name.id.as_str() == "camera_goal" {
+            let seen_goal = match name.id.as_str() {
+                "camera_goal" => Some("robot_camera_goal_seen"),
+                "beacon" => Some("robot_beacon_seen"),
+                _ => None,
+            };
+            if let Some(kind) = seen_goal {
                 let [Expr::StringLiteral(goal)] = call.arguments.args.as_ref() else { return None };
                 let goal = goal.value.to_str();
                 if !["yellow", "blue"].contains(&goal) {
                     return None;
                 }
-                let mut block = self.block("robot_camera_goal_seen");
+                let mut block = self.block(kind);
                 block["fields"] = json!({ "GOAL": goal });
                 return Some(Ok(block));
             }

@@ -7,8 +7,9 @@
 
 use rapier2d::prelude::RigidBodyHandle;
 
+use crate::data::arena::ColorName;
 use crate::data::field::SoccerMarks;
-use crate::data::kit::SensorKind;
+use crate::data::kit::{SeekerBand, SensorKind};
 use crate::data::scenario::{BallKind, SensorNoise};
 use crate::events::{ConsoleLine, Event, EventKind};
 use crate::floor::FloorMap;
@@ -125,13 +126,19 @@ pub const FUNCTIONS: &[ApiFunction] = &[
         name: "ball",
         signature: "ball()",
         returns: "(direction_deg, strength) or None",
-        doc: "IR ball seeker: direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen.",
+        doc: "Ball seeker (IR, or a light seeker for a glowing ball): direction of the ball (0 = ahead, positive = left) and strength 0-100 (higher = closer); None when the ball is not seen.",
     },
     ApiFunction {
         name: "ball_pulses",
         signature: "ball_pulses()",
         returns: "0, 8, 12, 16 or 20 (int)",
         doc: "IR receiver: how many of the ball's 20 light pulses per cycle arrive — the ball flashes in steps of falling brightness, so the nearer it is, the more you count (20 close, 8 far, 0 not seen).",
+    },
+    ApiFunction {
+        name: "beacon",
+        signature: "beacon(color)",
+        returns: "(direction_deg, strength) or None",
+        doc: "Light seeker: direction (0 = ahead, positive = left) and strength 0-100 of the \"yellow\" or \"blue\" goal's light beacon, on a field with goal beacons; None when it is not seen.",
     },
     ApiFunction {
         name: "camera_ball",
@@ -585,14 +592,35 @@ impl RobotApi<'_> {
 
     /// `ball()`: `(direction_deg, strength)` of the nearest visible ball.
     pub fn ball(&mut self) -> Result<Option<(f64, i64)>, ApiError> {
-        Ok(self.nearest_ir_ball("ball")?.map(|seen| {
-            let direction = wrap_180(self.robot.noise.perturb(seen.direction_deg, self.noise.ball_direction_deg));
-            // The seeker measures the light's amplitude, which falls off roughly with the square of the distance,
-            // reaching 0 at the range: 100 touching, about 50 at 40 cm, about 13 at 1 m.
-            let falloff = seen.distance_cm / 50.0;
-            let strength = 100.0 * (1.0 - seen.distance_cm / seen.range_cm) / (1.0 + falloff * falloff);
-            (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
-        }))
+        Ok(self.nearest_ir_ball("ball", None)?.map(|seen| self.seeker_reading(seen)))
+    }
+
+    /// A seeker's `(direction_deg, strength)` with the scenario's noise. The seeker measures the light's
+    /// amplitude, which falls off roughly with the square of the distance, reaching 0 at the range: 100 touching,
+    /// about 50 at 40 cm, about 13 at 1 m.
+    fn seeker_reading(&mut self, seen: IrSighting) -> (f64, i64) {
+        let direction = wrap_180(self.robot.noise.perturb(seen.direction_deg, self.noise.ball_direction_deg));
+        let falloff = seen.distance_cm / 50.0;
+        let strength = 100.0 * (1.0 - seen.distance_cm / seen.range_cm) / (1.0 + falloff * falloff);
+        (f64::from(round1(direction)), libm::roundf(strength.clamp(0.0, 100.0)) as i64)
+    }
+
+    /// `beacon(color)`: `(direction_deg, strength)` of the `yellow` or `blue` goal's light beacon, seen by a light
+    /// seeker; `None` when it is out of range or hidden (or the field has no beacons).
+    pub fn beacon(&mut self, color: &str) -> Result<Option<(f64, i64)>, ApiError> {
+        let goal = match color {
+            "yellow" => ColorName::Yellow,
+            "blue" => ColorName::Blue,
+            other => {
+                self.charge();
+                return Err(ApiError::BadValue {
+                    function: "beacon",
+                    message: format!("the goals are \"yellow\" and \"blue\", not \"{other}\""),
+                });
+            }
+        };
+        let beacon = self.soccer.and_then(|marks| marks.beacon_cm(goal));
+        Ok(self.nearest_ir_ball("beacon", Some(beacon))?.map(|seen| self.seeker_reading(seen)))
     }
 
     /// `ball_pulses()`: how many of the ball's 20 carrier pulses per cycle reach the sensor (0, 8, 12, 16 or 20).
@@ -602,37 +630,70 @@ impl RobotApi<'_> {
     /// seeker's range the 8 full pulses arrive, within half of it 12, a quarter 16, an eighth all 20. This is
     /// what a simple IR receiver (TSOP) sees: a stepped, rough distance.
     pub fn ball_pulses(&mut self) -> Result<i64, ApiError> {
-        Ok(self.nearest_ir_ball("ball_pulses")?.map_or(0, |seen| {
+        Ok(self.nearest_ir_ball("ball_pulses", None)?.map_or(0, |seen| {
             let reach = seen.distance_cm / seen.range_cm;
             [(0.125, 20), (0.25, 16), (0.5, 12), (1.0, 8)].into_iter().find(|(r, _)| reach <= *r).map_or(0, |(_, n)| n)
         }))
     }
 
-    /// The nearest IR ball the seeker sees (in range, not hidden by a robot or a wall).
-    fn nearest_ir_ball(&mut self, function: &'static str) -> Result<Option<IrSighting>, ApiError> {
+    /// The nearest ball the seeker sees (in range, not hidden by a robot or a wall): an IR ball for an IR seeker,
+    /// a glowing ball for a light seeker. With `beacon` (a goal's beacon position, `None` inside when the field has
+    /// none), that beacon instead, which only a light seeker sees. `ball_pulses` needs an IR seeker.
+    fn nearest_ir_ball(
+        &mut self,
+        function: &'static str,
+        beacon: Option<Option<[f32; 2]>>,
+    ) -> Result<Option<IrSighting>, ApiError> {
         self.charge();
-        let index = self.mount(function, 0, "IR ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?;
+        let index = match (function, beacon) {
+            ("ball", None) => self.mount(function, 0, "ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?,
+            (_, None) => self.mount(function, 0, "IR ball seeker", |k| {
+                matches!(k, SensorKind::IrSeeker { band: SeekerBand::Infrared, .. })
+            })?,
+            (_, Some(_)) => self.mount(function, 0, "light seeker", |k| {
+                matches!(k, SensorKind::IrSeeker { band: SeekerBand::Visible, .. })
+            })?,
+        };
         let mount = &self.robot.kit.sensors[index];
-        let SensorKind::IrSeeker { range_cm } = mount.kind else {
+        let SensorKind::IrSeeker { range_cm, band } = mount.kind else {
             return Ok(None);
         };
         let pose = self.pose();
         let eye = pose.to_world(Vec2::new(mount.x_cm, mount.y_cm));
+        let sees = match band {
+            SeekerBand::Infrared => BallKind::Ir,
+            SeekerBand::Visible => BallKind::Light,
+        };
+        // What shines: the balls of the seeker's light (with their bodies and sizes), or the one beacon.
+        let lights: Vec<(Vec2, Option<RigidBodyHandle>, f32)> = match beacon {
+            Some(at) => at.map(|[x, y]| (Vec2::new(x, y), None, 0.0)).into_iter().collect(),
+            None => self
+                .balls
+                .iter()
+                .filter(|b| b.kind == sees)
+                .map(|b| (self.physics.pose(b.body).position_cm, Some(b.body), b.diameter_cm))
+                .collect(),
+        };
         let mut best: Option<IrSighting> = None;
-        for ball in self.balls.iter().filter(|b| b.kind == BallKind::Ir) {
-            let centre = self.physics.pose(ball.body).position_cm;
-            let to_ball = centre - eye;
-            let distance = to_ball.length();
+        for (centre, body, diameter_cm) in lights {
+            let to_light = centre - eye;
+            let distance = to_light.length();
             if distance > range_cm {
                 continue;
             }
-            // The IR light is blocked by other robots and walls in the way.
-            let visible = self
-                .physics
-                .cast_ray(eye, to_ball.angle(), distance + ball.diameter_cm, self.robot.body, Sight::UnderCrossbars)
-                .is_none_or(|(hit, _)| hit == Some(ball.body));
+            // The light is blocked by other robots and walls in the way (a beacon: by anything before it).
+            let visible = match self.physics.cast_ray(
+                eye,
+                to_light.angle(),
+                distance + diameter_cm,
+                self.robot.body,
+                Sight::UnderCrossbars,
+            ) {
+                None => true,
+                Some((hit, at)) => (body.is_some() && hit == body) || (body.is_none() && at >= distance - 1.0),
+            };
             if visible && best.is_none_or(|b| distance < b.distance_cm) {
-                let direction_deg = wrap_180((to_ball.angle() - pose.angle_rad).to_degrees());
+                let direction_deg = wrap_180((to_light.angle() - pose.angle_rad).to_degrees());
                 best = Some(IrSighting { distance_cm: distance, direction_deg, range_cm });
             }
         }

@@ -2,7 +2,7 @@
 //! read without noise and without using robot time.
 
 use crate::api::RobotApi;
-use crate::data::kit::{RobotKit, SensorKind, SensorMount};
+use crate::data::kit::{RobotKit, SeekerBand, SensorKind, SensorMount};
 use crate::geometry::Vec2;
 use crate::physics::BodyPose;
 
@@ -105,15 +105,23 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
                 let tilt = api.tilt().unwrap_or_default();
                 push("tilt()".to_owned(), format!("{tilt:.1}"), Some(tilt));
             }
-            SensorKind::IrSeeker { .. } => {
-                match api.ball().unwrap_or_default() {
-                    Some((direction, strength)) => {
-                        push("ball()".to_owned(), format!("({direction:.1}, {strength})"), Some(direction))
+            SensorKind::IrSeeker { band, .. } => {
+                let mut seeker = |call: String, seen: Option<(f64, i64)>| match seen {
+                    Some((direction, strength)) => push(call, format!("({direction:.1}, {strength})"), Some(direction)),
+                    None => push(call, "None".to_owned(), None),
+                };
+                seeker("ball()".to_owned(), api.ball().unwrap_or_default());
+                if band == SeekerBand::Visible {
+                    // A light seeker also finds the goals' beacons (on a field that has them).
+                    if api.soccer.is_some_and(|marks| marks.goal_beacons) {
+                        for color in ["yellow", "blue"] {
+                            seeker(format!("beacon(\"{color}\")"), api.beacon(color).unwrap_or_default());
+                        }
                     }
-                    None => push("ball()".to_owned(), "None".to_owned(), None),
+                } else {
+                    let pulses = api.ball_pulses().unwrap_or_default();
+                    push("ball_pulses()".to_owned(), pulses.to_string(), Some(pulses as f64));
                 }
-                let pulses = api.ball_pulses().unwrap_or_default();
-                push("ball_pulses()".to_owned(), pulses.to_string(), Some(pulses as f64));
             }
             SensorKind::Camera { .. } => {
                 let text =

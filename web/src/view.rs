@@ -63,7 +63,11 @@ fn paint_colour(paint: &Paint) -> Color32 {
         ColorName::Red => Color32::from_rgb(214, 40, 40),
         ColorName::Blue => Color32::from_rgb(29, 78, 216),
         ColorName::Yellow => Color32::from_rgb(250, 204, 21),
-        ColorName::Other => Color32::from_rgb(136, 136, 136),
+        // A grey: as light as what a floor sensor reads there (a greyscale soccer mat), else mid-grey.
+        ColorName::Other => {
+            let level = paint.light.map_or(136, |light| (light.clamp(0.0, 100.0) * 2.55).round() as u8);
+            Color32::from_gray(level)
+        }
     }
 }
 
@@ -166,6 +170,15 @@ pub fn simulator_ui(
         }
         draw_robot(&painter, &t, view, (x, y, angle), ROBOT_COLOURS[index % ROBOT_COLOURS.len()]);
     }
+    // The goals' light beacons (the Japan Open 2001's field).
+    if let Some(marks) = &session.world().scenario().arena.soccer {
+        for color in [ColorName::Yellow, ColorName::Blue] {
+            if let Some([x, y]) = marks.beacon_cm(color) {
+                let glow = Color32::from_rgb(255, 250, 200);
+                painter.circle(t.to_screen(x, y), 4.0, glow, Stroke::new(1.5, Color32::from_rgb(255, 170, 0)));
+            }
+        }
+    }
     let kinds = session.world().ball_kinds();
     let balls = session.world().ball_views();
     for (i, (_, diameter)) in balls.iter().enumerate() {
@@ -174,6 +187,8 @@ pub fn simulator_ui(
             // Soccer balls orange; victims silver (live) or black (dead) with a light rim so they show on the line.
             let (fill, rim) = match kinds.get(i) {
                 Some(BallKind::Live) => (Color32::from_rgb(200, 206, 214), Color32::from_rgb(60, 60, 70)),
+                // A glowing ball: bright, with a warm rim.
+                Some(BallKind::Light) => (Color32::from_rgb(255, 250, 200), Color32::from_rgb(255, 170, 0)),
                 Some(BallKind::Dead) => (Color32::from_rgb(20, 20, 20), Color32::from_rgb(200, 200, 200)),
                 _ => (Color32::from_rgb(255, 120, 0), Color32::BLACK),
             };

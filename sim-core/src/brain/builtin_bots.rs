@@ -10,12 +10,20 @@ use super::soccer_sense::FieldMap;
 
 /// `(name, description)` of every built-in bot, sorted by name.
 pub const BUILTIN_BOTS: &[(&str, &str)] = &[
+    (
+        "beacon",
+        "soccer-japan-2001: a two-wheeled robot with a light seeker and compass; pushes the glowing ball at the attacked goal's beacon",
+    ),
     ("chaser", "soccer: runs straight at the ball and kicks when it is close in front"),
     (
         "dancer",
         "dance: a 32-beat phrase of steps, spins and arcs on the beat with LED colours; turns away from things close ahead",
     ),
     ("goalie", "soccer: guards its goal, sliding sideways to stay between ball and goal"),
+    (
+        "greyscale",
+        "soccer-2000: a two-wheeled robot with IR seeker and compass; drives at the ball, goes round it when facing its own goal",
+    ),
     ("idle", "does nothing"),
     ("level1", "soccer ladder, level 1: a slow chaser that never kicks and often touches the wall"),
     ("level2", "soccer ladder, level 2: a careful striker (gets behind the ball, kicks, keeps off the walls)"),
@@ -49,6 +57,8 @@ pub fn builtin_bot(name: &str, slot: &str) -> Option<Box<dyn Brain>> {
         }
         "dancer" => Some(Box::new(LoopBrain(super::dance_bot::Dancer::new()))),
         "goalie" => Some(Box::new(LoopBrain(Goalie { map: FieldMap::default() }))),
+        "greyscale" => Some(Box::new(LoopBrain(super::classic_bot::ClassicChaser { beacons: false }))),
+        "beacon" => Some(Box::new(LoopBrain(super::classic_bot::ClassicChaser { beacons: true }))),
         "striker" => Some(Box::new(LoopBrain(Striker {
             speed: 70.0,
             has_goalie: true,

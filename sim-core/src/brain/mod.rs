@@ -3,6 +3,7 @@
 //! references and opponents.
 
 mod builtin_bots;
+mod classic_bot;
 mod dance_bot;
 pub mod dance_moves;
 mod messages;

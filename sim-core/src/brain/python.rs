@@ -730,12 +730,11 @@ fn run_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Res
         }
         "ball" => {
             a.check_count(&[], 0)?;
-            match api.ball()? {
-                Some((direction, strength)) => {
-                    MontyObject::tuple([MontyObject::float(direction), MontyObject::int(strength)])
-                }
-                None => none(),
-            }
+            seeker_or_none(api.ball()?)
+        }
+        "beacon" => {
+            a.check_count(&["color"], 1)?;
+            seeker_or_none(api.beacon(&a.text(0, "color")?)?)
         }
         "ball_pulses" => {
             a.check_count(&[], 0)?;
@@ -833,6 +832,13 @@ fn run_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Res
 }
 
 /// `(a, b)` as a Python tuple of floats, or `None`.
+/// A seeker's `(direction_deg, strength)` (a float and an int), or `None`.
+fn seeker_or_none(seen: Option<(f64, i64)>) -> MontyObject {
+    seen.map_or_else(none, |(direction, strength)| {
+        MontyObject::tuple([MontyObject::float(direction), MontyObject::int(strength)])
+    })
+}
+
 fn pair_or_none(pair: Option<(f64, f64)>) -> MontyObject {
     pair.map_or_else(none, |(a, b)| MontyObject::tuple([MontyObject::float(a), MontyObject::float(b)]))
 }

@@ -12,7 +12,17 @@ pub const KITS: &[(&str, &str, &str)] = &[
     ("dc-rescue", "assets/robots/dc-rescue.json", include_str!("../../../assets/robots/dc-rescue.json")),
     ("fischer-large", "assets/robots/fischer-large.json", include_str!("../../../assets/robots/fischer-large.json")),
     ("lego-rescue", "assets/robots/lego-rescue.json", include_str!("../../../assets/robots/lego-rescue.json")),
+    (
+        "lego-light-2001",
+        "assets/robots/lego-light-2001.json",
+        include_str!("../../../assets/robots/lego-light-2001.json"),
+    ),
     ("lego-small", "assets/robots/lego-small.json", include_str!("../../../assets/robots/lego-small.json")),
+    (
+        "lego-soccer-2000",
+        "assets/robots/lego-soccer-2000.json",
+        include_str!("../../../assets/robots/lego-soccer-2000.json"),
+    ),
     ("omni-line", "assets/robots/omni-line.json", include_str!("../../../assets/robots/omni-line.json")),
     (
         "omni-open-camera",
@@ -26,6 +36,8 @@ pub const KITS: &[(&str, &str, &str)] = &[
 /// `(name, file, JSON text)` of every built-in soccer field, sorted by name.
 pub const FIELDS: &[(&str, &str, &str)] = &[
     ("entry-1v1", "assets/fields/entry-1v1.json", include_str!("../../../assets/fields/entry-1v1.json")),
+    ("greyscale-2000", "assets/fields/greyscale-2000.json", include_str!("../../../assets/fields/greyscale-2000.json")),
+    ("japan-2001", "assets/fields/japan-2001.json", include_str!("../../../assets/fields/japan-2001.json")),
     (
         "lightweight-2025",
         "assets/fields/lightweight-2025.json",
@@ -143,6 +155,7 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
     ("sandbox", "assets/scenarios/sandbox.json", include_str!("../../../assets/scenarios/sandbox.json")),
     ("sandbox-four", "assets/scenarios/sandbox-four.json", include_str!("../../../assets/scenarios/sandbox-four.json")),
     ("soccer-1v1", "assets/scenarios/soccer-1v1.json", include_str!("../../../assets/scenarios/soccer-1v1.json")),
+    ("soccer-2000", "assets/scenarios/soccer-2000.json", include_str!("../../../assets/scenarios/soccer-2000.json")),
     ("soccer-2v2", "assets/scenarios/soccer-2v2.json", include_str!("../../../assets/scenarios/soccer-2v2.json")),
     (
         "soccer-empty-goal",
@@ -153,6 +166,11 @@ pub const SCENARIOS: &[(&str, &str, &str)] = &[
         "soccer-friendship",
         "assets/scenarios/soccer-friendship.json",
         include_str!("../../../assets/scenarios/soccer-friendship.json"),
+    ),
+    (
+        "soccer-japan-2001",
+        "assets/scenarios/soccer-japan-2001.json",
+        include_str!("../../../assets/scenarios/soccer-japan-2001.json"),
     ),
     (
         "soccer-open-2v2",

@@ -59,7 +59,39 @@ pub struct SoccerField {
     /// walls round the outer area.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub walls_at_the_lines: bool,
+    /// The floor: `green` (white lines on green, today's fields) or `greyscale` (RoboCupJunior 2000–2004's printed
+    /// mat: no lines, white at the yellow goal shading evenly to black at the blue goal, so a floor sensor's
+    /// `light()` says how far along the field the robot is).
+    #[serde(default, skip_serializing_if = "FieldFloor::is_green")]
+    pub floor: FieldFloor,
+    /// Each goal has a light beacon in the middle of its back wall (the Japan Open 2001's field): a robot's light
+    /// seeker finds it with `beacon(color)`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub goal_beacons: bool,
 }
+
+/// How a soccer field's floor is painted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldFloor {
+    /// Green with white lines.
+    #[default]
+    Green,
+    /// A grey scale along the field, white (west, yellow goal) to black (east, blue goal), without lines.
+    Greyscale,
+}
+
+impl FieldFloor {
+    fn is_green(&self) -> bool {
+        *self == Self::Green
+    }
+}
+
+/// A greyscale floor is printed in strips this wide (cm): `light()` steps by under 1.5 between them.
+const GREYSCALE_STRIP_CM: f32 = 2.0;
+
+/// The reflected light of a greyscale floor's white and black ends (the mat's print is not a perfect white or black).
+const GREYSCALE_ENDS: [f32; 2] = [95.0, 5.0];
 
 /// What the referee needs to know about a soccer arena, in field cm.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -85,6 +117,22 @@ pub struct SoccerMarks {
     /// The wedge at the foot of the walls, `[base, rise]` in cm; `None`: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_wedge_cm: Option<[f32; 2]>,
+    /// A light beacon in the middle of each goal's back wall (`beacon(color)` finds it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub goal_beacons: bool,
+}
+
+impl SoccerMarks {
+    /// Where the `yellow` (west) or `blue` (east) goal's beacon shines from, if the field has beacons.
+    pub fn beacon_cm(&self, color: crate::data::arena::ColorName) -> Option<[f32; 2]> {
+        let side = match color {
+            ColorName::Yellow => -1.0,
+            ColorName::Blue => 1.0,
+            _ => return None,
+        };
+        // Just in front of the back wall's face.
+        self.goal_beacons.then(|| [side * (self.half_playing_cm[0] + self.goal_depth_cm - 0.5), 0.0])
+    }
 }
 
 impl SoccerMarks {
@@ -127,6 +175,61 @@ impl SoccerField {
     /// The arena: floor, lines, goals, walls and the referee's marks.
     pub fn to_arena(&self) -> Arena {
         let [length, width] = self.playing_area_cm;
+        let mut shapes = match self.floor {
+            FieldFloor::Green => self.lines(),
+            FieldFloor::Greyscale => self.greyscale(),
+        };
+        let marks = self.marks();
+        // A greyscale mat has no marks: a black dot would read as the far end of the field.
+        for [x, y] in marks.neutral_spots.iter().filter(|_| self.floor == FieldFloor::Green) {
+            shapes.push(FloorShape::Disc {
+                center: [*x, *y],
+                radius_cm: NEUTRAL_SPOT_DIAMETER_CM / 2.0,
+                paint: BLACK_MARKER,
+            });
+        }
+        let walls = self.walls();
+        Arena {
+            width_cm: length + 2.0 * self.outer_area_cm,
+            height_cm: width + 2.0 * self.outer_area_cm,
+            floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes, tiles: Vec::new() },
+            border_walls: true,
+            walls,
+            blocks: Vec::new(),
+            inclines: Vec::new(),
+            soccer: Some(marks),
+            rescue: None,
+        }
+    }
+
+    /// A greyscale mat over the whole arena floor (the goals' floors take the shade of their end), in strips.
+    fn greyscale(&self) -> Vec<FloorShape> {
+        let [length, width] = self.playing_area_cm;
+        let full = [length + 2.0 * self.outer_area_cm, width + 2.0 * self.outer_area_cm];
+        let hx = length / 2.0;
+        let strips = (length / GREYSCALE_STRIP_CM).ceil().max(1.0) as usize;
+        let strip = length / strips as f32;
+        let [white, black] = GREYSCALE_ENDS;
+        (0..strips)
+            .map(|i| {
+                let share = (i as f32 + 0.5) / strips as f32;
+                let light = white + (black - white) * share;
+                // The end strips reach to the walls behind the goals.
+                let (from, to) = (-hx + strip * i as f32, -hx + strip * (i + 1) as f32);
+                let from = if i == 0 { -full[0] / 2.0 } else { from };
+                let to = if i + 1 == strips { full[0] / 2.0 } else { to };
+                FloorShape::Rect {
+                    center: [(from + to) / 2.0, 0.0],
+                    size_cm: [to - from, full[1]],
+                    paint: Paint { color: ColorName::Other, light: Some((light * 10.0).round() / 10.0) },
+                }
+            })
+            .collect()
+    }
+
+    /// The white lines of a green field, and the thin black marker of its centre circle.
+    fn lines(&self) -> Vec<FloorShape> {
+        let [length, width] = self.playing_area_cm;
         let (hx, hy) = (length / 2.0, width / 2.0);
         let lw = self.line_width_cm;
         let mut shapes = Vec::new();
@@ -152,14 +255,13 @@ impl SoccerField {
         for side in [-1.0f32, 1.0] {
             shapes.extend(self.penalty_area_lines(side));
         }
-        let marks = self.marks();
-        for [x, y] in &marks.neutral_spots {
-            shapes.push(FloorShape::Disc {
-                center: [*x, *y],
-                radius_cm: NEUTRAL_SPOT_DIAMETER_CM / 2.0,
-                paint: BLACK_MARKER,
-            });
-        }
+        shapes
+    }
+
+    /// The goals (walls in their colour and a crossbar) and, for a field walled at its lines, those walls.
+    fn walls(&self) -> Vec<Wall> {
+        let [length, width] = self.playing_area_cm;
+        let (hx, hy) = (length / 2.0, width / 2.0);
         let mut walls = Vec::new();
         let (gw, gd) = (self.goal_width_cm / 2.0, self.goal_depth_cm);
         for (side, color) in [(-1.0f32, ColorName::Yellow), (1.0, ColorName::Blue)] {
@@ -204,17 +306,7 @@ impl SoccerField {
                 }
             }
         }
-        Arena {
-            width_cm: length + 2.0 * self.outer_area_cm,
-            height_cm: width + 2.0 * self.outer_area_cm,
-            floor: Floor { base: Paint { color: ColorName::Green, light: None }, shapes, tiles: Vec::new() },
-            border_walls: true,
-            walls,
-            blocks: Vec::new(),
-            inclines: Vec::new(),
-            soccer: Some(marks),
-            rescue: None,
-        }
+        walls
     }
 
     /// The referee's marks.
@@ -236,6 +328,7 @@ impl SoccerField {
                 .unwrap_or_else(|| vec![[0.0, 0.0], [-sx, sy], [-sx, -sy], [sx, sy], [sx, -sy]]),
             ball_clears_wall_cm_per_s: self.ball_clears_wall_cm_per_s,
             wall_wedge_cm: self.wall_wedge_cm,
+            goal_beacons: self.goal_beacons,
         }
     }
 

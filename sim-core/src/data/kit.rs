@@ -242,6 +242,19 @@ pub enum SensorSpec {
         #[serde(default = "default_ir_range_cm")]
         range_cm: f32,
     },
+    /// Visible-light seeker (a ring of light sensors, Japan Open 2001): `ball()` finds a glowing ball and
+    /// `beacon(color)` the goals' beacons.
+    LightSeeker {
+        /// Position forward of the robot centre, in cm.
+        #[serde(default)]
+        x_cm: f32,
+        /// Position left of the robot centre, in cm.
+        #[serde(default)]
+        y_cm: f32,
+        /// Distance beyond which the ball and the beacons are not seen, in cm.
+        #[serde(default = "default_ir_range_cm")]
+        range_cm: f32,
+    },
     /// Camera: `camera_ball()` and `camera_goal(color)` (Open league robots).
     Camera {
         /// Position forward of the robot centre, in cm.
@@ -279,7 +292,12 @@ impl From<SensorSpec> for SensorMount {
             SensorSpec::Gyro => (SensorKind::Gyro, 0.0, 0.0, 0.0),
             SensorSpec::Tilt => (SensorKind::Tilt, 0.0, 0.0, 0.0),
             SensorSpec::Gps => (SensorKind::Gps, 0.0, 0.0, 0.0),
-            SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => (SensorKind::IrSeeker { range_cm }, x_cm, y_cm, 0.0),
+            SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => {
+                (SensorKind::IrSeeker { range_cm, band: SeekerBand::Infrared }, x_cm, y_cm, 0.0)
+            }
+            SensorSpec::LightSeeker { x_cm, y_cm, range_cm } => {
+                (SensorKind::IrSeeker { range_cm, band: SeekerBand::Visible }, x_cm, y_cm, 0.0)
+            }
             SensorSpec::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm } => {
                 (SensorKind::Camera { fov_deg, range_cm }, x_cm, y_cm, angle_deg)
             }
@@ -299,7 +317,8 @@ impl From<SensorMount> for SensorSpec {
             SensorKind::Gyro => Self::Gyro,
             SensorKind::Tilt => Self::Tilt,
             SensorKind::Gps => Self::Gps,
-            SensorKind::IrSeeker { range_cm } => Self::IrSeeker { x_cm, y_cm, range_cm },
+            SensorKind::IrSeeker { range_cm, band: SeekerBand::Infrared } => Self::IrSeeker { x_cm, y_cm, range_cm },
+            SensorKind::IrSeeker { range_cm, band: SeekerBand::Visible } => Self::LightSeeker { x_cm, y_cm, range_cm },
             SensorKind::Camera { fov_deg, range_cm } => Self::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm },
         }
     }
@@ -331,10 +350,13 @@ pub enum SensorKind {
     Tilt,
     /// Position sensor (GPS).
     Gps,
-    /// Infrared ball seeker.
+    /// Ball seeker: infrared (`ir_seeker`, the RCJ pulsed ball) or visible light (`light_seeker`, a glowing ball
+    /// and goal beacons).
     IrSeeker {
         /// Distance beyond which the ball is not seen, in cm.
         range_cm: f32,
+        /// The light it sees.
+        band: SeekerBand,
     },
     /// Camera that finds the orange ball and the goals by colour.
     Camera {
@@ -343,6 +365,16 @@ pub enum SensorKind {
         /// Distance beyond which it sees nothing, in cm.
         range_cm: f32,
     },
+}
+
+/// The light a ball seeker sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SeekerBand {
+    /// Infrared: the RCJ pulsed IR ball.
+    Infrared,
+    /// Visible light: a glowing ball (`"kind": "light"`) and the goals' beacons.
+    Visible,
 }
 
 impl SensorKind {
@@ -356,7 +388,8 @@ impl SensorKind {
             Self::Gyro => "gyro",
             Self::Tilt => "tilt sensor",
             Self::Gps => "position sensor (GPS)",
-            Self::IrSeeker { .. } => "IR ball seeker",
+            Self::IrSeeker { band: SeekerBand::Infrared, .. } => "IR ball seeker",
+            Self::IrSeeker { band: SeekerBand::Visible, .. } => "light seeker",
             Self::Camera { .. } => "camera",
         }
     }

@@ -284,6 +284,8 @@ pub enum BallKind {
     Ir,
     /// The orange golf ball of the Open league (4.2 cm): `camera_ball()` finds it.
     Orange,
+    /// A ball that glows with visible light (the Japan Open 2001's): `ball()` finds it with a light seeker.
+    Light,
     /// A live victim in a Rescue Line evacuation zone: a silver ball (4–5 cm); `camera_victim()` finds it.
     Live,
     /// A dead victim: a black ball; `camera_victim()` finds it.
@@ -296,7 +298,7 @@ impl BallKind {
         match self {
             Self::Live => Some("live"),
             Self::Dead => Some("dead"),
-            Self::Ir | Self::Orange => None,
+            Self::Ir | Self::Orange | Self::Light => None,
         }
     }
 }
@@ -419,6 +421,10 @@ pub enum SoccerRuleSet {
     Entry1v1,
     /// Like the Soccer Simulation league's automatic referee (rcj-soccersim timings).
     Simulation,
+    /// RoboCupJunior's first soccer (2000–2003): walls all round and no lines, so no out of bounds, multiple
+    /// defence or pushing; the ball cannot leave the field; no cap on the goal difference.
+    #[serde(rename = "classic-2000")]
+    Classic2000,
 }
 
 fn default_half_secs() -> f32 {

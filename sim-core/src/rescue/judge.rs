@@ -375,7 +375,7 @@ impl RescueJudge {
             let victim_type = match ball.kind {
                 BallKind::Live => VictimType::Live,
                 BallKind::Dead => VictimType::Dead,
-                BallKind::Ir | BallKind::Orange => continue,
+                BallKind::Ir | BallKind::Orange | BallKind::Light => continue,
             };
             if self.victims.get(i).is_none_or(|v| v.1) || !pitch.physics.is_in_play(ball.body) {
                 continue;

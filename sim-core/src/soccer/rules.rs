@@ -117,6 +117,17 @@ impl RuleParams {
             SoccerRuleSet::Open2v2 => Self { max_diameter_cm: Some(18.0), max_mass_g: Some(2200.0), ..standard },
             // The Entry rules' robot limits are not in RCJ.md: Lightweight's are used (unverified).
             SoccerRuleSet::Entry1v1 => Self { out_of_bounds: false, multiple_defence: false, ..standard },
+            // RCJ 2000–2003 (the 2003 rules are the earliest found; docs/SOCCER.md): 14 cm walls all round, the
+            // goals set into the end walls, a greyscale floor without lines. Nothing to go out of, no penalty area
+            // to crowd or push in, a ball that cannot jump the walls. Robot limits are Lightweight's (unverified).
+            SoccerRuleSet::Classic2000 => Self {
+                out_of_bounds: false,
+                multiple_defence: false,
+                pushing: false,
+                ball_out_damages: false,
+                goal_difference_cap: u32::MAX,
+                ..standard
+            },
             // rcj-soccersim's referee (`referee/referee.py`, its constants in `rcj_soccer_referee_supervisor.py`
             // and `referee/consts.py`): no out of bounds, multiple defence, pushing or damaged robots; progress is
             // path length (0.5 m) over 10 s (ball) and 15 s (robots), a robot without it is moved to a neutral
