@@ -427,6 +427,8 @@ async function main() {
       : t('drive.hint_one', { slot: players[0].slot, extra: extras(players[0], 1) });
   }
   function setDriving(on) {
+    // The robots driven until now get their scenario's own programs back (player 2's robot its bot, say).
+    for (const player of remote.players) handle.clearProgram(player.slot);
     driving = on;
     $('drive').setAttribute('aria-pressed', String(on));
     $('drive-bar').hidden = !on;

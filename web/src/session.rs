@@ -137,6 +137,12 @@ impl Session {
         Ok(())
     }
 
+    /// Forgets what `slot` was given (a program, a bot or a drive): it gets the scenario's own default again
+    /// (takes effect at the next reset).
+    pub fn clear_program(&mut self, slot: &str) {
+        self.programs.remove(slot);
+    }
+
     /// Drives `slot` by hand (remote control) instead of a program (takes effect at the next reset).
     pub fn set_remote(&mut self, slot: &str) -> Result<(), String> {
         self.set_program(slot, "")?;
@@ -455,6 +461,23 @@ mod tests {
         let mut other = Session::new("sandbox").unwrap();
         assert!(other.load_replay("drive.json", &text).unwrap(), "the driven run re-simulates to its hash");
         assert_eq!(other.world().tick(), 100);
+        // A driven robot given back to its scenario: its default program (here none: it stands) again.
+        session.clear_program("robot");
+        session.reset().unwrap();
+        assert_eq!(
+            session.world().programs()["robot"],
+            Program::Remote { inputs: Vec::new() },
+            "rc-first-drive's default"
+        );
+        let mut soccer = Session::new("rc-soccer-1v1").unwrap();
+        soccer.set_remote("blue1").unwrap();
+        soccer.clear_program("blue1");
+        soccer.reset().unwrap();
+        assert_eq!(soccer.world().programs()["blue1"], Program::Builtin { name: "level1".to_owned() });
+        session.set_remote("robot").unwrap();
+        session.reset().unwrap();
+        session.play();
+        session.advance(0.5, 0);
         // Back at the live end: a slot that is not driven is refused by name.
         session.scrub_to(u64::MAX);
         let err = session.remote_input("nobody", ahead).unwrap_err();

@@ -246,6 +246,17 @@ impl WebHandle {
         Ok(())
     }
 
+    /// Gives `slot` back its scenario's default (a bot, a drive, or nothing) and resets the world.
+    #[wasm_bindgen(js_name = clearProgram)]
+    pub fn clear_program(&self, slot: &str) -> Result<(), JsValue> {
+        let mut session = self.session.borrow_mut();
+        session.clear_program(slot);
+        session.reset().map_err(js_error)?;
+        drop(session);
+        self.repaint();
+        Ok(())
+    }
+
     /// Drives `slot` by hand (remote control) and resets the world so it takes effect.
     #[wasm_bindgen(js_name = setRemote)]
     pub fn set_remote(&self, slot: &str) -> Result<(), JsValue> {

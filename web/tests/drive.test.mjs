@@ -126,10 +126,18 @@ test('two players share one keyboard for soccer; a gamepad and the on-screen pad
   const padded = await inputsOf(page, 'blue1');
   assert.deepEqual(padded.slice(-2).map((i) => i.forward), [60, 0], JSON.stringify(padded));
   assert.deepEqual(await seriousViolations(page), []);
-  // Drive off: the robots go back to programs; the pad is gone.
+  // One player again: blue1 plays its bot again, not a robot nobody drives.
+  await page.selectOption('#drive-players', '1');
+  const programs = () => page.evaluate(() => JSON.parse(window.juniorArena.handle.replay()).programs);
+  assert.deepEqual((await programs()).blue1, { kind: 'builtin', name: 'level1' });
+  assert.equal((await programs()).yellow1.kind, 'remote');
+  // Drive off: the pad is gone and Run gives yellow1 the editor's program.
   await page.click('#drive');
   assert.equal(await page.isVisible('#drive-bar'), false);
   assert.equal(await page.locator('.drive-pad').count(), 0);
+  await page.click('#run');
+  assert.equal((await programs()).yellow1.kind, 'python');
+  assert.deepEqual((await programs()).blue1, { kind: 'builtin', name: 'level1' });
   assert.deepEqual(problems, []);
   await page.close();
 });
