@@ -320,9 +320,32 @@ pub struct BallInfo {
     pub kind: BallKind,
 }
 
-/// An IR ball the seeker sees.
+/// What a seeker looks for.
+#[derive(Clone, Copy)]
+enum Seek {
+    /// The ball of the seeker's own light (`ball()`): an IR ball for an IR seeker, a glowing one for a light seeker.
+    Ball,
+    /// The IR ball, with an IR seeker only (`ball_pulses()` counts its pulses).
+    IrBall,
+    /// A goal's beacon at this position (`None`: the field has none), with a light seeker only.
+    Beacon(Option<[f32; 2]>),
+}
+
+/// The goal a student names: `"yellow"` or `"blue"`.
+fn goal_colour(function: &'static str, color: &str) -> Result<ColorName, ApiError> {
+    match color {
+        "yellow" => Ok(ColorName::Yellow),
+        "blue" => Ok(ColorName::Blue),
+        other => Err(ApiError::BadValue {
+            function,
+            message: format!("the goals are \"yellow\" and \"blue\", not \"{other}\""),
+        }),
+    }
+}
+
+/// A ball or beacon the seeker sees.
 #[derive(Clone, Copy, Debug)]
-struct IrSighting {
+struct Sighting {
     distance_cm: f32,
     /// 0 = ahead of the robot, positive = left.
     direction_deg: f32,
@@ -592,13 +615,13 @@ impl RobotApi<'_> {
 
     /// `ball()`: `(direction_deg, strength)` of the nearest visible ball.
     pub fn ball(&mut self) -> Result<Option<(f64, i64)>, ApiError> {
-        Ok(self.nearest_ir_ball("ball", None)?.map(|seen| self.seeker_reading(seen)))
+        Ok(self.nearest_light("ball", Seek::Ball)?.map(|seen| self.seeker_reading(seen)))
     }
 
     /// A seeker's `(direction_deg, strength)` with the scenario's noise. The seeker measures the light's
     /// amplitude, which falls off roughly with the square of the distance, reaching 0 at the range: 100 touching,
     /// about 50 at 40 cm, about 13 at 1 m.
-    fn seeker_reading(&mut self, seen: IrSighting) -> (f64, i64) {
+    fn seeker_reading(&mut self, seen: Sighting) -> (f64, i64) {
         let direction = wrap_180(self.robot.noise.perturb(seen.direction_deg, self.noise.ball_direction_deg));
         let falloff = seen.distance_cm / 50.0;
         let strength = 100.0 * (1.0 - seen.distance_cm / seen.range_cm) / (1.0 + falloff * falloff);
@@ -608,19 +631,9 @@ impl RobotApi<'_> {
     /// `beacon(color)`: `(direction_deg, strength)` of the `yellow` or `blue` goal's light beacon, seen by a light
     /// seeker; `None` when it is out of range or hidden (or the field has no beacons).
     pub fn beacon(&mut self, color: &str) -> Result<Option<(f64, i64)>, ApiError> {
-        let goal = match color {
-            "yellow" => ColorName::Yellow,
-            "blue" => ColorName::Blue,
-            other => {
-                self.charge();
-                return Err(ApiError::BadValue {
-                    function: "beacon",
-                    message: format!("the goals are \"yellow\" and \"blue\", not \"{other}\""),
-                });
-            }
-        };
+        let goal = goal_colour("beacon", color).inspect_err(|_| self.charge())?;
         let beacon = self.soccer.and_then(|marks| marks.beacon_cm(goal));
-        Ok(self.nearest_ir_ball("beacon", Some(beacon))?.map(|seen| self.seeker_reading(seen)))
+        Ok(self.nearest_light("beacon", Seek::Beacon(beacon))?.map(|seen| self.seeker_reading(seen)))
     }
 
     /// `ball_pulses()`: how many of the ball's 20 carrier pulses per cycle reach the sensor (0, 8, 12, 16 or 20).
@@ -630,32 +643,26 @@ impl RobotApi<'_> {
     /// seeker's range the 8 full pulses arrive, within half of it 12, a quarter 16, an eighth all 20. This is
     /// what a simple IR receiver (TSOP) sees: a stepped, rough distance.
     pub fn ball_pulses(&mut self) -> Result<i64, ApiError> {
-        Ok(self.nearest_ir_ball("ball_pulses", None)?.map_or(0, |seen| {
+        Ok(self.nearest_light("ball_pulses", Seek::IrBall)?.map_or(0, |seen| {
             let reach = seen.distance_cm / seen.range_cm;
             [(0.125, 20), (0.25, 16), (0.5, 12), (1.0, 8)].into_iter().find(|(r, _)| reach <= *r).map_or(0, |(_, n)| n)
         }))
     }
 
-    /// The nearest ball the seeker sees (in range, not hidden by a robot or a wall): an IR ball for an IR seeker,
-    /// a glowing ball for a light seeker. With `beacon` (a goal's beacon position, `None` inside when the field has
-    /// none), that beacon instead, which only a light seeker sees. `ball_pulses` needs an IR seeker.
-    fn nearest_ir_ball(
-        &mut self,
-        function: &'static str,
-        beacon: Option<Option<[f32; 2]>>,
-    ) -> Result<Option<IrSighting>, ApiError> {
+    /// The nearest light the seeker sees (in range, not hidden by a robot or a wall) of those `seek` asks for.
+    fn nearest_light(&mut self, function: &'static str, seek: Seek) -> Result<Option<Sighting>, ApiError> {
         self.charge();
-        let index = match (function, beacon) {
-            ("ball", None) => self.mount(function, 0, "ball seeker", |k| matches!(k, SensorKind::IrSeeker { .. }))?,
-            (_, None) => self.mount(function, 0, "IR ball seeker", |k| {
-                matches!(k, SensorKind::IrSeeker { band: SeekerBand::Infrared, .. })
+        let index = match seek {
+            Seek::Ball => self.mount(function, 0, "ball seeker", |k| matches!(k, SensorKind::Seeker { .. }))?,
+            Seek::IrBall => self.mount(function, 0, "IR ball seeker", |k| {
+                matches!(k, SensorKind::Seeker { band: SeekerBand::Infrared, .. })
             })?,
-            (_, Some(_)) => self.mount(function, 0, "light seeker", |k| {
-                matches!(k, SensorKind::IrSeeker { band: SeekerBand::Visible, .. })
+            Seek::Beacon(_) => self.mount(function, 0, "light seeker", |k| {
+                matches!(k, SensorKind::Seeker { band: SeekerBand::Visible, .. })
             })?,
         };
         let mount = &self.robot.kit.sensors[index];
-        let SensorKind::IrSeeker { range_cm, band } = mount.kind else {
+        let SensorKind::Seeker { range_cm, band } = mount.kind else {
             return Ok(None);
         };
         let pose = self.pose();
@@ -665,16 +672,16 @@ impl RobotApi<'_> {
             SeekerBand::Visible => BallKind::Light,
         };
         // What shines: the balls of the seeker's light (with their bodies and sizes), or the one beacon.
-        let lights: Vec<(Vec2, Option<RigidBodyHandle>, f32)> = match beacon {
-            Some(at) => at.map(|[x, y]| (Vec2::new(x, y), None, 0.0)).into_iter().collect(),
-            None => self
+        let lights: Vec<(Vec2, Option<RigidBodyHandle>, f32)> = match seek {
+            Seek::Beacon(at) => at.map(|[x, y]| (Vec2::new(x, y), None, 0.0)).into_iter().collect(),
+            Seek::Ball | Seek::IrBall => self
                 .balls
                 .iter()
                 .filter(|b| b.kind == sees)
                 .map(|b| (self.physics.pose(b.body).position_cm, Some(b.body), b.diameter_cm))
                 .collect(),
         };
-        let mut best: Option<IrSighting> = None;
+        let mut best: Option<Sighting> = None;
         for (centre, body, diameter_cm) in lights {
             let to_light = centre - eye;
             let distance = to_light.length();
@@ -694,7 +701,7 @@ impl RobotApi<'_> {
             };
             if visible && best.is_none_or(|b| distance < b.distance_cm) {
                 let direction_deg = wrap_180((to_light.angle() - pose.angle_rad).to_degrees());
-                best = Some(IrSighting { distance_cm: distance, direction_deg, range_cm });
+                best = Some(Sighting { distance_cm: distance, direction_deg, range_cm });
             }
         }
         Ok(best)
@@ -721,16 +728,7 @@ impl RobotApi<'_> {
     /// out of view (or this is not a soccer field).
     pub fn camera_goal(&mut self, color: &str) -> Result<Option<(f64, f64)>, ApiError> {
         self.charge();
-        let side = match color {
-            "yellow" => -1.0,
-            "blue" => 1.0,
-            other => {
-                return Err(ApiError::BadValue {
-                    function: "camera_goal",
-                    message: format!("the goals are \"yellow\" and \"blue\", not \"{other}\""),
-                });
-            }
-        };
+        let side = if goal_colour("camera_goal", color)? == ColorName::Yellow { -1.0 } else { 1.0 };
         let Some((eye, look, fov, range)) = self.camera("camera_goal")? else { return Ok(None) };
         let Some(marks) = self.soccer else { return Ok(None) };
         let goal = Vec2::new(side * (marks.half_playing_cm[0] + marks.goal_depth_cm / 2.0), 0.0);

@@ -61,7 +61,7 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
             SensorKind::Touch { .. } => 2,
             SensorKind::Compass => 3,
             SensorKind::Gyro => 4,
-            SensorKind::IrSeeker { .. } => 5,
+            SensorKind::Seeker { .. } => 5,
             SensorKind::Camera { .. } => 6,
             SensorKind::Tilt => 7,
             SensorKind::Gps => 8,
@@ -105,7 +105,7 @@ pub(crate) fn read_all(api: &mut RobotApi<'_>, mounts: &[SensorMount], pose: Bod
                 let tilt = api.tilt().unwrap_or_default();
                 push("tilt()".to_owned(), format!("{tilt:.1}"), Some(tilt));
             }
-            SensorKind::IrSeeker { band, .. } => {
+            SensorKind::Seeker { band, .. } => {
                 let mut seeker = |call: String, seen: Option<(f64, i64)>| match seen {
                     Some((direction, strength)) => push(call, format!("({direction:.1}, {strength})"), Some(direction)),
                     None => push(call, "None".to_owned(), None),

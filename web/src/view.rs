@@ -433,7 +433,7 @@ fn draw_sensors(painter: &egui::Painter, t: &Transform, view: &RobotView) {
                     painter.add(Shape::convex_polygon(pts, fill, edge));
                 }
             }
-            SensorKind::IrSeeker { .. } => {
+            SensorKind::Seeker { .. } => {
                 if let Some(direction_deg) = sensor.value {
                     let a = view.angle_rad + (direction_deg as f32).to_radians();
                     let end = sensor.position_cm + sim_core::geometry::Vec2::from_angle(a) * 25.0;

@@ -106,20 +106,12 @@ impl<C: Controller> Brain for LoopBrain<C> {
     fn run_until(&mut self, api: &mut RobotApi<'_>, until_us: u64) -> Result<BrainStatus, ProgramFailure> {
         while api.clock_us() < until_us {
             let before = api.clock_us();
-            self.0.think(api).map_err(|err| ProgramFailure {
-                line: None,
-                code: ErrorCode::MissingHardware,
-                message: err.to_string(),
-                detail: String::new(),
-            })?;
+            self.0
+                .think(api)
+                .map_err(|err| ProgramFailure::without_line(ErrorCode::MissingHardware, err.to_string()))?;
             if api.clock_us() == before {
                 // A controller that made no call would spin forever at one instant.
-                api.wait(1.0).map_err(|err| ProgramFailure {
-                    line: None,
-                    code: ErrorCode::Runtime,
-                    message: err.to_string(),
-                    detail: String::new(),
-                })?;
+                api.wait(1.0).map_err(|err| ProgramFailure::without_line(ErrorCode::Runtime, err.to_string()))?;
             }
         }
         Ok(BrainStatus::Running)

@@ -85,6 +85,13 @@ pub struct ProgramFailure {
     pub detail: String,
 }
 
+impl ProgramFailure {
+    /// A failure of a brain with no source lines (a built-in bot, a drive by hand): no line, no traceback.
+    pub(crate) fn without_line(code: ErrorCode, message: impl Into<String>) -> Self {
+        Self { line: None, code, message: message.into(), detail: String::new() }
+    }
+}
+
 /// Decides what a robot does. Implementations call the robot API through
 /// `api`; every call moves the robot's clock on (see [`crate::api::CALL_COST_US`]).
 pub trait Brain: Send {

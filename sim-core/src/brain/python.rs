@@ -831,7 +831,6 @@ fn run_call(api: &mut RobotApi<'_>, function_name: &str, args: &CallArgs) -> Res
     Ok(value)
 }
 
-/// `(a, b)` as a Python tuple of floats, or `None`.
 /// A seeker's `(direction_deg, strength)` (a float and an int), or `None`.
 fn seeker_or_none(seen: Option<(f64, i64)>) -> MontyObject {
     seen.map_or_else(none, |(direction, strength)| {
@@ -839,6 +838,7 @@ fn seeker_or_none(seen: Option<(f64, i64)>) -> MontyObject {
     })
 }
 
+/// `(a, b)` as a Python tuple of floats, or `None`.
 fn pair_or_none(pair: Option<(f64, f64)>) -> MontyObject {
     pair.map_or_else(none, |(a, b)| MontyObject::tuple([MontyObject::float(a), MontyObject::float(b)]))
 }

@@ -98,30 +98,16 @@ impl Brain for RemoteBrain {
             self.next += 1;
         }
         if let Some(input) = latest {
-            hold(api, &input).map_err(|message| ProgramFailure {
-                line: None,
-                code: ErrorCode::Runtime,
-                message,
-                detail: String::new(),
-            })?;
+            hold(api, &input).map_err(|message| ProgramFailure::without_line(ErrorCode::Runtime, message))?;
         }
         if kick && api.robot.kit.kicker.is_some() {
-            api.kick().map_err(|err| ProgramFailure {
-                line: None,
-                code: ErrorCode::MissingHardware,
-                message: err.to_string(),
-                detail: String::new(),
-            })?;
+            api.kick().map_err(|err| ProgramFailure::without_line(ErrorCode::MissingHardware, err.to_string()))?;
         }
         let now = api.clock_us();
         if now < until_us {
             // Exactly to the end of the tick: `wait` rounds to whole µs.
-            api.wait((until_us - now) as f64 / 1000.0).map_err(|err| ProgramFailure {
-                line: None,
-                code: ErrorCode::Runtime,
-                message: err.to_string(),
-                detail: String::new(),
-            })?;
+            api.wait((until_us - now) as f64 / 1000.0)
+                .map_err(|err| ProgramFailure::without_line(ErrorCode::Runtime, err.to_string()))?;
         }
         Ok(BrainStatus::Running)
     }

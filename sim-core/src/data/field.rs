@@ -124,7 +124,7 @@ pub struct SoccerMarks {
 
 impl SoccerMarks {
     /// Where the `yellow` (west) or `blue` (east) goal's beacon shines from, if the field has beacons.
-    pub fn beacon_cm(&self, color: crate::data::arena::ColorName) -> Option<[f32; 2]> {
+    pub fn beacon_cm(&self, color: ColorName) -> Option<[f32; 2]> {
         let side = match color {
             ColorName::Yellow => -1.0,
             ColorName::Blue => 1.0,
@@ -133,9 +133,7 @@ impl SoccerMarks {
         // Just in front of the back wall's face.
         self.goal_beacons.then(|| [side * (self.half_playing_cm[0] + self.goal_depth_cm - 0.5), 0.0])
     }
-}
 
-impl SoccerMarks {
     /// The wedges' push on a ball at `ball` (cm/s²): the slope's pull on a rolling ball (5/7 of g along it),
     /// away from each wall whose wedge the ball is on. `half_arena_cm` is half the arena to the walls. The end
     /// walls have no wedge across a goal's mouth.

@@ -293,10 +293,10 @@ impl From<SensorSpec> for SensorMount {
             SensorSpec::Tilt => (SensorKind::Tilt, 0.0, 0.0, 0.0),
             SensorSpec::Gps => (SensorKind::Gps, 0.0, 0.0, 0.0),
             SensorSpec::IrSeeker { x_cm, y_cm, range_cm } => {
-                (SensorKind::IrSeeker { range_cm, band: SeekerBand::Infrared }, x_cm, y_cm, 0.0)
+                (SensorKind::Seeker { range_cm, band: SeekerBand::Infrared }, x_cm, y_cm, 0.0)
             }
             SensorSpec::LightSeeker { x_cm, y_cm, range_cm } => {
-                (SensorKind::IrSeeker { range_cm, band: SeekerBand::Visible }, x_cm, y_cm, 0.0)
+                (SensorKind::Seeker { range_cm, band: SeekerBand::Visible }, x_cm, y_cm, 0.0)
             }
             SensorSpec::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm } => {
                 (SensorKind::Camera { fov_deg, range_cm }, x_cm, y_cm, angle_deg)
@@ -317,8 +317,8 @@ impl From<SensorMount> for SensorSpec {
             SensorKind::Gyro => Self::Gyro,
             SensorKind::Tilt => Self::Tilt,
             SensorKind::Gps => Self::Gps,
-            SensorKind::IrSeeker { range_cm, band: SeekerBand::Infrared } => Self::IrSeeker { x_cm, y_cm, range_cm },
-            SensorKind::IrSeeker { range_cm, band: SeekerBand::Visible } => Self::LightSeeker { x_cm, y_cm, range_cm },
+            SensorKind::Seeker { range_cm, band: SeekerBand::Infrared } => Self::IrSeeker { x_cm, y_cm, range_cm },
+            SensorKind::Seeker { range_cm, band: SeekerBand::Visible } => Self::LightSeeker { x_cm, y_cm, range_cm },
             SensorKind::Camera { fov_deg, range_cm } => Self::Camera { x_cm, y_cm, angle_deg, fov_deg, range_cm },
         }
     }
@@ -352,7 +352,7 @@ pub enum SensorKind {
     Gps,
     /// Ball seeker: infrared (`ir_seeker`, the RCJ pulsed ball) or visible light (`light_seeker`, a glowing ball
     /// and goal beacons).
-    IrSeeker {
+    Seeker {
         /// Distance beyond which the ball is not seen, in cm.
         range_cm: f32,
         /// The light it sees.
@@ -388,8 +388,8 @@ impl SensorKind {
             Self::Gyro => "gyro",
             Self::Tilt => "tilt sensor",
             Self::Gps => "position sensor (GPS)",
-            Self::IrSeeker { band: SeekerBand::Infrared, .. } => "IR ball seeker",
-            Self::IrSeeker { band: SeekerBand::Visible, .. } => "light seeker",
+            Self::Seeker { band: SeekerBand::Infrared, .. } => "IR ball seeker",
+            Self::Seeker { band: SeekerBand::Visible, .. } => "light seeker",
             Self::Camera { .. } => "camera",
         }
     }

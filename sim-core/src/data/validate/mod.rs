@@ -305,7 +305,7 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
             SensorKind::Floor { spot_radius_cm } => {
                 check.range(format!("{at}.spot_radius_cm"), spot_radius_cm, 0.0, 5.0, "cm");
             }
-            SensorKind::Distance { range_cm } | SensorKind::IrSeeker { range_cm, .. } => {
+            SensorKind::Distance { range_cm } | SensorKind::Seeker { range_cm, .. } => {
                 check.range(format!("{at}.range_cm"), range_cm, 1.0, 2000.0, "cm");
             }
             SensorKind::Touch { reach_cm } => {
