@@ -170,11 +170,7 @@ pub fn apply_kits(scenario: &mut Scenario, specs: &[String]) -> Result<(), Input
             )));
         };
         let kit_ref = if kit.ends_with(".json") {
-            let path = Path::new(kit);
-            let text = read_text(path)?;
-            let parsed = sim_core::data::parse_kit(&path.display().to_string(), &text)
-                .map_err(|err| InputError(err.to_string()))?;
-            KitRef::Inline(Box::new(parsed))
+            KitRef::Inline(Box::new(crate::kits::read_kit(Path::new(kit))?))
         } else {
             sim_core::builtin::kit(kit).map_err(|err| InputError(format!("--kit {spec}: {}", err.message())))?;
             KitRef::Named(kit.to_owned())

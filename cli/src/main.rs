@@ -12,6 +12,7 @@ mod course;
 mod course_score;
 mod dance;
 mod inputs;
+mod kits;
 mod lessons;
 mod report;
 mod svg;
@@ -39,8 +40,12 @@ struct Cli {
 enum Command {
     /// List the built-in scenarios.
     Scenarios,
-    /// List the built-in robot kits.
-    Kits,
+    /// List the built-in robot kits, or check kit files (the kit builder's Save) and show each league's
+    /// inspection of them.
+    Kits {
+        /// Kit files to check and measure.
+        files: Vec<PathBuf>,
+    },
     /// List the built-in bots (usable as `--program SLOT=bot:NAME`).
     Bots,
     /// List the built-in songs for Dance (usable as `--music NAME`).
@@ -208,12 +213,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("{name:<18} {}", scenario.description);
             }
         }
-        Command::Kits => {
-            for (name, file, text) in sim_core::builtin::KITS {
-                let kit = sim_core::data::parse_kit(file, text)?;
-                println!("{name:<17} {}", kit.description);
-            }
-        }
+        Command::Kits { files } => kits::run(&files)?,
         Command::Bots => {
             for (name, description) in sim_core::brain::BUILTIN_BOTS {
                 println!("bot:{name:<14} {description}");

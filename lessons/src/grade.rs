@@ -33,6 +33,9 @@ pub struct Submission {
     /// The course (the course editor's JSON), in a lesson whose hand-in is a course.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub course: Option<serde_json::Value>,
+    /// The student's own robot kit (the kit builder's JSON), in a lesson that takes own kits (`own_kit`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kit: Option<serde_json::Value>,
 }
 
 fn default_file_name() -> String {
@@ -144,18 +147,20 @@ pub fn grade_with_limits(
 ) -> Result<GradeReport, LessonError> {
     let id = format!("{}#{}", pack.id, lesson.id);
     if let Some(refused) = refuse_forged_blocks(submission, language) {
-        let grade = Grade {
-            lesson: id,
-            pack_version: pack.version.clone(),
-            engine_version: sim_core::ENGINE_VERSION.to_owned(),
-            language: language.to_owned(),
-            score: 0,
-            passed: false,
-            capped_at: None,
-            checks: vec![refused],
-        };
-        return Ok(GradeReport { grade, replays: Vec::new() });
+        return Ok(refused_report(id, pack, language, refused));
     }
+    // A kit of the student's own: the lesson with that kit, or the one check that says why it is not taken.
+    let with_kit;
+    let (lesson, kit_note) = match own_kit(lesson, submission, language) {
+        Ok(None) => (lesson, None),
+        Ok(Some((changed, note))) => {
+            with_kit = changed;
+            (&with_kit, Some(note))
+        }
+        Err(refused) => {
+            return Ok(refused_report(id, pack, language, refused));
+        }
+    };
     let fail = |message: String| LessonError { lesson: id.clone(), message };
     let facts = SourceFacts::of(&submission.python);
     let mut grader = Grader { lesson, submission, language, runs: BTreeMap::new(), clock_stop: None, limits };
@@ -198,6 +203,10 @@ pub fn grade_with_limits(
         checks.push(grader.allowed_check(allowed, &facts));
         task.push(false);
     }
+    if let Some(note) = kit_note {
+        checks.push(note);
+        task.push(false);
+    }
     let (score, capped_at) = score_of(&mut checks, &task, lesson.cap_when_required_fails());
     let grade = Grade {
         lesson: id,
@@ -210,6 +219,57 @@ pub fn grade_with_limits(
         checks,
     };
     Ok(GradeReport { grade, replays })
+}
+
+/// A grade of 0 with the one check that says why nothing was run (forged blocks, a kit that is not taken).
+fn refused_report(lesson: String, pack: &LessonPack, language: &str, refused: CheckResult) -> GradeReport {
+    let grade = Grade {
+        lesson,
+        pack_version: pack.version.clone(),
+        engine_version: sim_core::ENGINE_VERSION.to_owned(),
+        language: language.to_owned(),
+        score: 0,
+        passed: false,
+        capped_at: None,
+        checks: vec![refused],
+    };
+    GradeReport { grade, replays: Vec::new() }
+}
+
+/// The lesson as graded with the student's own kit, and a note (weight 0) saying which kit it was, or the
+/// refused check: a lesson that gives everyone the same robot, a kit that is not a valid kit (named by field), or
+/// one over the lesson's limits or its league's inspection. `Ok(None)`: no kit of their own.
+fn own_kit(
+    lesson: &Lesson,
+    submission: &Submission,
+    language: &str,
+) -> Result<Option<(Lesson, CheckResult)>, CheckResult> {
+    let Some(value) = &submission.kit else { return Ok(None) };
+    let mut result = CheckResult::new("kit", 0.0);
+    let taken = sim_core::data::parse_kit("your kit", &value.to_string())
+        .map_err(|e| e.to_string())
+        .and_then(|kit| lesson.with_own_kit(kit.clone()).map(|lesson| (lesson, kit)));
+    match taken {
+        Ok((lesson, kit)) => {
+            result.passed = true;
+            result.earned = 1.0;
+            result.goal = say(language, "grade.kit.goal", &[]);
+            let size = format!("{:.1}", kit.footprint_diameter_cm());
+            result.result = say(
+                language,
+                "grade.kit.used",
+                &[("name", kit.name.clone()), ("cm", size), ("g", kit.mass_g.to_string())],
+            );
+            Ok(Some((lesson, result)))
+        }
+        Err(problem) => {
+            result.weight = 1.0;
+            result.required = true;
+            result.goal = say(language, "grade.kit.goal", &[]);
+            result.result = say(language, "grade.kit.refused", &[("problem", problem)]);
+            Err(result)
+        }
+    }
 }
 
 /// A blocks hand-in is graded only when its Python is what its blocks make (the grader makes it again from the

@@ -70,9 +70,14 @@ pub struct Lesson {
     /// (`course`), which only `breaks_robot` checks judge.
     #[serde(default, skip_serializing_if = "HandIn::is_program")]
     pub hand_in: HandIn,
-    /// A robot kit for that slot instead of the scenario's (a built-in kit name).
+    /// A robot kit for that slot instead of the scenario's: a built-in kit's name, or a kit written out (the kit
+    /// builder's JSON).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kit: Option<String>,
+    pub kit: Option<sim_core::data::scenario::KitRef>,
+    /// Students may hand in their own robot kit (built in the kit builder) with their program; without this every
+    /// student's program runs on the lesson's robot. A soccer lesson's kits must also pass its league's inspection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub own_kit: Option<OwnKit>,
     /// Which robot-API functions (and so which blocks) the lesson offers; all when left out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub allowed: Option<Vec<String>>,
@@ -380,7 +385,49 @@ impl LessonPack {
     }
 }
 
+/// What a lesson asks of a student's own robot kit, beyond being a valid kit.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OwnKit {
+    /// The largest robot: it must fit a cylinder of this diameter (chassis, wheels and sensors), in cm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_diameter_cm: Option<f32>,
+    /// The heaviest robot, in grams.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_mass_g: Option<f32>,
+}
+
+impl OwnKit {
+    /// Why `kit` does not meet these limits, if it does not.
+    pub fn refuses(&self, kit: &sim_core::data::kit::RobotKit) -> Option<String> {
+        sim_core::soccer::RobotLimits { max_diameter_cm: self.max_diameter_cm, max_mass_g: self.max_mass_g }
+            .inspect(kit)
+    }
+}
+
 impl Lesson {
+    /// The lesson as a student with their own `kit` has it: that kit on the student's robot. Refused when the
+    /// lesson does not take own kits, or the kit breaks the lesson's limits or its league's inspection.
+    pub fn with_own_kit(&self, kit: sim_core::data::kit::RobotKit) -> Result<Lesson, String> {
+        let Some(own) = &self.own_kit else {
+            return Err(
+                "this lesson gives everyone the same robot: hand in your program without a kit of your own".to_owned()
+            );
+        };
+        if let Some(message) = own.refuses(&kit) {
+            return Err(message);
+        }
+        let lesson = Lesson { kit: Some(sim_core::data::scenario::KitRef::Inline(Box::new(kit))), ..self.clone() };
+        if let Ok(scenario) = lesson.scenario()
+            && let sim_core::data::scenario::Scoring::Soccer { rules, .. } = &scenario.scoring
+            && let Some(sim_core::data::scenario::KitRef::Inline(kit)) = &lesson.kit
+            && let Some(message) = sim_core::soccer::RuleParams::of(*rules).inspect(kit)
+        {
+            return Err(message);
+        }
+        Ok(lesson)
+    }
+
     /// The scenario the lesson runs in, with its kit applied, or why it cannot be had.
     pub fn scenario(&self) -> Result<Scenario, String> {
         self.scenario_from(&self.scenario)
@@ -469,7 +516,7 @@ impl Lesson {
         if let Some(kit) = &self.kit {
             let slot = self.slot_in(&scenario)?;
             if let Some(robot) = scenario.robots.iter_mut().find(|r| r.slot == slot) {
-                robot.kit = sim_core::data::scenario::KitRef::Named(kit.clone());
+                robot.kit = kit.clone();
             }
         }
         Ok(scenario)

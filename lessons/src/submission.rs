@@ -34,6 +34,9 @@ pub struct SubmissionFile {
     /// The course, when the lesson's hand-in is a course (the course editor's JSON).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub course: Option<serde_json::Value>,
+    /// The student's own robot kit, in a lesson that takes own kits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kit: Option<serde_json::Value>,
 }
 
 /// A submission read from a file, with what the file says about itself.
@@ -58,7 +61,7 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
     // An exported submission is JSON (its name may have lost the `.json`, e.g. a browser download's temp file).
     if !file_name.ends_with(".json") && !text.trim_start().starts_with('{') {
         return Ok(ReadSubmission {
-            submission: Submission { python: text.to_owned(), blocks: None, file_name: base, course: None },
+            submission: Submission { python: text.to_owned(), blocks: None, file_name: base, course: None, kit: None },
             lesson: None,
             student: None,
             browser_grade: None,
@@ -72,7 +75,13 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
     // A course saved from the course editor (it has tiles and no format) is a course hand-in as it is.
     if value.get("format").is_none() && value.get("tiles").is_some() {
         return Ok(ReadSubmission {
-            submission: Submission { python: String::new(), blocks: None, file_name: base, course: Some(value) },
+            submission: Submission {
+                python: String::new(),
+                blocks: None,
+                file_name: base,
+                course: Some(value),
+                kit: None,
+            },
             lesson: None,
             student: None,
             browser_grade: None,
@@ -92,6 +101,7 @@ pub fn read_submission(file_name: &str, text: &str) -> Result<ReadSubmission, St
             blocks: file.blocks,
             file_name: "robot.py".to_owned(),
             course: file.course,
+            kit: file.kit,
         },
         lesson: Some(file.lesson),
         student: file.student,

@@ -336,6 +336,7 @@ pub fn run_problems(pack: &LessonPack, lesson: &Lesson) -> Vec<PackProblem> {
             blocks: blocks.cloned(),
             file_name: "lesson.py".to_owned(),
             course: course.cloned(),
+            kit: None,
         };
         grade(pack, lesson, &submission, "en").map(|report| report.grade)
     };

@@ -24,7 +24,13 @@ fn graded(submission: &Submission, language: &str) -> Grade {
 }
 
 fn course_work(course: Value) -> Submission {
-    Submission { python: String::new(), blocks: None, file_name: "my-course.json".to_owned(), course: Some(course) }
+    Submission {
+        python: String::new(),
+        blocks: None,
+        file_name: "my-course.json".to_owned(),
+        course: Some(course),
+        kit: None,
+    }
 }
 
 fn result(grade: &Grade) -> &str {
@@ -95,6 +101,7 @@ fn too_easy_unfair_random_and_hostile_courses_each_fail_with_their_reason() {
         blocks: None,
         file_name: "robot.py".to_owned(),
         course: None,
+        kit: None,
     };
     let program = graded(&program, "ja");
     assert!(result(&program).contains("コースがありません"), "{program:?}");

@@ -16,7 +16,7 @@ fn first_steps() -> LessonPack {
 }
 
 fn submit(python: &str) -> Submission {
-    Submission { python: python.to_owned(), blocks: None, file_name: "robot.py".to_owned(), course: None }
+    Submission { python: python.to_owned(), blocks: None, file_name: "robot.py".to_owned(), course: None, kit: None }
 }
 
 fn graded(lesson: &str, python: &str, language: &str) -> lessons::Grade {
@@ -284,7 +284,7 @@ fn a_blocks_hand_in_with_edited_python_is_refused_and_an_honest_one_is_graded() 
     let blocks = lesson.solution.blocks.clone();
     let hand_in = |python: &str, blocks: Option<serde_json::Value>| {
         let submission =
-            Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned(), course: None };
+            Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned(), course: None, kit: None };
         grade(&pack, lesson, &submission, "en").unwrap().grade
     };
     let honest = hand_in(&lesson.solution.python, blocks.clone());
@@ -363,7 +363,8 @@ fn the_change_by_block_runs_on_the_robot() {
     let python = lessons::blocks::python_of(&blocks).unwrap();
     assert!(!python.contains("import"), "{python}");
     let pack = first_steps();
-    let submission = Submission { python, blocks: Some(blocks), file_name: "robot.py".to_owned(), course: None };
+    let submission =
+        Submission { python, blocks: Some(blocks), file_name: "robot.py".to_owned(), course: None, kit: None };
     let grade = grade(&pack, pack.lesson("drive-forward").unwrap(), &submission, "en").unwrap().grade;
     let errors = grade.checks.iter().find(|c| c.kind == "no_errors").unwrap();
     assert!(errors.passed, "{errors:?}");
@@ -428,6 +429,7 @@ fn a_program_nested_thousands_deep_is_a_syntax_error_not_a_crash() {
         blocks: lesson.solution.blocks.clone(),
         file_name: "robot.py".to_owned(),
         course: None,
+        kit: None,
     };
     let grade = grade(&pack, lesson, &forged, "en").unwrap().grade;
     assert_eq!((grade.score, grade.checks[0].kind.as_str()), (0, "blocks"), "{grade:?}");

@@ -212,8 +212,14 @@ fn grade(pack: &lessons::LessonPack, submission: &SubmissionRow) -> Result<Grade
     let (pack, lesson) = lessons::find(std::slice::from_ref(pack), &submission.lesson)?;
     let blocks = submission.blocks.as_deref().and_then(|text| lessons::json::from_str(text).ok());
     let course = submission.course.as_deref().and_then(|text| lessons::json::from_str(text).ok());
-    let work =
-        lessons::Submission { python: submission.python.clone(), blocks, file_name: "robot.py".to_owned(), course };
+    let kit = submission.kit.as_deref().and_then(|text| lessons::json::from_str(text).ok());
+    let work = lessons::Submission {
+        python: submission.python.clone(),
+        blocks,
+        file_name: "robot.py".to_owned(),
+        course,
+        kit,
+    };
     let report = lessons::grade(pack, lesson, &work, &submission.language).map_err(|e| e.to_string())?;
     let replays: Vec<_> =
         report.replays.iter().map(|(check, replay)| json!({ "check": check, "replay": replay })).collect();
@@ -242,6 +248,7 @@ mod tests {
             python: String::new(),
             blocks: None,
             course,
+            kit: None,
             report: None,
             language: "en".to_owned(),
             created_ms: 0,

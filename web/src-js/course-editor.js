@@ -6,6 +6,7 @@
 // to drive the course in the simulator. Work is kept in the browser as it changes.
 
 import { download } from './download.js';
+import { el } from './dom.js';
 
 const STORAGE_KEY = 'junior-arena:course-editor';
 const MIN_COLUMNS = 3;
@@ -47,16 +48,6 @@ export const savedCourseText = () => {
   }
 };
 
-const el = (tag, attrs = {}, ...children) => {
-  const node = document.createElement(tag);
-  for (const [key, value] of Object.entries(attrs)) {
-    if (key === 'class') node.className = value;
-    else if (key.startsWith('on')) node.addEventListener(key.slice(2), value);
-    else node.setAttribute(key, value);
-  }
-  node.append(...children);
-  return node;
-};
 
 export class CourseEditor {
   /// `root`: the editor's element; `handle`: the wasm WebHandle; `t`: translate; `onTry(courseText)`: run it.

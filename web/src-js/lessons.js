@@ -23,8 +23,9 @@ export class Lessons {
   /// `classroom` (the class session, when the page came from a classroom server) hands work in to the teacher.
   /// A lesson whose hand-in is a course: `course()` is the course editor's course (JSON text, or null),
   /// `buildCourse(starter)` opens the editor, `driveCourse(bot)` lets a built-in bot drive the course.
-  constructor({ handle, packs, packJson, t, language, open, close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse }) {
-    Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse });
+  /// `kit()`: the student's own kit on the lesson's robot (JSON text), in a lesson that takes own kits, or null.
+  constructor({ handle, packs, packJson, t, language, open, close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse, kit }) {
+    Object.assign(this, { handle, packs, packJson, t, language, openLesson: open, closeLesson: close, work, watch, picker, panel, classroom, course, buildCourse, driveCourse, kit });
     this.current = null;
     this.filter = { pack: '', skill: '' };
     // Escape closes the picker, and the keyboard goes back to the button that opened it.
@@ -267,7 +268,10 @@ export class Lessons {
   /// course }` (the course as an object; none when the editor has none yet, which the grader explains).
   submission() {
     const lesson = this.find(this.current)?.lesson;
-    if (lesson?.hand_in !== 'course') return this.work();
+    if (lesson?.hand_in !== 'course') {
+      const kit = lesson?.own_kit ? this.kit?.() : null;
+      return kit ? { ...this.work(), kit: JSON.parse(kit) } : this.work();
+    }
     const text = this.course?.();
     return { python: '', blocks: null, course: text ? JSON.parse(text) : null };
   }
@@ -276,13 +280,13 @@ export class Lessons {
   /// meanwhile (hints, the editor, the simulator); the result goes to the lesson it was asked for.
   async check() {
     const lesson = this.current;
-    const { python, blocks, course } = this.submission();
+    const { python, blocks, course, kit } = this.submission();
     this.checking = lesson;
     this.showChecking();
     let grade;
     let replays;
     try {
-      ({ grade, replays } = JSON.parse(await this.grade({ lesson, python, blocks, course, language: this.language() })));
+      ({ grade, replays } = JSON.parse(await this.grade({ lesson, python, blocks, course, kit, language: this.language() })));
     } catch (err) {
       this.checking = null;
       this.render();
@@ -374,9 +378,8 @@ export class Lessons {
     // A lesson of a pack the class was given (not built in) is graded with that pack.
     const pack = this.packJson?.(job.lesson);
     if (!this.worker) {
-      const blocks = job.blocks ? JSON.stringify(job.blocks) : undefined;
-      const course = job.course ? JSON.stringify(job.course) : undefined;
-      return Promise.resolve(this.handle.gradeLesson(job.lesson, job.python, blocks, job.language, pack, course));
+      const { python, blocks, course, kit } = job;
+      return Promise.resolve(this.handle.gradeLesson(job.lesson, JSON.stringify({ python, blocks, course, kit }), job.language, pack));
     }
     const id = (this.nextJob = (this.nextJob ?? 0) + 1);
     return new Promise((resolve, reject) => {
@@ -393,7 +396,7 @@ export class Lessons {
   /// Hands the work in to the teacher through the classroom server and shows the grade its workers give.
   async handIn() {
     const lesson = this.current;
-    const { python, blocks, course } = this.submission();
+    const { python, blocks, course, kit } = this.submission();
     const note = this.note('lesson-handed-in');
     const button = this.panel.querySelector('#lesson-hand-in');
     button.disabled = true;
@@ -401,6 +404,7 @@ export class Lessons {
       const body = { lesson, python, language: this.language() };
       if (blocks) body.blocks = blocks;
       if (course) body.course = course;
+      if (kit) body.kit = kit;
       const report = this.reportAnswer().trim();
       if (report) body.report = report;
       const submission = await this.classroom.handIn(body, (text) => { note.textContent = text; });
@@ -432,11 +436,12 @@ export class Lessons {
     const student = window.prompt(this.t('lessons.student_prompt'), localStorage.getItem(STUDENT_KEY) ?? '');
     if (student === null) return;
     localStorage.setItem(STUDENT_KEY, student);
-    const { python, blocks, course } = this.submission();
+    const { python, blocks, course, kit } = this.submission();
     const file = { format: SUBMISSION_FORMAT, lesson: this.current, python };
     if (student.trim()) file.student = student.trim();
     if (blocks) file.blocks = blocks;
     if (course) file.course = course;
+    if (kit) file.kit = kit;
     if (grade) file.grade = grade;
     const report = this.reportAnswer().trim();
     if (report) file.report = report;

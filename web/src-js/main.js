@@ -9,6 +9,7 @@ import init, { WebHandle } from '../dist/pkg/arena_web.js';
 import { BLOCK_FUNCTIONS, BlocksEditor } from './blocks.js';
 import { describeScore } from './score.js';
 import { CourseEditor, savedCourseText } from './course-editor.js';
+import { KitBuilder } from './kit-builder.js';
 import { api as serverApi } from './api.js';
 import { Lessons } from './lessons.js';
 import { findLesson, localised } from './packs.js';
@@ -257,6 +258,7 @@ async function main() {
     $('slot').replaceChildren(...slotsOf().map((slot) => new Option(slot, slot)));
     $('slot').value = slotOf();
     handle.setStudentSlot(slotOf());
+    applySavedKit();
     // A remote-control scenario starts with the drive pad on; any other starts with programs.
     const drivenByDefault = scenarios.find((s) => s.name === name).driven ?? [];
     setDriving(drivenByDefault.includes(slotOf()));
@@ -604,9 +606,55 @@ async function main() {
   };
   fillScenarios();
 
+  // The kit builder replaces the main screen while it is open. A kit put on the editor's robot stays on it in
+  // that scenario (kept in the browser) until "Back to the scenario's robot".
+  const kitKey = (name = scenario) => `junior-arena:kit:${name}`;
+  function applySavedKit() {
+    const text = localStorage.getItem(kitKey());
+    if (!text) return;
+    try {
+      if (lessonOf(scenario) && !lessonOf(scenario).own_kit) throw new Error(t('kit.fixed_in_lesson'));
+      handle.setKit(slotOf(), text);
+    } catch (err) {
+      localStorage.removeItem(kitKey());
+      $('console').textContent = t('kit.refused', { error: String(err.message ?? err) });
+    }
+  }
+  let kitBuilder = null;
+  const showKitBuilder = (open) => {
+    if (open && !$('course-editor').hidden) showCourseEditor(false);
+    if (open && !kitBuilder) {
+      kitBuilder = new KitBuilder($('kit-builder'), {
+        handle, t,
+        slot: () => slotOf(),
+        onUse: (text) => {
+          if (lessonOf(scenario) && !lessonOf(scenario).own_kit) return t('kit.fixed_in_lesson');
+          try {
+            handle.setKit(slotOf(), text);
+          } catch (err) {
+            return String(err.message ?? err);
+          }
+          localStorage.setItem(kitKey(), text);
+          return null;
+        },
+        onBack: () => {
+          localStorage.removeItem(kitKey());
+          loadScenario(scenario);
+        },
+        onClose: () => showKitBuilder(false),
+      });
+    }
+    $('kit-builder').hidden = !open;
+    document.querySelector('main.layout').hidden = open;
+    $('open-kit-builder').setAttribute('aria-expanded', String(open));
+    if (open) { kitBuilder.refresh(); $('kit-builder').focus(); } else $('open-kit-builder').focus();
+  };
+  $('open-kit-builder').addEventListener('click', () => showKitBuilder($('kit-builder').hidden));
+
   // The course editor replaces the main screen while it is open.
   let courseEditor = null;
   const showCourseEditor = (open) => {
+    if (open && kitBuilder && !$('kit-builder').hidden) showKitBuilder(false);
     if (open && !courseEditor) {
       courseEditor = new CourseEditor($('course-editor'), {
         handle, t,
@@ -642,6 +690,8 @@ async function main() {
     // A course lesson: the course editor's course (JSON text, or null when it has none yet), the editor opened on
     // it (on the lesson's starter course when there is none yet), and a robot driving it beside the lesson.
     course: () => (courseEditor ? courseEditor.text() : savedCourseText()),
+    // A lesson that takes own kits: the kit the student put on the lesson's robot with the kit builder.
+    kit: () => localStorage.getItem(kitKey()),
     buildCourse: (starter) => {
       showCourseEditor(true);
       if (!courseEditor.course.tiles.length && starter) courseEditor.open(JSON.stringify(starter));

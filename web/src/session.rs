@@ -4,6 +4,7 @@
 
 use std::collections::BTreeMap;
 
+use sim_core::data::scenario::KitRef;
 use sim_core::outcome::Outcome;
 use sim_core::replay::Replay;
 use sim_core::telemetry::RobotView;
@@ -114,17 +115,42 @@ impl Session {
 
     /// Sets the Python program of `slot` (takes effect at the next reset).
     pub fn set_program(&mut self, slot: &str, source: &str) -> Result<(), String> {
-        if !self.scenario.robots.iter().any(|r| r.slot == slot) {
-            let known: Vec<&str> = self.scenario.robots.iter().map(|r| r.slot.as_str()).collect();
-            return Err(format!(
-                "scenario '{}' has no robot slot '{slot}' (its slots: {})",
-                self.scenario_name,
-                known.join(", ")
-            ));
-        }
+        self.robot(slot)?;
         self.programs
             .insert(slot.to_owned(), Program::Python { file_name: format!("{slot}.py"), source: source.to_owned() });
         Ok(())
+    }
+
+    /// The kit `slot`'s robot has in the loaded scenario.
+    pub fn kit_of(&self, slot: &str) -> Result<sim_core::data::kit::RobotKit, String> {
+        let robot = self.robot(slot)?;
+        match &robot.kit {
+            KitRef::Named(name) => sim_core::builtin::kit(name).map_err(|e| e.to_string()),
+            KitRef::Inline(kit) => Ok((**kit).clone()),
+        }
+    }
+
+    /// Gives `slot`'s robot `kit` (the kit builder's "Use in this run") and resets. A kit the scenario's rules
+    /// refuse at inspection is not kept: the robot keeps its kit and the message says why.
+    pub fn set_kit(&mut self, slot: &str, kit: sim_core::data::kit::RobotKit) -> Result<(), String> {
+        let index = self.scenario.robots.iter().position(|r| r.slot == slot).ok_or_else(|| self.no_slot(slot))?;
+        let before = std::mem::replace(&mut self.scenario.robots[index].kit, KitRef::Inline(Box::new(kit)));
+        if let Err(message) = self.reset() {
+            self.scenario.robots[index].kit = before;
+            // The world as it was before (that scenario built, so this does too).
+            let _ = self.reset();
+            return Err(message);
+        }
+        Ok(())
+    }
+
+    fn robot(&self, slot: &str) -> Result<&sim_core::data::scenario::RobotPlacement, String> {
+        self.scenario.robots.iter().find(|r| r.slot == slot).ok_or_else(|| self.no_slot(slot))
+    }
+
+    fn no_slot(&self, slot: &str) -> String {
+        let known: Vec<&str> = self.scenario.robots.iter().map(|r| r.slot.as_str()).collect();
+        format!("scenario '{}' has no robot slot '{slot}' (its slots: {})", self.scenario_name, known.join(", "))
     }
 
     /// Puts the built-in bot `name` (e.g. `line-pro`) in `slot` (takes effect at the next reset).

@@ -5,6 +5,7 @@ use std::rc::Rc;
 
 use wasm_bindgen::prelude::*;
 
+mod kit_api;
 mod lesson_api;
 
 use crate::app::{ArenaApp, FrameStats};

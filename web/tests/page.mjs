@@ -1,11 +1,17 @@
 // What the browser test files share: starting Debian's Chromium headless and opening the app ready to use.
 import { readFile } from 'node:fs/promises';
 import { createRequire } from 'node:module';
+import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
 const axeSource = await readFile(createRequire(import.meta.url).resolve('axe-core/axe.min.js'), 'utf8');
 
 export const url = process.env.ARENA_URL ?? 'http://127.0.0.1:8080/';
+const repo = fileURLToPath(new URL('../../', import.meta.url));
+/// The `arena` CLI the page is compared with (`ARENA_BIN`, else the release build).
+export const arenaBin = process.env.ARENA_BIN ?? repo + 'target/release/arena';
+/// Where screenshots go (`ARENA_SCREENSHOT_DIR`, else `target/`).
+export const shots = process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target';
 
 /// Headless Chromium (`CHROMIUM`, else /usr/bin/chromium), without the background traffic a test has no use for.
 export function launchChromium() {

@@ -36,10 +36,16 @@ pub struct NewSubmission {
     /// The course, for a lesson whose hand-in is a Rescue Line course (the course editor's JSON).
     #[serde(default)]
     course: Option<Value>,
+    /// The student's own robot kit (the kit builder's JSON), in a lesson that takes own kits.
+    #[serde(default)]
+    kit: Option<Value>,
     /// The language of the grade's messages: `en` (the default) or `ja`.
     #[serde(default = "english")]
     language: String,
 }
+
+/// The largest robot kit accepted, in bytes (a kit with 32 sensors is about 5 KiB).
+const KIT_BYTES: usize = 64 * 1024;
 
 /// The longest report answers accepted, in bytes (about ten pages of typing).
 const REPORT_BYTES: usize = 32 * 1024;
@@ -74,6 +80,11 @@ pub async fn submit(
     if course.as_ref().is_some_and(|c| c.len() > limit * 4) {
         return Err(ApiError::too_large(format!("the course is bigger than {} KiB", limit * 4 / 1024)));
     }
+    // A kit is a few kilobytes; the grader checks everything else about it.
+    let kit = new.kit.as_ref().map(Value::to_string);
+    if kit.as_ref().is_some_and(|k| k.len() > KIT_BYTES) {
+        return Err(ApiError::too_large(format!("the kit is bigger than {} KiB", KIT_BYTES / 1024)));
+    }
     // A report is a few paragraphs; a page of text is plenty.
     let report = new.report.as_deref().map(str::trim).filter(|r| !r.is_empty());
     if report.is_some_and(|r| r.len() > REPORT_BYTES) {
@@ -103,6 +114,7 @@ pub async fn submit(
         python: &new.python,
         blocks: blocks.as_deref(),
         course: course.as_deref(),
+        kit: kit.as_deref(),
         report,
         language: &new.language,
     };
@@ -161,6 +173,9 @@ fn submission_json(submission: &SubmissionRow, with_program: bool) -> Value {
         }
         if let Some(course) = &submission.course {
             value["course"] = serde_json::from_str(course).unwrap_or(Value::Null);
+        }
+        if let Some(kit) = &submission.kit {
+            value["kit"] = serde_json::from_str(kit).unwrap_or(Value::Null);
         }
     }
     value

@@ -21,6 +21,8 @@ pub struct SubmissionRow {
     pub blocks: Option<String>,
     /// The course (JSON text), when the lesson's hand-in is a course.
     pub course: Option<String>,
+    /// The student's own robot kit (JSON text), when they handed one in.
+    pub kit: Option<String>,
     /// The student's answers to the lesson's report questions, when written.
     pub report: Option<String>,
     /// The language of the grade's messages (`en`, `ja`).
@@ -44,6 +46,8 @@ pub struct HandedIn<'a> {
     pub blocks: Option<&'a str>,
     /// The course (JSON text), when the lesson's hand-in is a course.
     pub course: Option<&'a str>,
+    /// The student's own robot kit (JSON text).
+    pub kit: Option<&'a str>,
     /// The answers to the report questions.
     pub report: Option<&'a str>,
     /// The language of the grade's messages.
@@ -111,7 +115,8 @@ pub struct GradeRow {
 macro_rules! select_submissions {
     ($tail:literal) => {
         concat!(
-            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.course, s.report, s.language, s.created_ms, ",
+            "SELECT s.id, s.student_id, s.lesson, s.python, s.blocks, s.course, s.kit, s.report, s.language, ",
+            "s.created_ms, ",
             "g.score, g.passed, g.grade, j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
             "LEFT JOIN jobs j ON j.submission_id = s.id AND j.kind = 'grade' ",
@@ -126,7 +131,7 @@ macro_rules! select_submission_summaries {
     ($tail:literal) => {
         concat!(
             "SELECT s.id, s.student_id, s.lesson, CAST('' AS TEXT) AS python, CAST(NULL AS TEXT) AS blocks, ",
-            "CAST(NULL AS TEXT) AS course, s.report, ",
+            "CAST(NULL AS TEXT) AS course, CAST(NULL AS TEXT) AS kit, s.report, ",
             "s.language, s.created_ms, g.score, g.passed, g.grade, ",
             "j.error, j.error_code, j.error_params ",
             "FROM submissions s LEFT JOIN grades g ON g.submission_id = s.id ",
@@ -151,6 +156,7 @@ fn submission(row: &AnyRow) -> Result<SubmissionRow, sqlx::Error> {
         python: row.try_get("python")?,
         blocks: row.try_get("blocks")?,
         course: row.try_get("course")?,
+        kit: row.try_get("kit")?,
         report: row.try_get("report")?,
         language: row.try_get("language")?,
         created_ms: row.try_get("created_ms")?,
@@ -172,14 +178,15 @@ impl Store {
         let now = now_ms();
         let mut transaction = self.pool().begin().await?;
         let id: i64 = sqlx::query(
-            "INSERT INTO submissions (student_id, lesson, python, blocks, course, report, language, created_ms) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING id",
+            "INSERT INTO submissions (student_id, lesson, python, blocks, course, kit, report, language, created_ms) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id",
         )
         .bind(student_id)
         .bind(work.lesson)
         .bind(work.python)
         .bind(work.blocks)
         .bind(work.course)
+        .bind(work.kit)
         .bind(work.report)
         .bind(work.language)
         .bind(now)
@@ -292,6 +299,7 @@ mod tests {
                 python: &program,
                 blocks: None,
                 course: None,
+                kit: None,
                 report: None,
                 language: "en",
             };
@@ -328,11 +336,13 @@ mod tests {
             python: "",
             blocks: None,
             course: Some(course),
+            kit: Some(r#"{"name": "my-kit"}"#),
             report: Some("The brick stops it."),
             language: "ja",
         };
         let id = store.submit(student.id, &work).await.unwrap();
         let one = store.submission(id).await.unwrap().unwrap();
+        assert_eq!(one.kit.as_deref(), Some(r#"{"name": "my-kit"}"#), "the kit is kept beside the course");
         assert_eq!((one.course.as_deref(), one.python.as_str(), one.language.as_str()), (Some(course), "", "ja"));
         let listed = store.submissions_of(student.id, None, 50).await.unwrap();
         assert_eq!(listed[0].course, None, "lists carry no courses, as no programs");

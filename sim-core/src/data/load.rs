@@ -59,6 +59,13 @@ impl DataError {
         }
     }
 
+    /// Where in the document the problem is, e.g. `sensors[2].x_cm`.
+    pub fn path(&self) -> &str {
+        match self {
+            Self::Invalid { path, .. } | Self::OutOfRange { path, .. } | Self::UnknownName { path, .. } => path,
+        }
+    }
+
     pub(crate) fn from_problem(file: &str, problem: Problem) -> Self {
         Self::OutOfRange { file: file.to_owned(), path: problem.path, message: problem.message }
     }
@@ -153,6 +160,15 @@ pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {
         message: e.to_string(),
     })?;
     Ok(course)
+}
+
+/// Every problem with a robot kit (for the kit builder to show at once), each naming the file and field; empty
+/// when the kit is fine.
+pub fn kit_problems(file: &str, text: &str) -> Vec<DataError> {
+    match parse_strict::<RobotKit>(file, text) {
+        Err(error) => vec![error],
+        Ok(kit) => validate_kit(&kit, "").into_iter().map(|p| DataError::from_problem(file, p)).collect(),
+    }
 }
 
 /// Every problem with a Rescue Line course (for `arena course check`), each naming the file and field; empty when

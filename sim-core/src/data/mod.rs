@@ -11,6 +11,7 @@ pub mod convert;
 pub mod course;
 mod course_report;
 pub mod field;
+mod footprint;
 pub mod generate;
 pub mod kit;
 mod load;
@@ -24,6 +25,8 @@ mod validate;
 pub mod zone;
 
 pub use course_report::{CourseProblem, CourseReport, course_report};
+pub use footprint::Footprint;
 pub use load::{
-    DataError, course_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song, parse_strict,
+    DataError, course_problems, kit_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song,
+    parse_strict,
 };

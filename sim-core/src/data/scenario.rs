@@ -427,6 +427,23 @@ pub enum SoccerRuleSet {
     Classic2000,
 }
 
+impl SoccerRuleSet {
+    /// Every rule set, in the order the kit builder lists their inspections.
+    pub const ALL: [Self; 5] =
+        [Self::Lightweight2v2, Self::Open2v2, Self::Entry1v1, Self::Classic2000, Self::Simulation];
+
+    /// The name scenario files use (`"lightweight-2v2"`, …).
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Self::Lightweight2v2 => "lightweight-2v2",
+            Self::Open2v2 => "open-2v2",
+            Self::Entry1v1 => "entry-1v1",
+            Self::Simulation => "simulation",
+            Self::Classic2000 => "classic-2000",
+        }
+    }
+}
+
 fn default_half_secs() -> f32 {
     600.0
 }

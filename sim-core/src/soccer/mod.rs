@@ -8,6 +8,7 @@ mod ball_out;
 mod damaged;
 mod goal;
 mod halves;
+mod inspection;
 mod kickoff;
 mod lack_of_progress;
 mod multiple_defence;
@@ -23,6 +24,7 @@ mod sim_tests;
 mod tests;
 
 use area_timer::AreaTimer;
+pub use inspection::{InspectionCheck, LeagueInspection, Measure, RobotLimits, inspect_everywhere};
 use path_progress::PathProgress;
 pub(crate) use pitch::{Pitch, Placing};
 use rules::Progress;

@@ -158,21 +158,3 @@ impl RuleParams {
         }
     }
 }
-
-impl RuleParams {
-    /// The inspection before kick-off: what is wrong with a kit under these rules, if anything.
-    pub fn inspect(&self, kit: &crate::data::kit::RobotKit) -> Option<String> {
-        let diameter = kit.body.enclosing_diameter_cm();
-        if let Some(max) = self.max_diameter_cm
-            && diameter > max + 1e-3
-        {
-            return Some(format!("kit '{}' needs a {diameter:.1} cm cylinder; these rules allow {max} cm", kit.name));
-        }
-        if let Some(max) = self.max_mass_g
-            && kit.mass_g > max
-        {
-            return Some(format!("kit '{}' weighs {} g; these rules allow {max} g", kit.name, kit.mass_g));
-        }
-        None
-    }
-}

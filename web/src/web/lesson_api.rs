@@ -45,13 +45,11 @@ impl WebHandle {
     pub fn grade_lesson(
         &self,
         id: &str,
-        python: &str,
-        blocks_json: Option<String>,
+        work_json: &str,
         language: &str,
         pack_json: Option<String>,
-        course_json: Option<String>,
     ) -> Result<String, JsValue> {
-        grade_lesson(id, python, blocks_json, language, pack_json, course_json)
+        grade_lesson(id, work_json, language, pack_json)
     }
 }
 
@@ -79,29 +77,37 @@ fn with_lesson<T>(
 /// with messages in `language`. Returns JSON `{ "grade": …, "replays": [{ "check": i, "replay": … }] }`: the grade exactly as
 /// `arena grade --json` prints it, and a replay (the `arena run --replay` format) of each run a failed check
 /// looked at, under the index of the first check that failed on it, so the page can show the student that run.
+/// `work_json` is what the student hands in: `{python, blocks?, course?, kit?}` (the blocks as Blockly JSON, the
+/// course in a course lesson, the student's own kit in a lesson that takes own kits).
 /// A free function, so the page's grading Web Worker (`web/src-js/grader-worker.js`) can call it without an app
 /// or a canvas.
 #[wasm_bindgen(js_name = gradeLesson)]
-pub fn grade_lesson(
-    id: &str,
-    python: &str,
-    blocks_json: Option<String>,
-    language: &str,
-    pack_json: Option<String>,
-    course_json: Option<String>,
-) -> Result<String, JsValue> {
-    let blocks = blocks_json
-        .map(|text| lessons::json::from_str(&text).map_err(|e| js_error(format!("the blocks: {e}"))))
-        .transpose()?;
-    let course = course_json
-        .map(|text| lessons::json::from_str(&text).map_err(|e| js_error(format!("the course: {e}"))))
-        .transpose()?;
-    let submission =
-        lessons::Submission { python: python.to_owned(), blocks, file_name: "robot.py".to_owned(), course };
+pub fn grade_lesson(id: &str, work_json: &str, language: &str, pack_json: Option<String>) -> Result<String, JsValue> {
+    let submission = submission_of(work_json)?;
     let report = with_lesson(id, pack_json, |pack, lesson| {
         lessons::grade(pack, lesson, &submission, language).map_err(|e| js_error(e.to_string()))
     })?;
     let replays: Vec<_> =
         report.replays.iter().map(|(check, replay)| serde_json::json!({ "check": check, "replay": replay })).collect();
     to_json(&serde_json::json!({ "grade": report.grade, "replays": replays }))
+}
+
+/// The student's work from the page's JSON `{python, blocks?, course?, kit?}`, read deep (long programs' blocks
+/// nest deeper than a plain parse reads).
+fn submission_of(work_json: &str) -> Result<lessons::Submission, JsValue> {
+    let mut work: serde_json::Value =
+        lessons::json::from_str(work_json).map_err(|e| js_error(format!("the work handed in: {e}")))?;
+    let mut take = |key: &str| work.get_mut(key).map(serde_json::Value::take).filter(|v| !v.is_null());
+    let python = match take("python") {
+        Some(serde_json::Value::String(python)) => python,
+        None => String::new(),
+        Some(_) => return Err(js_error("the work handed in: `python` is not text")),
+    };
+    Ok(lessons::Submission {
+        python,
+        blocks: take("blocks"),
+        file_name: "robot.py".to_owned(),
+        course: take("course"),
+        kit: take("kit"),
+    })
 }

@@ -72,6 +72,12 @@ const MAX_WALLS: usize = 2000;
 const MAX_LINE_POINTS: usize = 10_000;
 /// Most sensors on one robot kit.
 const MAX_SENSORS: usize = 32;
+/// Longest kit name, in characters.
+const MAX_KIT_NAME_CHARS: usize = 60;
+/// Longest kit description, in characters.
+const MAX_DESCRIPTION_CHARS: usize = 1000;
+/// Longest kicker reload, in ms.
+const MAX_KICKER_RELOAD_MS: u32 = 60_000;
 
 pub(crate) fn validate_field(field: &SoccerField) -> Vec<Problem> {
     let mut check = Checker::default();
@@ -261,6 +267,12 @@ fn validate_arena(check: &mut Checker, arena: &Arena) {
 pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
     let mut check = Checker::default();
     let p = |field: &str| format!("{prefix}{field}");
+    if kit.name.trim().is_empty() || kit.name.chars().count() > MAX_KIT_NAME_CHARS {
+        check.fail(p("name"), format!("give the kit a name of 1 to {MAX_KIT_NAME_CHARS} characters"));
+    }
+    if kit.description.chars().count() > MAX_DESCRIPTION_CHARS {
+        check.fail(p("description"), format!("keep the description to {MAX_DESCRIPTION_CHARS} characters"));
+    }
     check.range(p("mass_g"), kit.mass_g, 10.0, 20_000.0, "g");
     check.range(p("traction"), kit.traction, 0.05, 2.0, "");
     match kit.body {
@@ -288,11 +300,20 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
                 check.fail(p("drive.wheel_angles_deg"), "an omni drive needs 3 to 8 wheels");
             }
             check.range(p("drive.base_radius_cm"), *base_radius_cm, 1.0, 50.0, "cm");
+            for (i, angle) in wheel_angles_deg.iter().enumerate() {
+                check.range(p(&format!("drive.wheel_angles_deg[{i}]")), *angle, -360.0, 360.0, "°");
+            }
         }
     }
     if let Some(kicker) = &kit.kicker {
         check.range(p("kicker.ball_speed_cm_per_s"), kicker.ball_speed_cm_per_s, 1.0, 1000.0, "cm/s");
         check.range(p("kicker.reach_cm"), kicker.reach_cm, 0.0, 20.0, "cm");
+        if kicker.reload_ms > MAX_KICKER_RELOAD_MS {
+            check.fail(p("kicker.reload_ms"), format!("use a reload time from 0 to {MAX_KICKER_RELOAD_MS} ms"));
+        }
+    }
+    if let Some(gripper) = &kit.gripper {
+        check.range(p("gripper.reach_cm"), gripper.reach_cm, 0.0, 20.0, "cm");
     }
     if !check.at_most(&p("sensors"), kit.sensors.len(), MAX_SENSORS, "sensors") {
         return check.problems;
@@ -301,6 +322,7 @@ pub(crate) fn validate_kit(kit: &RobotKit, prefix: &str) -> Vec<Problem> {
         let at = p(&format!("sensors[{i}]"));
         check.range(format!("{at}.x_cm"), sensor.x_cm, -60.0, 60.0, "cm");
         check.range(format!("{at}.y_cm"), sensor.y_cm, -60.0, 60.0, "cm");
+        check.range(format!("{at}.angle_deg"), sensor.angle_deg, -360.0, 360.0, "°");
         match sensor.kind {
             SensorKind::Floor { spot_radius_cm } => {
                 check.range(format!("{at}.spot_radius_cm"), spot_radius_cm, 0.0, 5.0, "cm");
