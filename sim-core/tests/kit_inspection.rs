@@ -107,3 +107,26 @@ fn the_referee_refuses_a_robot_whose_sensor_sticks_out() {
     let WorldError::Inspection { message, .. } = &err else { panic!("not an inspection: {err}") };
     assert!(message.contains("pole-bot") && message.contains("sensors"), "{message}");
 }
+
+#[test]
+fn every_problem_of_a_hostile_kit_file_is_named_by_its_field() {
+    let mut kit: serde_json::Value =
+        serde_json::from_str(sim_core::builtin::KITS.iter().find(|(n, _, _)| *n == "omni-soccer").unwrap().2).unwrap();
+    kit["name"] = "   ".into();
+    kit["description"] = "x".repeat(1001).into();
+    // 1e39 does not fit an f32: it is read as infinity, which no range takes.
+    kit["sensors"][0] = serde_json::json!({ "kind": "distance", "x_cm": 5.0, "angle_deg": 1e39, "range_cm": 100.0 });
+    kit["drive"]["wheel_angles_deg"][1] = 720.into();
+    kit["kicker"]["reload_ms"] = 4_000_000_000u32.into();
+    let problems = sim_core::data::kit_problems("evil.json", &kit.to_string());
+    let paths: Vec<&str> = problems.iter().map(|p| p.path()).collect();
+    for field in ["name", "description", "sensors[0].angle_deg", "drive.wheel_angles_deg[1]", "kicker.reload_ms"] {
+        assert!(paths.contains(&field), "{field} not named in {paths:?}");
+    }
+    // The shape being wrong (a word for a number) is one problem, naming its field, before any range is looked at.
+    kit["mass_g"] = "heavy".into();
+    let problems = sim_core::data::kit_problems("evil.json", &kit.to_string());
+    assert_eq!(problems.len(), 1);
+    assert_eq!(problems[0].path(), "mass_g");
+    assert!(problems[0].to_string().contains("evil.json"));
+}
