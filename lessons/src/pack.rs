@@ -418,12 +418,19 @@ impl Lesson {
             return Err(message);
         }
         let lesson = Lesson { kit: Some(sim_core::data::scenario::KitRef::Inline(Box::new(kit))), ..self.clone() };
-        if let Ok(scenario) = lesson.scenario()
-            && let sim_core::data::scenario::Scoring::Soccer { rules, .. } = &scenario.scoring
-            && let Some(sim_core::data::scenario::KitRef::Inline(kit)) = &lesson.kit
-            && let Some(message) = sim_core::soccer::RuleParams::of(*rules).inspect(kit)
-        {
-            return Err(message);
+        // Inspected where it will play: in every setup of every check (another scenario's rules, a condition's
+        // payload, a costume's weight), so the grader never meets a robot the referee turns away.
+        let references: Vec<Option<&ScenarioRef>> =
+            std::iter::once(None).chain(self.checks.iter().map(|c| c.scenario.as_ref())).collect();
+        for reference in references {
+            for condition in lesson.setups() {
+                let Ok(scenario) = lesson.scenario_in(reference, condition) else { continue };
+                if let Err(sim_core::world::WorldError::Inspection { message, .. }) =
+                    sim_core::World::new(scenario, BTreeMap::new())
+                {
+                    return Err(message);
+                }
+            }
         }
         Ok(lesson)
     }

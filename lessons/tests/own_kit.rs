@@ -100,3 +100,16 @@ fn an_exported_submission_carries_its_kit() {
     let read = lessons::submission::read_submission("me.submission.json", &text).unwrap();
     assert_eq!(read.submission.kit, Some(omni_soccer()));
 }
+
+#[test]
+fn a_kit_is_inspected_in_every_setup_it_plays_in() {
+    // A condition that loads the robot with 200 g: a 1300 g kit plays at 1500 g there, over Entry's 1400 g. The
+    // grade refuses it up front instead of the grader meeting a robot the referee turns away.
+    let mut pack = soccer();
+    let lesson = pack.lessons.iter_mut().find(|l| l.id == "beat-level1").unwrap();
+    lesson.conditions.push(
+        serde_json::from_value(json!({ "name": { "en": "carrying a load", "ja": "荷物を積んで" }, "payload_g": 200 }))
+            .unwrap(),
+    );
+    assert_refused(&graded(&pack, "beat-level1", omni_soccer(), "en"), "1500 g");
+}
