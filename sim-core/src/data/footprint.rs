@@ -161,7 +161,8 @@ mod tests {
         for q in points {
             assert!(distance(c, q) <= r + 1e-9);
         }
-        assert!(r < 13.0 && r > 12.5, "{r}");
+        // The circle through (-5, ±5) and (20, 0): centre (7, 0), radius 13.
+        assert!(close(c[0], 7.0) && close(c[1], 0.0) && close(r, 13.0), "{c:?} {r}");
     }
 
     #[test]
