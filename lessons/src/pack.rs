@@ -491,10 +491,7 @@ impl Lesson {
         if condition.motor_speed_pct.is_none() && condition.payload_g.is_none() {
             return Ok(scenario);
         }
-        let mut kit = match &robot.kit {
-            sim_core::data::scenario::KitRef::Named(name) => sim_core::builtin::kit(name).map_err(|e| e.to_string())?,
-            sim_core::data::scenario::KitRef::Inline(kit) => (**kit).clone(),
-        };
+        let mut kit = robot.kit.resolve().map_err(|e| e.to_string())?;
         if let Some(pct) = condition.motor_speed_pct {
             if !(10.0..=100.0).contains(&pct) {
                 return Err(format!("motor_speed_pct {pct}: give a share of the top speed from 10 to 100"));

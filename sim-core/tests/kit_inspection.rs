@@ -118,14 +118,14 @@ fn every_problem_of_a_hostile_kit_file_is_named_by_its_field() {
     kit["sensors"][0] = serde_json::json!({ "kind": "distance", "x_cm": 5.0, "angle_deg": 1e39, "range_cm": 100.0 });
     kit["drive"]["wheel_angles_deg"][1] = 720.into();
     kit["kicker"]["reload_ms"] = 4_000_000_000u32.into();
-    let problems = sim_core::data::kit_problems("evil.json", &kit.to_string());
+    let problems = sim_core::data::check_kit("evil.json", &kit.to_string()).expect_err("refused");
     let paths: Vec<&str> = problems.iter().map(|p| p.path()).collect();
     for field in ["name", "description", "sensors[0].angle_deg", "drive.wheel_angles_deg[1]", "kicker.reload_ms"] {
         assert!(paths.contains(&field), "{field} not named in {paths:?}");
     }
     // The shape being wrong (a word for a number) is one problem, naming its field, before any range is looked at.
     kit["mass_g"] = "heavy".into();
-    let problems = sim_core::data::kit_problems("evil.json", &kit.to_string());
+    let problems = sim_core::data::check_kit("evil.json", &kit.to_string()).expect_err("refused");
     assert_eq!(problems.len(), 1);
     assert_eq!(problems[0].path(), "mass_g");
     assert!(problems[0].to_string().contains("evil.json"));

@@ -609,11 +609,13 @@ async function main() {
   // The kit builder replaces the main screen while it is open. A kit put on the editor's robot stays on it in
   // that scenario (kept in the browser) until "Back to the scenario's robot".
   const kitKey = (name = scenario) => `junior-arena:kit:${name}`;
+  // A lesson without `own_kit` gives everyone the same robot.
+  const kitIsFixed = () => Boolean(lessonOf(scenario) && !lessonOf(scenario).own_kit);
   function applySavedKit() {
     const text = localStorage.getItem(kitKey());
     if (!text) return;
     try {
-      if (lessonOf(scenario) && !lessonOf(scenario).own_kit) throw new Error(t('kit.fixed_in_lesson'));
+      if (kitIsFixed()) throw new Error(t('kit.fixed_in_lesson'));
       handle.setKit(slotOf(), text);
     } catch (err) {
       localStorage.removeItem(kitKey());
@@ -628,7 +630,7 @@ async function main() {
         handle, t,
         slot: () => slotOf(),
         onUse: (text) => {
-          if (lessonOf(scenario) && !lessonOf(scenario).own_kit) return t('kit.fixed_in_lesson');
+          if (kitIsFixed()) return t('kit.fixed_in_lesson');
           try {
             handle.setKit(slotOf(), text);
           } catch (err) {

@@ -123,11 +123,7 @@ impl Session {
 
     /// The kit `slot`'s robot has in the loaded scenario.
     pub fn kit_of(&self, slot: &str) -> Result<sim_core::data::kit::RobotKit, String> {
-        let robot = self.robot(slot)?;
-        match &robot.kit {
-            KitRef::Named(name) => sim_core::builtin::kit(name).map_err(|e| e.to_string()),
-            KitRef::Inline(kit) => Ok((**kit).clone()),
-        }
+        self.robot(slot)?.kit.resolve().map_err(|e| e.to_string())
     }
 
     /// Gives `slot`'s robot `kit` (the kit builder's "Use in this run") and resets. A kit the scenario's rules

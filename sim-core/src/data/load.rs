@@ -162,13 +162,15 @@ pub fn parse_course(file: &str, text: &str) -> Result<Course, DataError> {
     Ok(course)
 }
 
-/// Every problem with a robot kit (for the kit builder to show at once), each naming the file and field; empty
-/// when the kit is fine.
-pub fn kit_problems(file: &str, text: &str) -> Vec<DataError> {
-    match parse_strict::<RobotKit>(file, text) {
-        Err(error) => vec![error],
-        Ok(kit) => validate_kit(&kit, "").into_iter().map(|p| DataError::from_problem(file, p)).collect(),
+/// Parses and checks a robot kit, with every problem (for the kit builder to show at once), each naming the file
+/// and field.
+pub fn check_kit(file: &str, text: &str) -> Result<RobotKit, Vec<DataError>> {
+    let kit: RobotKit = parse_strict(file, text).map_err(|error| vec![error])?;
+    let problems = validate_kit(&kit, "");
+    if problems.is_empty() {
+        return Ok(kit);
     }
+    Err(problems.into_iter().map(|p| DataError::from_problem(file, p)).collect())
 }
 
 /// Every problem with a Rescue Line course (for `arena course check`), each naming the file and field; empty when

@@ -27,6 +27,6 @@ pub mod zone;
 pub use course_report::{CourseProblem, CourseReport, course_report};
 pub use footprint::Footprint;
 pub use load::{
-    DataError, course_problems, kit_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song,
+    DataError, check_kit, course_problems, parse_course, parse_field, parse_kit, parse_scenario, parse_song,
     parse_strict,
 };

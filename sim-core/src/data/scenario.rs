@@ -452,6 +452,16 @@ fn default_on_line_cm() -> f32 {
     6.0
 }
 
+impl KitRef {
+    /// The kit itself: a built-in kit looked up by name, or a copy of the one written out.
+    pub fn resolve(&self) -> Result<RobotKit, super::DataError> {
+        match self {
+            Self::Named(name) => super::builtin::kit(name),
+            Self::Inline(kit) => Ok((**kit).clone()),
+        }
+    }
+}
+
 impl<'de> Deserialize<'de> for KitRef {
     /// A string is a kit name; an object is a kit, parsed strictly so that a
     /// mistake inside it is reported with its own field path.

@@ -51,6 +51,16 @@ struct Check {
     passes: bool,
 }
 
+impl From<&sim_core::data::DataError> for Problem {
+    fn from(error: &sim_core::data::DataError) -> Self {
+        Self {
+            path: error.path().to_owned(),
+            message: error.message(),
+            invalid: matches!(error, sim_core::data::DataError::Invalid { .. }),
+        }
+    }
+}
+
 impl From<LeagueInspection> for League {
     fn from(league: LeagueInspection) -> Self {
         Self {
@@ -96,40 +106,35 @@ impl WebHandle {
     /// refuse it, or null).
     #[wasm_bindgen(js_name = checkKit)]
     pub fn check_kit(&self, text: &str) -> Result<String, JsValue> {
-        let problems: Vec<Problem> = if text.len() > MAX_KIT_TEXT {
-            vec![Problem {
+        let checked = if text.len() > MAX_KIT_TEXT {
+            Err(vec![Problem {
                 path: "(top level)".into(),
                 message: "the kit is over 1 MB: is it the right file?".into(),
                 invalid: true,
-            }]
+            }])
         } else {
-            sim_core::data::kit_problems("kit.json", text)
-                .into_iter()
-                .map(|e| Problem {
-                    path: e.path().to_owned(),
-                    message: e.message(),
-                    invalid: matches!(e, sim_core::data::DataError::Invalid { .. }),
-                })
-                .collect()
+            sim_core::data::check_kit("kit.json", text).map_err(|errors| errors.iter().map(Problem::from).collect())
         };
-        let parsed = problems.iter().all(|p| !p.invalid);
-        let report = if problems.is_empty() {
-            let kit = parse(text)?;
-            let here = match &self.session.borrow().scenario().scoring {
-                sim_core::data::scenario::Scoring::Soccer { rules, .. } => {
-                    sim_core::soccer::RuleParams::of(*rules).inspect(&kit)
+        let report = match checked {
+            Ok(kit) => {
+                let here = match &self.session.borrow().scenario().scoring {
+                    sim_core::data::scenario::Scoring::Soccer { rules, .. } => {
+                        sim_core::soccer::RuleParams::of(*rules).inspect(&kit)
+                    }
+                    _ => None,
+                };
+                KitReport {
+                    problems: Vec::new(),
+                    parsed: true,
+                    footprint: Some(kit.footprint()),
+                    leagues: sim_core::soccer::inspect_everywhere(&kit).into_iter().map(League::from).collect(),
+                    here,
                 }
-                _ => None,
-            };
-            KitReport {
-                problems,
-                parsed,
-                footprint: Some(kit.footprint()),
-                leagues: sim_core::soccer::inspect_everywhere(&kit).into_iter().map(League::from).collect(),
-                here,
             }
-        } else {
-            KitReport { problems, parsed, footprint: None, leagues: Vec::new(), here: None }
+            Err(problems) => {
+                let parsed = problems.iter().all(|p| !p.invalid);
+                KitReport { problems, parsed, footprint: None, leagues: Vec::new(), here: None }
+            }
         };
         to_json(&report)
     }
