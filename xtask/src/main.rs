@@ -98,16 +98,20 @@ fn bench() -> anyhow::Result<()> {
 }
 
 fn serve(root: &Path) -> anyhow::Result<()> {
-    // The server (native) and the page (wasm) have nothing to share: building them side by side keeps both cores
-    // busy through each build's one-core stretches (the wasm's link-time optimisation), minutes on a first build.
-    step("cargo build --release -p arena-cli (beside the page's build)");
+    // One build after the other, not side by side: both use every core, and on 2 cores running them together was
+    // slower than the two in turn (docs/PERFORMANCE.md). The site is put together (no compiling) while the server
+    // builds.
+    web::build_wasm()?;
+    step("cargo build --release -p arena-cli (the classroom server; the site is put together meanwhile)");
     let mut server_build = Command::new("cargo")
         .args(["build", "--release", "--quiet", "-p", "arena-cli"])
         .spawn()
         .context("cannot start cargo")?;
-    let page = web::build(root, compress::Effort::Best);
+    // Quick brotli copies of the wasm first (seconds, not the minutes its best copy takes on 2 cores: that comes
+    // once the server runs, below, and is kept for the next build).
+    let page = web::assemble(root, compress::Effort::Quick);
     let server_built = server_build.wait().context("waiting for the server's build")?;
-    page?;
+    let pending = page?;
     if !server_built.success() {
         bail!("building the classroom server (`cargo build --release -p arena-cli`) failed");
     }
@@ -115,6 +119,12 @@ fn serve(root: &Path) -> anyhow::Result<()> {
     // The classroom server with the app: its data (classes, submissions) in arena-data/ at the repository root.
     let server = web::ClassroomServer::start(root, &format!("127.0.0.1:{port}"), &root.join("arena-data"), &[])?;
     println!("\nJunior Arena is ready: open {} in a browser (Ctrl+C stops the server).", server.url);
+    let cache = web::brotli_cache(root);
+    std::thread::spawn(move || match compress::upgrade(pending, &cache) {
+        Ok(0) => {}
+        Ok(_) => step("the best-compressed copies are in place (a smaller download from now on)"),
+        Err(error) => eprintln!("warning: the best-compressed copies were not made ({error:#}); the quick ones stay"),
+    });
     server.wait()
 }
 

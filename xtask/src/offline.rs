@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 
-/// Files the offline cache leaves out: the precompressed copies (the browser stores what it decoded), the worker
-/// itself, and the teacher's dashboard (it needs the classroom server anyway).
+/// Files the offline cache leaves out: the precompressed copies (the browser stores what it decoded; `.partial` is
+/// one being written), the worker itself, and the teacher's dashboard (it needs the classroom server anyway).
 fn kept_offline(relative: &str) -> bool {
     !(relative.ends_with(".br")
         || relative.ends_with(".gz")
+        || relative.ends_with(".partial")
         || relative == "sw.js"
         || relative == "teacher.html"
         || relative == "teacher.js")

@@ -16,11 +16,23 @@ pub fn dist_dir(root: &Path) -> PathBuf {
     root.join("web/dist")
 }
 
-/// Builds everything the page needs into `web/dist/`, its compressed copies with brotli at `effort`.
-pub fn build(root: &Path, effort: Effort) -> anyhow::Result<()> {
+/// Builds everything the page needs into `web/dist/`, its compressed copies with brotli at `effort`; returns the
+/// copies still to be made smaller.
+pub fn build(root: &Path, effort: Effort) -> anyhow::Result<crate::compress::Pending> {
+    build_wasm()?;
+    assemble(root, effort)
+}
+
+/// Compiles the page's wasm.
+pub fn build_wasm() -> anyhow::Result<()> {
     crate::wasm::ensure_target("wasm32-unknown-unknown")?;
     // The `web` profile (Cargo.toml) optimises for size: this is what schools download.
-    run("cargo", &["build", "--profile", "web", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])?;
+    run("cargo", &["build", "--profile", "web", "-p", "arena-web", "--target", "wasm32-unknown-unknown"])
+}
+
+/// Puts the site together around the compiled wasm (its JS glue, the scripts' bundles, the offline cache, the
+/// compressed copies): half a minute, no compiling.
+pub fn assemble(root: &Path, effort: Effort) -> anyhow::Result<crate::compress::Pending> {
     let dist = dist_dir(root);
     let pkg = dist.join("pkg");
     std::fs::create_dir_all(&pkg)?;
@@ -55,8 +67,12 @@ pub fn build(root: &Path, effort: Effort) -> anyhow::Result<()> {
     copy_dir(&root.join("assets/tiles/cms"), &dist.join("tiles"))?;
     // The offline cache's worker and the web app manifest (installable), after every other file.
     crate::offline::write(root, &dist)?;
-    crate::compress::site(&dist, &crate::target_dir(root).join("brotli-cache"), effort)?;
-    Ok(())
+    crate::compress::site(&dist, &brotli_cache(root), effort)
+}
+
+/// Where the best brotli copies of big files are kept between builds.
+pub fn brotli_cache(root: &Path) -> PathBuf {
+    crate::target_dir(root).join("brotli-cache")
 }
 
 fn copy_dir(from: &Path, to: &Path) -> anyhow::Result<()> {
@@ -201,7 +217,8 @@ fn run_node_against_site(
     args: &[&str],
     env: &[(&str, String)],
 ) -> anyhow::Result<()> {
-    build(root, effort)?;
+    // The tests measure no download: quick copies are enough (and bench-web asks for the best ones now).
+    let _quick_copies_kept = build(root, effort)?;
     ensure_chromium()?;
     let data = crate::target_dir(root).join("browser-tests-data");
     let _ = std::fs::remove_dir_all(&data);

@@ -5,6 +5,7 @@
 pub(crate) mod accounts;
 mod competitions;
 mod jobs;
+mod migrations;
 mod packs;
 mod submissions;
 
@@ -69,9 +70,6 @@ pub struct Store {
     dialect: Dialect,
 }
 
-static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/sqlite");
-static POSTGRES_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/postgres");
-
 impl Store {
     /// Connects to `url` (`sqlite://FILE?mode=rwc` or `postgres://…`) and brings its tables up to date.
     pub async fn open(url: &str) -> anyhow::Result<Self> {
@@ -103,11 +101,7 @@ impl Store {
         if dialect == Dialect::Sqlite {
             pool.execute("PRAGMA journal_mode = WAL").await.context("cannot switch the SQLite file to WAL mode")?;
         }
-        let migrations = match dialect {
-            Dialect::Sqlite => &SQLITE_MIGRATIONS,
-            Dialect::Postgres => &POSTGRES_MIGRATIONS,
-        };
-        migrations.run(&pool).await.context("cannot bring the database tables up to date")?;
+        migrations::migrator(dialect)?.run(&pool).await.context("cannot bring the database tables up to date")?;
         Ok(Self { pool, dialect })
     }
 
