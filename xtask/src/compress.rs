@@ -152,7 +152,7 @@ fn keep(cache: &Path, data: &[u8], br: &Path) {
         .filter(|e| e.file_name().to_string_lossy().ends_with("-q11.br"))
         .filter_map(|e| Some((e.metadata().and_then(|m| m.modified()).ok()?, e.path())))
         .collect();
-    kept.sort_by(|a, b| b.0.cmp(&a.0));
+    kept.sort_by_key(|entry| std::cmp::Reverse(entry.0));
     for (_, old) in kept.into_iter().skip(CACHE_ENTRIES) {
         let _ = std::fs::remove_file(old);
     }
