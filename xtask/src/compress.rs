@@ -71,31 +71,34 @@ fn compress_dir(dir: &Path, cache: &Path, effort: Effort, pending: &mut Vec<Path
             continue;
         }
         let (gz, br) = (with_suffix(&path, ".gz"), with_suffix(&path, ".br"));
-        let data = || std::fs::read(&path).with_context(|| format!("reading {}", path.display()));
+        let big = std::fs::metadata(&path).with_context(|| format!("reading {}", path.display()))?.len() > BIG as u64;
+        // A big file's `.br` may be a quick one from a build stopped before its upgrade, however new: the cache
+        // says. A small file's copies are done when they are newer than it.
+        if !big && is_newer(&gz, &path) && is_newer(&br, &path) {
+            continue;
+        }
+        let data = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
         if !is_newer(&gz, &path) {
             let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-            encoder.write_all(&data()?)?;
+            encoder.write_all(&data)?;
             write_atomically(&gz, &encoder.finish()?)?;
         }
-        let data = data()?;
-        if data.len() > BIG {
-            // Whatever `.br` is there may be a quick one from a build stopped before its upgrade: the cache says.
+        if big {
             let kept = cached(cache, &data);
             if let Ok(best) = std::fs::read(&kept) {
                 touch(&kept);
-                if !is_newer(&br, &path) || std::fs::metadata(&br).map(|m| m.len()).ok() != Some(best.len() as u64) {
-                    write_atomically(&br, &best)?;
-                }
+                write_atomically(&br, &best)?;
                 continue;
             }
         } else if is_newer(&br, &path) {
             continue;
         }
         // Small files take a second or less at the best setting: only big ones are worth a quick copy first.
-        let effort = if data.len() > BIG { effort } else { Effort::Best };
-        write_atomically(&br, &brotli(&path, &data, effort)?)?;
+        let effort = if big { effort } else { Effort::Best };
+        let compressed = brotli(&path, &data, effort)?;
+        write_atomically(&br, &compressed)?;
         if effort == Effort::Best {
-            keep(cache, &data, &br);
+            keep(cache, &data, &compressed);
         } else {
             pending.push(path);
         }
@@ -108,9 +111,9 @@ fn compress_dir(dir: &Path, cache: &Path, effort: Effort, pending: &mut Vec<Path
 pub fn upgrade(Pending(files): Pending, cache: &Path) -> anyhow::Result<usize> {
     for path in &files {
         let data = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-        let br = with_suffix(path, ".br");
-        write_atomically(&br, &brotli(path, &data, Effort::Best)?)?;
-        keep(cache, &data, &br);
+        let compressed = brotli(path, &data, Effort::Best)?;
+        write_atomically(&with_suffix(path, ".br"), &compressed)?;
+        keep(cache, &data, &compressed);
     }
     Ok(files.len())
 }
@@ -138,11 +141,11 @@ fn cached(cache: &Path, data: &[u8]) -> PathBuf {
     cache.join(format!("{:016x}-{}-q11.br", Fnv::of(data), data.len()))
 }
 
-/// Keeps the best copy `br` of a big file's `data` in `cache`, and drops the oldest copies beyond
+/// Keeps the best brotli copy `compressed` of a big file's `data` in `cache`, and drops the oldest copies beyond
 /// [`CACHE_ENTRIES`]. Only a cache: a failure costs the next build the same time again, nothing else.
-fn keep(cache: &Path, data: &[u8], br: &Path) {
+fn keep(cache: &Path, data: &[u8], compressed: &[u8]) {
     if data.len() <= BIG
-        || std::fs::create_dir_all(cache).and_then(|()| std::fs::copy(br, cached(cache, data))).is_err()
+        || std::fs::create_dir_all(cache).and_then(|()| std::fs::write(cached(cache, data), compressed)).is_err()
     {
         return;
     }
