@@ -38,7 +38,9 @@ pub enum DanceCommand {
         out: PathBuf,
     },
     /// Combine judges' sheets (CSV: team, judge, visual, interaction, f1 … f4, restarts, interventions,
-    /// overtime_10s, duration_secs) into each team's performance score, best first.
+    /// overtime_10s, duration_secs, and optionally performance (1, 2, …), comments and length_override, the head
+    /// judge's reason for counting a routine under 90 s) into each team's performance score — the best of its
+    /// performances, each the mean of its judges' totals — best first.
     Combine {
         /// The judges' sheets as CSV, one row per judge and team.
         file: PathBuf,
@@ -72,6 +74,8 @@ pub fn run(command: &DanceCommand) -> anyhow::Result<ExitCode> {
 #[derive(serde::Deserialize)]
 struct Row {
     team: String,
+    #[serde(default = "first_performance")]
+    performance: u32,
     judge: String,
     visual: f64,
     interaction: f64,
@@ -86,6 +90,14 @@ struct Row {
     #[serde(default)]
     overtime_10s: u32,
     duration_secs: f64,
+    #[serde(default)]
+    comments: String,
+    #[serde(default)]
+    length_override: String,
+}
+
+fn first_performance() -> u32 {
+    1
 }
 
 fn combine(file: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
@@ -98,13 +110,14 @@ fn combine(file: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
         let row = row.map_err(|err| {
             InputError(format!(
                 "{} line {}: {err} (the columns are team, judge, visual, interaction, f1, f2, f3, f4, restarts, \
-                 interventions, overtime_10s, duration_secs)",
+                 interventions, overtime_10s, duration_secs, and optionally performance, comments and length_override)",
                 file.display(),
                 i + 2
             ))
         })?;
         sheets.push(JudgeSheet {
             team: row.team,
+            performance: row.performance,
             judge: row.judge,
             visual: row.visual,
             interaction: row.interaction,
@@ -113,20 +126,41 @@ fn combine(file: &Path, out: Option<&Path>) -> anyhow::Result<ExitCode> {
             interventions: row.interventions,
             overtime_10s: row.overtime_10s,
             duration_secs: row.duration_secs,
+            comments: row.comments,
+            length_override: row.length_override,
         });
+    }
+    for counted in sheets.iter().filter(|s| s.duration_secs < sheet::MIN_ROUTINE_SECS && !s.too_short()) {
+        eprintln!(
+            "note: {} (judge {}): a routine of {:.1} s counted by the head judge: {}",
+            counted.team,
+            counted.judge,
+            counted.duration_secs,
+            counted.length_override.trim()
+        );
     }
     let results = sheet::combine(&sheets).map_err(|err| InputError(format!("{}: {err}", file.display())))?;
     let mut table = csv::Writer::from_writer(Vec::new());
-    table.write_record(["rank", "team", "judges", "performance"])?;
-    println!("{:<5} {:<24} {:>7} {:>12}", "rank", "team", "judges", "performance");
+    table.write_record(["rank", "team", "judges", "performance", "performances"])?;
+    println!("{:<5} {:<24} {:>7} {:>12}  performances (the best counts)", "rank", "team", "judges", "performance");
     for (rank, team) in results.iter().enumerate() {
-        println!("{:<5} {:<24} {:>7} {:>12.2}", rank + 1, team.team, team.judges.len(), team.performance);
+        let each: Vec<String> = team.performances.iter().map(|(n, score)| format!("{n}: {score:.2}")).collect();
+        let each = each.join("; ");
+        println!("{:<5} {:<24} {:>7} {:>12.2}  {each}", rank + 1, team.team, team.judges.len(), team.performance);
         table.write_record([
             (rank + 1).to_string().as_str(),
             &spreadsheet_safe(&team.team),
             &team.judges.len().to_string(),
             &format!("{:.2}", team.performance),
+            &each,
         ])?;
+    }
+    let commented: Vec<&JudgeSheet> = sheets.iter().filter(|s| !s.comments.trim().is_empty()).collect();
+    if !commented.is_empty() {
+        println!("\nComments for the teams:");
+        for s in commented {
+            println!("  {} (judge {}): {}", s.team, s.judge, s.comments.trim().replace('\n', " / "));
+        }
     }
     let per_judge: BTreeMap<&str, usize> = results.iter().map(|t| (t.team.as_str(), t.judges.len())).collect();
     if per_judge.values().collect::<std::collections::BTreeSet<_>>().len() > 1 {

@@ -576,8 +576,40 @@ fn dance_sheets_are_printed_with_the_feedback_and_a_panel_is_combined() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(
         std::fs::read_to_string(&results).unwrap(),
-        "rank,team,judges,performance\n1,Stars,2,28.00\n2,Moons,1,0.00\n",
+        "rank,team,judges,performance,performances\n1,Stars,2,28.00,1: 28.00\n2,Moons,1,0.00,1: 0.00\n",
         "Stars: (28 + 28) / 2; Moons under 90 s scores 0"
+    );
+    // The page's CSV: comments (quoted, with commas and quotes) and the head judge's reason for counting a
+    // routine measured under 90 s.
+    std::fs::write(
+        &panel,
+        "team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs,comments,length_override\n\
+         Moons,A,11,10,4,4,3,3,0,0,0,80,\"Lovely, \"\"really\"\"\",the timer started 12 s late\n\
+         Moons,B,11,10,4,4,3,3,0,0,0,80,,\n",
+    )
+    .unwrap();
+    let out = arena(&["dance", "combine", panel.to_str().unwrap(), "--out", results.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&results).unwrap(),
+        "rank,team,judges,performance,performances\n1,Moons,2,17.50,1: 17.50\n",
+        "judge A's sheet counts (35) with the reason, judge B's without one scores 0"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("counted by the head judge: the timer started 12 s late"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Moons (judge A): Lovely, \"really\""));
+    // Two performances: the better one counts (rules 2025, Totaling), not the mean of both.
+    std::fs::write(
+        &panel,
+        "performance,team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs\n\
+         1,Stars,A,10,9,3,3,4,2,1,0,0,104\n1,Stars,B,9,8,3,2,3,3,0,0,0,104\n\
+         2,Stars,A,12,11,4,4,4,4,0,0,0,104\n2,Stars,B,11,11,4,4,4,4,0,0,0,104\n",
+    )
+    .unwrap();
+    let out = arena(&["dance", "combine", panel.to_str().unwrap(), "--out", results.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&results).unwrap(),
+        "rank,team,judges,performance,performances\n1,Stars,2,38.50,1: 28.00; 2: 38.50\n",
     );
     std::fs::write(&panel, "team,judge,visual,interaction,f1,f2,f3,f4,restarts,interventions,overtime_10s,duration_secs\nX,A,14,0,0,0,0,0,0,0,0,100\n").unwrap();
     let bad = arena(&["dance", "combine", panel.to_str().unwrap()]);

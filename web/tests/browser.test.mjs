@@ -333,6 +333,31 @@ test('a duet to a built-in song: both robots programmed in the page, the music s
   await first.locator('[name=interaction]').fill('9');
   await first.locator('[name=restarts]').fill('1');
   assert.equal(await first.locator('.sum').textContent(), '16');
+  // The official 2025 row texts; the automatic feedback comes after the judges' sheets, not above them.
+  assert.match(await first.textContent(), /Visual Impact and Quality of the Whole Performance/);
+  assert.match(await first.textContent(), /Props are interactive and add value to the performance/);
+  assert.ok(await sheets.evaluate(() => {
+    const all = document.querySelectorAll('section.sheet');
+    return Boolean(all[all.length - 1].compareDocumentPosition(document.querySelector('section.feedback')) & Node.DOCUMENT_POSITION_FOLLOWING);
+  }), 'feedback after the last sheet');
+  // A mark over its row's maximum is flagged, counted as the maximum, and stops the CSV download.
+  await first.locator('[name=visual]').fill('15');
+  assert.equal(await first.locator('[name=visual]').getAttribute('aria-invalid'), 'true');
+  assert.equal(await first.locator('.sum').textContent(), '18', '12 + 9 - 3');
+  assert.match(await first.locator('.problems').textContent(), /Visual impact: 15 is over the most this row gives, 12/);
+  let refused = '';
+  sheets.once('dialog', (dialog) => { refused = dialog.message(); dialog.accept(); });
+  await sheets.click('#csv');
+  assert.match(refused, /nothing was downloaded/);
+  await first.locator('[name=visual]').fill('10');
+  assert.equal(await first.locator('[name=visual]').getAttribute('aria-invalid'), 'false');
+  assert.equal(await first.locator('.problems').textContent(), '');
+  await first.locator('[name=comments]').fill('Lovely costumes, "wobbly" lift');
+  await sheets.selectOption('[name=performance]', '2');
+  const [download] = await Promise.all([sheets.waitForEvent('download'), sheets.click('#csv')]);
+  const csv = await readFile(await download.path(), 'utf8');
+  assert.match(csv.split('\n')[0], /,comments,length_override,performance$/);
+  assert.match(csv.split('\n')[1], /^Stars,1,10,9,0,0,0,0,1,0,0,[0-9.]+,"Lovely costumes, ""wobbly"" lift",,2$/);
   await sheets.screenshot({ path: (process.env.ARENA_SCREENSHOT_DIR ?? repo + 'target') + '/judges-sheet.png' });
   assert.deepEqual(problems, []);
   await page.close();

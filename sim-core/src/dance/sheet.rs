@@ -1,8 +1,11 @@
 //! The judges' side of Dance: the 2025 OnStage performance sheet (visual
 //! impact 12, robotic interaction 12, four chosen features 4 × 4, deductions
 //! of 3 per restart, human intervention or 10 s over time; a routine under
-//! 90 s scores 0) and a panel of judges' sheets combined into a team's
-//! performance score (the mean of the judges' totals).
+//! 90 s scores 0 unless the head judge counts it, with a reason) and a panel
+//! of judges' sheets combined into a team's performance score (the mean of the
+//! judges' totals, and the best performance when a team performed more than
+//! once: "the highest of all performance scores will be used", rules 2025 §
+//! Totaling).
 
 use serde::{Deserialize, Serialize};
 
@@ -16,12 +19,19 @@ pub const FEATURE_MAX: f64 = 4.0;
 pub const DEDUCTION: f64 = 3.0;
 /// The performance sheet's total before deductions.
 pub const SHEET_MAX: f64 = VISUAL_MAX + INTERACTION_MAX + 4.0 * FEATURE_MAX;
+/// The shortest routine the rules score; a shorter one scores 0.
+pub const MIN_ROUTINE_SECS: f64 = 90.0;
+/// The longest comment or reason kept on a sheet, in characters.
+pub const MAX_TEXT_CHARS: usize = 2000;
 
 /// One judge's sheet for one team.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JudgeSheet {
     /// The team.
     pub team: String,
+    /// Which of the team's performances (1, 2, …) the sheet marks.
+    #[serde(default = "first_performance")]
+    pub performance: u32,
     /// The judge (a name or a number).
     pub judge: String,
     /// Visual impact, 0–12.
@@ -38,6 +48,13 @@ pub struct JudgeSheet {
     pub overtime_10s: u32,
     /// The routine's length in seconds (under 90 s the performance scores 0).
     pub duration_secs: f64,
+    /// The judge's comments for the team.
+    #[serde(default)]
+    pub comments: String,
+    /// The head judge's reason for counting a routine measured under 90 s (the measurement started late, the
+    /// music stopped early, …); empty: the minimum applies.
+    #[serde(default)]
+    pub length_override: String,
 }
 
 /// Why a sheet cannot be counted.
@@ -52,6 +69,13 @@ pub struct SheetError {
     pub message: String,
 }
 
+fn first_performance() -> u32 {
+    1
+}
+
+/// The most performances a team can have at one event.
+pub const MAX_PERFORMANCES: u32 = 9;
+
 impl JudgeSheet {
     /// Checks every mark is within its range.
     pub fn check(&self) -> Result<(), SheetError> {
@@ -59,6 +83,12 @@ impl JudgeSheet {
         let within = |name: &str, value: f64, max: f64| {
             if (0.0..=max).contains(&value) { Ok(()) } else { Err(fail(format!("{name} is {value}: give 0 to {max}"))) }
         };
+        if !(1..=MAX_PERFORMANCES).contains(&self.performance) {
+            return Err(fail(format!(
+                "performance is {}: number the performances from 1 to {MAX_PERFORMANCES}",
+                self.performance
+            )));
+        }
         within("visual impact", self.visual, VISUAL_MAX)?;
         within("robotic interaction", self.interaction, INTERACTION_MAX)?;
         for (i, f) in self.features.iter().enumerate() {
@@ -66,6 +96,14 @@ impl JudgeSheet {
         }
         if !(self.duration_secs >= 0.0 && self.duration_secs.is_finite()) {
             return Err(fail(format!("the routine's length is {}: give seconds", self.duration_secs)));
+        }
+        for (name, text) in
+            [("the comments are", &self.comments), ("the length override's reason is", &self.length_override)]
+        {
+            let chars = text.chars().count();
+            if chars > MAX_TEXT_CHARS {
+                return Err(fail(format!("{name} {chars} characters long: keep it under {MAX_TEXT_CHARS}")));
+            }
         }
         Ok(())
     }
@@ -80,9 +118,15 @@ impl JudgeSheet {
         DEDUCTION * f64::from(self.restarts + self.interventions + self.overtime_10s)
     }
 
-    /// This judge's performance total: marks minus deductions, at least 0; 0 for a routine under 90 s.
+    /// Whether the routine is scored 0 for being under the minimum length (and the head judge did not count it).
+    pub fn too_short(&self) -> bool {
+        self.duration_secs < MIN_ROUTINE_SECS && self.length_override.trim().is_empty()
+    }
+
+    /// This judge's performance total: marks minus deductions, at least 0; 0 for a routine under 90 s that the
+    /// head judge did not count.
     pub fn total(&self) -> f64 {
-        if self.duration_secs < 90.0 { 0.0 } else { (self.marks() - self.deductions()).max(0.0) }
+        if self.too_short() { 0.0 } else { (self.marks() - self.deductions()).max(0.0) }
     }
 }
 
@@ -91,36 +135,65 @@ impl JudgeSheet {
 pub struct TeamResult {
     /// The team.
     pub team: String,
-    /// Each judge's total, in the sheets' order.
+    /// Each judge's total in the best performance, in the sheets' order.
     pub judges: Vec<(String, f64)>,
-    /// The mean of the judges' totals, to two decimals.
+    /// Each performance's score (the mean of its judges' totals, to two decimals), by performance number.
+    pub performances: Vec<(u32, f64)>,
+    /// The team's performance score: its best performance.
     pub performance: f64,
 }
 
-/// Combines sheets into one result per team, best first (ties by name).
+/// One performance's number and its judges' totals.
+type PerformanceMarks = (u32, Vec<(String, f64)>);
+
+/// Combines sheets into one result per team, best first (ties by name): each performance scores the mean of its
+/// judges' totals, and a team's score is its best performance.
 pub fn combine(sheets: &[JudgeSheet]) -> Result<Vec<TeamResult>, SheetError> {
-    let mut teams: Vec<TeamResult> = Vec::new();
+    // team → performance → judges' totals, in the sheets' order.
+    let mut teams: Vec<(String, Vec<PerformanceMarks>)> = Vec::new();
     for sheet in sheets {
         sheet.check()?;
-        let entry = match teams.iter_mut().position(|t| t.team == sheet.team) {
-            Some(i) => &mut teams[i],
+        let team = match teams.iter().position(|(name, _)| *name == sheet.team) {
+            Some(i) => i,
             None => {
-                teams.push(TeamResult { team: sheet.team.clone(), judges: Vec::new(), performance: 0.0 });
-                teams.last_mut().ok_or_else(|| SheetError {
-                    team: sheet.team.clone(),
-                    judge: sheet.judge.clone(),
-                    message: "internal".to_owned(),
-                })?
+                teams.push((sheet.team.clone(), Vec::new()));
+                teams.len() - 1
             }
         };
-        entry.judges.push((sheet.judge.clone(), sheet.total()));
+        let performances = &mut teams[team].1;
+        let performance = match performances.iter().position(|(n, _)| *n == sheet.performance) {
+            Some(i) => i,
+            None => {
+                performances.push((sheet.performance, Vec::new()));
+                performances.len() - 1
+            }
+        };
+        performances[performance].1.push((sheet.judge.clone(), sheet.total()));
     }
-    for team in &mut teams {
-        let sum: f64 = team.judges.iter().map(|(_, t)| t).sum();
-        team.performance = (sum / team.judges.len().max(1) as f64 * 100.0).round() / 100.0;
-    }
-    teams.sort_by(|a, b| b.performance.total_cmp(&a.performance).then_with(|| a.team.cmp(&b.team)));
-    Ok(teams)
+    let mean = |judges: &[(String, f64)]| {
+        let sum: f64 = judges.iter().map(|(_, t)| t).sum();
+        (sum / judges.len().max(1) as f64 * 100.0).round() / 100.0
+    };
+    let mut results: Vec<TeamResult> = teams
+        .into_iter()
+        .map(|(team, mut performances)| {
+            performances.sort_by_key(|(n, _)| *n);
+            let scores: Vec<(u32, f64)> = performances.iter().map(|(n, judges)| (*n, mean(judges))).collect();
+            // The first of the best, so that a tie keeps the earlier performance's judges.
+            let best = scores
+                .iter()
+                .enumerate()
+                .fold(0, |best, (i, (_, score))| if *score > scores[best].1 { i } else { best });
+            TeamResult {
+                team,
+                judges: performances.swap_remove(best).1,
+                performance: scores[best].1,
+                performances: scores,
+            }
+        })
+        .collect();
+    results.sort_by(|a, b| b.performance.total_cmp(&a.performance).then_with(|| a.team.cmp(&b.team)));
+    Ok(results)
 }
 
 #[cfg(test)]
@@ -130,6 +203,7 @@ mod tests {
     fn sheet(team: &str, judge: &str, visual: f64, restarts: u32, duration_secs: f64) -> JudgeSheet {
         JudgeSheet {
             team: team.to_owned(),
+            performance: 1,
             judge: judge.to_owned(),
             visual,
             interaction: 10.0,
@@ -138,6 +212,8 @@ mod tests {
             interventions: 0,
             overtime_10s: 0,
             duration_secs,
+            comments: String::new(),
+            length_override: String::new(),
         }
     }
 
@@ -162,6 +238,52 @@ mod tests {
         assert_eq!(results[0].performance, 34.0);
         assert_eq!(results[1].performance, 32.0);
         assert_eq!(results[1].judges.len(), 2);
+    }
+
+    #[test]
+    fn the_head_judge_can_count_a_short_routine_with_a_reason() {
+        let mut short = sheet("Stars", "A", 11.0, 0, 85.0);
+        assert!(short.too_short());
+        short.length_override = "   ".to_owned();
+        assert_eq!(short.total(), 0.0, "a blank reason is no reason");
+        short.length_override = "the timer started 10 s late".to_owned();
+        assert!(!short.too_short());
+        assert_eq!(short.total(), 33.0);
+        assert_eq!(sheet("Stars", "A", 11.0, 0, 90.0).total(), 33.0, "exactly 90 s counts");
+    }
+
+    #[test]
+    fn comments_are_kept_and_bounded() {
+        let mut s = sheet("Stars", "A", 11.0, 0, 120.0);
+        s.comments = "Lovely costumes; the lift at 1:10 wobbled.".to_owned();
+        assert!(s.check().is_ok());
+        s.comments = "x".repeat(MAX_TEXT_CHARS + 1);
+        let err = s.check().expect_err("an essay is refused");
+        assert!(err.to_string().contains("keep it under 2000"), "{err}");
+    }
+
+    #[test]
+    fn the_best_performance_counts_not_the_mean_of_both() {
+        let mut second = vec![sheet("Stars", "A", 4.0, 0, 120.0), sheet("Stars", "B", 6.0, 0, 120.0)];
+        for s in &mut second {
+            s.performance = 2;
+        }
+        let mut sheets = vec![sheet("Stars", "A", 11.0, 0, 120.0), sheet("Stars", "B", 9.0, 0, 120.0)];
+        sheets.extend(second.clone());
+        let results = combine(&sheets).unwrap_or_default();
+        assert_eq!(results[0].performances, vec![(1, 32.0), (2, 27.0)]);
+        assert_eq!(results[0].performance, 32.0, "the first performance was the better one");
+        assert_eq!(results[0].judges, vec![("A".to_owned(), 33.0), ("B".to_owned(), 31.0)]);
+        // Listed second first, or better the second time: still the best.
+        second.iter_mut().for_each(|s| s.visual = 12.0);
+        let mut reversed = second;
+        reversed.extend(sheets[..2].iter().cloned());
+        let results = combine(&reversed).unwrap_or_default();
+        assert_eq!(results[0].performances, vec![(1, 32.0), (2, 34.0)]);
+        assert_eq!(results[0].performance, 34.0);
+        let mut zero = sheet("Stars", "A", 11.0, 0, 120.0);
+        zero.performance = 0;
+        assert!(combine(&[zero]).is_err(), "performances are numbered from 1");
     }
 
     #[test]
