@@ -914,11 +914,19 @@ async function main() {
     handle,
   };
   // Offline: the page says so while the network is down, and keeps working from the offline cache (web/sw.js).
+  // navigator.onLine alone misses a network that is up while the page's server is not, and some browsers keep it
+  // true after the connection drops: a request that cannot reach the page's server at all also counts as offline
+  // (any answer, even a 404 from a plain web server, counts as reachable).
   const offlineNote = $('offline-note');
-  const showNetwork = () => { offlineNote.hidden = navigator.onLine; };
-  window.addEventListener('online', showNetwork);
+  let serverUnreachable = false;
+  const showNetwork = () => { offlineNote.hidden = navigator.onLine && !serverUnreachable; };
+  const probeServer = () => fetch('/api/health', { cache: 'no-store' })
+    .then(() => { serverUnreachable = false; }, () => { serverUnreachable = true; })
+    .then(showNetwork);
+  window.addEventListener('online', () => { showNetwork(); probeServer(); });
   window.addEventListener('offline', showNetwork);
   showNetwork();
+  probeServer();
   // Service workers need a secure page (https, or this computer itself): on a plain-http school address the page
   // works as before, only not offline.
   if ('serviceWorker' in navigator && window.isSecureContext) {

@@ -700,7 +700,8 @@ test('offline: after the first visit the page loads, runs, checks a lesson and s
   await context.setOffline(true);
   await page.reload();
   await page.waitForSelector('body[data-ready=true]', { timeout: 90_000 });
-  assert.equal(await page.isVisible('#offline-note'), true);
+  // The note comes from navigator.onLine or from a request to the server that cannot get through.
+  await page.waitForSelector('#offline-note:not([hidden])', { timeout: 10_000 });
   assert.match(await page.textContent('#offline-note'), /You are offline/);
   // The simulator runs as online, to the same state hash as the native simulator.
   await runGoldenFollower(page);
